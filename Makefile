@@ -1,0 +1,33 @@
+# equipose — run `make help` for the list of targets.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.DEFAULT_GOAL := help
+.PHONY: help setup test test-full bench clean
+
+help: ## Show this help
+	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
+		awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-10s\033[0m %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+setup: $(STAMP) ## Create .venv and install equipose editable with its dev extra (re-runs only when pyproject.toml changes)
+
+test: setup ## Run the default (fast) test suite
+	$(PY) -m pytest -q
+
+test-full: setup ## Run every test, including those marked slow
+	$(PY) -m pytest -q -m ''
+
+bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
+	$(PY) -m equipose.bench so3
+
+clean: ## Remove the virtual environment and caches
+	rm -rf $(VENV) .pytest_cache
