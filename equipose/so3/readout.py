@@ -1,0 +1,266 @@
+"""From predicted Wigner coefficients Ψ̂ to rotations.
+
+The score of a rotation R is the inner product ``⟨Ψ̂, flat_wigner(R)⟩`` — the paper's similarity,
+whose softmax over a grid is the predicted distribution P(R | I) (see
+:mod:`equipose.so3.distributions`). Three readouts maximise it:
+
+- ``"flat"`` — argmax over every point of a grid (the paper: SO(3) HEALPix level 5,
+  2 359 296 rotations, 1.875°), walked in chunks so that memory is bounded by ``chunk_size``.
+- ``"hierarchical"`` — coarse to fine over the nested SO(3) HEALPix hierarchy
+  (:mod:`equipose.so3.grids`): score every point of ``start_level``, keep the ``top_k`` best
+  cells, expand each into its 8 children at the next level, score them, keep the ``top_k``
+  best, and so on to ``level``. Keeping several cells lets several modes (symmetric objects)
+  survive to the fine levels. Cost ≈ ``72 · 8^start_level + 8 · top_k · (level − start_level)``
+  scores per image instead of ``72 · 8^level``.
+- ``"refine"`` — damped Newton ascent on the rotation manifold from a start rotation (by
+  default the hierarchical result): ``R ← R exp(ω̂)``, with the gradient and Hessian in the Lie
+  algebra computed exactly from ``D(R exp(ω̂)) = D(R) exp(Σ ω_k X_k)`` — no Euler angles, so
+  nothing is singular at β = 0.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import torch
+
+from ._checks import check_level, check_lmax, check_positive_int, check_rotations, check_tensor
+from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner
+from .grids import so3_healpix_nested_angles
+from .rotations import angles_to_matrix
+from .wigner import _so3_generators_f64, flat_wigner, flat_wigner_from_angles, lmax_from_wigner_dim, split_wigner
+
+__all__ = ["readout", "readout_flat", "readout_hierarchical", "readout_refine", "READOUT_METHODS"]
+
+READOUT_METHODS = ("flat", "hierarchical", "refine")
+
+
+def _check_psi(psi: torch.Tensor, lmax: int | None) -> int:
+    check_tensor(psi, "psi")
+    if psi.dim() != 2:
+        raise ValueError(f"`psi` must have shape (B, M), got {tuple(psi.shape)}.")
+    inferred = lmax_from_wigner_dim(psi.shape[-1])
+    if lmax is not None and check_lmax(lmax) != inferred:
+        raise ValueError(f"`psi` has length {psi.shape[-1]}, which is lmax={inferred}, not lmax={lmax}.")
+    return inferred
+
+
+def readout(
+    psi: torch.Tensor,
+    lmax: int | None = None,
+    method: str = "hierarchical",
+    level: int = 5,
+    *,
+    grid: GridSpec | None = None,
+    grid_wigner: torch.Tensor | None = None,
+    chunk_size: int = 65536,
+    top_k: int = 8,
+    start_level: int = 2,
+    init: torch.Tensor | None = None,
+    steps: int = 10,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Rotations that maximise ``⟨Ψ̂, flat_wigner(R)⟩``, and their scores.
+
+    Parameters
+    ----------
+    psi : torch.Tensor
+        Predicted flat Wigner vectors, shape (B, M) (image2sphere layout,
+        :func:`equipose.so3.flat_wigner`).
+    lmax : int, optional
+        Checked against M when given.
+    method : {"flat", "hierarchical", "refine"}
+        See the module docstring.
+    level : int
+        Target SO(3) HEALPix level 0..6 (``flat``: the grid when ``grid`` is not given).
+    grid : int, (N, 3, 3) tensor or SO3Grid, optional
+        ``flat`` only: any grid in place of the HEALPix level.
+    grid_wigner : torch.Tensor, optional
+        ``flat`` only: the grid's precomputed (N, M) Wigner vectors.
+    chunk_size : int
+        ``flat``: grid points scored at once (memory ``chunk_size · (M + B)`` floats).
+    top_k : int
+        ``hierarchical`` / ``refine``: cells kept per level (≥ 4).
+    start_level : int
+        ``hierarchical`` / ``refine``: the level scored exhaustively.
+    init : torch.Tensor, optional
+        ``refine``: start rotations (B, 3, 3); default the hierarchical readout.
+    steps : int
+        ``refine``: Newton iterations.
+
+    Returns
+    -------
+    rotations : torch.Tensor
+        Shape (B, 3, 3).
+    scores : torch.Tensor
+        Shape (B,), ``⟨Ψ̂, flat_wigner(rotations)⟩``.
+    """
+    lmax = _check_psi(psi, lmax)
+    if method == "flat":
+        return readout_flat(psi, level if grid is None else grid, grid_wigner=grid_wigner, chunk_size=chunk_size)
+    if method == "hierarchical":
+        return readout_hierarchical(psi, level, top_k=top_k, start_level=start_level)
+    if method == "refine":
+        if init is None:
+            init, _ = readout_hierarchical(psi, level, top_k=top_k, start_level=start_level)
+        return readout_refine(psi, init, steps=steps)
+    raise ValueError(f"`method` must be one of {READOUT_METHODS}, got {method!r}.")
+
+
+def readout_flat(
+    psi: torch.Tensor,
+    grid: GridSpec = 5,
+    *,
+    grid_wigner: torch.Tensor | None = None,
+    chunk_size: int = 65536,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Argmax of ``⟨Ψ̂, D(g)⟩`` over every grid point g, chunk by chunk.
+
+    Parameters
+    ----------
+    psi : torch.Tensor
+        Shape (B, M).
+    grid : int, (N, 3, 3) tensor or SO3Grid
+        SO(3) HEALPix level or explicit rotations.
+    grid_wigner : torch.Tensor, optional
+        Precomputed (N, M) Wigner vectors of ``grid`` (the paper's way).
+    chunk_size : int
+        Grid points per chunk.
+
+    Returns
+    -------
+    rotations : (B, 3, 3), scores : (B,)
+    """
+    lmax = _check_psi(psi, None)
+    gw = GridWigner(grid, lmax, psi.dtype, psi.device, grid_wigner)
+    best = psi.new_full((psi.shape[0],), -math.inf)
+    best_idx = torch.zeros(psi.shape[0], dtype=torch.long, device=psi.device)
+    for start, w in gw.chunks(chunk_size):
+        value, idx = (psi @ w.T).max(dim=1)
+        better = value > best
+        best = torch.where(better, value, best)
+        best_idx = torch.where(better, idx + start, best_idx)
+    return gw.rotations_at(best_idx), best
+
+
+_CHILD_PIXEL = torch.arange(4).repeat_interleave(2)  # 8 children: (pixel offset, tilt offset)
+_CHILD_TILT = torch.arange(2).repeat(4)
+
+
+def readout_hierarchical(
+    psi: torch.Tensor, level: int = 5, *, top_k: int = 8, start_level: int = 2
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Coarse-to-fine argmax over the nested SO(3) HEALPix hierarchy.
+
+    Parameters
+    ----------
+    psi : torch.Tensor
+        Shape (B, M).
+    level : int
+        Target level 0..6; the result is a point of the level-``level`` grid.
+    top_k : int
+        Cells kept per level, ≥ 4 so that several modes survive.
+    start_level : int
+        Level scored exhaustively, ≤ ``level`` (its Wigner vectors are cached).
+
+    Returns
+    -------
+    rotations : (B, 3, 3), scores : (B,)
+    """
+    lmax = _check_psi(psi, None)
+    level = check_level(level)
+    start_level = check_level(start_level, "start_level", high=level)
+    top_k = check_positive_int(top_k, "top_k")
+    if top_k < 4:
+        raise ValueError(f"`top_k` must be ≥ 4 so that several modes survive, got {top_k}.")
+    pixel0, tilt0, w0 = nested_level_wigner(start_level, lmax, psi.dtype, psi.device)
+    scores = psi @ w0  # (B, N0)
+    k = min(top_k, scores.shape[1])
+    scores, idx = scores.topk(k, dim=1)
+    pixel, tilt = pixel0[idx], tilt0[idx]  # (B, k)
+    for lv in range(start_level + 1, level + 1):
+        pixel = (4 * pixel[..., None] + _CHILD_PIXEL.to(psi.device)).flatten(1)  # (B, 8k)
+        tilt = (2 * tilt[..., None] + _CHILD_TILT.to(psi.device)).flatten(1)
+        a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
+        w = flat_wigner_from_angles(a, b, g, lmax)  # (B, 8k, M)
+        scores = torch.einsum("bm,bnm->bn", psi, w)
+        kk = min(top_k, scores.shape[1]) if lv < level else 1
+        scores, idx = scores.topk(kk, dim=1)
+        pixel, tilt = pixel.gather(1, idx), tilt.gather(1, idx)
+    a, b, g = so3_healpix_nested_angles(level, pixel[:, 0], tilt[:, 0])
+    return angles_to_matrix(a, b, g).to(psi.dtype), scores[:, 0]
+
+
+@functools.lru_cache(maxsize=16)
+def _lie_tables(lmax: int, dtype: torch.dtype, device: torch.device):
+    """Per degree: √(2l+1)·X_k (3, d, d) and √(2l+1)·sym(X_j X_k) (3, 3, d, d)."""
+    gens, hess = [], []
+    for l in range(lmax + 1):
+        x = _so3_generators_f64(l) * math.sqrt(2 * l + 1)
+        xx = torch.einsum("jab,kbc->jkac", x, x) / math.sqrt(2 * l + 1)
+        gens.append(x.to(device=device, dtype=dtype))
+        hess.append((0.5 * (xx + xx.transpose(0, 1))).to(device=device, dtype=dtype))
+    return gens, hess, _so3_generators_f64(1).to(device=device, dtype=dtype)
+
+
+def readout_refine(
+    psi: torch.Tensor, init: torch.Tensor, *, steps: int = 10, max_step: float = 0.25
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Damped Newton ascent of ``f(R) = ⟨Ψ̂, flat_wigner(R)⟩`` on SO(3).
+
+    Steps are ``R ← R exp(Σ_k ω_k X_k)`` with ``ω = −(H − λI)⁻¹ g``, where ``g_k = ∂f/∂ω_k`` and
+    ``H_jk = ∂²f/∂ω_j∂ω_k`` at ω = 0 follow exactly from ``D(R exp(ω)) = D(R) exp(Σ ω_k X^l_k)``;
+    λ ≥ 0 makes ``H − λI`` negative definite (a gradient step where f is not concave), the step
+    is clipped to ``max_step`` radians and halved until f does not decrease.
+
+    Parameters
+    ----------
+    psi : torch.Tensor
+        Shape (B, M).
+    init : torch.Tensor
+        Start rotations, shape (B, 3, 3).
+    steps : int
+        Newton iterations.
+    max_step : float
+        Largest rotation per iteration, radians.
+
+    Returns
+    -------
+    rotations : (B, 3, 3), scores : (B,)
+    """
+    lmax = _check_psi(psi, None)
+    check_rotations(init, "init")
+    if init.shape != (psi.shape[0], 3, 3):
+        raise ValueError(f"`init` must have shape ({psi.shape[0]}, 3, 3) to match `psi`, got {tuple(init.shape)}.")
+    steps = check_positive_int(steps, "steps")
+    gens, hess, so3_basis = _lie_tables(lmax, psi.dtype, psi.device)
+    psi_blocks = split_wigner(psi)
+    rot = init.to(psi.dtype)
+    value = (psi * flat_wigner(rot, lmax)).sum(-1)
+    eye = torch.eye(3, dtype=psi.dtype, device=psi.device)
+    for _ in range(steps):
+        d_blocks = split_wigner(flat_wigner(rot, lmax))  # √(2l+1) D^l
+        grad = psi.new_zeros(psi.shape[0], 3)
+        h = psi.new_zeros(psi.shape[0], 3, 3)
+        for l in range(1, lmax + 1):
+            # ⟨Ψ_l, √(2l+1) D^l X⟩ = ⟨(D^l)ᵀ Ψ_l, √(2l+1) X⟩, with d_blocks carrying one √(2l+1)
+            m = d_blocks[l].transpose(-1, -2) @ psi_blocks[l] / math.sqrt(2 * l + 1)
+            grad = grad + torch.einsum("bij,kij->bk", m, gens[l])
+            h = h + torch.einsum("bxy,jkxy->bjk", m, hess[l])
+        top = torch.linalg.eigvalsh(h)[:, -1]
+        lam = torch.clamp(top, min=0) + 1e-3 * value.abs().clamp_min(1.0)
+        omega = -torch.linalg.solve(h - lam[:, None, None] * eye, grad[..., None])[..., 0]
+        norm = omega.norm(dim=-1, keepdim=True)
+        omega = omega * torch.clamp(max_step / norm.clamp_min(1e-30), max=1.0)
+        accepted = torch.zeros_like(value, dtype=torch.bool)
+        for _half in range(6):
+            cand = rot @ torch.linalg.matrix_exp(torch.einsum("bk,kij->bij", omega, so3_basis))
+            cand_value = (psi * flat_wigner(cand, lmax)).sum(-1)
+            ok = (cand_value >= value) & ~accepted
+            rot = torch.where(ok[:, None, None], cand, rot)
+            value = torch.where(ok, cand_value, value)
+            accepted |= ok
+            if bool(accepted.all()):
+                break
+            omega = omega * 0.5
+    return rot, value
