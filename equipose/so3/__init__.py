@@ -22,6 +22,7 @@ from .grids import (
     so3_fibonacci_grid,
     so3_grid,
     so3_healpix_angles,
+    so3_healpix_children,
     so3_healpix_grid,
     so3_healpix_nearest,
     so3_healpix_nested_angles,
@@ -73,7 +74,7 @@ __all__ = [
     "GRID_KINDS", "SO3Grid", "so3_grid", "s2_healpix_grid", "s2_healpix_resolution_deg", "so3_healpix_angles",
     "so3_healpix_grid", "so3_healpix_size", "so3_healpix_resolution_deg", "so3_resolution_deg",
     "so3_random_grid", "so3_fibonacci_grid", "s2_near_identity_grid", "so3_near_identity_grid",
-    "so3_healpix_nested_angles", "so3_healpix_nested_to_flat", "so3_healpix_nearest",
+    "so3_healpix_nested_angles", "so3_healpix_nested_to_flat", "so3_healpix_children", "so3_healpix_nearest",
     # readout and distributions
     "READOUT_METHODS", "readout", "readout_flat", "readout_hierarchical", "readout_refine",
     "grid_logits", "grid_probabilities", "grid_logsumexp", "nearest_grid_index", "log_likelihood",

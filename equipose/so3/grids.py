@@ -12,9 +12,15 @@ Conventions
   centres of the ``12·nside²`` HEALPix pixels in RING order; ``γ ∈ {2π j / (6·nside)}``,
   ``j = 0..6·nside−1``. Flat index ``i = j · 12·nside² + pixel``; ``N = 72 · 8^r`` rotations.
 - The **nested hierarchy** used by the coarse-to-fine readout indexes a rotation by
-  ``(pixel in NESTED order, j)``. Its cell is the HEALPix pixel times the tilt interval
-  ``[2πj/(6·nside), 2π(j+1)/(6·nside))``; the 8 children of ``(p, j)`` at level r+1 are
-  ``(4p + c, 2j + t)``, c ∈ 0..3, t ∈ {0, 1}, and lie inside it.
+  ``(pixel p in NESTED order, tilt j)``. Products of pixels and γ intervals are not local in
+  SO(3) near the poles (at β ≈ 0, ``R ≈ R_y(α + γ)``), so cells use the tilt coordinate
+  ``τ = γ + s·α`` with ``s = +1`` in the four northern base pixels (0–3), ``s = 0`` in the
+  four equatorial ones (4–7) and ``s = −1`` in the southern ones (8–11, where
+  ``R ≈ R_y(α − γ) R_x(π)``). The cell of ``(p, j)`` at level r is the pixel times the τ
+  interval of width ``Δ_r = 2π / (6·2^r)`` centred on the point: ``[τ_pj − Δ_r/2, τ_pj + Δ_r/2)``.
+  Its 8 children at level r+1 are the 4 sub-pixels ``4p + c`` times the 2 level-(r+1) tilts
+  of each sub-pixel that fall in that interval (:func:`so3_healpix_children`); the children
+  of all cells tile the next level exactly.
 - **Resolution** (bin width, degrees): HEALPix SO(3) grids report the tilt step
   ``360° / (6·2^r) = 60° / 2^r`` (1.875° at level 5, the paper's figure); other SO(3) grids of
   N rotations report the equal-volume width ``(8π² / N)^{1/3}`` (8π² is the volume of SO(3) in
@@ -32,7 +38,7 @@ import healpy as hp
 import numpy as np
 import torch
 
-from ._checks import check_level, check_positive_int, check_rotations
+from ._checks import MAX_HEALPIX_LEVEL, check_level, check_positive_int, check_rotations
 from .rotations import _matrix_to_angles, angles_to_matrix, quaternion_to_matrix, random_rotations
 
 __all__ = [
@@ -51,6 +57,7 @@ __all__ = [
     "so3_near_identity_grid",
     "so3_healpix_nested_angles",
     "so3_healpix_nested_to_flat",
+    "so3_healpix_children",
     "so3_healpix_nearest",
 ]
 
@@ -352,6 +359,47 @@ def so3_healpix_nested_to_flat(level: int, pixel: torch.Tensor, tilt: torch.Tens
     level = check_level(level)
     ring = _nested_s2_angles(level)[2].to(pixel.device)
     return tilt * (12 * 4**level) + ring[pixel]
+
+
+def _tilt_sign(level: int, pixel: torch.Tensor) -> torch.Tensor:
+    """s = +1, 0, −1 for pixels in the northern, equatorial and southern base pixels."""
+    base = torch.div(pixel, 4**level, rounding_mode="floor")
+    return (base < 4).to(torch.float64) - (base >= 8).to(torch.float64)
+
+
+def so3_healpix_children(level: int, pixel: torch.Tensor, tilt: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The 8 children at level+1 of SO(3) HEALPix cells ``(pixel, tilt)`` of a level.
+
+    See the module docstring for the cell definition. Child pixels are ``4p + c``
+    (c = 0..3); for each, the two level-(r+1) tilts k whose coordinate
+    ``τ = kΔ_{r+1} + s·α_c`` falls in the parent's interval ``[τ_pj − Δ_r/2, τ_pj + Δ_r/2)``.
+
+    Parameters
+    ----------
+    level : int
+        Level 0..5 of the parents.
+    pixel, tilt : torch.Tensor
+        Long tensors of the same shape (...), NESTED pixel and tilt index.
+
+    Returns
+    -------
+    child_pixel, child_tilt : torch.Tensor
+        Long tensors of shape (..., 8): pixel-major (4 sub-pixels × 2 tilts).
+    """
+    level = check_level(level, high=MAX_HEALPIX_LEVEL - 1)
+    dev = pixel.device
+    alpha_parent = _nested_s2_angles(level)[0].to(dev)[pixel]
+    child = 4 * pixel[..., None] + torch.arange(4, device=dev)  # (..., 4)
+    alpha_child = _nested_s2_angles(level + 1)[0].to(dev)[child]
+    s = _tilt_sign(level, pixel)[..., None]
+    step = 2 * math.pi / (6 * 2 ** (level + 1))
+    # τ_pj − Δ_r/2 − s·α_c, in units of the child step, with the azimuth difference wrapped
+    delta = torch.remainder(s * (alpha_parent[..., None] - alpha_child) + math.pi, 2 * math.pi) - math.pi
+    lower = delta / step + 2 * tilt[..., None] - 1
+    k0 = torch.ceil(lower - 1e-9).long()
+    n_tilt = 6 * 2 ** (level + 1)
+    k = torch.remainder(k0[..., None] + torch.arange(2, device=dev), n_tilt)  # (..., 4, 2)
+    return child[..., None].expand_as(k).flatten(-2), k.flatten(-2)
 
 
 def so3_healpix_nearest(rotations: torch.Tensor, level: int) -> torch.Tensor:

@@ -7,9 +7,10 @@ whose softmax over a grid is the predicted distribution P(R | I) (see
 - ``"flat"`` — argmax over every point of a grid (the paper: SO(3) HEALPix level 5,
   2 359 296 rotations, 1.875°), walked in chunks so that memory is bounded by ``chunk_size``.
 - ``"hierarchical"`` — coarse to fine over the nested SO(3) HEALPix hierarchy
-  (:mod:`equipose.so3.grids`): score every point of ``start_level``, keep the ``top_k`` best
-  cells, expand each into its 8 children at the next level, score them, keep the ``top_k``
-  best, and so on to ``level``. Keeping several cells lets several modes (symmetric objects)
+  (:func:`equipose.so3.so3_healpix_children`, cells centred on their grid points): score every
+  point of ``start_level``, keep the ``top_k`` best cells, expand each into its 8 children at
+  the next level, score them, keep the ``top_k`` best, and so on to ``level``; the result is
+  always a point of the level-``level`` grid. Keeping several cells lets several modes (symmetric objects)
   survive to the fine levels. Cost ≈ ``72 · 8^start_level + 8 · top_k · (level − start_level)``
   scores per image instead of ``72 · 8^level``.
 - ``"refine"`` — damped Newton ascent on the rotation manifold from a start rotation (by
@@ -27,7 +28,7 @@ import torch
 
 from ._checks import check_level, check_lmax, check_positive_int, check_rotations, check_tensor
 from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner
-from .grids import so3_healpix_nested_angles
+from .grids import so3_healpix_children, so3_healpix_nested_angles
 from .rotations import angles_to_matrix
 from .wigner import _so3_generators_f64, flat_wigner, flat_wigner_from_angles, lmax_from_wigner_dim, split_wigner
 
@@ -143,10 +144,6 @@ def readout_flat(
     return gw.rotations_at(best_idx), best
 
 
-_CHILD_PIXEL = torch.arange(4).repeat_interleave(2)  # 8 children: (pixel offset, tilt offset)
-_CHILD_TILT = torch.arange(2).repeat(4)
-
-
 def readout_hierarchical(
     psi: torch.Tensor, level: int = 5, *, top_k: int = 8, start_level: int = 2
 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -175,12 +172,11 @@ def readout_hierarchical(
         raise ValueError(f"`top_k` must be ≥ 4 so that several modes survive, got {top_k}.")
     pixel0, tilt0, w0 = nested_level_wigner(start_level, lmax, psi.dtype, psi.device)
     scores = psi @ w0  # (B, N0)
-    k = min(top_k, scores.shape[1])
+    k = min(top_k, scores.shape[1]) if start_level < level else 1
     scores, idx = scores.topk(k, dim=1)
     pixel, tilt = pixel0[idx], tilt0[idx]  # (B, k)
     for lv in range(start_level + 1, level + 1):
-        pixel = (4 * pixel[..., None] + _CHILD_PIXEL.to(psi.device)).flatten(1)  # (B, 8k)
-        tilt = (2 * tilt[..., None] + _CHILD_TILT.to(psi.device)).flatten(1)
+        pixel, tilt = (x.flatten(1) for x in so3_healpix_children(lv - 1, pixel, tilt))  # (B, 8k)
         a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
         w = flat_wigner_from_angles(a, b, g, lmax)  # (B, 8k, M)
         scores = torch.einsum("bm,bnm->bn", psi, w)

@@ -54,14 +54,15 @@ def wigner_dim(lmax: int) -> int:
     return (lmax + 1) * (2 * lmax + 1) * (2 * lmax + 3) // 3
 
 
-def lmax_from_wigner_dim(dim: int) -> int:
-    """Inverse of :func:`wigner_dim`; raises ``ValueError`` if ``dim`` is no such length."""
+def lmax_from_wigner_dim(dim: int, name: str = "psi") -> int:
+    """Inverse of :func:`wigner_dim`; raises ``ValueError`` naming ``name`` if ``dim`` is no
+    such length."""
     lmax = 0
     while wigner_dim(lmax) < dim:
         lmax += 1
     if wigner_dim(lmax) != dim:
         raise ValueError(
-            f"a flat Wigner vector has length Σ(2l+1)² (1, 10, 35, 84, 165, 286, 455, ...); got {dim}."
+            f"`{name}` must have a last dimension Σ_(l≤L) (2l+1)² (1, 10, 35, 84, 165, 286, 455, ...); got {dim}."
         )
     return lmax
 

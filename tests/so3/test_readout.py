@@ -1,0 +1,127 @@
+import math
+
+import pytest
+import torch
+
+from equipose import so3
+
+
+def _deg(a, b):
+    return torch.rad2deg(so3.geodesic_distance(a, b))
+
+
+@pytest.fixture(scope="module")
+def truth():
+    rot = so3.random_rotations(48, generator=torch.Generator().manual_seed(1))
+    return rot, so3.flat_wigner(rot, 6)
+
+
+@pytest.mark.parametrize("level", [2, 3])
+def test_flat_returns_nearest_grid_point(truth, level):
+    rot, psi = truth
+    got, score = so3.readout(psi, 6, "flat", level)
+    grid = so3.so3_healpix_grid(level)
+    nearest = grid[so3.so3_healpix_nearest(rot, level)]
+    # the score of an exact vector peaks at R, so the argmax is the nearest grid point
+    assert (_deg(got, nearest) < 1e-3).all()
+    assert (_deg(got, rot) <= so3.so3_healpix_resolution_deg(level)).all()
+    assert torch.allclose(score, (psi * so3.flat_wigner(got, 6)).sum(-1), rtol=1e-4)
+
+
+def test_flat_chunking_and_precomputed_grid_agree(truth):
+    _, psi = truth
+    big, s1 = so3.readout_flat(psi, 2, chunk_size=100000)
+    small, s2 = so3.readout_flat(psi, 2, chunk_size=97)
+    gw = so3.flat_wigner(so3.so3_healpix_grid(2), 6)
+    pre, s3 = so3.readout_flat(psi, 2, grid_wigner=gw, chunk_size=1000)
+    explicit, s4 = so3.readout_flat(psi, so3.so3_grid("healpix", level=2))
+    assert torch.equal(big, small) and torch.allclose(s1, s2)
+    assert torch.allclose(big, pre, atol=1e-6) and torch.allclose(big, explicit, atol=1e-6)
+
+
+@pytest.mark.parametrize("level", [3, 4])
+def test_hierarchical_matches_flat(truth, level):
+    rot, psi = truth
+    flat, flat_score = so3.readout(psi, 6, "flat", level)
+    hier, hier_score = so3.readout(psi, 6, "hierarchical", level, top_k=8, start_level=1)
+    assert (_deg(hier, flat) < 1e-3).all()
+    assert (_deg(hier, rot) <= so3.so3_healpix_resolution_deg(level)).all()
+
+
+def test_hierarchical_under_noise_within_bin(truth):
+    rot, psi = truth
+    noisy = psi + 0.3 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(2))
+    flat, _ = so3.readout(noisy, 6, "flat", 4)
+    hier, _ = so3.readout(noisy, 6, "hierarchical", 4)
+    agree = (_deg(hier, flat) <= so3.so3_healpix_resolution_deg(4)).float().mean()
+    assert agree >= 0.95
+    assert _deg(hier, rot).median() <= so3.so3_healpix_resolution_deg(4)
+
+
+def test_hierarchical_level5_exact(truth):
+    rot, psi = truth
+    got, _ = so3.readout(psi, 6, "hierarchical", 5)
+    assert (_deg(got, rot) <= 1.875).all()
+    # the result is a point of the level-5 grid
+    a, b, g = so3.so3_healpix_angles(5, dtype=torch.float64)
+    idx = so3.so3_healpix_nearest(got.double(), 5)
+    assert (so3.geodesic_distance(so3.angles_to_matrix(a[idx], b[idx], g[idx]), got.double()) < 1e-5).all()
+
+
+def test_hierarchical_keeps_several_modes():
+    r1, r2 = so3.random_rotations(2, generator=torch.Generator().manual_seed(5))
+    psi = (so3.flat_wigner(r1, 6) + so3.flat_wigner(r2, 6))[None]
+    got, score = so3.readout(psi, 6, "hierarchical", 4, top_k=8)
+    _, flat_score = so3.readout(psi, 6, "flat", 4)
+    assert min(_deg(got, r1[None]).item(), _deg(got, r2[None]).item()) <= 3.75
+    assert score.item() >= flat_score.item() - 1e-4
+
+
+def test_refine_reaches_the_maximum(truth):
+    rot, psi = truth
+    got, score = so3.readout(psi.double(), 6, "refine", 3)
+    assert (_deg(got, rot.double()) < 1e-4).all()
+    assert torch.allclose(score, torch.full_like(score, 455.0))
+    # from a start at the gimbal pose β = 0 (the identity), for a nearby truth
+    near = so3.rotvec_to_matrix(torch.tensor([[0.0, 0.3, 0.0], [0.1, 0.0, 0.05]], dtype=torch.float64))
+    got, _ = so3.readout_refine(so3.flat_wigner(near, 6), torch.eye(3, dtype=torch.float64).expand(2, 3, 3))
+    assert (_deg(got, near) < 1e-4).all()
+
+
+def test_refine_under_noise_improves_on_the_grid(truth):
+    rot, psi = truth
+    noisy = psi + 0.05 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(3))
+    grid_rot, grid_score = so3.readout(noisy, 6, "hierarchical", 3)
+    ref_rot, ref_score = so3.readout(noisy, 6, "refine", 3)
+    assert (ref_score >= grid_score - 1e-4).all()
+    assert _deg(ref_rot, rot).median() < 0.5 * _deg(grid_rot, rot).median()
+
+
+def test_readout_float64_and_lmax_variants():
+    rot = so3.random_rotations(8, dtype=torch.float64)
+    for lmax in (2, 4, 8):
+        got, _ = so3.readout(so3.flat_wigner(rot, lmax), lmax, "hierarchical", 3)
+        assert got.dtype == torch.float64
+        assert (_deg(got, rot) <= 7.5).all()
+
+
+def test_bad_input(truth):
+    _, psi = truth
+    with pytest.raises(ValueError, match="method"):
+        so3.readout(psi, 6, "argmax")
+    with pytest.raises(ValueError, match="level"):
+        so3.readout(psi, 6, "hierarchical", 7)
+    with pytest.raises(ValueError, match="start_level"):
+        so3.readout(psi, 6, "hierarchical", 2, start_level=3)
+    with pytest.raises(ValueError, match="top_k"):
+        so3.readout(psi, 6, "hierarchical", 3, top_k=2)
+    with pytest.raises(ValueError, match="psi"):
+        so3.readout(psi[:, :400], 6)
+    with pytest.raises(ValueError, match="lmax"):
+        so3.readout(psi, 5)
+    with pytest.raises(ValueError, match="init"):
+        so3.readout(psi, 6, "refine", init=torch.randn(48, 3, 3))
+    with pytest.raises(ValueError, match="chunk_size"):
+        so3.readout(psi, 6, "flat", 1, chunk_size=0)
+    with pytest.raises(ValueError, match="non-finite"):
+        so3.readout(psi * math.inf, 6)
