@@ -19,10 +19,10 @@ from typing import Union
 
 import torch
 
-from ._checks import check_level, check_positive_int, check_rotations, check_tensor
+from ._checks import check_level, check_positive_int, check_rotations
 from .grids import SO3Grid, _nested_s2_angles, _ring_s2_angles
 from .rotations import angles_to_matrix
-from .wigner import flat_wigner, flat_wigner_from_angles, wigner_dim
+from .wigner import _flat_wigner_from_angles, flat_wigner, wigner_dim
 
 GridSpec = Union[int, torch.Tensor, SO3Grid]
 
@@ -61,7 +61,10 @@ class GridWigner:
             self.size = 72 * 8**self.level
         self.grid_wigner = grid_wigner
         if grid_wigner is not None:
-            check_tensor(grid_wigner, "grid_wigner", (wigner_dim(lmax),))
+            # shape only: a value scan of an N × M matrix (4 GiB at level 5) per call would
+            # cost more than the readout itself
+            if not isinstance(grid_wigner, torch.Tensor) or grid_wigner.shape[1:] != (wigner_dim(lmax),):
+                raise ValueError(f"`grid_wigner` must be a tensor of shape (N, {wigner_dim(lmax)}) for lmax={lmax}.")
             if grid_wigner.shape[0] != self.size:
                 raise ValueError(f"`grid_wigner` has {grid_wigner.shape[0]} rows but the grid has {self.size} rotations.")
 
@@ -90,7 +93,7 @@ class GridWigner:
                 w = flat_wigner(self.rotations[start:stop].to(device=self.device, dtype=self.dtype), self.lmax)
             else:
                 a, b, g = (x.to(device=self.device, dtype=self.dtype) for x in self._angles(torch.arange(start, stop)))
-                w = flat_wigner_from_angles(a, b, g, self.lmax)
+                w = _flat_wigner_from_angles(a, b, g, self.lmax)
             yield start, w
 
 
@@ -111,5 +114,5 @@ def nested_level_wigner(level: int, lmax: int, dtype: torch.dtype, device: torch
     pixel = torch.arange(npix).repeat(n_gamma)
     tilt = torch.arange(n_gamma).repeat_interleave(npix)
     gamma = tilt.to(torch.float64) * (2 * math.pi / n_gamma)
-    w = flat_wigner_from_angles(alpha[pixel], beta[pixel], gamma, lmax)  # (N, M) view of (M, N)
+    w = _flat_wigner_from_angles(alpha[pixel], beta[pixel], gamma, lmax)  # (N, M) view of (M, N)
     return pixel.to(device), tilt.to(device), w.T.contiguous().to(device=device, dtype=dtype)

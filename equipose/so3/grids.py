@@ -388,18 +388,23 @@ def so3_healpix_children(level: int, pixel: torch.Tensor, tilt: torch.Tensor) ->
     """
     level = check_level(level, high=MAX_HEALPIX_LEVEL - 1)
     dev = pixel.device
-    alpha_parent = _nested_s2_angles(level)[0].to(dev)[pixel]
-    child = 4 * pixel[..., None] + torch.arange(4, device=dev)  # (..., 4)
-    alpha_child = _nested_s2_angles(level + 1)[0].to(dev)[child]
-    s = _tilt_sign(level, pixel)[..., None]
-    step = 2 * math.pi / (6 * 2 ** (level + 1))
-    # τ_pj − Δ_r/2 − s·α_c, in units of the child step, with the azimuth difference wrapped
-    delta = torch.remainder(s * (alpha_parent[..., None] - alpha_child) + math.pi, 2 * math.pi) - math.pi
-    lower = delta / step + 2 * tilt[..., None] - 1
+    lower = _child_tilt_offsets(level).to(dev)[pixel] + (2 * tilt[..., None] - 1)  # (..., 4)
     k0 = torch.ceil(lower - 1e-9).long()
-    n_tilt = 6 * 2 ** (level + 1)
-    k = torch.remainder(k0[..., None] + torch.arange(2, device=dev), n_tilt)  # (..., 4, 2)
+    k = torch.remainder(k0[..., None] + torch.arange(2, device=dev), 6 * 2 ** (level + 1))  # (..., 4, 2)
+    child = 4 * pixel[..., None] + torch.arange(4, device=dev)
     return child[..., None].expand_as(k).flatten(-2), k.flatten(-2)
+
+
+@functools.lru_cache(maxsize=16)
+def _child_tilt_offsets(level: int) -> torch.Tensor:
+    """(npix, 4) float64: ``s · (α_p − α_c)`` wrapped to (−π, π], in child tilt steps, for each
+    parent pixel p of a level and its 4 sub-pixels c — the shift between their τ lattices."""
+    alpha_parent = _nested_s2_angles(level)[0]
+    pixel = torch.arange(alpha_parent.shape[0])
+    alpha_child = _nested_s2_angles(level + 1)[0][4 * pixel[:, None] + torch.arange(4)]
+    s = _tilt_sign(level, pixel)[:, None]
+    delta = torch.remainder(s * (alpha_parent[:, None] - alpha_child) + math.pi, 2 * math.pi) - math.pi
+    return delta / (2 * math.pi / (6 * 2 ** (level + 1)))
 
 
 def so3_healpix_nearest(rotations: torch.Tensor, level: int) -> torch.Tensor:

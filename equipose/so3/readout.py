@@ -30,7 +30,7 @@ from ._checks import check_level, check_lmax, check_positive_int, check_rotation
 from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner
 from .grids import so3_healpix_children, so3_healpix_nested_angles
 from .rotations import angles_to_matrix
-from .wigner import _so3_generators_f64, flat_wigner, flat_wigner_from_angles, lmax_from_wigner_dim, split_wigner
+from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
 
 __all__ = ["readout", "readout_flat", "readout_hierarchical", "readout_refine", "READOUT_METHODS"]
 
@@ -108,6 +108,7 @@ def readout(
     raise ValueError(f"`method` must be one of {READOUT_METHODS}, got {method!r}.")
 
 
+@torch.no_grad()
 def readout_flat(
     psi: torch.Tensor,
     grid: GridSpec = 5,
@@ -144,6 +145,7 @@ def readout_flat(
     return gw.rotations_at(best_idx), best
 
 
+@torch.no_grad()
 def readout_hierarchical(
     psi: torch.Tensor, level: int = 5, *, top_k: int = 8, start_level: int = 2
 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -178,7 +180,7 @@ def readout_hierarchical(
     for lv in range(start_level + 1, level + 1):
         pixel, tilt = (x.flatten(1) for x in so3_healpix_children(lv - 1, pixel, tilt))  # (B, 8k)
         a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
-        w = flat_wigner_from_angles(a, b, g, lmax)  # (B, 8k, M)
+        w = _flat_wigner_from_angles(a, b, g, lmax)  # (B, 8k, M)
         scores = torch.einsum("bm,bnm->bn", psi, w)
         kk = min(top_k, scores.shape[1]) if lv < level else 1
         scores, idx = scores.topk(kk, dim=1)
@@ -199,6 +201,7 @@ def _lie_tables(lmax: int, dtype: torch.dtype, device: torch.device):
     return gens, hess, _so3_generators_f64(1).to(device=device, dtype=dtype)
 
 
+@torch.no_grad()
 def readout_refine(
     psi: torch.Tensor, init: torch.Tensor, *, steps: int = 10, max_step: float = 0.25
 ) -> tuple[torch.Tensor, torch.Tensor]:

@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 _CHUNK = 2048  # rotations per chunk: keeps the (M, chunk) temporaries in cache
+_SMALL = 256  # below this many rotations per chunk, fewer larger ops beat the blockwise loop
 
 
 def wigner_dim(lmax: int) -> int:
@@ -146,13 +147,18 @@ def flat_wigner_from_angles(
     lmax = check_lmax(lmax)
     for name, a in (("alpha", alpha), ("beta", beta), ("gamma", gamma)):
         check_tensor(a, name)
+    return _flat_wigner_from_angles(alpha, beta, gamma, lmax)
+
+
+def _flat_wigner_from_angles(alpha, beta, gamma, lmax):
+    """:func:`flat_wigner_from_angles` without argument checks (internal hot paths)."""
     alpha, beta, gamma = torch.broadcast_tensors(alpha, beta, gamma)
     shape = alpha.shape
     t = _tables(lmax, alpha.dtype, alpha.device)
     a, b, g = alpha.reshape(-1), beta.reshape(-1), gamma.reshape(-1)
     differentiable = torch.is_grad_enabled() and (a.requires_grad or b.requires_grad or g.requires_grad)
     chunks = [
-        _flat_wigner_chunk(a[i : i + _CHUNK], b[i : i + _CHUNK], g[i : i + _CHUNK], lmax, t, not differentiable)
+        _flat_wigner_chunk(a[i : i + _CHUNK], b[i : i + _CHUNK], g[i : i + _CHUNK], lmax, t, differentiable)
         for i in range(0, a.numel(), _CHUNK)
     ]
     m_dim = t["beta_table_t"].shape[0]
@@ -162,7 +168,7 @@ def flat_wigner_from_angles(
     return out.reshape(m_dim, *shape).movedim(0, -1)
 
 
-def _flat_wigner_chunk(a, b, g, lmax, t, inplace):
+def _flat_wigner_chunk(a, b, g, lmax, t, differentiable):
     """(M, n) flat Wigner vectors of n angle triples, component-major."""
     n = a.numel()
     q = torch.arange(lmax + 1, dtype=a.dtype, device=a.device)[:, None]
@@ -171,27 +177,33 @@ def _flat_wigner_chunk(a, b, g, lmax, t, inplace):
     mid = t["beta_table_t"] @ feats  # (M, n): √(2l+1) J Y(β) Jᵀ per block
     m = torch.arange(-lmax, lmax + 1, dtype=a.dtype, device=a.device)[:, None]
     ma, mg = m * a, m * g  # (2L+1, n)
+    # Few rotations, or a graph to record: one gather per factor (few, out-of-place ops).
+    # Many rotations: blockwise in-place products with broadcast factors (no (M, n) gathers).
+    gather = differentiable or n < _SMALL
     # left factor Y(α): (Y A)_ij = cos(m_i α) A_ij − sin(m_i α) A_{σ(i) j}, σ(i) = 2l − i
-    left = _apply_y(mid, mid.index_select(0, t["row_flip"]), torch.cos(ma), -torch.sin(ma), lmax, n, 1, inplace)
+    left = _apply_y(mid, t["row_flip"], torch.cos(ma), -torch.sin(ma), t["m_row"], lmax, n, 1, gather)
     # right factor Y(γ): (A Y)_ij = cos(m_j γ) A_ij + sin(m_j γ) A_{i σ(j)}
-    return _apply_y(left, left.index_select(0, t["col_flip"]), torch.cos(mg), torch.sin(mg), lmax, n, 0, inplace)
+    return _apply_y(left, t["col_flip"], torch.cos(mg), torch.sin(mg), t["m_col"], lmax, n, 0, gather)
 
 
-def _apply_y(x, x_flip, cos, sin, lmax, n, axis, inplace):
-    """Blockwise ``cos_m · x + sin_m · x_flip`` with m the row (axis=1) or column (axis=0) order."""
-    out, offset = [], 0
+def _apply_y(x, flip, cos, sin, m_index, lmax, n, axis, gather):
+    """``cos_m · x + sin_m · x[flip]`` per flat position, m of its row (axis=1) or column (axis=0).
+
+    ``cos`` and ``sin`` are (2L+1, n) tables over m = −L..L; ``m_index`` maps flat positions to
+    rows of these tables.
+    """
+    x_flip = x.index_select(0, flip)
+    if gather:
+        return x * cos.index_select(0, m_index) + x_flip * sin.index_select(0, m_index)
+    offset = 0
     for l in range(lmax + 1):
         d = 2 * l + 1
         rows = slice(offset, offset + d * d)
         c = cos[lmax - l : lmax + l + 1].unsqueeze(axis)  # (d, 1, n) for rows, (1, d, n) for columns
         s = sin[lmax - l : lmax + l + 1].unsqueeze(axis)
-        xl, fl = x[rows].view(d, d, n), x_flip[rows].view(d, d, n)
-        if inplace:
-            xl.mul_(c).addcmul_(fl, s)
-        else:
-            out.append((xl * c + fl * s).reshape(d * d, n))
+        x[rows].view(d, d, n).mul_(c).addcmul_(x_flip[rows].view(d, d, n), s)
         offset += d * d
-    return x if inplace else torch.cat(out, dim=0)
+    return x
 
 
 def flat_wigner(rotations: torch.Tensor, lmax: int) -> torch.Tensor:
@@ -219,7 +231,7 @@ def flat_wigner(rotations: torch.Tensor, lmax: int) -> torch.Tensor:
     """
     lmax = check_lmax(lmax)
     check_rotations(rotations)
-    return flat_wigner_from_angles(*_matrix_to_angles(rotations), lmax)
+    return _flat_wigner_from_angles(*_matrix_to_angles(rotations), lmax)
 
 
 def split_wigner(psi: torch.Tensor, lmax: int | None = None) -> list[torch.Tensor]:

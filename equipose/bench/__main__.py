@@ -1,0 +1,32 @@
+"""Command line: ``python -m equipose.bench <suite> [--json] [suite options]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from . import so3 as so3_bench
+
+SUITES = {"so3": so3_bench}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m equipose.bench", description=__doc__)
+    sub = parser.add_subparsers(dest="suite", required=True, metavar="suite")
+    for name, module in SUITES.items():
+        p = sub.add_parser(name, help=module.__doc__.strip().splitlines()[0])
+        p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+        module.add_arguments(p)
+    args = parser.parse_args(argv)
+    module = SUITES[args.suite]
+    result = module.run(args)
+    if args.json:
+        print(json.dumps(result, indent=None))
+    else:
+        print(module.format_report(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
