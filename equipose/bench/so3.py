@@ -5,12 +5,13 @@ Measured in one run on this machine:
 1. Flat Wigner-D, L = 6, ``--rotations`` rotations (default 100 000), float32:
    :func:`equipose.so3.flat_wigner` against the e3nn path
    (``o3.matrix_to_angles`` + ``o3.wigner_D`` per degree, i.e. three ``matrix_exp``).
-2. Readout to level-5 precision (2 359 296 rotations, 1.875°) of Ψ̂ = flat_wigner(R) + noise:
+2. Readout to level-5 precision (2 359 296 rotations, 1.875°; ``--level``) of
+   Ψ̂ = flat_wigner(R) + noise:
    - ``flat_cached`` — the paper's way: the grid's (N, M) Wigner matrix precomputed once
      (its construction time reported apart), then an argmax of Ψ̂ · Wᵀ;
    - ``flat_streamed`` — the same argmax with the grid's Wigner vectors made chunk by chunk
      (memory bounded by the chunk size, no precomputation);
-   - ``hierarchical`` — coarse to fine from level 2, top-k 8.
+   - ``hierarchical`` — coarse to fine from level 2 (or the target level if lower), top-k 8.
    Time per image at batch 1 and 64; peak memory of each (extra resident memory of a fresh
    process on the CPU, peak allocated memory on CUDA); on ``--images`` images the fraction where
    hierarchical and flat return rotations within one level-5 bin, and each one's median error
@@ -33,12 +34,12 @@ from e3nn import o3
 from equipose import so3
 
 LMAX = 6
-LEVEL = 5
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rotations", type=int, default=100_000, help="rotations for the Wigner-D throughput")
     p.add_argument("--images", type=int, default=256, help="images for the agreement and error figures")
+    p.add_argument("--level", type=int, default=5, help="target SO(3) HEALPix level of the readouts (paper: 5)")
     p.add_argument("--noise", type=float, default=0.25, help="std of the Gaussian noise added to each Ψ entry")
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--seed", type=int, default=0)
@@ -67,16 +68,16 @@ def _timed(fn, device, repeat=1):
     return best, out
 
 
-def _readout_fn(method: str, psi: torch.Tensor, grid_wigner: torch.Tensor | None):
+def _readout_fn(method: str, psi: torch.Tensor, level: int, grid_wigner: torch.Tensor | None):
     if method == "flat_cached":
-        return lambda: so3.readout_flat(psi, LEVEL, grid_wigner=grid_wigner)
+        return lambda: so3.readout_flat(psi, level, grid_wigner=grid_wigner)
     if method == "flat_streamed":
-        return lambda: so3.readout_flat(psi, LEVEL)
-    return lambda: so3.readout_hierarchical(psi, LEVEL, top_k=8, start_level=2)
+        return lambda: so3.readout_flat(psi, level)
+    return lambda: so3.readout_hierarchical(psi, level, top_k=8)
 
 
-def _grid_wigner(device: torch.device) -> torch.Tensor:
-    a, b, g = so3.so3_healpix_angles(LEVEL, device=device)
+def _grid_wigner(level: int, device: torch.device) -> torch.Tensor:
+    a, b, g = so3.so3_healpix_angles(level, device=device)
     return so3.flat_wigner_from_angles(a, b, g, LMAX)
 
 
@@ -101,7 +102,7 @@ def _reset_peak_rss() -> bool:
         return False
 
 
-def peak_memory_child(method: str, batch: int, device: str) -> dict:
+def peak_memory_child(method: str, batch: int, level: int, device: str) -> dict:
     """Run one readout in this (fresh) process and report its extra peak memory in MiB,
     caches it builds included (the hierarchical start level, the flat grid matrix).
 
@@ -111,6 +112,11 @@ def peak_memory_child(method: str, batch: int, device: str) -> dict:
     """
     dev = torch.device(device)
     psi = so3.flat_wigner(so3.random_rotations(batch, device=dev), LMAX)  # builds the Wigner tables
+    # warm the runtime (kernels, thread pools, HEALPix tables) on the same code paths at
+    # another degree, so that neither method is charged for it and the L = 6 caches still count
+    warm = so3.flat_wigner(so3.random_rotations(batch, device=dev), 2)
+    so3.readout_hierarchical(warm, level)
+    so3.readout_flat(warm, 1)
     if dev.type == "cuda":
         torch.cuda.synchronize(dev)
         torch.cuda.reset_peak_memory_stats(dev)
@@ -119,8 +125,8 @@ def peak_memory_child(method: str, batch: int, device: str) -> dict:
         base = _proc_status_bytes("VmRSS")
     else:
         base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    gw = _grid_wigner(dev) if method == "flat_cached" else None
-    _readout_fn(method, psi, gw)()
+    gw = _grid_wigner(level, dev) if method == "flat_cached" else None
+    _readout_fn(method, psi, level, gw)()
     if dev.type == "cuda":
         torch.cuda.synchronize(dev)
         peak = torch.cuda.max_memory_allocated(dev)
@@ -129,10 +135,10 @@ def peak_memory_child(method: str, batch: int, device: str) -> dict:
     return {"peak_mib": max(peak - base, 0) / 2**20}
 
 
-def _peak_memory(method: str, batch: int, device: str) -> float:
+def _peak_memory(method: str, batch: int, level: int, device: str) -> float:
     code = (
         "import json; from equipose.bench.so3 import peak_memory_child; "
-        f"print(json.dumps(peak_memory_child({method!r}, {batch}, {device!r})))"
+        f"print(json.dumps(peak_memory_child({method!r}, {batch}, {level}, {device!r})))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])["peak_mib"]
@@ -160,13 +166,14 @@ def run(args: argparse.Namespace) -> dict:
     del ours, ref
 
     # 2. readout to level-5 precision
-    t_grid, grid_wigner = _timed(lambda: _grid_wigner(device), device)
+    level = args.level
+    t_grid, grid_wigner = _timed(lambda: _grid_wigner(level, device), device)
     truth = so3.random_rotations(args.images, generator=gen).to(device)
     noise = torch.randn(args.images, so3.wigner_dim(LMAX), generator=gen).to(device)
     psi = so3.flat_wigner(truth, LMAX) + args.noise * noise
-    so3.readout_hierarchical(psi[:1], LEVEL)  # warm the start-level cache
+    so3.readout_hierarchical(psi[:1], level)  # warm the start-level cache
     methods = ("flat_cached", "flat_streamed", "hierarchical")
-    readout: dict = {"level": LEVEL, "grid_size": so3.so3_healpix_size(LEVEL),
+    readout: dict = {"level": level, "grid_size": so3.so3_healpix_size(level),
                      "grid_wigner_precompute_s": t_grid, "grid_wigner_mib": grid_wigner.numel() * 4 / 2**20,
                      "noise_std": args.noise, "images": args.images}
     for method in methods:
@@ -174,14 +181,14 @@ def run(args: argparse.Namespace) -> dict:
         for batch in (1, 64):
             b = min(batch, args.images)
             repeat = 1 if method == "flat_streamed" else 3
-            t, _ = _timed(_readout_fn(method, psi[:b], grid_wigner), device, repeat=repeat)
+            t, _ = _timed(_readout_fn(method, psi[:b], level, grid_wigner), device, repeat=repeat)
             per[f"ms_per_image_batch{batch}"] = 1e3 * t / b
-        per["peak_mib_batch1"] = _peak_memory(method, 1, str(device))
+        per["peak_mib_batch1"] = _peak_memory(method, 1, level, str(device))
         readout[method] = per
-    flat_rot = torch.cat([so3.readout_flat(psi[i : i + 64], LEVEL, grid_wigner=grid_wigner)[0]
+    flat_rot = torch.cat([so3.readout_flat(psi[i : i + 64], level, grid_wigner=grid_wigner)[0]
                           for i in range(0, args.images, 64)])
-    hier_rot = so3.readout_hierarchical(psi, LEVEL)[0]
-    bin_deg = so3.so3_healpix_resolution_deg(LEVEL)
+    hier_rot = so3.readout_hierarchical(psi, level, top_k=8)[0]
+    bin_deg = so3.so3_healpix_resolution_deg(level)
     deg = lambda a, b: torch.rad2deg(so3.geodesic_distance(a, b))  # noqa: E731
     readout["agreement_within_one_bin"] = float((deg(flat_rot, hier_rot) <= bin_deg).float().mean())
     readout["identical_fraction"] = float((deg(flat_rot, hier_rot) < 1e-3).float().mean())

@@ -114,5 +114,6 @@ def nested_level_wigner(level: int, lmax: int, dtype: torch.dtype, device: torch
     pixel = torch.arange(npix).repeat(n_gamma)
     tilt = torch.arange(n_gamma).repeat_interleave(npix)
     gamma = tilt.to(torch.float64) * (2 * math.pi / n_gamma)
-    w = _flat_wigner_from_angles(alpha[pixel], beta[pixel], gamma, lmax)  # (N, M) view of (M, N)
-    return pixel.to(device), tilt.to(device), w.T.contiguous().to(device=device, dtype=dtype)
+    a, b, g = (x.to(device=device, dtype=dtype) for x in (alpha[pixel], beta[pixel], gamma))
+    w = _flat_wigner_from_angles(a, b, g, lmax)  # (N, M), a view of a contiguous (M, N) buffer
+    return pixel.to(device), tilt.to(device), w.T

@@ -157,14 +157,17 @@ def _flat_wigner_from_angles(alpha, beta, gamma, lmax):
     t = _tables(lmax, alpha.dtype, alpha.device)
     a, b, g = alpha.reshape(-1), beta.reshape(-1), gamma.reshape(-1)
     differentiable = torch.is_grad_enabled() and (a.requires_grad or b.requires_grad or g.requires_grad)
-    chunks = [
-        _flat_wigner_chunk(a[i : i + _CHUNK], b[i : i + _CHUNK], g[i : i + _CHUNK], lmax, t, differentiable)
-        for i in range(0, a.numel(), _CHUNK)
-    ]
-    m_dim = t["beta_table_t"].shape[0]
-    if not chunks:
-        return alpha.new_zeros(*shape, m_dim)
-    out = chunks[0] if len(chunks) == 1 else torch.cat(chunks, dim=1)  # (M, n)
+    m_dim, n = t["beta_table_t"].shape[0], a.numel()
+    if n <= _CHUNK or differentiable:
+        chunks = [
+            _flat_wigner_chunk(a[i : i + _CHUNK], b[i : i + _CHUNK], g[i : i + _CHUNK], lmax, t, differentiable)
+            for i in range(0, n, _CHUNK)
+        ]
+        out = alpha.new_zeros(m_dim, 0) if not chunks else chunks[0] if len(chunks) == 1 else torch.cat(chunks, 1)
+    else:  # fill one (M, n) buffer chunk by chunk: peak memory ≈ result + one chunk's temporaries
+        out = alpha.new_empty(m_dim, n)
+        for i in range(0, n, _CHUNK):
+            out[:, i : i + _CHUNK] = _flat_wigner_chunk(a[i : i + _CHUNK], b[i : i + _CHUNK], g[i : i + _CHUNK], lmax, t, False)
     return out.reshape(m_dim, *shape).movedim(0, -1)
 
 

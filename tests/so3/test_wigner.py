@@ -113,3 +113,16 @@ def test_bad_input():
         so3.flat_wigner(bad, 2)
     with pytest.raises(ValueError, match="psi"):
         so3.rotation_from_wigner(torch.zeros(2, 1))
+
+
+@pytest.mark.parametrize("n", [10, 300, 5000])
+@pytest.mark.parametrize("requires_grad", [False, True])
+def test_every_code_path_matches_e3nn(n, requires_grad):
+    # small batches gather, large ones use blockwise in-place products, several chunks fill
+    # one buffer, and a recorded graph takes the out-of-place path
+    a, b, g = o3.rand_angles(n, dtype=torch.float64)
+    ref = e3nn_flat_wigner(a, b, g, 6)
+    a.requires_grad_(requires_grad)
+    ours = so3.flat_wigner_from_angles(a, b, g, 6)
+    assert ours.requires_grad == requires_grad
+    assert (ours.detach() - ref).abs().max() < 1e-10

@@ -1,0 +1,25 @@
+"""The benchmark CLI runs end to end (at a small level); figures are not asserted on timing."""
+
+import json
+
+from equipose.bench.__main__ import main
+
+
+def test_so3_bench_cli_small(capsys):
+    assert main(["so3", "--json", "--rotations", "500", "--images", "16", "--level", "2"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"wigner", "readout", "goals"}
+    ro = result["readout"]
+    assert ro["grid_size"] == 4608
+    for method in ("flat_cached", "flat_streamed", "hierarchical"):
+        assert ro[method]["ms_per_image_batch1"] > 0 and ro[method]["peak_mib_batch1"] >= 0
+    assert 0.0 <= ro["agreement_within_one_bin"] <= 1.0
+    # exact vectors plus mild noise: both readouts land within a level-2 bin of the truth
+    assert ro["median_error_deg_flat"] <= 15.0 and ro["median_error_deg_hierarchical"] <= 15.0
+    assert result["wigner"]["max_abs_diff_float32"] < 1e-3
+
+
+def test_so3_bench_cli_table(capsys):
+    assert main(["so3", "--rotations", "200", "--images", "4", "--level", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "speedup" in out and "hierarchical" in out
