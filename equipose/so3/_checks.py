@@ -60,7 +60,7 @@ def check_rotations(rotations: torch.Tensor, name: str = "rotations", atol: floa
 
 def check_lmax(lmax: int, name: str = "lmax") -> int:
     """Check that ``lmax`` is a non-negative integer and return it as ``int``."""
-    if isinstance(lmax, bool) or not isinstance(lmax, int) and not (hasattr(lmax, "__index__")):
+    if isinstance(lmax, bool) or not hasattr(lmax, "__index__"):
         raise ValueError(f"`{name}` must be a non-negative integer, got {lmax!r}.")
     lmax = int(lmax)
     if lmax < 0:

@@ -97,6 +97,25 @@ class GridWigner:
             yield start, w
 
 
+def running_argmax(scored_chunks) -> tuple[torch.Tensor, torch.Tensor]:
+    """Max and argmax over a stream of ``(start, scores)`` chunks, scores of shape (B, c).
+
+    Returns
+    -------
+    value : (B,) and index : (B,) long, the index counted from the start of the stream.
+    """
+    best = best_idx = None
+    for start, scores in scored_chunks:
+        value, idx = scores.max(dim=1)
+        if best is None:
+            best, best_idx = value, idx + start
+            continue
+        better = value > best
+        best = torch.where(better, value, best)
+        best_idx = torch.where(better, idx + start, best_idx)
+    return best, best_idx
+
+
 @functools.lru_cache(maxsize=8)
 def nested_level_wigner(level: int, lmax: int, dtype: torch.dtype, device: torch.device):
     """All points of a (coarse) level in nested indexing and their flat Wigner vectors.

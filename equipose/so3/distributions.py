@@ -17,7 +17,7 @@ import math
 import torch
 
 from ._checks import check_rotations
-from ._grid_wigner import GridSpec, GridWigner
+from ._grid_wigner import GridSpec, GridWigner, running_argmax
 from .grids import SO3Grid, so3_healpix_nearest
 from .readout import _check_psi
 from .wigner import flat_wigner
@@ -83,16 +83,13 @@ def nearest_grid_index(rotations: torch.Tensor, grid: GridSpec, *, chunk_size: i
         grid = grid.level
     if isinstance(grid, int):
         return so3_healpix_nearest(rotations, grid)
-    gw = GridWigner(grid, 0, rotations.dtype, rotations.device)
+    grid_rot = GridWigner(grid, 0, rotations.dtype, rotations.device).rotations
     flat = rotations.reshape(-1, 9)
-    best = flat.new_full((flat.shape[0],), -math.inf)
-    best_idx = torch.zeros(flat.shape[0], dtype=torch.long, device=flat.device)
-    g = gw.rotations.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
-    for start in range(0, g.shape[0], chunk_size):
-        value, idx = (flat @ g[start : start + chunk_size].T).max(dim=1)
-        better = value > best
-        best = torch.where(better, value, best)
-        best_idx = torch.where(better, idx + start, best_idx)
+    g = grid_rot.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
+    # tr(G Rᵀ) = ⟨vec G, vec R⟩ is monotone in the geodesic distance
+    _, best_idx = running_argmax(
+        (start, flat @ g[start : start + chunk_size].T) for start in range(0, g.shape[0], chunk_size)
+    )
     return best_idx.reshape(rotations.shape[:-2])
 
 

@@ -31,7 +31,7 @@ import math
 import torch
 
 from ._checks import check_level, check_lmax, check_positive_int, check_rotations, check_tensor
-from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner
+from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner, running_argmax
 from .grids import so3_healpix_children, so3_healpix_nested_angles
 from .rotations import angles_to_matrix
 from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
@@ -139,13 +139,7 @@ def readout_flat(
     """
     lmax = _check_psi(psi, None)
     gw = GridWigner(grid, lmax, psi.dtype, psi.device, grid_wigner)
-    best = psi.new_full((psi.shape[0],), -math.inf)
-    best_idx = torch.zeros(psi.shape[0], dtype=torch.long, device=psi.device)
-    for start, w in gw.chunks(chunk_size):
-        value, idx = (psi @ w.T).max(dim=1)
-        better = value > best
-        best = torch.where(better, value, best)
-        best_idx = torch.where(better, idx + start, best_idx)
+    best, best_idx = running_argmax((start, psi @ w.T) for start, w in gw.chunks(chunk_size))
     return gw.rotations_at(best_idx), best
 
 
