@@ -160,3 +160,16 @@ def test_bad_input():
         so3.project_to_so3(torch.full((3, 3), float("inf")))
     with pytest.raises(ValueError, match="floating-point"):
         so3.matrix_to_angles(torch.eye(3, dtype=torch.long))
+
+
+def test_gradients_flow_where_smooth():
+    six = torch.randn(4, 6, dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(so3.rot6d_to_matrix, (six,))
+    m = torch.randn(4, 3, 3, dtype=torch.float64, requires_grad=True)
+    target = so3.random_rotations(4, dtype=torch.float64)
+    loss = so3.geodesic_distance(so3.project_to_so3(m), target).sum()
+    loss.backward()
+    assert torch.isfinite(m.grad).all() and m.grad.abs().sum() > 0
+    rot = so3.random_rotations(3, dtype=torch.float64).requires_grad_()
+    so3.flat_wigner(rot, 3).sum().backward()
+    assert torch.isfinite(rot.grad).all()
