@@ -47,9 +47,10 @@ def check_rotations(rotations: torch.Tensor, name: str = "rotations", atol: floa
         return
     if atol is None:
         atol = 1e-6 if rotations.dtype == torch.float64 else 1e-3
-    eye = torch.eye(3, dtype=rotations.dtype, device=rotations.device)
-    ortho = (rotations @ rotations.transpose(-1, -2) - eye).abs().amax()
-    det = (torch.linalg.det(rotations) - 1).abs().amax()
+    r = rotations.detach()
+    eye = torch.eye(3, dtype=r.dtype, device=r.device)
+    ortho = (r @ r.transpose(-1, -2) - eye).abs().amax()
+    det = (torch.linalg.det(r) - 1).abs().amax()
     worst = float(torch.maximum(ortho, det))
     if worst > atol:
         raise ValueError(
