@@ -56,6 +56,7 @@ from .wigner import (
     flat_wigner_from_angles,
     lmax_from_wigner_dim,
     rotation_from_wigner,
+    spherical_harmonics_alpha_beta,
     split_wigner,
     wigner_blocks,
     wigner_dim,
@@ -69,7 +70,7 @@ __all__ = [
     "random_rotations", "geodesic_distance", "project_to_so3",
     # Wigner-D
     "wigner_dim", "lmax_from_wigner_dim", "flat_wigner", "flat_wigner_from_angles", "wigner_blocks",
-    "split_wigner", "rotation_from_wigner",
+    "split_wigner", "rotation_from_wigner", "spherical_harmonics_alpha_beta",
     # grids
     "GRID_KINDS", "SO3Grid", "so3_grid", "s2_healpix_grid", "s2_healpix_resolution_deg", "so3_healpix_angles",
     "so3_healpix_grid", "so3_healpix_size", "so3_healpix_resolution_deg", "so3_resolution_deg",

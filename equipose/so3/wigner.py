@@ -43,6 +43,7 @@ __all__ = [
     "wigner_blocks",
     "split_wigner",
     "rotation_from_wigner",
+    "spherical_harmonics_alpha_beta",
 ]
 
 _CHUNK = 2048  # rotations per chunk: keeps the (M, chunk) temporaries in cache
@@ -292,3 +293,30 @@ def rotation_from_wigner(psi: torch.Tensor) -> torch.Tensor:
     if psi.dim() == 0 or psi.shape[-1] < 10:
         raise ValueError(f"`psi` must have shape (..., M) with M ≥ 10 (lmax ≥ 1), got {tuple(psi.shape)}.")
     return project_to_so3(psi[..., 1:10].reshape(*psi.shape[:-1], 3, 3))
+
+
+def spherical_harmonics_alpha_beta(alpha: torch.Tensor, beta: torch.Tensor, lmax: int) -> torch.Tensor:
+    """e3nn's real spherical harmonics, ``normalization="component"``, at S² angles (α, β).
+
+    Uses ``Y^l(R e_y) = D^l(R) Y^l(e_y)`` with ``Y^l(e_y) = √(2l+1) e_{m=0}``: the harmonics are
+    the middle columns of the flat Wigner blocks of ``R_y(α) R_x(β)``. Equal to
+    ``e3nn.o3.spherical_harmonics_alpha_beta(range(lmax + 1), α, β, normalization="component")``
+    (tested to 1e-12) without its first-call compilation.
+
+    Parameters
+    ----------
+    alpha, beta : torch.Tensor
+        Broadcastable (...), e3nn S² angles (β from +y).
+    lmax : int
+
+    Returns
+    -------
+    torch.Tensor
+        Shape (..., (L+1)²), degrees concatenated, components m = −l..l.
+    """
+    lmax = check_lmax(lmax)
+    check_tensor(alpha, "alpha")
+    check_tensor(beta, "beta")
+    alpha, beta = torch.broadcast_tensors(alpha, beta)
+    blocks = split_wigner(_flat_wigner_from_angles(alpha, beta, torch.zeros_like(alpha), lmax), lmax)
+    return torch.cat([block[..., :, l] for l, block in enumerate(blocks)], dim=-1)

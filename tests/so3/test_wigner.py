@@ -126,3 +126,13 @@ def test_every_code_path_matches_e3nn(n, requires_grad):
     ours = so3.flat_wigner_from_angles(a, b, g, 6)
     assert ours.requires_grad == requires_grad
     assert (ours.detach() - ref).abs().max() < 1e-10
+
+
+def test_spherical_harmonics_match_e3nn():
+    alpha, beta = so3.s2_healpix_grid(2, dtype=torch.float64)
+    beta = torch.cat([beta, torch.tensor([0.0, math.pi], dtype=torch.float64)])
+    alpha = torch.cat([alpha, torch.tensor([0.4, -1.0], dtype=torch.float64)])
+    ref = o3.spherical_harmonics_alpha_beta(list(range(7)), alpha, beta, normalization="component")
+    ours = so3.spherical_harmonics_alpha_beta(alpha, beta, 6)
+    assert ours.shape == (len(alpha), 49)
+    assert (ours - ref).abs().max() < 1e-12

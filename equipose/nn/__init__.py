@@ -1,0 +1,21 @@
+"""``equipose.nn`` — the modules of the equivariant pose predictor, its ablations and losses.
+
+Built on :mod:`equipose.so3`; no Lightning or Hydra here. See :class:`PosePredictor`.
+"""
+
+from .activations import SO3GridActivation, SO3NormActivation
+from .backbones import BACKBONES, Backbone, pretrained_weights_path
+from .convolutions import S2Conv, SO3Conv
+from .heads import HEADS, PoseHead
+from .irreps import rotate_s2, rotate_so3, s2_irreps, so3_irreps
+from .mappers import MAPPERS, MLPMapper, SphericalMapper
+from .predictor import ACTIVATIONS, EquivariantTrunk, NonEquivariantTrunk, PosePredictor
+
+__all__ = [
+    "PosePredictor", "EquivariantTrunk", "NonEquivariantTrunk", "ACTIVATIONS",
+    "Backbone", "BACKBONES", "pretrained_weights_path",
+    "SphericalMapper", "MLPMapper", "MAPPERS",
+    "S2Conv", "SO3Conv", "SO3GridActivation", "SO3NormActivation",
+    "PoseHead", "HEADS",
+    "s2_irreps", "so3_irreps", "rotate_s2", "rotate_so3",
+]

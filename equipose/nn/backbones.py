@@ -1,0 +1,111 @@
+"""Image backbones that keep their spatial feature map (torchvision, weights API).
+
+- ResNet-18/34/50/101: everything up to ``layer4`` (average pooling and fc removed); feature
+  map of 512 (18, 34) or 2048 (50, 101) channels at 1/32 of the input size (7 × 7 at 224²).
+- ViT-B/16: the encoder's patch tokens (class token dropped) reshaped to a 768-channel map at
+  1/16 of the input size (14 × 14 at 224²); other input sizes interpolate the position
+  embedding (torchvision's ``interpolate_embeddings``).
+
+``pretrained=True`` loads the ImageNet weights from the torch hub cache
+(``torch.hub.get_dir()/checkpoints/<file>``) and never downloads: when the file is missing the
+constructor fails with the file name and the option that turns pretraining off. Inputs with
+one channel (grayscale) are expanded to three.
+"""
+
+from __future__ import annotations
+
+import os
+from urllib.parse import urlparse
+
+import torch
+import torchvision
+from torch import nn
+from torchvision.models import get_model_weights
+
+__all__ = ["Backbone", "BACKBONES", "pretrained_weights_path"]
+
+BACKBONES = ("resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16")
+
+
+def pretrained_weights_path(name: str) -> str:
+    """Where torchvision's default ImageNet weights of ``name`` live in the torch hub cache."""
+    weights = get_model_weights(name).DEFAULT
+    return os.path.join(torch.hub.get_dir(), "checkpoints", os.path.basename(urlparse(weights.url).path))
+
+
+def _load_pretrained(name: str):
+    weights = get_model_weights(name).DEFAULT
+    path = pretrained_weights_path(name)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(
+            f"pretrained weights for backbone '{name}' are not in the torch hub cache: expected {path} "
+            f"({weights}). Place the file there (it is {weights.url}), or set pretrained=False "
+            f"(model.backbone.pretrained=false) to train from scratch."
+        )
+    return weights
+
+
+class Backbone(nn.Module):
+    """A torchvision backbone returning its last feature map.
+
+    Parameters
+    ----------
+    name : {"resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16"}
+    pretrained : bool
+        Load ImageNet weights from the local torch hub cache (never downloads).
+    image_size : int
+        Square input size (needed by ViT; ResNets accept any size).
+
+    Attributes
+    ----------
+    out_channels : int
+    feature_size : (int, int)
+        Feature-map size for ``image_size`` inputs.
+
+    Shapes
+    ------
+    (B, 1 or 3, H, W) → (B, out_channels, h, w).
+    """
+
+    def __init__(self, name: str = "resnet50", pretrained: bool = False, image_size: int = 224):
+        super().__init__()
+        if name not in BACKBONES:
+            raise ValueError(f"`backbone` must be one of {BACKBONES}, got {name!r}.")
+        weights = _load_pretrained(name) if pretrained else None
+        self.name, self.image_size = name, image_size
+        if name.startswith("resnet"):
+            net = getattr(torchvision.models, name)(weights=weights)
+            self.body = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4)
+            self.out_channels = net.fc.in_features
+            size = image_size
+            for _ in range(5):  # conv1, maxpool, layer2..4 each halve (rounding up)
+                size = (size - 1) // 2 + 1
+            self.feature_size = (size, size)
+        else:
+            if image_size % 16:
+                raise ValueError(f"`image_size` must be a multiple of 16 for vit_b_16, got {image_size}.")
+            net = torchvision.models.vit_b_16(weights=None, image_size=image_size)
+            if weights is not None:
+                from torchvision.models.vision_transformer import interpolate_embeddings
+
+                state = weights.get_state_dict(progress=False)
+                if image_size != 224:
+                    state = interpolate_embeddings(image_size, 16, state)
+                net.load_state_dict(state)
+            net.heads = nn.Identity()
+            self.vit = net
+            self.out_channels = net.hidden_dim
+            self.feature_size = (image_size // 16, image_size // 16)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        if images.dim() != 4 or images.shape[1] not in (1, 3):
+            raise ValueError(f"`images` must have shape (B, 1 or 3, H, W), got {tuple(images.shape)}.")
+        if images.shape[1] == 1:
+            images = images.expand(-1, 3, -1, -1)
+        if hasattr(self, "body"):
+            return self.body(images)
+        x = self.vit._process_input(images)
+        cls = self.vit.class_token.expand(x.shape[0], -1, -1)
+        x = self.vit.encoder(torch.cat([cls, x], dim=1))[:, 1:]
+        h, w = self.feature_size
+        return x.transpose(1, 2).reshape(x.shape[0], self.out_channels, h, w)

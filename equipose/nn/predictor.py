@@ -1,0 +1,188 @@
+"""The pose predictor of the paper and all its ablation variants, as one ``nn.Module``.
+
+``images → Backbone → 1×1 conv (C′) → mapper → S² coefficients (B, C′, (L+1)²)
+→ S2Conv (hidden channels) → SO(3) activation → SO(3) conv (1 channel) → Ψ (B, M) → head``.
+
+The default construction is the paper's configuration: ResNet-50, C′ = 512, L = 6, the
+spherical mapper (HEALPix level 2 hemisphere, 20 random points in training), S2 conv to 8
+channels with a global filter, grid ReLU at resolution 10, SO(3) conv with a 22.5° local filter,
+and the Wigner head (M = 455); pretraining is off by default (no weights are ever downloaded).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from equipose import so3
+from equipose.so3._checks import check_lmax
+
+from .activations import SO3GridActivation, SO3NormActivation
+from .backbones import Backbone
+from .convolutions import S2Conv, SO3Conv
+from .heads import PoseHead
+from .mappers import MAPPERS, MLPMapper, SphericalMapper
+
+__all__ = ["PosePredictor", "NonEquivariantTrunk", "ACTIVATIONS"]
+
+ACTIVATIONS = ("grid_relu", "norm", "none")
+
+
+class EquivariantTrunk(nn.Module):
+    """S2Conv → activation → SO3Conv: (B, C′, (L+1)²) → (B, M). Exactly equivariant except
+    for the grid activation (see :mod:`equipose.nn.activations`)."""
+
+    def __init__(self, channels: int, lmax: int, hidden: int = 8, activation: str = "grid_relu",
+                 activation_resolution: int = 10, s2_kernel_level: int = 1, so3_kernel_max_beta: float = math.pi / 8):
+        super().__init__()
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"`activation` must be one of {ACTIVATIONS}, got {activation!r}.")
+        self.s2_conv = S2Conv(channels, hidden, lmax, kernel_level=s2_kernel_level)
+        if activation == "grid_relu":
+            self.activation = SO3GridActivation(lmax, activation_resolution)
+        elif activation == "norm":
+            self.activation = SO3NormActivation(lmax)
+        else:
+            self.activation = nn.Identity()
+        self.so3_conv = SO3Conv(hidden, 1, lmax, max_beta=so3_kernel_max_beta)
+
+    def forward(self, coeffs: torch.Tensor) -> torch.Tensor:
+        return self.so3_conv(self.activation(self.s2_conv(coeffs)))[:, 0]
+
+
+class NonEquivariantTrunk(nn.Module):
+    """The paper's "w.o. equivConv" ablation: two 1×1 convolutions with ReLU over the S²
+    coefficients (channels mixed per coefficient), then a linear layer to M outputs.
+
+    Shapes: (B, C′, (L+1)²) → (B, M).
+    """
+
+    def __init__(self, channels: int, lmax: int, hidden: int = 8):
+        super().__init__()
+        n = (lmax + 1) ** 2
+        self.convs = nn.Sequential(nn.Conv1d(channels, channels, 1), nn.ReLU(), nn.Conv1d(channels, hidden, 1), nn.ReLU())
+        self.linear = nn.Linear(hidden * n, so3.wigner_dim(lmax))
+
+    def forward(self, coeffs: torch.Tensor) -> torch.Tensor:
+        return self.linear(self.convs(coeffs).flatten(1))
+
+
+class PosePredictor(nn.Module):
+    """Image → Wigner-D coefficients (or another parametrization) of the object's rotation.
+
+    Parameters
+    ----------
+    backbone : str
+        ``resnet18|34|50|101`` or ``vit_b_16``.
+    pretrained : bool
+        ImageNet weights from the local torch hub cache (never downloaded).
+    image_size : int
+        Square input size; the feature-map size follows.
+    lmax : int
+        Band limit L (paper 6; M = Σ (2l+1)²).
+    channels : int
+        C′ of the 1×1 reduction (paper 512).
+    mapper : {"spherical", "mlp"}
+    mapper_options : dict, optional
+        Keyword arguments of :class:`~equipose.nn.mappers.SphericalMapper` (level, max_beta,
+        taper_beta, interpolation, sigma, coverage, train_subset, eval_subset, normalization)
+        or of :class:`~equipose.nn.mappers.MLPMapper` (hidden).
+    hidden : int
+        SO(3) channels after the S2 convolution (paper 8).
+    activation : {"grid_relu", "norm", "none"}
+        Grid ReLU (paper), exactly equivariant norm activation, or none (linear trunk).
+    activation_resolution : int
+        e3nn SO(3) grid resolution of ``grid_relu``.
+    so3_kernel_max_beta : float
+        Support of the SO(3) filter, radians (paper π/8 = 22.5°).
+    equivariant : bool
+        False replaces the equivariant trunk by :class:`NonEquivariantTrunk`.
+    head : str
+        Output parametrization (:data:`equipose.nn.heads.HEADS`).
+    num_classes : int
+        > 0 concatenates a one-hot class embedding to the backbone feature map (image2sphere);
+        0 (default) is the paper's class-agnostic model.
+    readout, readout_level :
+        Default readout of :meth:`predict` for the Wigner head.
+    """
+
+    def __init__(
+        self,
+        backbone: str = "resnet50",
+        pretrained: bool = False,
+        image_size: int = 224,
+        lmax: int = 6,
+        channels: int = 512,
+        mapper: str = "spherical",
+        mapper_options: dict | None = None,
+        hidden: int = 8,
+        activation: str = "grid_relu",
+        activation_resolution: int = 10,
+        so3_kernel_max_beta: float = math.pi / 8,
+        equivariant: bool = True,
+        head: str = "wigner",
+        num_classes: int = 0,
+        readout: str = "hierarchical",
+        readout_level: int = 5,
+    ):
+        super().__init__()
+        lmax = check_lmax(lmax)
+        if mapper not in MAPPERS:
+            raise ValueError(f"`mapper` must be one of {MAPPERS}, got {mapper!r}.")
+        if num_classes < 0:
+            raise ValueError(f"`num_classes` must be ≥ 0, got {num_classes}.")
+        self.backbone = Backbone(backbone, pretrained=pretrained, image_size=image_size)
+        self.num_classes = num_classes
+        self.reduce = nn.Conv2d(self.backbone.out_channels + num_classes, channels, kernel_size=1)
+        options = dict(mapper_options or {})
+        if mapper == "spherical":
+            self.mapper = SphericalMapper(channels, self.backbone.feature_size, lmax, **options)
+        else:
+            self.mapper = MLPMapper(channels, lmax, **options)
+        if equivariant:
+            self.trunk = EquivariantTrunk(channels, lmax, hidden, activation, activation_resolution,
+                                          so3_kernel_max_beta=so3_kernel_max_beta)
+        else:
+            self.trunk = NonEquivariantTrunk(channels, lmax, hidden)
+        self.head = PoseHead(head, lmax, readout=readout, readout_level=readout_level)
+        self.lmax, self.image_size = lmax, image_size
+
+    def features(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
+        """Backbone feature map with the optional class embedding, reduced to C′ channels."""
+        if images.dim() != 4 or images.shape[1] not in (1, 3):
+            raise ValueError(f"`images` must have shape (B, 1 or 3, H, W), got {tuple(images.shape)}.")
+        if images.shape[-2:] != (self.image_size, self.image_size):
+            raise ValueError(
+                f"`images` must be {self.image_size}×{self.image_size} (the model's image_size), got "
+                f"{tuple(images.shape[-2:])}."
+            )
+        fmap = self.backbone(images)
+        if self.num_classes:
+            if cls is None:
+                raise ValueError("`cls` (class indices, shape (B,)) is required when num_classes > 0.")
+            onehot = torch.nn.functional.one_hot(cls.long(), self.num_classes).to(fmap.dtype)
+            fmap = torch.cat([fmap, onehot[:, :, None, None].expand(-1, -1, *fmap.shape[-2:])], dim=1)
+        return self.reduce(fmap)
+
+    def encode_sphere(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
+        """Images (B, C, H, W) → S² harmonic coefficients (B, C′, (L+1)²)."""
+        return self.mapper(self.features(images, cls))
+
+    def sphere_to_wigner(self, coeffs: torch.Tensor) -> torch.Tensor:
+        """S² coefficients (B, C′, (L+1)²) → SO(3) coefficients Ψ (B, M) (the trunk alone)."""
+        return self.trunk(coeffs)
+
+    def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
+        """Images → the head's raw output: Ψ (B, M) for the Wigner head, (B, k) otherwise."""
+        return self.head(self.sphere_to_wigner(self.encode_sphere(images, cls)))
+
+    @torch.no_grad()
+    def predict(self, images: torch.Tensor, cls: torch.Tensor | None = None, readout: str | None = None,
+                level: int | None = None) -> torch.Tensor:
+        """Rotations (B, 3, 3); the Wigner head reads out on the SO(3) HEALPix grid."""
+        raw = self(images, cls)
+        if self.head.name == "wigner":
+            return so3.readout(raw, self.lmax, readout or self.head.readout, level or self.head.readout_level)[0]
+        return self.head.to_rotation(raw)
