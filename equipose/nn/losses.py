@@ -8,8 +8,9 @@ Wigner regression (:class:`WignerLoss`) — per degree l an error ``e_l`` betwee
 
 - ``kind``: ``mse`` (mean squared error over the block), ``l1`` (mean absolute), ``huber``
   (mean Huber, ``delta``), ``cosine`` (``1 − cos∠(Ψ̂_l, Ψ_l)`` of the flattened blocks), or
-  ``geodesic`` — the angle ``∠(Ψ̂_l, Ψ_l) = atan2(|Ψ̂_l ∧ Ψ_l|, ⟨Ψ̂_l, Ψ_l⟩)`` between the
-  flattened blocks, i.e. the geodesic distance on the sphere of (2l+1)²-vectors. The paper
+  ``geodesic`` — the angle ``∠(Ψ̂_l, Ψ_l) = 2 atan2(|â − b̂|, |â + b̂|)`` between the
+  flattened blocks (â, b̂ their unit vectors), i.e. the geodesic distance on the unit sphere
+  of (2l+1)²-vectors. The paper
   names a per-degree "geodesic" loss without defining it; this is the definition used here.
 - ``weights``: ``uniform`` — ``w_l = (2l+1)² / M``, so that mse is the plain MSE over all M
   numbers (the paper's Σ(Ψ̂ − Ψ)² up to the constant M); ``per_degree`` — ``w_l = 1/(L+1)``,
@@ -116,13 +117,12 @@ class WignerLoss(nn.Module):
             elif self.kind == "huber":
                 out.append(nn.functional.huber_loss(p, t, reduction="none", delta=self.delta).mean(-1))
             else:
-                dot = (p * t).sum(-1)
-                norms = p.norm(dim=-1) * t.norm(dim=-1)
+                pu = p / p.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+                tu = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-12)
                 if self.kind == "cosine":
-                    out.append(1 - dot / norms.clamp_min(1e-12))
-                else:
-                    cross = (norms.pow(2) - dot.pow(2)).clamp_min(1e-12).sqrt()
-                    out.append(torch.atan2(cross, dot))
+                    out.append(1 - (pu * tu).sum(-1))
+                else:  # angle between the blocks, 2·atan2(|â − b̂|, |â + b̂|): accurate at 0 and π
+                    out.append(2 * torch.atan2((pu - tu).norm(dim=-1), (pu + tu).norm(dim=-1)))
         return torch.stack(out, -1)
 
     def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:

@@ -1,0 +1,43 @@
+import pytest
+import torch
+
+from equipose.nn import Backbone, pretrained_weights_path
+
+
+@pytest.mark.parametrize("name,channels", [("resnet18", 512), ("resnet34", 512), ("resnet50", 2048)])
+@pytest.mark.parametrize("size", [64, 96])
+def test_resnet_feature_maps(name, channels, size):
+    net = Backbone(name, image_size=size).eval()
+    out = net(torch.randn(2, 3, size, size))
+    assert out.shape == (2, channels, *net.feature_size) and net.out_channels == channels
+
+
+def test_resnet_224_and_grayscale():
+    net = Backbone("resnet18").eval()
+    assert net.feature_size == (7, 7)
+    gray = torch.randn(1, 1, 224, 224)
+    assert torch.allclose(net(gray), net(gray.expand(-1, 3, -1, -1)))
+
+
+def test_vit_patch_tokens_as_map():
+    net = Backbone("vit_b_16", image_size=64).eval()
+    assert net(torch.randn(1, 3, 64, 64)).shape == (1, 768, 4, 4)
+
+
+def test_pretrained_missing_weights_fail_clearly(tmp_path, monkeypatch):
+    monkeypatch.setattr(torch.hub, "get_dir", lambda: str(tmp_path))
+    expected = pretrained_weights_path("resnet18")
+    assert expected.startswith(str(tmp_path)) and expected.endswith(".pth")
+    with pytest.raises(FileNotFoundError) as err:
+        Backbone("resnet18", pretrained=True)
+    assert expected in str(err.value) and "pretrained=False" in str(err.value)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="backbone"):
+        Backbone("resnet152")
+    with pytest.raises(ValueError, match="image_size"):
+        Backbone("vit_b_16", image_size=100)
+    net = Backbone("resnet18")
+    with pytest.raises(ValueError, match="images"):
+        net(torch.randn(1, 4, 64, 64))

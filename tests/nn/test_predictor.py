@@ -1,0 +1,80 @@
+import itertools
+
+import pytest
+import torch
+
+from equipose import so3
+from equipose.nn import HEADS, PosePredictor
+from equipose.nn.losses import build_loss
+
+SMALL = dict(backbone="resnet18", image_size=64, channels=16)
+
+
+def test_default_is_the_paper_configuration():
+    m = PosePredictor()
+    assert m.backbone.name == "resnet50" and m.lmax == 6 and m.head.name == "wigner"
+    assert m.reduce.out_channels == 512 and m.mapper.n_points == 104 and m.mapper.train_subset == 20
+    assert m.trunk.s2_conv.f_out == 8 and m.trunk.activation.resolution == 10
+    assert m.trunk.so3_conv.kernel_wigner.shape == (168, 455)
+    m.eval()
+    x = torch.randn(1, 3, 224, 224)
+    psi = m(x)
+    assert psi.shape == (1, 455)
+    assert m.encode_sphere(x).shape == (1, 512, 49)
+    assert torch.allclose(m.sphere_to_wigner(m.encode_sphere(x)), psi)
+
+
+@pytest.mark.parametrize("head,mapper,equivariant", list(itertools.product(HEADS, ["spherical", "mlp"], [True, False])))
+def test_every_variant_shapes_and_gradients(head, mapper, equivariant):
+    m = PosePredictor(**SMALL, head=head, mapper=mapper, equivariant=equivariant,
+                      mapper_options={"train_subset": None} if mapper == "spherical" else {"hidden": 32})
+    x = torch.randn(3, 3, 64, 64)
+    rot = so3.random_rotations(3)
+    raw = m(x)
+    assert raw.shape == (3, m.head.out_dim)
+    loss = build_loss("mse", m.head, level=1)
+    loss(raw, rot).loss.backward()
+    missing = [n for n, p in m.named_parameters() if p.grad is None or not torch.isfinite(p.grad).all()]
+    assert not missing
+    zero = [n for n, p in m.named_parameters() if p.grad.abs().sum() == 0]
+    assert not zero, zero
+    m.eval()
+    assert m.predict(x, level=2).shape == (3, 3, 3)
+
+
+def test_parameter_counts():
+    m = PosePredictor(**SMALL)
+    trunk = sum(p.numel() for p in m.trunk.parameters())
+    assert trunk == 16 * 8 * 48 + 8 * 1 * 168  # S² filter on 48 points, SO(3) filter on 168 rotations
+    assert sum(p.numel() for p in m.mapper.parameters()) == 2 * 2 * 104  # Gaussian weights on the 2×2 map
+    assert sum(p.numel() for p in m.reduce.parameters()) == 512 * 16 + 16
+    rot6d = PosePredictor(**SMALL, head="rot6d")
+    assert sum(p.numel() for p in rot6d.head.parameters()) == 455 * 6 + 6
+    noneq = PosePredictor(**SMALL, equivariant=False)
+    assert sum(p.numel() for p in noneq.trunk.parameters()) == (16 * 16 + 16) + (16 * 8 + 8) + (8 * 49 * 455 + 455)
+
+
+def test_activation_and_class_embedding_options():
+    for act in ("norm", "none"):
+        assert PosePredictor(**SMALL, activation=act)(torch.randn(1, 3, 64, 64)).shape == (1, 455)
+    m = PosePredictor(**SMALL, num_classes=10)
+    assert m.reduce.in_channels == 512 + 10
+    assert m(torch.randn(2, 1, 64, 64), cls=torch.tensor([0, 9])).shape == (2, 455)
+    with pytest.raises(ValueError, match="cls"):
+        m(torch.randn(2, 3, 64, 64))
+
+
+def test_bad_input():
+    m = PosePredictor(**SMALL)
+    with pytest.raises(ValueError, match="images"):
+        m(torch.randn(1, 3, 96, 96))
+    with pytest.raises(ValueError, match="images"):
+        m(torch.randn(1, 2, 64, 64))
+    with pytest.raises(ValueError, match="head"):
+        PosePredictor(**SMALL, head="matrix")
+    with pytest.raises(ValueError, match="mapper"):
+        PosePredictor(**SMALL, mapper="conv")
+    with pytest.raises(ValueError, match="activation"):
+        PosePredictor(**SMALL, activation="gelu")
+    with pytest.raises(ValueError, match="lmax"):
+        PosePredictor(**SMALL, lmax=-1)
