@@ -6,9 +6,10 @@ import argparse
 import json
 import sys
 
+from . import model as model_bench
 from . import so3 as so3_bench
 
-SUITES = {"so3": so3_bench}
+SUITES = {"so3": so3_bench, "model": model_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

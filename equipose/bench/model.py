@@ -1,0 +1,151 @@
+"""Model cost: backbone against everything after it (mapper, equivariant layers, head, loss).
+
+Measured in one run on this machine, batch 8 at 224² for ResNet-50 and ResNet-18, paper
+configuration otherwise (L = 6, C′ = 512, spherical mapper, grid ReLU at resolution 10, Wigner
+head, MSE loss), in training mode:
+
+- construction time of the backbone and of the rest;
+- forward and forward+backward time per image of the backbone alone and of the rest alone
+  (on detached backbone features), and of the full step; the rest's share of the step;
+- parameters per part;
+- the equivariance error of the paper's head (S2 conv → grid ReLU → SO(3) conv, float64)
+  against the activation resolution, with the activation's forward time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+from torch import nn
+
+from equipose import so3
+from equipose.nn import Backbone, EquivariantTrunk, PoseHead, SphericalMapper, rotate_s2, rotate_so3
+from equipose.nn.losses import WignerLoss
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--batch", type=int, default=8)
+    p.add_argument("--image-size", type=int, default=224)
+    p.add_argument("--backbones", nargs="+", default=["resnet50", "resnet18"])
+    p.add_argument("--repeat", type=int, default=3, help="timed repetitions (best is reported)")
+    p.add_argument("--resolutions", nargs="+", type=int, default=[4, 6, 8, 10, 12, 16])
+
+
+def _best(fn, repeat):
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _params(module: nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
+
+
+def _measure(name: str, batch: int, size: int, repeat: int) -> dict:
+    t0 = time.perf_counter()
+    backbone = Backbone(name, image_size=size).train()
+    t_backbone = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reduce = nn.Conv2d(backbone.out_channels, 512, 1)
+    mapper = SphericalMapper(512, backbone.feature_size, 6)
+    trunk = EquivariantTrunk(512, 6)
+    head = PoseHead("wigner", 6)
+    loss = WignerLoss(6)
+    t_rest = time.perf_counter() - t0
+    rest = nn.ModuleDict({"reduce": reduce, "mapper": mapper, "trunk": trunk, "head": head}).train()
+
+    images = torch.randn(batch, 3, size, size)
+    rot = so3.random_rotations(batch)
+
+    def rest_forward(f):
+        return loss(head(trunk(mapper(reduce(f)))), rot).loss
+
+    with torch.no_grad():
+        feats = backbone(images)
+    with torch.no_grad():
+        fwd_bb = _best(lambda: backbone(images), repeat)
+        fwd_rest = _best(lambda: rest_forward(feats), repeat)
+    grad_out = torch.randn_like(feats)
+
+    def step_backbone():
+        backbone(images).backward(grad_out)
+
+    def step_rest():
+        rest_forward(feats.detach().requires_grad_()).backward()
+
+    def step_full():
+        rest_forward(backbone(images)).backward()
+
+    step_bb, step_r, step_f = (_best(f, repeat) for f in (step_backbone, step_rest, step_full))
+    return {
+        "backbone": name,
+        "batch": batch,
+        "image_size": size,
+        "feature_size": list(backbone.feature_size),
+        "construct_s": {"backbone": t_backbone, "rest": t_rest},
+        "params": {"backbone": _params(backbone), "reduce": _params(reduce), "mapper": _params(mapper),
+                   "trunk": _params(trunk), "head": _params(head)},
+        "forward_ms_per_image": {"backbone": 1e3 * fwd_bb / batch, "rest": 1e3 * fwd_rest / batch},
+        "train_step_ms_per_image": {"backbone": 1e3 * step_bb / batch, "rest": 1e3 * step_r / batch,
+                                    "full": 1e3 * step_f / batch},
+        "rest_share_of_step": step_r / step_f,
+    }
+
+
+def _equivariance_error(resolution: int, seed: int = 0) -> dict:
+    gen = torch.Generator().manual_seed(seed)
+    torch.manual_seed(seed)
+    trunk = EquivariantTrunk(64, 6, hidden=8, activation="grid_relu", activation_resolution=resolution).double()
+    x = torch.randn(8, 64, 49, dtype=torch.float64, generator=gen)
+    errors = []
+    with torch.no_grad():
+        y = trunk(x)
+        for _ in range(4):
+            g = so3.random_rotations((), dtype=torch.float64, generator=gen)
+            errors.append(((trunk(rotate_s2(x, g)) - rotate_so3(y, g)).norm() / y.norm()).item())
+        z = trunk.s2_conv(x).float()
+        act = trunk.activation.float()
+        t = _best(lambda: act(z), 3)
+    return {"resolution": resolution, "grid_points": act.to_grid_matrix.shape[1],
+            "relative_error": sum(errors) / len(errors), "activation_ms_batch8": 1e3 * t}
+
+
+def run(args: argparse.Namespace) -> dict:
+    torch.manual_seed(0)
+    result = {"torch_threads": torch.get_num_threads(),
+              "models": [_measure(b, args.batch, args.image_size, args.repeat) for b in args.backbones],
+              "activation_resolution": [_equivariance_error(r) for r in args.resolutions]}
+    default = next((r for r in result["activation_resolution"] if r["resolution"] == 10), None)
+    r50 = next((m for m in result["models"] if m["backbone"] == "resnet50"), None)
+    result["goals"] = {
+        "rest_le_15pct_of_step_resnet50": None if r50 is None else r50["rest_share_of_step"] <= 0.15,
+        "rest_constructs_le_1s": all(m["construct_s"]["rest"] <= 1.0 for m in result["models"]),
+        "default_resolution_error_le_5e-3": None if default is None else default["relative_error"] <= 5e-3,
+    }
+    return result
+
+
+def format_report(r: dict) -> str:
+    lines = [f"equipose.bench model — CPU, {r['torch_threads']} threads", ""]
+    for m in r["models"]:
+        f, s, p, c = m["forward_ms_per_image"], m["train_step_ms_per_image"], m["params"], m["construct_s"]
+        lines += [
+            f"{m['backbone']} at {m['image_size']}² (feature map {m['feature_size'][0]}×{m['feature_size'][1]}), batch {m['batch']}",
+            f"  construct: backbone {c['backbone']:.2f} s, rest {c['rest']:.2f} s",
+            f"  forward ms/image:       backbone {f['backbone']:8.1f}   rest {f['rest']:7.1f}",
+            f"  fwd+bwd ms/image:       backbone {s['backbone']:8.1f}   rest {s['rest']:7.1f}   full step {s['full']:8.1f}",
+            f"  rest share of the training step: {100 * m['rest_share_of_step']:.1f}%",
+            "  parameters: " + ", ".join(f"{k} {v:,}" for k, v in p.items()),
+            "",
+        ]
+    lines.append("Equivariance error of the head (grid ReLU) against the activation resolution")
+    lines.append(f"  {'resolution':>10}{'grid points':>13}{'rel. error':>12}{'ms (b=8)':>10}")
+    for a in r["activation_resolution"]:
+        lines.append(f"  {a['resolution']:>10}{a['grid_points']:>13}{a['relative_error']:>12.2e}{a['activation_ms_batch8']:>10.1f}")
+    lines += ["", "Goals: " + ", ".join(f"{k}={'yes' if v else ('n/a' if v is None else 'NO')}" for k, v in r["goals"].items())]
+    return "\n".join(lines)
