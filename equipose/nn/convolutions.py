@@ -28,7 +28,25 @@ from .irreps import s2_irreps, so3_irreps
 __all__ = ["S2Conv", "SO3Conv"]
 
 
-class S2Conv(nn.Module):
+class _KernelConv(nn.Module):
+    """An e3nn ``o3.Linear`` whose weights are a learnable filter, sampled at n kernel points,
+    transformed with the fixed basis ``kernel_basis`` (n, weight size): harmonics for S²
+    filters, flat Wigner vectors for SO(3) filters."""
+
+    def __init__(self, f_in: int, f_out: int, lmax: int, kernel_basis: torch.Tensor, irreps_in, irreps_out):
+        super().__init__()
+        self.register_buffer("kernel_basis", kernel_basis)
+        self.weight = nn.Parameter(torch.randn(f_in, f_out, kernel_basis.shape[0]))
+        self.linear = o3.Linear(irreps_in, irreps_out, f_in=f_in, f_out=f_out, internal_weights=False)
+        self.f_in, self.f_out, self.lmax = f_in, f_out, lmax
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        basis = self.kernel_basis.to(x.dtype)
+        psi = torch.einsum("ni,xyn->xyi", basis, self.weight.to(x.dtype)) / basis.shape[0] ** 0.5
+        return self.linear(x, weight=psi)
+
+
+class S2Conv(_KernelConv):
     """Convolution of S² signals with an S² filter, giving SO(3) signals.
 
     Parameters
@@ -48,19 +66,12 @@ class S2Conv(nn.Module):
     """
 
     def __init__(self, f_in: int, f_out: int, lmax: int, kernel_level: int = 1, kernel_max_beta: float = math.pi):
-        super().__init__()
         alpha, beta = so3.s2_healpix_grid(kernel_level, kernel_max_beta, dtype=torch.float64)
-        self.register_buffer("kernel_sh", so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float())
-        self.weight = nn.Parameter(torch.randn(f_in, f_out, alpha.numel()))
-        self.linear = o3.Linear(s2_irreps(lmax), so3_irreps(lmax), f_in=f_in, f_out=f_out, internal_weights=False)
-        self.f_in, self.f_out, self.lmax = f_in, f_out, lmax
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        psi = torch.einsum("ni,xyn->xyi", self.kernel_sh.to(x.dtype), self.weight.to(x.dtype)) / self.kernel_sh.shape[0] ** 0.5
-        return self.linear(x, weight=psi)
+        basis = so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float()  # (n, (L+1)²)
+        super().__init__(f_in, f_out, lmax, basis, s2_irreps(lmax), so3_irreps(lmax))
 
 
-class SO3Conv(nn.Module):
+class SO3Conv(_KernelConv):
     """Convolution of SO(3) signals with a locally supported SO(3) filter.
 
     Parameters
@@ -73,23 +84,13 @@ class SO3Conv(nn.Module):
         Support of the filter: rotations whose tilt is at most ``max_beta`` (paper: π/8).
     n_alpha, n_beta : int
         Kernel grid resolution (:func:`equipose.so3.so3_near_identity_grid`).
-    dtype : torch.dtype
-        Storage of the kernel's Wigner matrix (built in float64).
 
     Shapes
     ------
     input (B, f_in, M) → output (B, f_out, M).
     """
 
-    def __init__(self, f_in: int, f_out: int, lmax: int, max_beta: float = math.pi / 8, n_alpha: int = 8,
-                 n_beta: int = 3, dtype: torch.dtype = torch.float32):
-        super().__init__()
+    def __init__(self, f_in: int, f_out: int, lmax: int, max_beta: float = math.pi / 8, n_alpha: int = 8, n_beta: int = 3):
         alpha, beta, gamma = so3.so3_near_identity_grid(max_beta=max_beta, n_alpha=n_alpha, n_beta=n_beta)
-        self.register_buffer("kernel_wigner", so3.flat_wigner_from_angles(alpha.double(), beta.double(), gamma.double(), lmax).to(dtype).contiguous())
-        self.weight = nn.Parameter(torch.randn(f_in, f_out, alpha.numel()))
-        self.linear = o3.Linear(so3_irreps(lmax), so3_irreps(lmax), f_in=f_in, f_out=f_out, internal_weights=False)
-        self.f_in, self.f_out, self.lmax = f_in, f_out, lmax
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        psi = torch.einsum("ni,xyn->xyi", self.kernel_wigner.to(x.dtype), self.weight.to(x.dtype)) / self.kernel_wigner.shape[0] ** 0.5
-        return self.linear(x, weight=psi)
+        basis = so3.flat_wigner_from_angles(alpha.double(), beta.double(), gamma.double(), lmax).float().contiguous()
+        super().__init__(f_in, f_out, lmax, basis, so3_irreps(lmax), so3_irreps(lmax))

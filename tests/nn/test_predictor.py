@@ -15,7 +15,7 @@ def test_default_is_the_paper_configuration():
     assert m.backbone.name == "resnet50" and m.lmax == 6 and m.head.name == "wigner"
     assert m.reduce.out_channels == 512 and m.mapper.n_points == 104 and m.mapper.train_subset == 20
     assert m.trunk.s2_conv.f_out == 8 and m.trunk.activation.resolution == 10
-    assert m.trunk.so3_conv.kernel_wigner.shape == (168, 455)
+    assert m.trunk.so3_conv.kernel_basis.shape == (168, 455)
     m.eval()
     x = torch.randn(1, 3, 224, 224)
     psi = m(x)
