@@ -57,8 +57,8 @@ class SO3GridActivation(nn.Module):
         qw = (_quadrature_weights(nb // 2) * nb**2 / na**2).double()  # per β
         weights = qw[None, :, None].expand(na, nb, na).reshape(-1)
         m = wigner.shape[1]
-        self.register_buffer("to_grid_matrix", (wigner / m**0.5).to(dtype).T.contiguous())  # (M, grid)
-        self.register_buffer("from_grid_matrix", (wigner * weights[:, None] * m**0.5).to(dtype).contiguous())  # (grid, M)
+        self.register_buffer("to_grid_matrix", (wigner / m**0.5).to(dtype).T.contiguous(), persistent=False)  # (M, grid)
+        self.register_buffer("from_grid_matrix", (wigner * weights[:, None] * m**0.5).to(dtype).contiguous(), persistent=False)  # (grid, M)
         self.act = normalize2mom(act)
         self.lmax, self.resolution = lmax, resolution
 

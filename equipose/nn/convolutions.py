@@ -35,7 +35,7 @@ class _KernelConv(nn.Module):
 
     def __init__(self, f_in: int, f_out: int, lmax: int, kernel_basis: torch.Tensor, irreps_in, irreps_out):
         super().__init__()
-        self.register_buffer("kernel_basis", kernel_basis)
+        self.register_buffer("kernel_basis", kernel_basis, persistent=False)
         self.weight = nn.Parameter(torch.randn(f_in, f_out, kernel_basis.shape[0]))
         self.linear = o3.Linear(irreps_in, irreps_out, f_in=f_in, f_out=f_out, internal_weights=False)
         self.f_in, self.f_out, self.lmax = f_in, f_out, lmax

@@ -101,9 +101,9 @@ class SphericalMapper(nn.Module):
             kernel = kernel / kernel.sum((0, 1), keepdim=True)
             self.weight = nn.Parameter((kernel * taper).float())
         else:
-            self.register_buffer("sample_grid", torch.stack([cols, rows], -1).float()[None, None])  # (1, 1, n, 2) as (x, y)
-            self.register_buffer("taper", taper.float())
-        self.register_buffer("harmonics", so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float())  # (n, (L+1)²)
+            self.register_buffer("sample_grid", torch.stack([cols, rows], -1).float()[None, None], persistent=False)  # (1, 1, n, 2) as (x, y)
+            self.register_buffer("taper", taper.float(), persistent=False)
+        self.register_buffer("harmonics", so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float(), persistent=False)  # (n, (L+1)²)
         self.n_points = alpha.numel()
         self.train_subset, self.eval_subset = train_subset, eval_subset
         self.normalization = normalization

@@ -78,3 +78,14 @@ def test_bad_input():
         PosePredictor(**SMALL, activation="gelu")
     with pytest.raises(ValueError, match="lmax"):
         PosePredictor(**SMALL, lmax=-1)
+
+
+def test_checkpoints_hold_parameters_not_derived_tables():
+    m = PosePredictor(**SMALL)
+    keys = m.state_dict().keys()
+    assert not [k for k in keys if any(t in k for t in ("to_grid_matrix", "from_grid_matrix", "kernel_basis", "harmonics"))]
+    clone = PosePredictor(**SMALL)
+    clone.load_state_dict(m.state_dict())
+    x = torch.randn(1, 3, 64, 64)
+    m.eval(), clone.eval()
+    assert torch.equal(m(x), clone(x))
