@@ -1,0 +1,17 @@
+"""``equipose.data`` — datasets read from their real on-disk formats into tensors.
+
+Items are dicts: ``img`` (C, H, W) float, ``rot`` (3, 3) float (object rotation in the camera
+frame), ``cls`` (int), and for SYMSOL ``rot_equiv`` (n, 3, 3).
+"""
+
+from .images import IMAGENET_MEAN, IMAGENET_STD, NORMALIZATIONS, decode_image, to_tensor
+from .modelnet import CLASSES as MODELNET10_CLASSES
+from .modelnet import FEW_SHOT_VIEWS, ModelNet10SO3
+from .symsol import SHAPES as SYMSOL_SHAPES
+from .symsol import SYMSOL_I, SYMSOL_II, Symsol, collate_symsol
+
+__all__ = [
+    "ModelNet10SO3", "MODELNET10_CLASSES", "FEW_SHOT_VIEWS",
+    "Symsol", "SYMSOL_I", "SYMSOL_II", "SYMSOL_SHAPES", "collate_symsol",
+    "decode_image", "to_tensor", "NORMALIZATIONS", "IMAGENET_MEAN", "IMAGENET_STD",
+]

@@ -1,0 +1,338 @@
+"""ModelNet10-SO(3) (Liao et al.) in its official LMDB release, image2sphere's npz files, and
+a fast local cache.
+
+On disk (official release)::
+
+    <root>/train_100V.Rawjpg.lmdb/   LMDB: key "bathtub_0107.v001" → JPEG (224², gray as 3 equal channels)
+    <root>/train_100V.Rawjpg.lmdb/viewID2quat.pkl   latin-1 pickle: key → quaternion (w, x, y, z)
+    <root>/train_20V.Rawjpg.lmdb/, <root>/test_20V.Rawjpg.lmdb/   the same
+
+CAD id = key before the ``.``; class = CAD id up to its last ``_`` (``night_stand_0001``).
+image2sphere's conversion: ``<root>/modelnet10_{train,limited_train,test}.npz`` with ``imgs``
+(N, 224, 224, 1) uint8, ``rots`` (N, 3, 3), ``cat_ids`` (N,).
+
+``python -m equipose.data.modelnet prepare <root>`` converts each LMDB into
+``<root>/cache/<split>/``: ``images.npy`` (N, H, W) uint8 (memory-mapped by the loader, shared
+by workers), ``index.npz`` (keys, CAD ids, class ids, rotations) and ``meta.json``; it verifies
+that every pickle entry has an image. The loader prefers the cache, then the LMDB, then npz.
+
+Rotation labels are the release's quaternions as matrices (the object's rotation in the camera
+frame, as image2sphere uses them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pickle
+import sys
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from equipose import so3
+from equipose.so3._checks import check_rotations
+
+from .images import decode_image, to_tensor
+
+__all__ = ["ModelNet10SO3", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions"]
+
+CLASSES = ("bathtub", "bed", "chair", "desk", "dresser", "monitor", "night_stand", "sofa", "table", "toilet")
+SPLITS = {"train": "train_100V", "train_20V": "train_20V", "test": "test_20V"}
+NPZ_FILES = {"train": "modelnet10_train.npz", "train_20V": "modelnet10_limited_train.npz", "test": "modelnet10_test.npz"}
+FEW_SHOT_VIEWS = (3, 5, 10, 20, 30, 40, 50, 70, 90, 100)
+PREPARE = "python -m equipose.data.modelnet prepare <root>"
+
+
+def parse_key(key: str) -> tuple[str, str]:
+    """``"night_stand_0001.v017"`` → (CAD id ``"night_stand_0001"``, class ``"night_stand"``)."""
+    cad = key.split(".")[0]
+    if "_" not in cad:
+        raise ValueError(f"ModelNet10-SO(3) key {key!r} is not of the form <class>_<id>.v<view>.")
+    return cad, cad.rsplit("_", 1)[0]
+
+
+def lmdb_dir(root: str, split: str) -> str:
+    if split not in SPLITS:
+        raise ValueError(f"`split` must be one of {tuple(SPLITS)}, got {split!r}.")
+    return os.path.join(root, f"{SPLITS[split]}.Rawjpg.lmdb")
+
+
+def read_quaternions(path: str) -> dict[str, np.ndarray]:
+    """Read ``viewID2quat.pkl`` (latin-1 pickle of key → scalar-first quaternion)."""
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"missing {path}: the ModelNet10-SO(3) LMDB folder must contain viewID2quat.pkl.")
+    with open(path, "rb") as f:
+        try:
+            table = pickle.load(f, encoding="latin1")
+        except Exception as err:  # noqa: BLE001 - any unpickling failure is a corrupt file
+            raise ValueError(f"{path} is not a readable latin-1 pickle ({err}).") from err
+    if not isinstance(table, dict):
+        raise ValueError(f"{path} must hold a dict of key → quaternion, got {type(table).__name__}.")
+    return {str(k): np.asarray(v, dtype=np.float64) for k, v in table.items()}
+
+
+def _quaternions_to_rotations(keys, quats: np.ndarray, source: str, skip_invalid: bool):
+    """Validate (N, 4) scalar-first quaternions; return rotations and the kept mask."""
+    bad_shape = quats.ndim != 2 or quats.shape[1] != 4
+    if bad_shape:
+        raise ValueError(f"{source}: quaternions must have 4 entries (w, x, y, z), got shape {quats.shape}.")
+    norm = np.linalg.norm(quats, axis=1)
+    invalid = ~np.isfinite(quats).all(1) | (np.abs(norm - 1) > 1e-3)
+    if invalid.any() and not skip_invalid:
+        k = keys[int(np.argmax(invalid))]
+        raise ValueError(
+            f"{source}: quaternion of {k!r} is non-finite or not unit (|q| = {norm[np.argmax(invalid)]:.4g}); "
+            f"{int(invalid.sum())} such entries. Pass skip_invalid=True to drop them (they are counted)."
+        )
+    keep = ~invalid
+    rots = so3.quaternion_to_matrix(torch.from_numpy(quats[keep])).float().numpy() if keep.any() else np.zeros((0, 3, 3), np.float32)
+    return rots, keep
+
+
+_ENVS: dict[tuple[str, int], object] = {}
+
+
+class _Lmdb:
+    """A read-only LMDB, opened lazily once per process and path (LMDB forbids opening one
+    environment twice in a process; DataLoader workers each open their own)."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def _env(self):
+        import lmdb
+
+        key = (os.path.realpath(self.path), os.getpid())
+        if key not in _ENVS:
+            try:
+                _ENVS[key] = lmdb.open(self.path, readonly=True, lock=False, readahead=False, meminit=False)
+            except lmdb.Error as err:
+                raise ValueError(f"{self.path} is not a readable LMDB ({err}).") from err
+        return _ENVS[key]
+
+    def get(self, key: str) -> bytes:
+        import lmdb
+
+        env = self._env()
+        try:
+            with env.begin(buffers=False) as txn:
+                data = txn.get(key.encode("utf8"))
+        except lmdb.Error as err:
+            raise ValueError(f"{self.path}: reading {key!r} failed, the LMDB is truncated or corrupt ({err}).") from err
+        if data is None:
+            raise KeyError(f"{self.path} has no image for key {key!r} (listed in viewID2quat.pkl).")
+        return data
+
+
+def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progress: bool = True) -> dict:
+    """Convert the LMDB splits under ``root`` into the local cache; returns counts per split."""
+    counts = {}
+    for split in splits:
+        src = lmdb_dir(root, split)
+        if not os.path.isdir(src):
+            continue
+        table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
+        keys = sorted(table)
+        quats = np.stack([table[k] for k in keys]) if keys else np.zeros((0, 4))
+        rots, keep = _quaternions_to_rotations(keys, quats, src, skip_invalid)
+        keys = [k for k, ok in zip(keys, keep) if ok]
+        db = _Lmdb(src)
+        out = os.path.join(root, "cache", split)
+        os.makedirs(out, exist_ok=True)
+        first = decode_image(db.get(keys[0]), keys[0]) if keys else np.zeros((224, 224), np.uint8)
+        images = np.lib.format.open_memmap(os.path.join(out, "images.npy.tmp"), mode="w+", dtype=np.uint8,
+                                           shape=(len(keys), *first.shape))
+        iterator = keys
+        if progress:
+            from rich.progress import track
+
+            iterator = track(keys, description=f"prepare {split}")
+        for i, key in enumerate(iterator):
+            img = decode_image(db.get(key), key)
+            if img.shape != first.shape:
+                raise ValueError(f"{src}: image {key!r} is {img.shape}, others are {first.shape}.")
+            images[i] = img
+        images.flush()
+        del images
+        cad, cls = zip(*(parse_key(k) for k in keys)) if keys else ((), ())
+        unknown = sorted(set(cls) - set(CLASSES))
+        if unknown:
+            raise ValueError(f"{src}: unknown classes {unknown}; ModelNet10 has {CLASSES}.")
+        np.savez(os.path.join(out, "index.npz"), keys=np.array(keys), cad_ids=np.array(cad),
+                 cat_ids=np.array([CLASSES.index(c) for c in cls], dtype=np.int64), rots=rots)
+        os.replace(os.path.join(out, "images.npy.tmp"), os.path.join(out, "images.npy"))
+        meta = {"split": split, "count": len(keys), "skipped_invalid": int((~keep).sum()), "image_shape": list(first.shape),
+                "source": os.path.basename(src)}
+        with open(os.path.join(out, "meta.json"), "w") as f:
+            json.dump(meta, f, indent=1)
+        counts[split] = meta
+    if not counts:
+        raise FileNotFoundError(f"no ModelNet10-SO(3) LMDB folder (*.Rawjpg.lmdb) under {root}.")
+    return counts
+
+
+class ModelNet10SO3(Dataset):
+    """ModelNet10-SO(3) images with their rotations.
+
+    Parameters
+    ----------
+    root : str
+        Folder of the release (or of a rendered set in the same layout).
+    split : {"train", "train_20V", "test"}
+        ``train`` = 100 views per CAD model, ``train_20V`` = 20, ``test`` = 20.
+    image_size : int, optional
+        Output size (default: as stored, 224).
+    views_per_model : int, optional
+        Few-shot: the first k views (by view number) of every CAD model, k ≤ views stored.
+    classes : sequence of str, optional
+        Restrict to these classes (indices stay those of :data:`CLASSES`).
+    normalize : {"none", "imagenet"}
+    channels : {1, 3}
+        Grayscale is returned as 1 channel unless 3 are asked (or ImageNet normalisation).
+    source : {"auto", "cache", "lmdb", "npz"}
+    skip_invalid : bool
+        Drop entries with invalid quaternions (counted in ``self.skipped``) instead of failing.
+
+    Items
+    -----
+    ``{"img": (C, H, W) float, "rot": (3, 3) float, "cls": int, "cad_id": str}``.
+    """
+
+    def __init__(self, root: str, split: str = "train", image_size: int | None = None, views_per_model: int | None = None,
+                 classes=None, normalize: str = "none", channels: int | None = None, source: str = "auto",
+                 skip_invalid: bool = False):
+        if not os.path.isdir(root):
+            raise FileNotFoundError(f"ModelNet10-SO(3) root {root} does not exist; render one with "
+                                    f"`python -m equipose.render modelnet10-synth --out {root}` or point to the release.")
+        lmdb_dir(root, split)  # validates the split
+        self.root, self.split = root, split
+        self.image_size, self.normalize, self.channels = image_size, normalize, channels
+        self.skipped = 0
+        self._images = self._lmdb = None
+        self.source = self._resolve_source(source)
+        if self.source == "cache":
+            cache = os.path.join(root, "cache", split)
+            index = np.load(os.path.join(cache, "index.npz"))
+            self.keys = [str(k) for k in index["keys"]]
+            self.cad_ids = [str(c) for c in index["cad_ids"]]
+            self.cat_ids = index["cat_ids"].astype(np.int64)
+            self.rots = index["rots"].astype(np.float32)
+            self._images = np.load(os.path.join(cache, "images.npy"), mmap_mode="r")
+            if len(self._images) != len(self.keys):
+                raise ValueError(f"{cache} is inconsistent ({len(self._images)} images, {len(self.keys)} keys); rerun `{PREPARE}`.")
+        elif self.source == "lmdb":
+            src = lmdb_dir(root, split)
+            table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
+            keys = sorted(table)
+            rots, keep = _quaternions_to_rotations(keys, np.stack([table[k] for k in keys]), src, skip_invalid)
+            self.skipped = int((~keep).sum())
+            self.keys = [k for k, ok in zip(keys, keep) if ok]
+            parsed = [parse_key(k) for k in self.keys]
+            unknown = sorted({c for _, c in parsed} - set(CLASSES))
+            if unknown:
+                raise ValueError(f"{src}: unknown classes {unknown}; ModelNet10 has {CLASSES}.")
+            self.cad_ids = [c for c, _ in parsed]
+            self.cat_ids = np.array([CLASSES.index(c) for _, c in parsed], dtype=np.int64)
+            self.rots = rots
+            self._lmdb = _Lmdb(src)
+        else:
+            path = os.path.join(root, NPZ_FILES[split])
+            data = np.load(path)
+            missing = {"imgs", "rots", "cat_ids"} - set(data.files)
+            if missing:
+                raise ValueError(f"{path} lacks the keys {sorted(missing)} (image2sphere's npz has imgs, rots, cat_ids).")
+            imgs = data["imgs"]
+            self._images = imgs[..., 0] if imgs.ndim == 4 else imgs
+            self.rots = data["rots"].astype(np.float32)
+            check_rotations(torch.from_numpy(self.rots), f"{path}: rots", atol=1e-3)
+            self.cat_ids = data["cat_ids"].astype(np.int64)
+            self.keys = [f"{CLASSES[c]}_npz{i:06d}" for i, c in enumerate(self.cat_ids)]
+            self.cad_ids = [None] * len(self.keys)
+        self.indices = np.arange(len(self.keys))
+        if classes is not None:
+            unknown = sorted(set(classes) - set(CLASSES))
+            if unknown:
+                raise ValueError(f"`classes` contains unknown names {unknown}; ModelNet10 has {CLASSES}.")
+            wanted = np.array([CLASSES.index(c) for c in classes])
+            self.indices = self.indices[np.isin(self.cat_ids[self.indices], wanted)]
+        if views_per_model is not None:
+            self.indices = self._few_shot(views_per_model)
+
+    def _resolve_source(self, source: str) -> str:
+        sources = ("auto", "cache", "lmdb", "npz")
+        if source not in sources:
+            raise ValueError(f"`source` must be one of {sources}, got {source!r}.")
+        has = {
+            "cache": os.path.isfile(os.path.join(self.root, "cache", self.split, "images.npy")),
+            "lmdb": os.path.isdir(lmdb_dir(self.root, self.split)),
+            "npz": os.path.isfile(os.path.join(self.root, NPZ_FILES[self.split])),
+        }
+        if source != "auto":
+            if not has[source]:
+                hint = f" Build it with `{PREPARE}`." if source == "cache" else ""
+                raise FileNotFoundError(f"no {source} data for split {self.split!r} under {self.root}.{hint}")
+            return source
+        for name in ("cache", "lmdb", "npz"):
+            if has[name]:
+                return name
+        raise FileNotFoundError(
+            f"no ModelNet10-SO(3) split {self.split!r} under {self.root}: expected {os.path.basename(lmdb_dir(self.root, self.split))}/, "
+            f"cache/{self.split}/ (made by `{PREPARE}`) or {NPZ_FILES[self.split]}."
+        )
+
+    def _few_shot(self, k: int) -> np.ndarray:
+        if self.cad_ids and self.cad_ids[0] is None:
+            raise ValueError("few-shot subsets need CAD ids, which image2sphere's npz files do not have; use the LMDB or cache.")
+        if not isinstance(k, int) or k < 1:
+            raise ValueError(f"`views_per_model` must be a positive integer, got {k!r}.")
+        by_cad: dict[str, list[int]] = {}
+        for i in self.indices:
+            by_cad.setdefault(self.cad_ids[i], []).append(int(i))
+        most = max((len(v) for v in by_cad.values()), default=0)
+        if k > most:
+            raise ValueError(f"`views_per_model`={k} exceeds the {most} views per CAD model of split {self.split!r}.")
+        chosen = []
+        for cad in sorted(by_cad):
+            views = sorted(by_cad[cad], key=lambda i: self.keys[i])
+            chosen.extend(views[:k])
+        return np.array(sorted(chosen), dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def image(self, i: int) -> np.ndarray:
+        """uint8 (H, W) image of item i."""
+        j = int(self.indices[i])
+        if self._images is not None:
+            return np.array(self._images[j])  # a private copy of the memory-mapped row
+        return decode_image(self._lmdb.get(self.keys[j]), self.keys[j])
+
+    def __getitem__(self, i: int) -> dict:
+        j = int(self.indices[i])
+        return {
+            "img": to_tensor(self.image(i), self.image_size, self.normalize, self.channels),
+            "rot": torch.from_numpy(self.rots[j]),
+            "cls": int(self.cat_ids[j]),
+            "cad_id": self.cad_ids[j] or "",
+        }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m equipose.data.modelnet", description="ModelNet10-SO(3) tools")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("prepare", help="convert the LMDB splits under ROOT into the local cache")
+    p.add_argument("root")
+    p.add_argument("--skip-invalid", action="store_true", help="drop (and count) entries with invalid quaternions")
+    args = parser.parse_args(argv)
+    counts = prepare(args.root, skip_invalid=args.skip_invalid)
+    for split, meta in counts.items():
+        print(f"{split}: {meta['count']} images {tuple(meta['image_shape'])} from {meta['source']} "
+              f"(skipped invalid: {meta['skipped_invalid']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
