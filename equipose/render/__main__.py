@@ -1,0 +1,51 @@
+"""``python -m equipose.render <job> --out DIR [options]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .jobs import render_meshes, render_modelnet10_synth, render_symsol
+from .renderer import BACKENDS
+from .solids import SOLIDS
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m equipose.render", description=__doc__)
+    sub = parser.add_subparsers(dest="job", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--out", required=True, help="output folder")
+    common.add_argument("--image-size", type=int, default=224)
+    common.add_argument("--seed", type=int, default=0)
+    common.add_argument("--backend", choices=BACKENDS, default="auto")
+    common.add_argument("--no-progress", action="store_true")
+    p = sub.add_parser("modelnet10-synth", parents=[common], help="procedural ModelNet10 models, ModelNet10-SO(3) layout")
+    p.add_argument("--models-per-class", type=int, default=20)
+    p.add_argument("--test-models-per-class", type=int, default=5)
+    p.add_argument("--train-views", type=int, default=100)
+    p.add_argument("--test-views", type=int, default=20)
+    p = sub.add_parser("meshes", parents=[common], help="a folder of .obj/.off/.stl meshes, ModelNet10-SO(3) layout")
+    p.add_argument("folder")
+    p.add_argument("--train-views", type=int, default=100)
+    p.add_argument("--test-views", type=int, default=20)
+    p = sub.add_parser("symsol", parents=[common], help="SYMSOL shapes, raw layout with equivalent rotations")
+    p.add_argument("--shapes", nargs="+", default=list(SOLIDS[:5]), choices=SOLIDS)
+    p.add_argument("--train-views", type=int, default=1000)
+    p.add_argument("--test-views", type=int, default=100)
+    a = parser.parse_args(argv)
+    common_kw = dict(image_size=a.image_size, seed=a.seed, backend=a.backend, progress=not a.no_progress)
+    if a.job == "modelnet10-synth":
+        result = render_modelnet10_synth(a.out, a.models_per_class, a.test_models_per_class, a.train_views,
+                                         a.test_views, **common_kw)
+    elif a.job == "meshes":
+        result = render_meshes(a.folder, a.out, a.train_views, a.test_views, **common_kw)
+    else:
+        result = render_symsol(a.out, tuple(a.shapes), a.train_views, a.test_views, **common_kw)
+    print(f"rendered with backend {result['backend']} into {a.out}: {result.get('counts', result.get('shapes'))}")
+    if result.get("fallback_reason"):
+        print(f"(EGL unavailable: {result['fallback_reason']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,138 @@
+"""Render jobs: ``modelnet10-synth``, ``meshes`` and ``symsol``, deterministic by seed."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from .renderer import Renderer
+from .shapes import SYNTH_CLASSES, make_model
+from .solids import make_solid
+from .writers import ModelNetLmdbWriter, write_symsol_split
+
+__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol"]
+
+
+def _progress(total: int, description: str, enabled: bool):
+    from rich.progress import Progress
+
+    progress = Progress(disable=not enabled, transient=False)
+    task = progress.add_task(description, total=total)
+    return progress, task
+
+
+def _gray(img: np.ndarray) -> np.ndarray:
+    return img[..., 0]  # white meshes: the three channels are equal
+
+
+def _render_split(renderer, models, views, seed, writer, progress, task):
+    """Render ``views`` uniformly random rotations of every (key prefix, mesh) into ``writer``."""
+    for m, (cad, mesh) in enumerate(models):
+        rots = Rotation.random(views, random_state=np.random.default_rng([seed, m]))
+        images = renderer.render_views(mesh.vertices, mesh.faces, rots.as_matrix())
+        quats = rots.as_quat(scalar_first=True)
+        for v in range(views):
+            writer.add(f"{cad}.v{v + 1:03d}", _gray(images[v]), quats[v])
+        progress.advance(task, views)
+
+
+def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_per_class: int = 5,
+                            train_views: int = 100, test_views: int = 20, image_size: int = 224, seed: int = 0,
+                            classes=SYNTH_CLASSES, backend: str = "auto", progress: bool = True) -> dict:
+    """Procedural ModelNet10 models rendered in the official ModelNet10-SO(3) layout.
+
+    Writes ``train_100V.Rawjpg.lmdb`` (``train_views`` per training model; the name is kept
+    whatever the count, so the loader reads it unchanged), ``train_20V.Rawjpg.lmdb`` (the first
+    ``min(20, train_views)`` views of the same models, as the release) and
+    ``test_20V.Rawjpg.lmdb`` (other models), and every mesh as ``meshes/<class>/<cad>.off``.
+    """
+    renderer = Renderer(image_size, backend)
+    os.makedirs(out, exist_ok=True)
+    splits = {"train": [], "test": []}
+    for cls in classes:
+        for i in range(models_per_class + test_models_per_class):
+            mesh = make_model(cls, seed * 100_003 + i)
+            cad = f"{cls}_{i + 1:04d}"
+            folder = os.path.join(out, "meshes", cls)
+            os.makedirs(folder, exist_ok=True)
+            mesh.export(os.path.join(folder, f"{cad}.off"))
+            splits["train" if i < models_per_class else "test"].append((cad, mesh))
+    counts = {}
+    total = len(splits["train"]) * train_views + len(splits["test"]) * test_views
+    bar, task = _progress(total, f"modelnet10-synth ({renderer.backend})", progress)
+    with bar:
+        for name, models, views, s in (("train_100V", splits["train"], train_views, seed),
+                                       ("test_20V", splits["test"], test_views, seed + 1)):
+            writer = ModelNetLmdbWriter(out, name)
+            _render_split(renderer, models, views, s, writer, bar, task)
+            counts[name] = writer.close()
+    _subset_train_20v(out, min(20, train_views))
+    counts["train_20V"] = len(splits["train"]) * min(20, train_views)
+    return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}
+
+
+def _subset_train_20v(out: str, views: int) -> None:
+    """``train_20V`` = the first ``views`` views of every training model (copied, not re-rendered)."""
+    import pickle
+
+    import lmdb
+
+    src = os.path.join(out, "train_100V.Rawjpg.lmdb")
+    with open(os.path.join(src, "viewID2quat.pkl"), "rb") as f:
+        quats = pickle.load(f, encoding="latin1")
+    keep = {k: q for k, q in quats.items() if int(k.rsplit(".v", 1)[1]) <= views}
+    writer = ModelNetLmdbWriter(out, "train_20V")
+    env = lmdb.open(src, readonly=True, lock=False)
+    with env.begin() as txn, writer._env.begin(write=True) as wtxn:
+        for k in keep:
+            wtxn.put(k.encode("utf8"), txn.get(k.encode("utf8")))
+    env.close()
+    writer._quats = {k: list(map(float, q)) for k, q in keep.items()}
+    writer.close()
+
+
+def render_meshes(folder: str, out: str, train_views: int = 100, test_views: int = 20, image_size: int = 224,
+                  seed: int = 0, backend: str = "auto", progress: bool = True) -> dict:
+    """Render every ``.obj/.off/.stl`` file of ``folder`` into the ModelNet10-SO(3) layout,
+    class = file name (keys ``<name>_0001.vNNN``); train and test views are different random
+    rotations of the same mesh."""
+    files = sorted(f for f in os.listdir(folder) if f.lower().endswith((".obj", ".off", ".stl")))
+    if not files:
+        raise FileNotFoundError(f"no .obj/.off/.stl meshes in {folder}.")
+    renderer = Renderer(image_size, backend)
+    models = []
+    for f in files:
+        mesh = trimesh.load(os.path.join(folder, f), force="mesh", process=False)
+        if len(mesh.faces) == 0:
+            raise ValueError(f"{os.path.join(folder, f)} has no faces.")
+        models.append((f"{os.path.splitext(f)[0].replace('.', '_')}_0001", mesh))
+    bar, task = _progress(len(models) * (train_views + test_views), f"meshes ({renderer.backend})", progress)
+    counts = {}
+    with bar:
+        for name, views, s in (("train_100V", train_views, seed), ("test_20V", test_views, seed + 1)):
+            writer = ModelNetLmdbWriter(out, name)
+            _render_split(renderer, models, views, s, writer, bar, task)
+            counts[name] = writer.close()
+    return {"backend": renderer.backend, "counts": counts, "classes": [m[0].rsplit("_", 1)[0] for m in models]}
+
+
+def render_symsol(out: str, shapes=("tet", "cube", "icosa", "cone", "cyl"), train_views: int = 1000,
+                  test_views: int = 100, image_size: int = 224, seed: int = 0, backend: str = "auto",
+                  progress: bool = True) -> dict:
+    """SYMSOL shapes in the raw layout, with the full set of equivalent rotations per image."""
+    renderer = Renderer(image_size, backend, background=0.0)
+    bar, task = _progress(len(shapes) * (train_views + test_views), f"symsol ({renderer.backend})", progress)
+    with bar:
+        for split, views, s in (("train", train_views, seed), ("test", test_views, seed + 1)):
+            images, rotations = {}, {}
+            for k, name in enumerate(shapes):
+                v, f, colors, group = make_solid(name)
+                rots = Rotation.random(views, random_state=np.random.default_rng([s, k])).as_matrix()
+                images[name] = list(renderer.render_views(v, f, rots, colors))
+                rotations[name] = rots[:, None] @ group[None]  # (N, |G|, 3, 3): R S
+                bar.advance(task, views)
+            write_symsol_split(out, split, images, rotations)
+    return {"backend": renderer.backend, "shapes": list(shapes)}
