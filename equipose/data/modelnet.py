@@ -158,11 +158,7 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
         images.flush()
         del images
         cad, cls = zip(*(parse_key(k) for k in keys)) if keys else ((), ())
-        unknown = sorted(set(cls) - set(CLASSES))
-        if unknown:
-            raise ValueError(f"{src}: unknown classes {unknown}; ModelNet10 has {CLASSES}.")
-        np.savez(os.path.join(out, "index.npz"), keys=np.array(keys), cad_ids=np.array(cad),
-                 cat_ids=np.array([CLASSES.index(c) for c in cls], dtype=np.int64), rots=rots)
+        np.savez(os.path.join(out, "index.npz"), keys=np.array(keys), cad_ids=np.array(cad), classes=np.array(cls), rots=rots)
         os.replace(os.path.join(out, "images.npy.tmp"), os.path.join(out, "images.npy"))
         meta = {"split": split, "count": len(keys), "skipped_invalid": int((~keep).sum()), "image_shape": list(first.shape),
                 "source": os.path.basename(src)}
@@ -188,11 +184,14 @@ class ModelNet10SO3(Dataset):
     views_per_model : int, optional
         Few-shot: the first k views (by view number) of every CAD model, k ≤ views stored.
     classes : sequence of str, optional
-        Restrict to these classes (indices stay those of :data:`CLASSES`).
+        Restrict to these classes (indices stay those of ``class_names``).
     normalize : {"none", "imagenet"}
     channels : {1, 3}
         Grayscale is returned as 1 channel unless 3 are asked (or ImageNet normalisation).
     source : {"auto", "cache", "lmdb", "npz"}
+    class_names : sequence of str or "auto", optional
+        The class list (default ModelNet10's); ``"auto"`` takes the sorted class names found in
+        the keys (rendered folders of arbitrary meshes).
     skip_invalid : bool
         Drop entries with invalid quaternions (counted in ``self.skipped``) instead of failing.
 
@@ -203,12 +202,13 @@ class ModelNet10SO3(Dataset):
 
     def __init__(self, root: str, split: str = "train", image_size: int | None = None, views_per_model: int | None = None,
                  classes=None, normalize: str = "none", channels: int | None = None, source: str = "auto",
-                 skip_invalid: bool = False):
+                 class_names=None, skip_invalid: bool = False):
         if not os.path.isdir(root):
             raise FileNotFoundError(f"ModelNet10-SO(3) root {root} does not exist; render one with "
                                     f"`python -m equipose.render modelnet10-synth --out {root}` or point to the release.")
         lmdb_dir(root, split)  # validates the split
         self.root, self.split = root, split
+        self.class_names = CLASSES if class_names is None else class_names
         self.image_size, self.normalize, self.channels = image_size, normalize, channels
         self.skipped = 0
         self._images = self._lmdb = None
@@ -218,7 +218,7 @@ class ModelNet10SO3(Dataset):
             index = np.load(os.path.join(cache, "index.npz"))
             self.keys = [str(k) for k in index["keys"]]
             self.cad_ids = [str(c) for c in index["cad_ids"]]
-            self.cat_ids = index["cat_ids"].astype(np.int64)
+            self.cat_ids = self._class_ids([str(c) for c in index["classes"]], cache)
             self.rots = index["rots"].astype(np.float32)
             self._images = np.load(os.path.join(cache, "images.npy"), mmap_mode="r")
             if len(self._images) != len(self.keys):
@@ -231,11 +231,8 @@ class ModelNet10SO3(Dataset):
             self.skipped = int((~keep).sum())
             self.keys = [k for k, ok in zip(keys, keep) if ok]
             parsed = [parse_key(k) for k in self.keys]
-            unknown = sorted({c for _, c in parsed} - set(CLASSES))
-            if unknown:
-                raise ValueError(f"{src}: unknown classes {unknown}; ModelNet10 has {CLASSES}.")
             self.cad_ids = [c for c, _ in parsed]
-            self.cat_ids = np.array([CLASSES.index(c) for _, c in parsed], dtype=np.int64)
+            self.cat_ids = self._class_ids([c for _, c in parsed], src)
             self.rots = rots
             self._lmdb = _Lmdb(src)
         else:
@@ -249,17 +246,29 @@ class ModelNet10SO3(Dataset):
             self.rots = data["rots"].astype(np.float32)
             check_rotations(torch.from_numpy(self.rots), f"{path}: rots", atol=1e-3)
             self.cat_ids = data["cat_ids"].astype(np.int64)
-            self.keys = [f"{CLASSES[c]}_npz{i:06d}" for i, c in enumerate(self.cat_ids)]
+            if self.class_names == "auto":
+                self.class_names = CLASSES
+            self.keys = [f"{self.class_names[c]}_npz{i:06d}" for i, c in enumerate(self.cat_ids)]
             self.cad_ids = [None] * len(self.keys)
         self.indices = np.arange(len(self.keys))
         if classes is not None:
-            unknown = sorted(set(classes) - set(CLASSES))
+            unknown = sorted(set(classes) - set(self.class_names))
             if unknown:
-                raise ValueError(f"`classes` contains unknown names {unknown}; ModelNet10 has {CLASSES}.")
-            wanted = np.array([CLASSES.index(c) for c in classes])
+                raise ValueError(f"`classes` contains unknown names {unknown}; the dataset has {tuple(self.class_names)}.")
+            wanted = np.array([self.class_names.index(c) for c in classes])
             self.indices = self.indices[np.isin(self.cat_ids[self.indices], wanted)]
         if views_per_model is not None:
             self.indices = self._few_shot(views_per_model)
+
+    def _class_ids(self, names: list[str], source: str) -> np.ndarray:
+        if self.class_names == "auto":
+            self.class_names = tuple(sorted(set(names)))
+        unknown = sorted(set(names) - set(self.class_names))
+        if unknown:
+            raise ValueError(f"{source}: unknown classes {unknown}; expected {tuple(self.class_names)} "
+                             f"(pass class_names='auto' for a rendered folder of other meshes).")
+        lookup = {c: i for i, c in enumerate(self.class_names)}
+        return np.array([lookup[c] for c in names], dtype=np.int64)
 
     def _resolve_source(self, source: str) -> str:
         sources = ("auto", "cache", "lmdb", "npz")

@@ -73,13 +73,13 @@ def make_solid(name: str):
         half = np.diag([1.0, -1.0, -1.0])  # half turn about the disc's axis (x): maps both onto themselves
         return mesh.vertices, mesh.faces, colors, np.stack([np.eye(3), half])
     if name == "sphereX":
-        ball = trimesh.creation.icosphere(subdivisions=3, radius=0.7)
-        bars = [trimesh.creation.box((0.05, 0.4, 0.05)), trimesh.creation.box((0.05, 0.05, 0.4))]
+        ball = trimesh.creation.uv_sphere(radius=0.7, count=[32, 32])  # 32 segments about z: exactly 4-fold
+        bars = [trimesh.creation.box((0.4, 0.05, 0.05)), trimesh.creation.box((0.05, 0.4, 0.05))]
         for b in bars:
-            b.apply_translation((0.7, 0, 0))
+            b.apply_translation((0, 0, 0.7))
         mesh = trimesh.util.concatenate([ball, *bars])
         colors = np.concatenate([np.tile(_BASE, (len(ball.vertices), 1))] + [np.tile(_MARK, (len(b.vertices), 1)) for b in bars])
-        group = axial_group(axis=(1.0, 0.0, 0.0), step_deg=90.0)  # the cross is 4-fold about its axis
+        group = axial_group(axis=(0.0, 0.0, 1.0), step_deg=90.0)  # the cross at the pole is 4-fold about z
         return mesh.vertices, mesh.faces, colors, group
     raise ValueError(f"`shape` must be one of {SOLIDS}, got {name!r}.")
 
