@@ -1,0 +1,148 @@
+"""Lightning DataModules for ModelNet10-SO(3) (full, few-shot, rendered), PASCAL3D+ and SYMSOL.
+
+Each holds out a validation split from the training set — by CAD model where there is one
+(ModelNet10), by annotated image for PASCAL3D+, by image for SYMSOL — deterministically by
+``seed``. Datasets open their files lazily per worker process (LMDB environments, memory-mapped
+caches), so workers never re-read whole files per item.
+"""
+
+from __future__ import annotations
+
+import os
+
+import lightning as L
+import numpy as np
+from torch.utils.data import DataLoader, Subset
+
+from equipose.data import ModelNet10SO3, Pascal3D, Symsol, collate_symsol
+
+__all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule"]
+
+
+class _Base(L.LightningDataModule):
+    collate_fn = None
+
+    def __init__(self, batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.1, seed: int = 0):
+        super().__init__()
+        if not 0 <= val_fraction < 1:
+            raise ValueError(f"`val_fraction` must be in [0, 1), got {val_fraction}.")
+        self.batch_size, self.num_workers, self.val_fraction, self.seed = batch_size, num_workers, val_fraction, seed
+        self.train_set = self.val_set = self.test_set = None
+
+    def _loader(self, dataset, shuffle: bool) -> DataLoader:
+        return DataLoader(dataset, batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
+                          collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False)
+
+    def train_dataloader(self):
+        return self._loader(self.train_set, True)
+
+    def val_dataloader(self):
+        return self._loader(self.val_set, False)
+
+    def test_dataloader(self):
+        return self._loader(self.test_set, False)
+
+    def _split(self, dataset, groups: list) -> tuple[Subset, Subset]:
+        """Hold out ``val_fraction`` of the distinct ``groups`` (one label per item)."""
+        unique = sorted(set(groups))
+        rng = np.random.default_rng(self.seed)
+        n_val = int(round(len(unique) * self.val_fraction))
+        val_groups = set(np.asarray(unique, dtype=object)[rng.permutation(len(unique))[:n_val]].tolist())
+        val = [i for i, g in enumerate(groups) if g in val_groups]
+        train = [i for i, g in enumerate(groups) if g not in val_groups]
+        return Subset(dataset, train), Subset(dataset, val)
+
+
+class ModelNet10DataModule(_Base):
+    """ModelNet10-SO(3) or a rendered set in its layout (``modelnet10-synth``, ``meshes``).
+
+    Parameters
+    ----------
+    root : str
+    image_size : int, optional
+    views_per_model : int, optional
+        Few-shot: k training views per CAD model (the test set is unchanged).
+    train_split : {"train", "train_20V"}
+    normalize, channels, source, class_names :
+        As :class:`equipose.data.ModelNet10SO3`.
+    render : dict, optional
+        When ``root`` has no data, render ``modelnet10-synth`` there first with these keyword
+        arguments of :func:`equipose.render.render_modelnet10_synth` (in ``prepare_data``).
+    batch_size, num_workers, val_fraction, seed :
+        Validation = ``val_fraction`` of the training CAD models.
+    """
+
+    def __init__(self, root: str, image_size: int | None = None, views_per_model: int | None = None,
+                 train_split: str = "train", normalize: str = "none", channels: int | None = None, source: str = "auto",
+                 class_names=None, render: dict | None = None, batch_size: int = 64, num_workers: int = 0,
+                 val_fraction: float = 0.1, seed: int = 0):
+        super().__init__(batch_size, num_workers, val_fraction, seed)
+        self.root, self.train_split, self.render = root, train_split, render
+        self.options = dict(image_size=image_size, normalize=normalize, channels=channels, source=source,
+                            class_names=class_names)
+        self.views_per_model = views_per_model
+
+    def prepare_data(self):
+        if self.render is not None and not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
+            from equipose.render import render_modelnet10_synth
+
+            render_modelnet10_synth(self.root, **self.render)
+
+    def setup(self, stage: str | None = None):
+        if self.train_set is None and stage in (None, "fit", "validate"):
+            full = ModelNet10SO3(self.root, self.train_split, views_per_model=self.views_per_model, **self.options)
+            self.train_set, self.val_set = self._split(full, [full.cad_ids[int(j)] for j in full.indices])
+        if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
+            self.test_set = ModelNet10SO3(self.root, "test", **self.options)
+
+    @property
+    def class_names(self):
+        ds = self.test_set or (self.train_set.dataset if self.train_set is not None else None)
+        return None if ds is None else tuple(ds.class_names)
+
+
+class SymsolDataModule(_Base):
+    """SYMSOL I / II; batches carry ``rot_equiv`` padded with ``n_equiv`` (:func:`collate_symsol`)."""
+
+    collate_fn = staticmethod(collate_symsol)
+
+    def __init__(self, root: str, shapes="I", views_per_shape: int | None = None, image_size: int | None = None,
+                 normalize: str = "none", batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.05,
+                 seed: int = 0):
+        super().__init__(batch_size, num_workers, val_fraction, seed)
+        self.root = root
+        self.options = dict(shapes=shapes, image_size=image_size, normalize=normalize)
+        self.views_per_shape = views_per_shape
+
+    def setup(self, stage: str | None = None):
+        if self.train_set is None and stage in (None, "fit", "validate"):
+            full = Symsol(self.root, "train", views_per_shape=self.views_per_shape, **self.options)
+            self.train_set, self.val_set = self._split(full, list(range(len(full))))
+        if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
+            self.test_set = Symsol(self.root, "test", **self.options)
+
+
+class Pascal3DDataModule(_Base):
+    """PASCAL3D+ with optional RenderForCNN images; validation holds out real annotated images
+    (the synthetic ones stay in training)."""
+
+    def __init__(self, root: str, classes=None, image_size: int = 224, synthetic_root: str | None = None,
+                 synthetic_ratio: float = 0.75, augment: bool = True, normalize: str = "imagenet", batch_size: int = 64,
+                 num_workers: int = 0, val_fraction: float = 0.05, seed: int = 0):
+        super().__init__(batch_size, num_workers, val_fraction, seed)
+        self.root = root
+        self.options = dict(classes=classes, image_size=image_size, normalize=normalize)
+        self.synthetic = dict(synthetic_root=synthetic_root, synthetic_ratio=synthetic_ratio, seed=seed)
+        self.augment = augment
+
+    def setup(self, stage: str | None = None):
+        if self.train_set is None and stage in (None, "fit", "validate"):
+            train = Pascal3D(self.root, "train", augment=self.augment, **self.options, **self.synthetic)
+            plain = Pascal3D(self.root, "train", augment=False, **self.options)  # validation without augmentation
+            real_groups = [it["key"].split("#")[0] for it in plain.items]  # one group per annotated image
+            real_train, real_val = self._split(plain, real_groups)
+            synthetic = list(range(train.n_real, len(train)))
+            self.train_set = Subset(train, list(real_train.indices) + synthetic)
+            self.val_set = real_val
+        if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
+            self.test_set = Pascal3D(self.root, "test", augment=False, **self.options)

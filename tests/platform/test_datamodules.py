@@ -1,0 +1,63 @@
+import numpy as np
+import torch
+
+from equipose.platform import ModelNet10DataModule, Pascal3DDataModule, SymsolDataModule
+from equipose.render import render_symsol
+
+from ..data.test_pascal3d import pascal  # noqa: F401 - fixture
+from ..data.formats import write_modelnet_lmdb
+
+
+def _release(root, cads=10, views=4):
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.random(cads * views * 2, random_state=0).as_quat(scalar_first=True)
+    img = np.zeros((16, 16), np.uint8)
+    train = {f"chair_{c:04d}.v{v:03d}": (img, q[c * views + v - 1]) for c in range(1, cads + 1) for v in range(1, views + 1)}
+    test = {f"sofa_{c:04d}.v001": (img, q[-c]) for c in range(1, 4)}
+    write_modelnet_lmdb(root, "train_100V", train)
+    write_modelnet_lmdb(root, "test_20V", test)
+
+
+def test_modelnet_validation_by_cad_model(tmp_path):
+    _release(tmp_path)
+    dm = ModelNet10DataModule(str(tmp_path), image_size=8, batch_size=5, val_fraction=0.2, seed=1, num_workers=2)
+    dm.setup("fit")
+    base = dm.train_set.dataset
+    train_cads = {base.cad_ids[int(base.indices[i])] for i in dm.train_set.indices}
+    val_cads = {base.cad_ids[int(base.indices[i])] for i in dm.val_set.indices}
+    assert len(val_cads) == 2 and len(train_cads) == 8 and not train_cads & val_cads
+    batch = next(iter(dm.train_dataloader()))  # two worker processes, each opening the LMDB once
+    assert batch["img"].shape == (5, 1, 8, 8) and batch["rot"].shape == (5, 3, 3)
+    assert len(dm.test_set) == 3
+    few = ModelNet10DataModule(str(tmp_path), views_per_model=2, val_fraction=0.2, seed=1)
+    few.setup("fit")
+    assert len(few.train_set) + len(few.val_set) == 20
+
+
+def test_modelnet_renders_when_missing(tmp_path):
+    dm = ModelNet10DataModule(str(tmp_path / "synth"), batch_size=4,
+                              render=dict(models_per_class=1, test_models_per_class=1, train_views=2, test_views=1,
+                                          image_size=16, progress=False))
+    dm.prepare_data()
+    dm.setup()
+    assert len(dm.train_set) + len(dm.val_set) == 20 and len(dm.test_set) == 10
+    assert dm.class_names[0] == "bathtub"
+
+
+def test_symsol_batches(tmp_path):
+    render_symsol(str(tmp_path), shapes=("tet", "cone"), train_views=10, test_views=2, image_size=16, progress=False)
+    dm = SymsolDataModule(str(tmp_path), shapes=["tet", "cone"], batch_size=8, val_fraction=0.1)
+    dm.setup()
+    assert len(dm.train_set) == 18 and len(dm.val_set) == 2
+    batch = next(iter(dm.test_dataloader()))
+    assert batch["rot_equiv"].shape == (4, 360, 3, 3) and batch["n_equiv"].tolist() == [12, 12, 360, 360]
+
+
+def test_pascal_validation_holds_out_real_images(pascal):  # noqa: F811
+    dm = Pascal3DDataModule(str(pascal), classes=["car"], image_size=16, val_fraction=0.34, batch_size=2, normalize="none")
+    dm.setup()
+    assert len(dm.train_set) + len(dm.val_set) == 4 and len(dm.val_set) >= 1
+    assert len(dm.test_set) == 2
+    assert next(iter(dm.val_dataloader()))["img"].shape[1:] == (3, 16, 16)
+    assert torch.is_tensor(next(iter(dm.test_dataloader()))["rot"])
