@@ -29,6 +29,7 @@ test-full: setup ## Run every test, including those marked slow
 bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
 	$(PY) -m equipose.bench so3
 	$(PY) -m equipose.bench model
+	$(PY) -m equipose.bench data
 
 clean: ## Remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache

@@ -6,10 +6,11 @@ import argparse
 import json
 import sys
 
+from . import data as data_bench
 from . import model as model_bench
 from . import so3 as so3_bench
 
-SUITES = {"so3": so3_bench, "model": model_bench}
+SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

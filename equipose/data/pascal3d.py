@@ -28,6 +28,12 @@ flips the image y axis. The label here is the object rotation in **equipose's ca
 projects to column ``px + f·M·x/(−y)`` and row ``py + f·M·z/(−y)`` of ``R (X − C)``, which the
 tests check against a transcription of ``project_3d``. A horizontal flip of the image is the
 viewpoint ``(−a, e, −θ)`` (mirror-symmetric CAD models), applied with the flip.
+
+Cropping a box whose centre is off the principal point (px, py) views the object along an
+oblique ray. ``perspective_correction=True`` turns the camera so that its axis passes through
+the box centre: the label becomes ``C R`` with C the smallest rotation taking the ray
+``(u − px, −f·M, v − py)`` (columns, depth, rows; f = focal, M = viewport) to the optical axis
+``(0, −1, 0)``. The default (off) is image2sphere's: the label is R whatever the box position.
 """
 
 from __future__ import annotations
@@ -45,7 +51,7 @@ from torch.utils.data import Dataset
 
 from .images import to_tensor
 
-__all__ = ["Pascal3D", "PASCAL_CLASSES", "SYNSETS", "viewpoint_to_rotation", "parse_synthetic_name"]
+__all__ = ["Pascal3D", "PASCAL_CLASSES", "SYNSETS", "viewpoint_to_rotation", "box_centre_correction", "parse_synthetic_name"]
 
 PASCAL_CLASSES = ("aeroplane", "bicycle", "boat", "bottle", "bus", "car", "chair", "diningtable", "motorbike", "sofa",
                   "train", "tvmonitor")
@@ -70,6 +76,20 @@ def viewpoint_to_rotation(azimuth: float, elevation: float, theta: float) -> np.
     """PASCAL3D+ viewpoint (degrees) → object rotation (3, 3) in equipose's camera frame."""
     a, e, t = (math.radians(x) for x in (azimuth, elevation, theta))
     return _Q @ _rz(t) @ _rx(-(math.pi / 2 - e)) @ _rz(-a)
+
+
+def box_centre_correction(du: float, dv: float, focal_pixels: float) -> np.ndarray:
+    """Smallest rotation (3, 3) taking the ray through pixel offset (du, dv) from the principal
+    point, ``(du, −f, dv)`` in equipose's camera frame, to the optical axis ``(0, −1, 0)``."""
+    ray = np.array([du, -focal_pixels, dv], dtype=np.float64)
+    ray /= np.linalg.norm(ray)
+    axis = np.cross(ray, [0.0, -1.0, 0.0])
+    s, c = np.linalg.norm(axis), -ray[1]
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * kx @ kx
 
 
 def parse_synthetic_name(name: str) -> tuple[float, float, float]:
@@ -131,6 +151,8 @@ class Pascal3D(Dataset):
     synthetic_ratio : float
         Fraction of synthetic items in the training set (image2sphere: 0.75).
     normalize : {"none", "imagenet"}
+    perspective_correction : bool
+        Turn the label to the virtual camera looking at the box centre (see the module docstring).
     seed : int
         Seeds the choice of synthetic images.
 
@@ -142,7 +164,8 @@ class Pascal3D(Dataset):
     def __init__(self, root: str, split: str = "train", classes=None, image_size: int = 224,
                  skip_occluded: bool = True, skip_truncated: bool = True, skip_difficult: bool = True,
                  augment: bool | None = None, jitter: float = 0.1, synthetic_root: str | None = None,
-                 synthetic_ratio: float = 0.75, normalize: str = "none", seed: int = 0):
+                 synthetic_ratio: float = 0.75, normalize: str = "none", perspective_correction: bool = False,
+                 seed: int = 0):
         if split not in ("train", "test"):
             raise ValueError(f"`split` must be 'train' or 'test', got {split!r}.")
         if not os.path.isdir(root):
@@ -156,6 +179,7 @@ class Pascal3D(Dataset):
         self.root, self.split, self.image_size, self.normalize = root, split, image_size, normalize
         self.augment = (split == "train") if augment is None else augment
         self.jitter = jitter
+        self.perspective_correction = perspective_correction
         self.skipped: Counter = Counter()
         self.items: list[dict] = []
         skips = {"occluded": skip_occluded, "truncated": skip_truncated, "difficult": skip_difficult}
@@ -199,8 +223,9 @@ class Pascal3D(Dataset):
             az = float(_field(vp, "azimuth", _field(vp, "azimuth_coarse", 0.0)))
             el = float(_field(vp, "elevation", _field(vp, "elevation_coarse", 0.0)))
             th = float(_field(vp, "theta", 0.0))
+            camera = tuple(float(_field(vp, n, 0.0) or 0.0) for n in ("px", "py", "focal", "viewport"))
             self.items.append({"path": os.path.join(folder, name), "bbox": bbox, "viewpoint": (az, el, th),
-                               "cls": PASCAL_CLASSES.index(cls), "key": f"{cls}_{source}/{image_id}#{k}"})
+                               "camera": camera, "cls": PASCAL_CLASSES.index(cls), "key": f"{cls}_{source}/{image_id}#{k}"})
 
     def _add_synthetic(self, root, classes, ratio, seed):
         pool = []
@@ -241,6 +266,11 @@ class Pascal3D(Dataset):
             img = img.transpose(Image.FLIP_LEFT_RIGHT)
             az, th = -az, -th
         rot = viewpoint_to_rotation(az, el, th)
+        if self.perspective_correction and i < self.n_real:
+            px, py, focal, viewport = self.items[i]["camera"]
+            box = self.items[i]["bbox"] - np.array([1.0, 1.0, 0.0, 0.0])
+            du, dv = (box[0] + box[2]) / 2 - px, (box[1] + box[3]) / 2 - py
+            rot = box_centre_correction(-du if flip else du, dv, focal * viewport) @ rot
         return {"img": to_tensor(np.array(img), None, self.normalize, 3), "rot": torch.from_numpy(rot).float(),
                 "cls": int(cls), "synthetic": i >= self.n_real}
 

@@ -136,3 +136,18 @@ def test_bad_input(pascal, tmp_path):
         Pascal3D(str(pascal), classes=["car"])
     with pytest.raises(ValueError, match="_a<az>"):
         parse_synthetic_name("car.png")
+
+
+def test_perspective_correction(pascal):
+    from equipose.data.pascal3d import box_centre_correction
+
+    c = box_centre_correction(100.0, -50.0, 2000.0)
+    ray = np.array([100.0, -2000.0, -50.0]) / np.linalg.norm([100.0, -2000.0, -50.0])
+    assert np.allclose(c @ ray, [0, -1, 0]) and np.isclose(np.linalg.det(c), 1)
+    assert np.isclose(np.degrees(np.arccos((np.trace(c) - 1) / 2)), np.degrees(np.arctan(np.hypot(100, 50) / 2000)))
+    assert np.allclose(box_centre_correction(0.0, 0.0, 2000.0), np.eye(3))
+    plain = Pascal3D(str(pascal), "train", classes=["car"], image_size=16, augment=False)
+    fixed = Pascal3D(str(pascal), "train", classes=["car"], image_size=16, augment=False, perspective_correction=True)
+    # box (11, 21, 60, 70) → centre (35, 45) vs principal point (50, 40) at f·M = 2000
+    expected = box_centre_correction(35.0 - 50.0, 45.0 - 40.0, 2000.0) @ plain[0]["rot"].double().numpy()
+    assert np.allclose(fixed[0]["rot"].numpy(), expected, atol=1e-6)
