@@ -197,7 +197,7 @@ class ModelNet10SO3(Dataset):
 
     Items
     -----
-    ``{"img": (C, H, W) float, "rot": (3, 3) float, "cls": int, "cad_id": str}``.
+    ``{"img": (C, H, W) float, "rot": (3, 3) float, "cls": int, "cad_id": str, "index": int}``.
     """
 
     def __init__(self, root: str, split: str = "train", image_size: int | None = None, views_per_model: int | None = None,
@@ -326,6 +326,7 @@ class ModelNet10SO3(Dataset):
             "rot": torch.from_numpy(self.rots[j]),
             "cls": int(self.cat_ids[j]),
             "cad_id": self.cad_ids[j] or "",
+            "index": i,
         }
 
 

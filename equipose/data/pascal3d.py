@@ -272,7 +272,7 @@ class Pascal3D(Dataset):
             du, dv = (box[0] + box[2]) / 2 - px, (box[1] + box[3]) / 2 - py
             rot = box_centre_correction(-du if flip else du, dv, focal * viewport) @ rot
         return {"img": to_tensor(np.array(img), None, self.normalize, 3), "rot": torch.from_numpy(rot).float(),
-                "cls": int(cls), "synthetic": i >= self.n_real}
+                "cls": int(cls), "synthetic": i >= self.n_real, "index": i}
 
     @staticmethod
     def _open(path: str) -> Image.Image:

@@ -97,6 +97,7 @@ class Symsol(Dataset):
             "rot": equiv[0],
             "rot_equiv": equiv,
             "cls": SHAPES.index(name),
+            "index": i,
         }
 
 
@@ -111,4 +112,5 @@ def collate_symsol(items: list[dict]) -> dict:
         "rot_equiv": torch.stack(padded),
         "n_equiv": torch.tensor([it["rot_equiv"].shape[0] for it in items]),
         "cls": torch.tensor([it["cls"] for it in items]),
+        "index": torch.tensor([it["index"] for it in items]),
     }

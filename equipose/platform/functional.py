@@ -1,0 +1,56 @@
+"""Functional helpers behind the metrics: errors against (sets of) ground truths and summaries.
+
+Conventions: errors are geodesic angles in **degrees**; ``Acc@k`` is the fraction of errors
+``θ ≤ k`` (IPDF's comparison); class-level figures are the **mean over classes** of per-class
+statistics (the paper's and every peer's convention), global ones pool all samples.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from equipose import so3
+
+__all__ = ["rotation_error_deg", "summarize_errors", "THRESHOLDS"]
+
+THRESHOLDS = (3, 5, 10, 15, 30)
+
+
+def rotation_error_deg(pred: torch.Tensor, target: torch.Tensor, n_equiv: torch.Tensor | None = None) -> torch.Tensor:
+    """Geodesic error in degrees, (B,), of predictions (B, 3, 3) against ground truths (B, 3, 3)
+    or sets of equivalent ground truths (B, K, 3, 3) — the minimum over the first ``n_equiv[b]``."""
+    if target.dim() == 3:
+        return torch.rad2deg(so3.geodesic_distance(pred, target))
+    err = torch.rad2deg(so3.geodesic_distance(pred[:, None], target))  # (B, K)
+    if n_equiv is not None:
+        k = torch.arange(target.shape[1], device=target.device)
+        err = err.masked_fill(k[None] >= n_equiv[:, None].to(target.device), float("inf"))
+    return err.min(dim=1).values
+
+
+def _stats(err: torch.Tensor, thresholds) -> dict[str, float]:
+    out = {"median_deg": float(err.median()), "mean_deg": float(err.mean())}
+    out.update({f"acc{k}": float((err <= k).float().mean()) for k in thresholds})
+    return out
+
+
+def summarize_errors(errors: torch.Tensor, classes: torch.Tensor, class_names, thresholds=THRESHOLDS) -> dict:
+    """Per-class, class-mean and global statistics of errors (N,) with class ids (N,).
+
+    Returns ``{"<stat>": class mean, "global/<stat>": pooled, "per_class/<name>/<stat>": ...,
+    "count": N}`` for stat in median_deg, mean_deg, acc<k>; classes without samples are left out
+    of the class mean.
+    """
+    out: dict[str, float] = {"count": int(errors.numel())}
+    if errors.numel() == 0:
+        return out
+    per = {}
+    for c, name in enumerate(class_names):
+        mask = classes == c
+        if bool(mask.any()):
+            per[name] = _stats(errors[mask], thresholds)
+            out.update({f"per_class/{name}/{k}": v for k, v in per[name].items()})
+    for key in next(iter(per.values())):
+        out[key] = sum(p[key] for p in per.values()) / len(per)
+    out.update({f"global/{k}": v for k, v in _stats(errors, thresholds).items()})
+    return out

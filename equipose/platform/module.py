@@ -1,0 +1,145 @@
+"""The LightningModule around :class:`equipose.nn.PosePredictor`.
+
+Batches are dicts with ``img``, ``rot``, ``cls`` and, for symmetric objects, ``rot_equiv``
+(B, K, 3, 3) with ``n_equiv`` (B,) — losses take the minimum over the set (padding repeats a
+member, which changes no minimum), metrics mask the padding.
+
+Validation and test read out rotations with the configured readout (``flat`` on a grid,
+``hierarchical`` or ``refine`` at a HEALPix level) and update :class:`RotationErrorMetric`;
+with ``loglik_level`` set, the IPDF log-likelihood on that grid too.
+"""
+
+from __future__ import annotations
+
+import math
+
+import lightning as L
+import torch
+
+from equipose import so3
+from equipose.nn import PosePredictor
+from equipose.nn.losses import build_loss
+
+from .metrics import LogLikelihoodMetric, RotationErrorMetric
+
+__all__ = ["PoseModule", "NonFiniteLossError"]
+
+
+class NonFiniteLossError(RuntimeError):
+    """Raised when the training loss is NaN or infinite."""
+
+
+class PoseModule(L.LightningModule):
+    """Training, evaluation and prediction of a pose predictor.
+
+    Parameters
+    ----------
+    model : dict
+        Keyword arguments of :class:`~equipose.nn.PosePredictor`.
+    loss : dict
+        ``name`` and keyword arguments of :func:`equipose.nn.losses.build_loss`.
+    optimizer, scheduler : callable, optional
+        Partials (Hydra ``_partial_: true``): ``optimizer(params)``, ``scheduler(optimizer)``.
+    readout : dict
+        ``method`` (flat | hierarchical | refine), ``level``, and for ``flat`` optionally a
+        ``grid`` (kind, level/size, seed) of :func:`equipose.so3.so3_grid`.
+    class_names : sequence of str
+    loglik_level : int, optional
+        HEALPix level of the log-likelihood grid (SYMSOL); ``None`` skips it.
+    """
+
+    def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
+                 readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch"):
+        super().__init__()
+        self.save_hyperparameters(ignore=["optimizer", "scheduler"])
+        self.model = PosePredictor(**model)
+        loss = dict(loss)
+        self.loss = build_loss(loss.pop("name"), self.model.head, **loss)
+        self.optimizer_factory, self.scheduler_factory = optimizer, scheduler
+        self.readout_cfg = {"method": "hierarchical", "level": 4, **(readout or {})}
+        self.class_names = tuple(class_names)
+        self.loglik_level = loglik_level
+        self.val_metric = RotationErrorMetric(self.class_names)
+        self.test_metric = RotationErrorMetric(self.class_names)
+        self.val_loglik = LogLikelihoodMetric(self.class_names)
+        self.test_loglik = LogLikelihoodMetric(self.class_names)
+
+    def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
+        return self.model(images, cls if self.model.num_classes else None)
+
+    @staticmethod
+    def _targets(batch):
+        return batch.get("rot_equiv", batch["rot"])
+
+    def training_step(self, batch, batch_idx):
+        raw = self(batch["img"], batch["cls"])
+        out = self.loss(raw, self._targets(batch))
+        if not torch.isfinite(out.loss):
+            terms = {k: float(v) for k, v in out.terms.items()}
+            bad = torch.nonzero(~torch.isfinite(out.per_sample)).flatten().tolist()
+            index = batch.get("index")
+            items = index[bad].tolist() if index is not None else bad
+            raise NonFiniteLossError(f"non-finite loss {float(out.loss)} at global step {self.global_step} "
+                                     f"(epoch {self.current_epoch}, batch {batch_idx}); dataset items {items}; terms {terms}.")
+        self.log("train/loss", out.loss, prog_bar=True, batch_size=raw.shape[0])
+        for k, v in out.terms.items():
+            self.log(f"train/{k}", v, batch_size=raw.shape[0])
+        return out.loss
+
+    def rotations(self, raw: torch.Tensor) -> torch.Tensor:
+        """Rotations (B, 3, 3) from the head's raw output, with the configured readout."""
+        if self.model.head.name != "wigner":
+            return self.model.head.to_rotation(raw)
+        cfg = self.readout_cfg
+        if cfg["method"] == "flat" and cfg.get("grid"):
+            grid = so3.so3_grid(**cfg["grid"], device=raw.device)
+            return so3.readout_flat(raw, grid)[0]
+        return so3.readout(raw, self.model.lmax, cfg["method"], cfg["level"])[0]
+
+    def _evaluate(self, batch, metric, loglik):
+        raw = self(batch["img"], batch["cls"])
+        rot = self.rotations(raw.float())
+        metric.update(rot, self._targets(batch), batch["cls"], batch.get("n_equiv"))
+        if self.loglik_level is not None and self.model.head.name == "wigner":
+            targets = self._targets(batch)
+            if targets.dim() == 4 and "n_equiv" in batch:
+                ll = torch.stack([so3.log_likelihood(raw[i:i + 1].float(), targets[i:i + 1, : int(n)], self.loglik_level)[0]
+                                  for i, n in enumerate(batch["n_equiv"])])
+            else:
+                ll = so3.log_likelihood(raw.float(), targets, self.loglik_level)
+            loglik.update(ll, batch["cls"])
+        return raw, rot
+
+    def validation_step(self, batch, batch_idx):
+        raw, _ = self._evaluate(batch, self.val_metric, self.val_loglik)
+        self.log("val/loss", self.loss(raw, self._targets(batch)).loss, batch_size=raw.shape[0])
+
+    def test_step(self, batch, batch_idx):
+        self._evaluate(batch, self.test_metric, self.test_loglik)
+
+    def predict_step(self, batch, batch_idx, dataloader_idx=0):
+        raw = self(batch["img"], batch.get("cls"))
+        return {"rot": self.rotations(raw.float()), "raw": raw}
+
+    def _log_metrics(self, prefix, metric, loglik):
+        values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}
+        metric.reset()
+        loglik.reset()
+        for k, v in values.items():
+            if k != "count" and math.isfinite(v):
+                self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)
+        return values
+
+    def on_validation_epoch_end(self):
+        self.last_val_metrics = self._log_metrics("val", self.val_metric, self.val_loglik)
+
+    def on_test_epoch_end(self):
+        self.last_test_metrics = self._log_metrics("test", self.test_metric, self.test_loglik)
+
+    def configure_optimizers(self):
+        factory = self.optimizer_factory or (lambda params: torch.optim.AdamW(params, lr=1e-3))
+        optimizer = factory(self.parameters())
+        if self.scheduler_factory is None:
+            return optimizer
+        return {"optimizer": optimizer,
+                "lr_scheduler": {"scheduler": self.scheduler_factory(optimizer), "interval": self.hparams.scheduler_interval}}
