@@ -38,14 +38,16 @@ class MetricsJson(L.Callback):
                 json.dump(self.content, f, indent=1, sort_keys=True)
             os.replace(tmp, self.path)
 
-    def on_validation_epoch_end(self, trainer, pl_module):
+    # *_end (not *_epoch_end): Lightning calls callbacks' epoch-end hooks before the module's,
+    # which computes the metrics
+    def on_validation_end(self, trainer, pl_module):
         if trainer.sanity_checking:
             return
         self.content.update(val=getattr(pl_module, "last_val_metrics", {}), epoch=trainer.current_epoch,
                             global_step=trainer.global_step)
         self._write(trainer)
 
-    def on_test_epoch_end(self, trainer, pl_module):
+    def on_test_end(self, trainer, pl_module):
         self.content.update(test=getattr(pl_module, "last_test_metrics", {}))
         self._write(trainer)
 

@@ -126,7 +126,7 @@ class PoseModule(L.LightningModule):
         metric.reset()
         loglik.reset()
         for k, v in values.items():
-            if k != "count" and math.isfinite(v):
+            if k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
                 self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)
         return values
 

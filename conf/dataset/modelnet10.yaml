@@ -1,0 +1,12 @@
+# ModelNet10-SO(3) (Liao et al.): the official LMDB release in data/ModelNet10-SO3
+name: modelnet10
+class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
+loglik_level: null
+datamodule:
+  _target_: equipose.platform.ModelNet10DataModule
+  root: ${paths.data_dir}/ModelNet10-SO3
+  image_size: ${image_size}
+  batch_size: ${batch_size}
+  num_workers: 4
+  val_fraction: 0.05
+  seed: ${seed}

@@ -1,0 +1,20 @@
+# ModelNet10-like models rendered here (python -m equipose.render modelnet10-synth); rendered
+# into data/modelnet10_synth on first use.
+name: modelnet10_synth
+class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
+loglik_level: null
+datamodule:
+  _target_: equipose.platform.ModelNet10DataModule
+  root: ${paths.data_dir}/modelnet10_synth_${image_size}
+  image_size: ${image_size}
+  batch_size: ${batch_size}
+  num_workers: 2
+  val_fraction: 0.1
+  seed: ${seed}
+  render:
+    models_per_class: 20
+    test_models_per_class: 5
+    train_views: 100
+    test_views: 20
+    image_size: ${image_size}
+    seed: 0

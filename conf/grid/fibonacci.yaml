@@ -1,0 +1,2 @@
+kind: fibonacci
+size: 2359296

@@ -1,0 +1,3 @@
+kind: random
+size: 2359296
+seed: 0

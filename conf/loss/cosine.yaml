@@ -1,0 +1,2 @@
+name: cosine
+weights: uniform

@@ -1,0 +1,2 @@
+name: geodesic
+weights: uniform

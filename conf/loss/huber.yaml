@@ -1,0 +1,3 @@
+name: huber
+weights: uniform
+delta: 1.0

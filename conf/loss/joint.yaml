@@ -1,0 +1,5 @@
+name: joint
+weights: uniform
+level: 3
+subset: null
+dist_weight: 1.0

@@ -1,0 +1,2 @@
+name: l1
+weights: uniform

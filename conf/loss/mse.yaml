@@ -1,0 +1,2 @@
+name: mse
+weights: uniform   # uniform | per_degree | [w_0, ..., w_L]

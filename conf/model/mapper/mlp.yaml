@@ -1,0 +1,4 @@
+# @package model
+mapper: mlp
+mapper_options:
+  hidden: 512

@@ -1,0 +1,9 @@
+# multi-GPU / multi-node: trainer.devices=N trainer.num_nodes=M
+defaults:
+  - cpu
+  - _self_
+accelerator: auto
+devices: 2
+num_nodes: 1
+strategy: ddp
+sync_batchnorm: true

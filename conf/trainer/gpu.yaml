@@ -1,0 +1,6 @@
+defaults:
+  - cpu
+  - _self_
+accelerator: gpu
+devices: 1
+precision: 32-true

@@ -1,0 +1,19 @@
+"""Evaluate a checkpoint: python eval.py ckpt_path=PATH [dataset=...] (see conf/eval.yaml)."""
+
+import hydra
+from omegaconf import DictConfig
+
+from equipose.platform.schema import register_configs
+
+register_configs()
+
+
+@hydra.main(version_base="1.3", config_path="conf", config_name="eval")
+def main(cfg: DictConfig):
+    from equipose.platform.run import evaluate
+
+    return evaluate(cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,19 @@
+"""Train a pose predictor: python train.py [group=choice ...] [key=value ...] (see conf/train.yaml)."""
+
+import hydra
+from omegaconf import DictConfig
+
+from equipose.platform.schema import register_configs
+
+register_configs()
+
+
+@hydra.main(version_base="1.3", config_path="conf", config_name="train")
+def main(cfg: DictConfig):
+    from equipose.platform.run import train
+
+    return train(cfg)
+
+
+if __name__ == "__main__":
+    main()
