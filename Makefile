@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test test-full bench clean
+.PHONY: help setup test test-full bench demo clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -30,6 +30,9 @@ bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
 	$(PY) -m equipose.bench so3
 	$(PY) -m equipose.bench model
 	$(PY) -m equipose.bench data
+
+demo: setup ## The main job: render the default dataset if needed, train and evaluate the paper's model (CPU-sized)
+	$(PY) train.py experiment=demo
 
 clean: ## Remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache

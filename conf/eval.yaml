@@ -8,6 +8,7 @@ defaults:
   - trainer: cpu
   - logger: none
   - hydra: default
+  - sweep: null
 
 task: eval
 name: ${dataset.name}

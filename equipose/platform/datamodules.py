@@ -12,11 +12,30 @@ import os
 
 import lightning as L
 import numpy as np
-from torch.utils.data import DataLoader, Subset
+import torch
+from torch.utils.data import DataLoader, Sampler, Subset
 
 from equipose.data import ModelNet10SO3, Pascal3D, Symsol, collate_symsol
 
-__all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule"]
+__all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
+
+
+class EpochSeededSampler(Sampler):
+    """Shuffles with a permutation that depends only on (seed, epoch): a run resumed at an epoch
+    boundary sees the same order as an uninterrupted one. Lightning calls ``set_epoch``."""
+
+    def __init__(self, n: int, seed: int = 0):
+        self.n, self.seed, self.epoch = n, seed, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def __iter__(self):
+        gen = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
+        return iter(torch.randperm(self.n, generator=gen).tolist())
+
+    def __len__(self) -> int:
+        return self.n
 
 
 class _Base(L.LightningDataModule):
@@ -30,7 +49,8 @@ class _Base(L.LightningDataModule):
         self.train_set = self.val_set = self.test_set = None
 
     def _loader(self, dataset, shuffle: bool) -> DataLoader:
-        return DataLoader(dataset, batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
+        sampler = EpochSeededSampler(len(dataset), self.seed) if shuffle else None
+        return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
                           collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False)
 
     def train_dataloader(self):

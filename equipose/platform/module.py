@@ -12,8 +12,10 @@ with ``loglik_level`` set, the IPDF log-likelihood on that grid too.
 from __future__ import annotations
 
 import math
+import random
 
 import lightning as L
+import numpy as np
 import torch
 
 from equipose import so3
@@ -135,6 +137,21 @@ class PoseModule(L.LightningModule):
 
     def on_test_epoch_end(self):
         self.last_test_metrics = self._log_metrics("test", self.test_metric, self.test_loglik)
+
+    # Random states travel with checkpoints, so that a run resumed from an epoch-end checkpoint
+    # draws the same mapper subsets and augmentations as an uninterrupted one.
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        name, keys, pos, has_gauss, gauss = np.random.get_state()
+        checkpoint["rng_states"] = {"torch": torch.get_rng_state(), "python": random.getstate(),
+                                    "numpy": [name, torch.from_numpy(keys.astype(np.int64)), int(pos), int(has_gauss), float(gauss)]}
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        states = checkpoint.get("rng_states")
+        if states:
+            torch.set_rng_state(states["torch"])
+            name, keys, pos, has_gauss, gauss = states["numpy"]
+            np.random.set_state((name, keys.numpy().astype(np.uint32), pos, has_gauss, gauss))
+            random.setstate(states["python"])
 
     def configure_optimizers(self):
         factory = self.optimizer_factory or (lambda params: torch.optim.AdamW(params, lr=1e-3))

@@ -114,7 +114,23 @@ def train(cfg: DictConfig) -> float | None:
     trainer.fit(module, datamodule, ckpt_path=ckpt, weights_only=False)
     best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
     trainer.test(module, datamodule, ckpt_path=best or None, weights_only=False)
+    _print_summary(module.last_test_metrics, module.class_names, out)
     return module.last_test_metrics.get("median_deg")
+
+
+def _print_summary(metrics: dict, class_names, out: str) -> None:
+    """Per-class table of the test metrics and where the outputs are."""
+    if not metrics:
+        return
+    cols = ("median_deg", "acc15", "acc30")
+    lines = [f"{'class':<14}" + "".join(f"{c:>12}" for c in cols)]
+    for name in class_names:
+        if f"per_class/{name}/median_deg" in metrics:
+            lines.append(f"{name:<14}" + "".join(f"{metrics[f'per_class/{name}/{c}']:>12.3f}" for c in cols))
+    lines.append(f"{'class mean':<14}" + "".join(f"{metrics[c]:>12.3f}" for c in cols))
+    lines.append(f"{'global':<14}" + "".join(f"{metrics['global/' + c]:>12.3f}" for c in cols))
+    print("\n".join(lines))
+    print(f"[equipose] outputs in {out}: metrics.json, checkpoints/, plots/, wandb/ (offline: `wandb sync {out}/wandb/offline-run-*`)")
 
 
 def load_module(path: str) -> PoseModule:

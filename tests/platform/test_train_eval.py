@@ -95,3 +95,27 @@ def test_multirun_reports_a_failing_job_and_runs_the_others(tiny_data, tmp_path)
     done = [j for j in jobs if (j / "metrics.json").is_file() and "test" in json.load(open(j / "metrics.json"))]
     assert len(failed) == 2 and len(done) == 2
     assert "cosine" in json.load(open(failed[0] / "failed.json"))["error"]
+    # the report aggregates the sweep: two settings done, two failed, each reported
+    from equipose.report.__main__ import main as report
+
+    folder = jobs[0].parent
+    assert report([str(folder)]) == 0
+    text = (folder / "report.md").read_text()
+    assert text.count("| ours |") == 4 and "1 failed" in text
+    assert (folder / "report.csv").read_text().count("ours") == 4
+
+
+def test_predict_cli_prints_rotations_and_plots(tiny_data, tmp_path, capsys):
+    from PIL import Image
+
+    from equipose.predict import main as predict
+
+    cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
+    train(cfg)
+    img = tmp_path / "view.png"
+    Image.fromarray((255 * __import__("numpy").random.default_rng(0).random((32, 32))).astype("uint8")).save(img)
+    capsys.readouterr()
+    assert predict([str(img), "--ckpt", str(tmp_path / "checkpoints" / "last.ckpt"), "--level", "2", "--plots", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "quaternion (w, x, y, z)" in out and "Z-Y-Z" in out
+    assert (tmp_path / "view_distribution.png").is_file()

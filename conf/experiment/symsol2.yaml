@@ -1,0 +1,11 @@
+# @package _global_
+# SYMSOL II, one loss per run (paper: wigner, dist, joint):
+#   python train.py experiment=symsol2 loss=mse|dist|joint
+defaults:
+  - override /dataset: symsol2
+  - override /model/backbone: resnet50
+name: symsol2_${loss.name}
+model:
+  pretrained: true
+trainer:
+  max_epochs: 50

@@ -1,0 +1,7 @@
+# @package _global_
+# Inference grid level 0..6 (evaluation of one checkpoint): python eval.py -m ckpt_path=<ckpt> sweep=grid_level
+hydra:
+  sweeper:
+    params:
+      readout.method: flat
+      grid.level: range(0,7)

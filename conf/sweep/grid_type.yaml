@@ -1,0 +1,7 @@
+# @package _global_
+# Inference grid type (paper Table 5, second group): python eval.py -m ckpt_path=<ckpt> sweep=grid_type; report --table grid_type
+hydra:
+  sweeper:
+    params:
+      readout.method: flat
+      grid: healpix,random,fibonacci

@@ -1,0 +1,6 @@
+# @package _global_
+# Spherical mapper vs MLP (Fourier projection): python train.py -m experiment=modelnet10_ablation sweep=mapper
+hydra:
+  sweeper:
+    params:
+      model/mapper: spherical,mlp

@@ -1,0 +1,99 @@
+"""The paper's cost table on this machine: time per frame at batch 1 and peak memory of the
+paper configuration (ResNet-50, 224², L = 6), with the readout on the flat level-5 grid (its
+Wigner matrix precomputed, as the paper) against the hierarchical readout. On a GPU when one
+is present (CUDA events, peak allocated memory), on the CPU otherwise (wall clock, peak
+resident memory of a fresh process)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+
+import torch
+
+from equipose import so3
+from equipose.nn import PosePredictor
+
+from .so3 import _proc_status_bytes, _reset_peak_rss
+
+METHODS = ("flat", "hierarchical")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    p.add_argument("--frames", type=int, default=10)
+    p.add_argument("--backbone", default="resnet50")
+    p.add_argument("--image-size", type=int, default=224)
+    p.add_argument("--level", type=int, default=5)
+
+
+def child(method: str, device: str, frames: int, backbone: str, size: int, level: int) -> dict:
+    """One method in a fresh process: per-frame time and peak memory of model + readout."""
+    dev = torch.device(device)
+    torch.manual_seed(0)
+    model = PosePredictor(backbone=backbone, image_size=size).to(dev).eval()
+    x = torch.randn(1, 3, size, size, device=dev)
+    cuda = dev.type == "cuda"
+    if cuda:
+        torch.cuda.reset_peak_memory_stats(dev)
+        base = 0
+    else:
+        _reset_peak_rss()
+        base = _proc_status_bytes("VmRSS") or 0
+    grid_wigner = None
+    if method == "flat":
+        a, b, g = so3.so3_healpix_angles(level, device=dev)
+        grid_wigner = so3.flat_wigner_from_angles(a, b, g, 6)
+
+    def frame():
+        with torch.no_grad():
+            psi = model(x)
+            if method == "flat":
+                return so3.readout_flat(psi, level, grid_wigner=grid_wigner)
+            return so3.readout_hierarchical(psi, level)
+
+    frame()  # warm-up
+    times = []
+    for _ in range(frames):
+        if cuda:
+            start, end = torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)
+            start.record()
+            frame()
+            end.record()
+            torch.cuda.synchronize(dev)
+            times.append(start.elapsed_time(end))
+        else:
+            t0 = time.perf_counter()
+            frame()
+            times.append(1e3 * (time.perf_counter() - t0))
+    peak = torch.cuda.max_memory_allocated(dev) if cuda else (_proc_status_bytes("VmHWM") or 0) - base
+    times.sort()
+    return {"ms_per_frame": times[len(times) // 2], "peak_mib": peak / 2**20}
+
+
+def run(args: argparse.Namespace) -> dict:
+    result = {"device": args.device, "backbone": args.backbone, "image_size": args.image_size, "level": args.level,
+              "grid_size": so3.so3_healpix_size(args.level)}
+    for method in METHODS:
+        code = ("import json; from equipose.bench.predict import child; "
+                f"print(json.dumps(child({method!r}, {args.device!r}, {args.frames}, {args.backbone!r}, {args.image_size}, {args.level})))")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        result[method] = json.loads(out.stdout.strip().splitlines()[-1])
+    result["speedup_hierarchical"] = result["flat"]["ms_per_frame"] / result["hierarchical"]["ms_per_frame"]
+    result["paper_rtx3090"] = {"ours_ms": 10.9, "ours_gb": 5.17, "i2s_ms": 28.6, "i2s_gb": 1.16}
+    return result
+
+
+def format_report(r: dict) -> str:
+    f, h = r["flat"], r["hierarchical"]
+    return "\n".join([
+        f"equipose.bench predict — {r['backbone']} at {r['image_size']}², L = 6, level-{r['level']} readout "
+        f"({r['grid_size']} rotations), batch 1, device {r['device']}",
+        f"  flat (precomputed grid matrix)  {f['ms_per_frame']:9.1f} ms/frame  {f['peak_mib']:9.0f} MiB",
+        f"  hierarchical                    {h['ms_per_frame']:9.1f} ms/frame  {h['peak_mib']:9.0f} MiB",
+        f"  hierarchical is {r['speedup_hierarchical']:.1f}x faster per frame",
+        "  paper (RTX 3090): 10.9 ms and 5.17 GB (ours), 28.6 ms and 1.16 GB (image2sphere)",
+    ])
