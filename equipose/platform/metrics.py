@@ -18,6 +18,14 @@ from .functional import THRESHOLDS, rotation_error_deg, summarize_errors
 __all__ = ["RotationErrorMetric", "LogLikelihoodMetric"]
 
 
+def _cat(state, dtype) -> torch.Tensor:
+    """A ``cat`` state as one tensor: a list of batches locally, already one tensor after a
+    distributed sync."""
+    if torch.is_tensor(state):
+        return state
+    return dim_zero_cat(state) if state else torch.zeros(0, dtype=dtype)
+
+
 class RotationErrorMetric(Metric):
     """Acc@k, median and mean geodesic error: per class, class mean and global.
 
@@ -43,8 +51,7 @@ class RotationErrorMetric(Metric):
         self.classes.append(cls.detach().long())
 
     def compute(self) -> dict:
-        errors = dim_zero_cat(self.errors) if self.errors else torch.zeros(0)
-        classes = dim_zero_cat(self.classes) if self.classes else torch.zeros(0, dtype=torch.long)
+        errors, classes = _cat(self.errors, torch.float32), _cat(self.classes, torch.long)
         return summarize_errors(errors.cpu(), classes.cpu(), self.class_names, self.thresholds)
 
 

@@ -1,0 +1,47 @@
+import math
+
+import pytest
+import torch
+
+from equipose import so3
+from equipose.platform.functional import rotation_error_deg, summarize_errors
+from equipose.platform.metrics import LogLikelihoodMetric, RotationErrorMetric
+
+
+def _rot_about_y(deg):
+    return so3.rotvec_to_matrix(torch.tensor([[0.0, math.radians(d), 0.0] for d in deg], dtype=torch.float64))
+
+
+def test_errors_with_equivalent_sets():
+    truth = _rot_about_y([0, 0])
+    pred = _rot_about_y([10, 40])
+    assert torch.allclose(rotation_error_deg(pred, truth), torch.tensor([10.0, 40.0], dtype=torch.float64))
+    sets = torch.stack([truth, _rot_about_y([12, 35])], 1)  # (2, 2, 3, 3): second members are nearer
+    assert torch.allclose(rotation_error_deg(pred, sets), torch.tensor([2.0, 5.0], dtype=torch.float64), atol=1e-9)
+    # padding beyond n_equiv is ignored
+    assert torch.allclose(rotation_error_deg(pred, sets, torch.tensor([1, 1])), torch.tensor([10.0, 40.0], dtype=torch.float64))
+
+
+def test_summary_is_the_mean_over_classes_of_per_class_statistics():
+    errors = torch.tensor([1.0, 2.0, 100.0, 4.0, 20.0, 40.0])
+    classes = torch.tensor([0, 0, 0, 1, 1, 1])
+    s = summarize_errors(errors, classes, ("a", "b", "c"))
+    assert s["per_class/a/median_deg"] == 2.0 and s["per_class/b/median_deg"] == 20.0
+    assert s["median_deg"] == 11.0 and s["global/median_deg"] == 4.0  # torch's lower median of 6 values
+    assert s["acc3"] == pytest.approx((2 / 3 + 0) / 2) and s["acc30"] == pytest.approx((2 / 3 + 2 / 3) / 2)
+    assert "per_class/c/median_deg" not in s and s["count"] == 6
+
+
+def test_metric_classes_accumulate_and_reset():
+    m = RotationErrorMetric(("a", "b"))
+    truth = _rot_about_y([0, 0, 0])
+    m.update(_rot_about_y([5, 50, 2]).float(), truth.float(), torch.tensor([0, 1, 0]))
+    m.update(_rot_about_y([8]).float(), truth[:1].float(), torch.tensor([1]))
+    out = m.compute()
+    assert out["per_class/a/median_deg"] == pytest.approx(2.0, abs=1e-3) and out["count"] == 4
+    m.reset()
+    assert m.compute()["count"] == 0
+    ll = LogLikelihoodMetric(("a", "b"))
+    ll.update(torch.tensor([1.0, 3.0, -2.0]), torch.tensor([0, 0, 1]))
+    out = ll.compute()
+    assert out["per_class/a/loglik"] == 2.0 and out["loglik"] == 0.0 and out["global/loglik"] == pytest.approx(2 / 3)
