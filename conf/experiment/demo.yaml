@@ -10,7 +10,7 @@ defaults:
   - override /scheduler: cosine
 name: demo
 image_size: 64
-batch_size: 32
+batch_size: 16
 model:
   channels: 256
   activation_resolution: 6
@@ -23,7 +23,7 @@ trainer:
 dataset:
   datamodule:
     render:
-      models_per_class: 20
-      test_models_per_class: 5
-      train_views: 60
+      models_per_class: 10
+      test_models_per_class: 3
+      train_views: 100
       test_views: 20

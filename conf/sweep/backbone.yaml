@@ -1,5 +1,5 @@
 # @package _global_
-# Backbone ResNet vs ViT: python train.py -m experiment=modelnet10_ablation sweep=backbone
+# Backbone ResNet vs ViT: python train.py -m experiment=modelnet10_ablation sweep=backbone; report --table backbone
 hydra:
   sweeper:
     params:

@@ -1,6 +1,7 @@
 """Reference rows transcribed from the paper (Lee & Cho, NeurIPS 2024), for reports to print
-beside ours. Setting of these ablations: ModelNet10-SO(3), 20 training views per CAD model,
-ResNet-50 backbone; metrics Acc@15°, Acc@30° and the median rotation error (class means)."""
+beside ours: Acc@15°, Acc@30° and the median rotation error (class means). Unless a caption
+says otherwise the setting is the paper's ablation one: ModelNet10-SO(3), 20 training views per
+CAD model, ResNet-50."""
 
 PAPER_TABLES = {
     "parametrization": {
@@ -24,6 +25,36 @@ PAPER_TABLES = {
         "caption": "Table 5 (second group): SO(3) grid at inference",
         "key": "grid",
         "rows": {"healpix": (0.6807, 0.6956, 22.27), "random": (0.6797, 0.6946, 22.16), "fibonacci": (0.6785, 0.6932, 22.15)},
+    },
+    "lmax": {
+        "caption": "Table A (maximum frequency L)",
+        "key": "lmax",
+        "rows": {"1": (0.3637, 0.5598, 38.76), "2": (0.5850, 0.6839, 29.00), "3": (0.6302, 0.6972, 26.34),
+                 "4": (0.6670, 0.6998, 23.63), "5": (0.6816, 0.7014, 22.23), "6": (0.6807, 0.6956, 22.27),
+                 "7": (0.6731, 0.6870, 21.69), "8": (0.6724, 0.6848, 21.46), "9": (0.6761, 0.6884, 25.34),
+                 "10": (0.6701, 0.6817, 21.89), "11": (0.6625, 0.6736, 21.51), "12": (0.5815, 0.5956, 55.23),
+                 "13": (0.5390, 0.5586, 55.53), "14": (0.5228, 0.5427, 58.38)},
+    },
+    "grid_level": {
+        "caption": "Table A (SO(3) HEALPix grid level at inference; full ModelNet10-SO(3), ResNet-50)",
+        "key": "grid.level",
+        "rows": {"0": (0.055, 0.415, 45.9), "1": (0.396, 0.765, 27.1), "2": (0.750, 0.767, 19.7), "3": (0.757, 0.766, 17.1),
+                 "4": (0.758, 0.766, 15.8), "5": (0.760, 0.767, 14.7), "6": (0.759, 0.768, 15.0)},
+    },
+    "readout": {
+        "caption": "Table A (argmax vs gradient ascent at inference)",
+        "key": "readout.method",
+        "rows": {"flat": (0.7576, 0.7651, 12.79), "refine": (0.7591, 0.7660, 12.43)},
+    },
+    "backbone": {
+        "caption": "Table A (ResNet-50 vs ViT backbone)",
+        "key": "model/backbone",
+        "rows": {"resnet50": (0.6807, 0.6956, 22.27), "vit_b_16": (0.6384, 0.6525, 40.66)},
+    },
+    "mapper": {
+        "caption": "Table A (spherical vs MLP mapper)",
+        "key": "model/mapper",
+        "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52)},
     },
 }
 COLUMNS = ("acc15", "acc30", "median_deg")
