@@ -1,6 +1,7 @@
 # ModelNet10-SO(3) (Liao et al.): the official LMDB release in data/ModelNet10-SO3
 name: modelnet10
 class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
+invert_labels: false  # labels used as given: the release's quaternions, as image2sphere uses them (equipose/platform/module.py)
 loglik_level: null
 datamodule:
   _target_: equipose.platform.ModelNet10DataModule

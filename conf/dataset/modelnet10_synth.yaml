@@ -2,6 +2,7 @@
 # into data/modelnet10_synth on first use.
 name: modelnet10_synth
 class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
+invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's renderer (equipose/platform/module.py)
 loglik_level: null
 datamodule:
   _target_: equipose.platform.ModelNet10DataModule

@@ -1,6 +1,7 @@
 # PASCAL3D+ release 1.1 in data/PASCAL3D+_release1.1, RenderForCNN images in data/syn_images_cropped_bkg_overlaid
 name: pascal
 class_names: [aeroplane, bicycle, boat, bottle, bus, car, chair, diningtable, motorbike, sofa, train, tvmonitor]
+invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's PASCAL3D+ conversion (equipose/platform/module.py)
 loglik_level: null
 datamodule:
   _target_: equipose.platform.Pascal3DDataModule

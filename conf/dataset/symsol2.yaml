@@ -1,6 +1,7 @@
 # SYMSOL II (IPDF raw layout) in data/symsol; render with python -m equipose.render symsol
 name: symsol2
 class_names: [tet, cube, icosa, cone, cyl, sphereX, cylO, tetX]
+invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's renderer (set false for IPDF's release) (equipose/platform/module.py)
 loglik_level: 5
 datamodule:
   _target_: equipose.platform.SymsolDataModule

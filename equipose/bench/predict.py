@@ -1,8 +1,8 @@
 """The paper's cost table on this machine: time per frame at batch 1 and peak memory of the
 paper configuration (ResNet-50, 224², L = 6), with the readout on the flat level-5 grid (its
 Wigner matrix precomputed, as the paper) against the hierarchical readout. On a GPU when one
-is present (CUDA events, peak allocated memory), on the CPU otherwise (wall clock, peak
-resident memory of a fresh process)."""
+is present (CUDA events, peak allocated memory), on the CPU otherwise (wall clock; memory = the
+peak resident set of a fresh process above its size once the model is loaded)."""
 
 from __future__ import annotations
 

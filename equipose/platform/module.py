@@ -48,10 +48,18 @@ class PoseModule(L.LightningModule):
     class_names : sequence of str
     loglik_level : int, optional
         HEALPix level of the log-likelihood grid (SYMSOL); ``None`` skips it.
+    invert_labels : bool
+        Train the network on ``Rᵀ`` and transpose its predictions back. The equivariant trunk
+        maps a rotation g of its S² input to ``Ψ^l → Ψ^l D^l(g)ᵀ``, i.e. ``flat_wigner(X) →
+        flat_wigner(X gᵀ)``, while an in-plane turn g of the image changes an object-to-camera
+        label R (equipose's rendered sets and PASCAL3D+ conversion) to ``g R``: the target
+        consistent with the trunk is therefore ``flat_wigner(Rᵀ)``. Leave it off for labels that
+        already transform on the right (image2sphere's ModelNet10-SO(3) use).
     """
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
-                 readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch"):
+                 readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch",
+                 invert_labels: bool = False):
         super().__init__()
         self.save_hyperparameters(ignore=["optimizer", "scheduler"])
         self.model = PosePredictor(**model)
@@ -61,6 +69,7 @@ class PoseModule(L.LightningModule):
         self.readout_cfg = {"method": "hierarchical", "level": 4, **(readout or {})}
         self.class_names = tuple(class_names)
         self.loglik_level = loglik_level
+        self.invert_labels = invert_labels
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
         self.val_loglik = LogLikelihoodMetric(self.class_names)
@@ -70,8 +79,14 @@ class PoseModule(L.LightningModule):
         return self.model(images, cls if self.model.num_classes else None)
 
     @staticmethod
-    def _targets(batch):
+    def _labels(batch):
+        """Ground truth (B, 3, 3) or equivalent sets (B, K, 3, 3), in the dataset's label frame."""
         return batch.get("rot_equiv", batch["rot"])
+
+    def _targets(self, batch):
+        """What the network is trained on: the labels, transposed with ``invert_labels``."""
+        labels = self._labels(batch)
+        return labels.transpose(-1, -2) if self.invert_labels else labels
 
     def training_step(self, batch, batch_idx):
         raw = self(batch["img"], batch["cls"])
@@ -89,19 +104,20 @@ class PoseModule(L.LightningModule):
         return out.loss
 
     def rotations(self, raw: torch.Tensor) -> torch.Tensor:
-        """Rotations (B, 3, 3) from the head's raw output, with the configured readout."""
+        """Predicted rotations (B, 3, 3) in the label frame, with the configured readout."""
         if self.model.head.name != "wigner":
-            return self.model.head.to_rotation(raw)
-        cfg = self.readout_cfg
-        if cfg["method"] == "flat" and cfg.get("grid"):
-            grid = so3.so3_grid(**cfg["grid"], device=raw.device)
-            return so3.readout_flat(raw, grid)[0]
-        return so3.readout(raw, self.model.lmax, cfg["method"], cfg["level"])[0]
+            rot = self.model.head.to_rotation(raw)
+        elif self.readout_cfg["method"] == "flat" and self.readout_cfg.get("grid"):
+            grid = so3.so3_grid(**self.readout_cfg["grid"], device=raw.device)
+            rot = so3.readout_flat(raw, grid)[0]
+        else:
+            rot = so3.readout(raw, self.model.lmax, self.readout_cfg["method"], self.readout_cfg["level"])[0]
+        return rot.transpose(-1, -2) if self.invert_labels else rot
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])
         rot = self.rotations(raw.float())
-        metric.update(rot, self._targets(batch), batch["cls"], batch.get("n_equiv"))
+        metric.update(rot, self._labels(batch), batch["cls"], batch.get("n_equiv"))
         if self.loglik_level is not None and self.model.head.name == "wigner":
             targets = self._targets(batch)
             if targets.dim() == 4 and "n_equiv" in batch:

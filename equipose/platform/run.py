@@ -101,7 +101,7 @@ def train(cfg: DictConfig) -> float | None:
     scheduler = instantiate(cfg.scheduler) if cfg.get("scheduler") else None
     module = PoseModule(model=model_cfg, loss=loss_cfg, class_names=_class_names(cfg, datamodule),
                         optimizer=instantiate(cfg.optimizer), scheduler=scheduler, readout=_readout(cfg),
-                        loglik_level=cfg.dataset.get("loglik_level"))
+                        loglik_level=cfg.dataset.get("loglik_level"), invert_labels=bool(cfg.dataset.get("invert_labels", False)))
     loggers = _loggers(cfg)
     info = run_info(cfg)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, metrics_path))
@@ -144,7 +144,7 @@ def load_module(path: str) -> PoseModule:
     if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "hyper_parameters" not in ckpt:
         raise ValueError(f"{path} is not a Lightning checkpoint of equipose's PoseModule (no state_dict/hyper_parameters).")
     hp = ckpt["hyper_parameters"]
-    module = PoseModule(**{k: hp[k] for k in ("model", "loss", "class_names", "readout", "loglik_level") if k in hp})
+    module = PoseModule(**{k: hp[k] for k in ("model", "loss", "class_names", "readout", "loglik_level", "invert_labels") if k in hp})
     module.load_state_dict(ckpt["state_dict"], strict=False)
     return module
 
