@@ -111,9 +111,9 @@ def train(cfg: DictConfig) -> float | None:
         if not os.path.isfile(ckpt):
             raise FileNotFoundError(f"ckpt_path=last but {ckpt} does not exist; resume inside the killed run's folder "
                                     f"(hydra.run.dir=<run dir>) or start without ckpt_path.")
-    trainer.fit(module, datamodule, ckpt_path=ckpt, weights_only=False)
+    trainer.fit(module, datamodule, ckpt_path=ckpt, weights_only=True)
     best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
-    trainer.test(module, datamodule, ckpt_path=best or None, weights_only=False)
+    trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
     _print_summary(module.last_test_metrics, module.class_names, out)
     return module.last_test_metrics.get("median_deg")
 
