@@ -108,11 +108,17 @@ class PoseModule(L.LightningModule):
         if self.model.head.name != "wigner":
             rot = self.model.head.to_rotation(raw)
         elif self.readout_cfg["method"] == "flat" and self.readout_cfg.get("grid"):
-            grid = so3.so3_grid(**self.readout_cfg["grid"], device=raw.device)
-            rot = so3.readout_flat(raw, grid)[0]
+            rot = so3.readout_flat(raw, self._flat_grid(raw.device))[0]
         else:
             rot = so3.readout(raw, self.model.lmax, self.readout_cfg["method"], self.readout_cfg["level"])[0]
         return rot.transpose(-1, -2) if self.invert_labels else rot
+
+    def _flat_grid(self, device) -> so3.SO3Grid:
+        """The configured readout grid, built once per device (millions of rotations)."""
+        cached = getattr(self, "_grid_cache", None)
+        if cached is None or cached[0] != device:
+            self._grid_cache = (device, so3.so3_grid(**self.readout_cfg["grid"], device=device))
+        return self._grid_cache[1]
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])

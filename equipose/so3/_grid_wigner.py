@@ -47,9 +47,8 @@ class GridWigner:
         self.lmax, self.dtype, self.device = lmax, dtype, device
         self.level: int | None = None
         self.rotations: torch.Tensor | None = None
-        if isinstance(grid, SO3Grid):
-            self.level = grid.level
-            grid = grid.rotations
+        if isinstance(grid, SO3Grid):  # HEALPix grids are generated from indices, chunk by chunk
+            grid = grid.level if grid.kind == "healpix" else grid.rotations
         if isinstance(grid, torch.Tensor):
             check_rotations(grid, "grid")
             if grid.dim() != 3:

@@ -30,3 +30,14 @@ def test_the_inverse_target_transforms_like_the_trunk_under_a_camera_axis_turn()
     assert torch.allclose(rotate_so3(target, g), turned, atol=1e-10)
     # while the plain target does not
     assert not torch.allclose(rotate_so3(so3.flat_wigner(rot, 4), g), so3.flat_wigner(g @ rot, 4), atol=1e-3)
+
+
+def test_flat_readout_on_a_configured_grid_is_built_once():
+    module = PoseModule(model=MODEL, loss={"name": "mse"}, class_names=("a",),
+                        readout={"method": "flat", "level": 5, "grid": {"kind": "fibonacci", "size": 20000}})
+    rot = so3.random_rotations(4, generator=torch.Generator().manual_seed(1))
+    got = module.rotations(so3.flat_wigner(rot, 4))
+    assert (torch.rad2deg(so3.geodesic_distance(got, rot)) <= so3.so3_resolution_deg(20000)).all()
+    grid = module._flat_grid(torch.device("cpu"))
+    module.rotations(so3.flat_wigner(rot, 4))
+    assert module._flat_grid(torch.device("cpu")) is grid
