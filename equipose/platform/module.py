@@ -125,12 +125,7 @@ class PoseModule(L.LightningModule):
         rot = self.rotations(raw.float())
         metric.update(rot, self._labels(batch), batch["cls"], batch.get("n_equiv"))
         if self.loglik_level is not None and self.model.head.name == "wigner":
-            targets = self._targets(batch)
-            if targets.dim() == 4 and "n_equiv" in batch:
-                ll = torch.stack([so3.log_likelihood(raw[i:i + 1].float(), targets[i:i + 1, : int(n)], self.loglik_level)[0]
-                                  for i, n in enumerate(batch["n_equiv"])])
-            else:
-                ll = so3.log_likelihood(raw.float(), targets, self.loglik_level)
+            ll = so3.log_likelihood(raw.float(), self._targets(batch), self.loglik_level, n_equiv=batch.get("n_equiv"))
             loglik.update(ll, batch["cls"])
         return raw, rot
 

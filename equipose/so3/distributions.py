@@ -94,7 +94,8 @@ def nearest_grid_index(rotations: torch.Tensor, grid: GridSpec, *, chunk_size: i
 
 
 def log_likelihood(
-    psi: torch.Tensor, rotations: torch.Tensor, grid: GridSpec = 5, *, chunk_size: int = 65536
+    psi: torch.Tensor, rotations: torch.Tensor, grid: GridSpec = 5, *, n_equiv: torch.Tensor | None = None,
+    chunk_size: int = 65536,
 ) -> torch.Tensor:
     """IPDF log-likelihood of ground-truth rotations under the grid distribution of Ψ̂.
 
@@ -109,6 +110,8 @@ def log_likelihood(
         Ground truths, shape (B, 3, 3), or sets of equivalent ground truths (B, K, 3, 3).
     grid : int, (N, 3, 3) tensor or SO3Grid
         The evaluation grid (IPDF and the paper: HEALPix level 5).
+    n_equiv : torch.Tensor, optional
+        (B,) sizes of padded sets: only the first ``n_equiv[b]`` rotations of row b count.
 
     Returns
     -------
@@ -130,4 +133,7 @@ def log_likelihood(
     score = torch.einsum("bm,bkm->bk", psi, flat_wigner(nearest, lmax))
     log_z = grid_logsumexp(psi, grid, chunk_size=chunk_size)
     log_p = score - log_z[:, None] + math.log(gw.size / math.pi**2)
-    return log_p.mean(dim=1)
+    if n_equiv is None:
+        return log_p.mean(dim=1)
+    valid = torch.arange(log_p.shape[1], device=log_p.device)[None] < n_equiv.to(log_p.device)[:, None]
+    return (log_p * valid).sum(dim=1) / valid.sum(dim=1)

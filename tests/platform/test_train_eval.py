@@ -119,3 +119,18 @@ def test_predict_cli_prints_rotations_and_plots(tiny_data, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "quaternion (w, x, y, z)" in out and "Z-Y-Z" in out
     assert (tmp_path / "view_distribution.png").is_file()
+
+
+def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
+    from equipose.render import render_symsol
+
+    data = tmp_path / "data"
+    render_symsol(str(data / "symsol"), shapes=("tet", "cone"), train_views=8, test_views=4, image_size=32, progress=False)
+    out = tmp_path / "run"
+    out.mkdir()
+    cfg = compose_cfg("train", [*TINY, "dataset=symsol1", "dataset.datamodule.shapes=[tet,cone]", "dataset.loglik_level=1",
+                                "dataset.datamodule.val_fraction=0.25", "batch_size=4"], out, data)
+    train(cfg)
+    test = json.load(open(out / "metrics.json"))["test"]
+    assert {"loglik", "per_class/tet/loglik", "per_class/cone/loglik", "median_deg"} <= set(test)
+    assert -20 < test["loglik"] < 20

@@ -61,3 +61,14 @@ def test_bad_input():
         so3.grid_logits(psi, 9)
     with pytest.raises(ValueError, match="grid"):
         so3.grid_logits(psi, torch.randn(5, 3, 3))
+
+
+def test_padded_sets_average_over_their_valid_members():
+    rot = so3.random_rotations(3, dtype=torch.float64)
+    other = so3.random_rotations(3, dtype=torch.float64)
+    psi = so3.flat_wigner(rot, 4) * 0.3
+    padded = torch.stack([rot, other, rot], 1)  # row 0 counts 1 member, rows 1-2 count 2
+    n = torch.tensor([1, 2, 2])
+    ll = so3.log_likelihood(psi, padded, 2, n_equiv=n)
+    expected = torch.stack([so3.log_likelihood(psi[i:i + 1], padded[i:i + 1, : int(n[i])], 2)[0] for i in range(3)])
+    assert torch.allclose(ll, expected, atol=1e-10)
