@@ -18,7 +18,7 @@ import torch
 
 from ._checks import check_rotations
 from ._grid_wigner import GridSpec, GridWigner, running_argmax
-from .grids import SO3Grid, so3_healpix_nearest
+from .grids import so3_healpix_nearest
 from .readout import _check_psi
 from .wigner import flat_wigner
 
@@ -54,7 +54,10 @@ def grid_probabilities(psi: torch.Tensor, grid: GridSpec, *, chunk_size: int = 6
 def grid_logsumexp(psi: torch.Tensor, grid: GridSpec, *, chunk_size: int = 65536) -> torch.Tensor:
     """``log Σ_i exp⟨Ψ̂, D(g_i)⟩`` over the grid, streamed in chunks; shape (B,)."""
     lmax = _check_psi(psi, None)
-    gw = GridWigner(grid, lmax, psi.dtype, psi.device)
+    return _logsumexp(psi, GridWigner(grid, lmax, psi.dtype, psi.device), chunk_size)
+
+
+def _logsumexp(psi: torch.Tensor, gw: GridWigner, chunk_size: int) -> torch.Tensor:
     total = psi.new_full((psi.shape[0],), -math.inf)
     for _, w in gw.chunks(chunk_size):
         total = torch.logaddexp(total, torch.logsumexp(psi @ w.T, dim=1))
@@ -79,13 +82,14 @@ def nearest_grid_index(rotations: torch.Tensor, grid: GridSpec, *, chunk_size: i
         Long, shape (...).
     """
     check_rotations(rotations)
-    if isinstance(grid, SO3Grid) and grid.kind == "healpix":
-        grid = grid.level
-    if isinstance(grid, int):
-        return so3_healpix_nearest(rotations, grid)
-    grid_rot = GridWigner(grid, 0, rotations.dtype, rotations.device).rotations
+    return _nearest_index(rotations, GridWigner(grid, 0, rotations.dtype, rotations.device), chunk_size)
+
+
+def _nearest_index(rotations: torch.Tensor, gw: GridWigner, chunk_size: int) -> torch.Tensor:
+    if gw.rotations is None:  # a HEALPix level
+        return so3_healpix_nearest(rotations, gw.level)
     flat = rotations.reshape(-1, 9)
-    g = grid_rot.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
+    g = gw.rotations.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
     # tr(G Rᵀ) = ⟨vec G, vec R⟩ is monotone in the geodesic distance
     _, best_idx = running_argmax(
         (start, flat @ g[start : start + chunk_size].T) for start in range(0, g.shape[0], chunk_size)
@@ -127,11 +131,11 @@ def log_likelihood(
             f"`rotations` must have shape ({psi.shape[0]}, 3, 3) or ({psi.shape[0]}, K, 3, 3) to match `psi`, "
             f"got {tuple(rotations.shape)}."
         )
-    gw = GridWigner(grid, lmax, psi.dtype, psi.device)
-    idx = nearest_grid_index(rotations, grid, chunk_size=chunk_size)  # (B, K)
+    gw = GridWigner(grid, lmax, psi.dtype, psi.device)  # built (and validated) once
+    idx = _nearest_index(rotations, gw, chunk_size)  # (B, K)
     nearest = gw.rotations_at(idx)  # (B, K, 3, 3)
     score = torch.einsum("bm,bkm->bk", psi, flat_wigner(nearest, lmax))
-    log_z = grid_logsumexp(psi, grid, chunk_size=chunk_size)
+    log_z = _logsumexp(psi, gw, chunk_size)
     log_p = score - log_z[:, None] + math.log(gw.size / math.pi**2)
     if n_equiv is None:
         return log_p.mean(dim=1)
