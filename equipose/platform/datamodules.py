@@ -8,6 +8,7 @@ caches), so workers never re-read whole files per item.
 
 from __future__ import annotations
 
+import copy
 import os
 
 import lightning as L
@@ -158,7 +159,9 @@ class Pascal3DDataModule(_Base):
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):
             train = Pascal3D(self.root, "train", augment=self.augment, **self.options, **self.synthetic)
-            plain = Pascal3D(self.root, "train", augment=False, **self.options)  # validation without augmentation
+            # validation: the same annotated objects (parsed once), without augmentation or synthetic images
+            plain = copy.copy(train)
+            plain.augment, plain.synthetic = False, []
             real_groups = [it["key"].split("#")[0] for it in plain.items]  # one group per annotated image
             real_train, real_val = self._split(plain, real_groups)
             synthetic = list(range(train.n_real, len(train)))
