@@ -8,7 +8,7 @@ import math
 import os
 from collections import defaultdict
 
-from .paper_tables import COLUMNS, PAPER_TABLES
+from .paper_tables import PAPER_TABLES, table_columns
 
 __all__ = ["load_jobs", "aggregate", "format_markdown", "write_csv"]
 
@@ -50,8 +50,11 @@ def _mean_std(values):
     return m, s
 
 
-def aggregate(jobs: list[dict], columns=COLUMNS) -> list[dict]:
-    """One row per setting: mean ± std over its finished jobs (seeds) of each test column."""
+def aggregate(jobs: list[dict], columns=None) -> list[dict]:
+    """One row per setting: mean ± std over its finished jobs (seeds) of each test metric in
+    ``columns`` (metrics.json test keys; default: every column of every paper table)."""
+    if columns is None:
+        columns = sorted({k for t in [None, *PAPER_TABLES] for k in table_columns(t).values()})
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for job in jobs:
         groups[_setting(job)].append(job)
@@ -73,8 +76,20 @@ def _label(setting: tuple, key: str | None) -> str:
     return " ".join(setting) or "(defaults)"
 
 
-def format_markdown(rows: list[dict], table: str | None = None, columns=COLUMNS) -> str:
-    """Markdown table of ``rows``; with a paper ``table`` name, its reference rows follow."""
+def _number(key: str, value: float, std: float | None = None) -> str:
+    """Accuracies to 4 decimals, angles in degrees to 2, other figures (log-likelihoods) to 2."""
+    if math.isnan(value):
+        return "n/a"
+    if key.endswith("deg"):
+        return f"{value:.2f}°" + ("" if std is None else f" ± {std:.2f}")
+    digits = 4 if key.split("/")[-1].startswith("acc") else 2
+    return f"{value:.{digits}f}" + ("" if std is None else f" ± {std:.{digits}f}")
+
+
+def format_markdown(rows: list[dict], table: str | None = None) -> str:
+    """Markdown table of ``rows`` in the columns of ``table`` (a paper table name, see
+    :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours."""
+    columns = table_columns(table)
     ref = PAPER_TABLES.get(table) if table else None
     key = ref["key"] if ref else None
     lines = []
@@ -84,27 +99,27 @@ def format_markdown(rows: list[dict], table: str | None = None, columns=COLUMNS)
     lines.append("| setting | source | jobs | " + " | ".join(columns) + " |")
     lines.append("|---|---|---|" + "---|" * len(columns))
     for r in rows:
-        cells = []
-        for c in columns:
-            m, s = r[c]
-            cells.append("n/a" if math.isnan(m) else (f"{m:.4f} ± {s:.4f}" if not c.endswith("deg") else f"{m:.2f}° ± {s:.2f}"))
+        cells = [_number(k, *r.get(k, (math.nan, math.nan))) for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
     if ref:
         for label, values in ref["rows"].items():
-            cells = [f"{v:.4f}" if not c.endswith("deg") else f"{v:.2f}°" for c, v in zip(columns, values)]
+            cells = [_number(k, v) for k, v in zip(columns.values(), values)]
             lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def write_csv(rows: list[dict], path: str, table: str | None = None, columns=COLUMNS) -> None:
+def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
+    """The table of :func:`format_markdown` as CSV: mean and std columns per metric."""
+    columns = table_columns(table)
     ref = PAPER_TABLES.get(table) if table else None
     key = ref["key"] if ref else None
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["setting", "source", "jobs_done", "jobs", *[f"{c}_{s}" for c in columns for s in ("mean", "std")]])
         for r in rows:
-            w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"], *[x for c in columns for x in r[c]]])
+            w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"],
+                        *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))]])
         if ref:
             for label, values in ref["rows"].items():
                 w.writerow([label, "paper", "", "", *[x for v in values for x in (v, "")]])

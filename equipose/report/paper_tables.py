@@ -1,7 +1,15 @@
 """Reference rows transcribed from the paper (Lee & Cho, NeurIPS 2024), for reports to print
-beside ours: Acc@15°, Acc@30° and the median rotation error (class means). Unless a caption
-says otherwise the setting is the paper's ablation one: ModelNet10-SO(3), 20 training views per
-CAD model, ResNet-50."""
+beside ours. Each table names the override that labels its rows (``key``) and its columns as
+``{header: metrics.json test key}``; the default columns are Acc@15°, Acc@30° and the median
+rotation error (class means). Unless a caption says otherwise the setting is the paper's
+ablation one: ModelNet10-SO(3), 20 training views per CAD model, ResNet-50.
+
+Not transcribed: the few-shot experiment (paper Fig. 4 and its finer-threshold twin in the
+appendix) is published as a plot only, without numbers; ``fewshot`` lays our sweep out by
+views per CAD model with no reference rows.
+"""
+
+COLUMNS = {"acc15": "acc15", "acc30": "acc30", "median_deg": "median_deg"}
 
 PAPER_TABLES = {
     "parametrization": {
@@ -56,5 +64,33 @@ PAPER_TABLES = {
         "key": "model/mapper",
         "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52)},
     },
+    "fewshot": {
+        "caption": "Fig. 4: few-shot training views per CAD model (the paper gives a plot, no numbers)",
+        "key": "dataset.datamodule.views_per_model",
+        "rows": {},
+    },
+    "symsol1": {
+        "caption": "SYMSOL I: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
+        "key": "loss",
+        "columns": {"avg": "loglik", "cone": "per_class/cone/loglik", "cyl": "per_class/cyl/loglik",
+                    "tet": "per_class/tet/loglik", "cube": "per_class/cube/loglik", "icosa": "per_class/icosa/loglik"},
+        "rows": {"mse": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "dist": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
+                 "joint": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
+    },
+    "symsol2": {
+        "caption": "SYMSOL II: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
+        "key": "loss",
+        "columns": {"avg": "loglik", "sphereX": "per_class/sphereX/loglik", "cylO": "per_class/cylO/loglik",
+                    "tetX": "per_class/tetX/loglik"},
+        "rows": {"mse": (-8.88, 4.51, -7.64, -23.52), "dist": (4.84, 3.74, 5.18, 5.61), "joint": (6.20, 6.66, 5.85, 6.11)},
+    },
 }
-COLUMNS = ("acc15", "acc30", "median_deg")
+
+
+def table_columns(table: str | None) -> dict:
+    """``{header: metrics.json test key}`` of a paper table (the default columns without one)."""
+    if table is None:
+        return dict(COLUMNS)
+    if table not in PAPER_TABLES:
+        raise ValueError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
+    return dict(PAPER_TABLES[table].get("columns", COLUMNS))
