@@ -7,6 +7,7 @@ defaults:
   - _self_
 lmax: ${lmax}
 image_size: ${image_size}
+backbone_stages: 4          # ResNet stages kept: 4 = whole backbone (paper); 2 = 8×8 feature map at 64² (CPU demo)
 channels: 512
 hidden: 8
 activation: grid_relu       # grid_relu | norm | none

@@ -2,6 +2,10 @@
 
 - ResNet-18/34/50/101: everything up to ``layer4`` (average pooling and fc removed); feature
   map of 512 (18, 34) or 2048 (50, 101) channels at 1/32 of the input size (7 × 7 at 224²).
+  ``stages`` < 4 keeps only ``layer1..layer<stages>``: stride 4·2^(stages−1) and 64·2^(stages−1)
+  (18, 34) or 256·2^(stages−1) (50, 101) channels. For small CPU-sized inputs this keeps the
+  spherical mapper's feature map as fine as the paper's 7 × 7 at 224² (8 × 8 from a 64² image
+  with ``stages=2``) instead of collapsing it to 2 × 2.
 - ViT-B/16: the encoder's patch tokens (class token dropped) reshaped to a 768-channel map at
   1/16 of the input size (14 × 14 at 224²); other input sizes interpolate the position
   embedding (torchvision's ``interpolate_embeddings``).
@@ -55,6 +59,8 @@ class Backbone(nn.Module):
         Load ImageNet weights from the local torch hub cache (never downloads).
     image_size : int
         Square input size (needed by ViT; ResNets accept any size).
+    stages : int
+        ResNets only: residual stages kept, 1..4 (4 = the whole network, the paper).
 
     Attributes
     ----------
@@ -67,18 +73,23 @@ class Backbone(nn.Module):
     (B, 1 or 3, H, W) → (B, out_channels, h, w).
     """
 
-    def __init__(self, name: str = "resnet50", pretrained: bool = False, image_size: int = 224):
+    def __init__(self, name: str = "resnet50", pretrained: bool = False, image_size: int = 224, stages: int = 4):
         super().__init__()
         if name not in BACKBONES:
             raise ValueError(f"`backbone` must be one of {BACKBONES}, got {name!r}.")
+        if stages not in (1, 2, 3, 4):
+            raise ValueError(f"`stages` (residual stages kept) must be 1, 2, 3 or 4, got {stages!r}.")
+        if stages != 4 and not name.startswith("resnet"):
+            raise ValueError(f"`stages` applies to the ResNet backbones only; {name!r} needs stages=4.")
         weights = _load_pretrained(name) if pretrained else None
-        self.name, self.image_size = name, image_size
+        self.name, self.image_size, self.stages = name, image_size, stages
         if name.startswith("resnet"):
             net = getattr(torchvision.models, name)(weights=weights)
-            self.body = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4)
-            self.out_channels = net.fc.in_features
+            layers = [net.layer1, net.layer2, net.layer3, net.layer4][:stages]
+            self.body = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, *layers)
+            self.out_channels = net.fc.in_features // 2 ** (4 - stages)
             size = image_size
-            for _ in range(5):  # conv1, maxpool, layer2..4 each halve (rounding up)
+            for _ in range(stages + 1):  # conv1, maxpool, layer2..4 each halve (rounding up)
                 size = (size - 1) // 2 + 1
             self.feature_size = (size, size)
         else:

@@ -80,6 +80,8 @@ class PosePredictor(nn.Module):
         ImageNet weights from the local torch hub cache (never downloaded).
     image_size : int
         Square input size; the feature-map size follows.
+    backbone_stages : int
+        ResNet stages kept (4 = the whole backbone, the paper; 2 keeps an 8 × 8 map at 64²).
     lmax : int
         Band limit L (paper 6; M = Σ (2l+1)²).
     channels : int
@@ -113,6 +115,7 @@ class PosePredictor(nn.Module):
         backbone: str = "resnet50",
         pretrained: bool = False,
         image_size: int = 224,
+        backbone_stages: int = 4,
         lmax: int = 6,
         channels: int = 512,
         mapper: str = "spherical",
@@ -133,7 +136,7 @@ class PosePredictor(nn.Module):
             raise ValueError(f"`mapper` must be one of {MAPPERS}, got {mapper!r}.")
         if num_classes < 0:
             raise ValueError(f"`num_classes` must be ≥ 0, got {num_classes}.")
-        self.backbone = Backbone(backbone, pretrained=pretrained, image_size=image_size)
+        self.backbone = Backbone(backbone, pretrained=pretrained, image_size=image_size, stages=backbone_stages)
         self.num_classes = num_classes
         self.reduce = nn.Conv2d(self.backbone.out_channels + num_classes, channels, kernel_size=1)
         options = dict(mapper_options or {})

@@ -9,6 +9,7 @@ caches), so workers never re-read whole files per item.
 from __future__ import annotations
 
 import copy
+import json
 import os
 
 import lightning as L
@@ -104,10 +105,23 @@ class ModelNet10DataModule(_Base):
         self.views_per_model = views_per_model
 
     def prepare_data(self):
-        if self.render is not None and not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
-            from equipose.render import render_modelnet10_synth
+        if self.render is None:
+            return
+        from equipose.render.jobs import MANIFEST, modelnet10_synth_settings, render_modelnet10_synth
 
+        if not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
             render_modelnet10_synth(self.root, **self.render)
+            return
+        manifest = os.path.join(self.root, MANIFEST)
+        if os.path.isfile(manifest):  # a folder rendered here: it must hold what the config asks for
+            with open(manifest) as f:
+                found = json.load(f)
+            wanted = modelnet10_synth_settings(**self.render)
+            diff = {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
+            if diff:
+                details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
+                raise ValueError(f"{self.root} was rendered with other settings ({details}; see {manifest}). "
+                                 f"Delete {self.root} to re-render it, or set dataset.datamodule.root to another folder.")
 
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):

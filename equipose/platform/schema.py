@@ -28,6 +28,7 @@ class ModelSchema:
     lmax: int = 6
     image_size: int = 224
     backbone: str = "resnet50"
+    backbone_stages: int = 4
     pretrained: bool = False
     channels: int = 512
     mapper: str = "spherical"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+import json
 import os
 
 import numpy as np
@@ -13,7 +15,23 @@ from .shapes import SYNTH_CLASSES, make_model
 from .solids import make_solid
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
-__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol"]
+__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings"]
+
+MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
+
+
+def modelnet10_synth_settings(**kwargs) -> dict:
+    """The settings that determine a ``modelnet10-synth`` folder's content: ``kwargs`` of
+    :func:`render_modelnet10_synth` over its defaults (the backend and progress bar excluded —
+    both backends render the same images)."""
+    params = inspect.signature(render_modelnet10_synth).parameters
+    unknown = sorted(set(kwargs) - set(params) - {"out"})
+    if unknown:
+        raise TypeError(f"unknown modelnet10-synth render option(s) {unknown}; known: {sorted(set(params) - {'out'})}.")
+    settings = {k: p.default for k, p in params.items() if k not in ("out", "backend", "progress")}
+    settings.update({k: v for k, v in kwargs.items() if k in settings})
+    settings["classes"] = list(settings["classes"])
+    return settings
 
 
 def _progress(total: int, description: str, enabled: bool):
@@ -47,7 +65,8 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
     Writes ``train_100V.Rawjpg.lmdb`` (``train_views`` per training model; the name is kept
     whatever the count, so the loader reads it unchanged), ``train_20V.Rawjpg.lmdb`` (the first
     ``min(20, train_views)`` views of the same models, as the release) and
-    ``test_20V.Rawjpg.lmdb`` (other models), and every mesh as ``meshes/<class>/<cad>.off``.
+    ``test_20V.Rawjpg.lmdb`` (other models), every mesh as ``meshes/<class>/<cad>.off``, and
+    the settings as ``render.json`` (:data:`MANIFEST`).
     """
     renderer = Renderer(image_size, backend)
     os.makedirs(out, exist_ok=True)
@@ -71,6 +90,11 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
             counts[name] = writer.close()
     _subset_train_20v(out, min(20, train_views))
     counts["train_20V"] = len(splits["train"]) * min(20, train_views)
+    settings = modelnet10_synth_settings(models_per_class=models_per_class, test_models_per_class=test_models_per_class,
+                                         train_views=train_views, test_views=test_views, image_size=image_size,
+                                         seed=seed, classes=classes)
+    with open(os.path.join(out, MANIFEST), "w") as f:
+        json.dump(settings, f, indent=1)
     return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}
 
 

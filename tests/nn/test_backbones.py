@@ -41,3 +41,23 @@ def test_bad_input():
     net = Backbone("resnet18")
     with pytest.raises(ValueError, match="images"):
         net(torch.randn(1, 4, 64, 64))
+
+
+@pytest.mark.parametrize("name,stages,channels,size", [("resnet18", 1, 64, 16), ("resnet18", 2, 128, 8), ("resnet34", 3, 256, 4),
+                                                       ("resnet50", 2, 512, 8), ("resnet18", 4, 512, 2)])
+def test_resnet_truncated_to_fewer_stages(name, stages, channels, size):
+    net = Backbone(name, image_size=64, stages=stages).eval()
+    out = net(torch.randn(2, 1, 64, 64))
+    assert out.shape == (2, channels, size, size)
+    assert net.out_channels == channels and net.feature_size == (size, size)
+    full = Backbone(name, image_size=64).eval()
+    full.load_state_dict(net.state_dict(), strict=False)  # the kept stages are the full network's first ones
+    x = torch.randn(1, 3, 64, 64)
+    assert torch.allclose(full.body[: 4 + stages](x), net(x))
+
+
+def test_stages_are_checked():
+    with pytest.raises(ValueError, match="stages"):
+        Backbone("resnet18", stages=0)
+    with pytest.raises(ValueError, match="ResNet"):
+        Backbone("vit_b_16", image_size=64, stages=2)

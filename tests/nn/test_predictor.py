@@ -50,6 +50,9 @@ def test_parameter_counts():
     assert sum(p.numel() for p in m.reduce.parameters()) == 512 * 16 + 16
     rot6d = PosePredictor(**SMALL, head="rot6d")
     assert sum(p.numel() for p in rot6d.head.parameters()) == 455 * 6 + 6
+    shallow = PosePredictor(**SMALL, backbone_stages=2)  # layer1..layer2: 128 channels, 8×8 map
+    assert sum(p.numel() for p in shallow.mapper.parameters()) == 8 * 8 * 104
+    assert sum(p.numel() for p in shallow.reduce.parameters()) == 128 * 16 + 16
     noneq = PosePredictor(**SMALL, equivariant=False)
     assert sum(p.numel() for p in noneq.trunk.parameters()) == (16 * 16 + 16) + (16 * 8 + 8) + (8 * 49 * 455 + 455)
 

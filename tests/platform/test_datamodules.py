@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import torch
 
 from equipose.platform import ModelNet10DataModule, Pascal3DDataModule, SymsolDataModule
@@ -43,6 +44,11 @@ def test_modelnet_renders_when_missing(tmp_path):
     dm.setup()
     assert len(dm.train_set) + len(dm.val_set) == 20 and len(dm.test_set) == 10
     assert dm.class_names[0] == "bathtub"
+    again = ModelNet10DataModule(str(tmp_path / "synth"), render=dict(dm.render))
+    again.prepare_data()  # same settings: the folder is reused
+    stale = ModelNet10DataModule(str(tmp_path / "synth"), render={**dm.render, "train_views": 5})
+    with pytest.raises(ValueError, match=r"train_views: 2 on disk, 5 asked.*Delete .*synth"):
+        stale.prepare_data()
 
 
 def test_symsol_batches(tmp_path):
