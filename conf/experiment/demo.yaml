@@ -27,7 +27,7 @@ loss:
 readout:
   level: 4
 trainer:
-  max_epochs: 6
+  max_epochs: 8
 dataset:
   datamodule:
     render:

@@ -135,6 +135,25 @@ class ModelNet10DataModule(_Base):
         ds = self.test_set or (self.train_set.dataset if self.train_set is not None else None)
         return None if ds is None else tuple(ds.class_names)
 
+    @property
+    def symmetric_classes(self) -> tuple | None:
+        """Classes of a rendered folder whose test models are mostly (≥ half) rotationally
+        symmetric, from ``render.json``; ``None`` when the folder has no such record (the
+        official release, mesh folders)."""
+        from equipose.render.jobs import MANIFEST
+
+        path = os.path.join(self.root, MANIFEST)
+        if not os.path.isfile(path):
+            return None
+        with open(path) as f:
+            counts = json.load(f).get("test_symmetries")
+        if counts is None:
+            return None
+        per_class: dict[str, list[bool]] = {}
+        for cad, n in counts.items():
+            per_class.setdefault(cad.rsplit("_", 1)[0], []).append(n > 1)
+        return tuple(sorted(c for c, flags in per_class.items() if 2 * sum(flags) >= len(flags)))
+
 
 class SymsolDataModule(_Base):
     """SYMSOL I / II; batches carry ``rot_equiv`` padded with ``n_equiv`` (:func:`collate_symsol`)."""

@@ -24,7 +24,19 @@ from equipose.nn.losses import build_loss
 
 from .metrics import LogLikelihoodMetric, RotationErrorMetric
 
-__all__ = ["PoseModule", "NonFiniteLossError"]
+__all__ = ["PoseModule", "NonFiniteLossError", "asymmetric_class_mean"]
+
+
+def asymmetric_class_mean(values: dict, class_names, symmetric_classes) -> dict:
+    """``asymmetric/<metric>``: the mean of ``per_class/<name>/<metric>`` over the classes seen
+    that are not in ``symmetric_classes``; ``asymmetric/classes`` lists them."""
+    keep = [n for n in class_names if n not in symmetric_classes and f"per_class/{n}/median_deg" in values]
+    if not keep:
+        return {}
+    metrics = sorted({k.rsplit("/", 1)[1] for k in values if k.startswith(f"per_class/{keep[0]}/")} - {"count"})
+    out = {f"asymmetric/{m}": sum(values[f"per_class/{n}/{m}"] for n in keep) / len(keep) for m in metrics}
+    out["asymmetric/classes"] = ",".join(keep)
+    return out
 
 
 class NonFiniteLossError(RuntimeError):
@@ -55,11 +67,14 @@ class PoseModule(L.LightningModule):
         label R (equipose's rendered sets and PASCAL3D+ conversion) to ``g R``: the target
         consistent with the trunk is therefore ``flat_wigner(Rᵀ)``. Leave it off for labels that
         already transform on the right (image2sphere's ModelNet10-SO(3) use).
+    symmetric_classes : sequence of str, optional
+        Classes whose objects are rotationally symmetric (from the rendered set's record); the
+        metrics then add ``asymmetric/<metric>``, the class mean over the other classes.
     """
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
                  readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch",
-                 invert_labels: bool = False):
+                 invert_labels: bool = False, symmetric_classes=None):
         super().__init__()
         self.save_hyperparameters(ignore=["optimizer", "scheduler"])
         self.model = PosePredictor(**model)
@@ -70,6 +85,7 @@ class PoseModule(L.LightningModule):
         self.class_names = tuple(class_names)
         self.loglik_level = loglik_level
         self.invert_labels = invert_labels
+        self.symmetric_classes = None if symmetric_classes is None else tuple(symmetric_classes)
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
         self.val_loglik = LogLikelihoodMetric(self.class_names)
@@ -144,8 +160,10 @@ class PoseModule(L.LightningModule):
         values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}
         metric.reset()
         loglik.reset()
+        if self.symmetric_classes is not None:
+            values.update(asymmetric_class_mean(values, self.class_names, self.symmetric_classes))
         for k, v in values.items():
-            if k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
+            if isinstance(v, float | int) and k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
                 self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)
         return values
 

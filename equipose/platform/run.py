@@ -96,12 +96,14 @@ def train(cfg: DictConfig) -> float | None:
             return done["test"].get("median_deg")
     L.seed_everything(cfg.seed, workers=True)
     datamodule = instantiate(cfg.dataset.datamodule)
+    datamodule.prepare_data()  # renders a missing rendered set now: its symmetry record is read below
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     loss_cfg = OmegaConf.to_container(cfg.loss, resolve=True)
     scheduler = instantiate(cfg.scheduler) if cfg.get("scheduler") else None
     module = PoseModule(model=model_cfg, loss=loss_cfg, class_names=_class_names(cfg, datamodule),
                         optimizer=instantiate(cfg.optimizer), scheduler=scheduler, readout=_readout(cfg),
-                        loglik_level=cfg.dataset.get("loglik_level"), invert_labels=bool(cfg.dataset.get("invert_labels", False)))
+                        loglik_level=cfg.dataset.get("loglik_level"), invert_labels=bool(cfg.dataset.get("invert_labels", False)),
+                        symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     loggers = _loggers(cfg)
     info = run_info(cfg)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, metrics_path))
@@ -129,6 +131,9 @@ def _print_summary(metrics: dict, class_names, out: str) -> None:
             lines.append(f"{name:<14}" + "".join(f"{metrics[f'per_class/{name}/{c}']:>12.3f}" for c in cols))
     lines.append(f"{'class mean':<14}" + "".join(f"{metrics[c]:>12.3f}" for c in cols))
     lines.append(f"{'global':<14}" + "".join(f"{metrics['global/' + c]:>12.3f}" for c in cols))
+    if "asymmetric/median_deg" in metrics:
+        lines.append(f"{'asymmetric':<14}" + "".join(f"{metrics['asymmetric/' + c]:>12.3f}" for c in cols)
+                     + f"   (class mean without the rotationally symmetric classes: {metrics['asymmetric/classes']})")
     print("\n".join(lines))
     print(f"[equipose] outputs in {out}: metrics.json, checkpoints/, plots/, wandb/ (offline: `wandb sync {out}/wandb/offline-run-*`)")
 

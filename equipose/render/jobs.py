@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from .renderer import Renderer
 from .shapes import SYNTH_CLASSES, make_model
 from .solids import make_solid
+from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
 __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings"]
@@ -66,7 +67,9 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
     whatever the count, so the loader reads it unchanged), ``train_20V.Rawjpg.lmdb`` (the first
     ``min(20, train_views)`` views of the same models, as the release) and
     ``test_20V.Rawjpg.lmdb`` (other models), every mesh as ``meshes/<class>/<cad>.off``, and
-    the settings as ``render.json`` (:data:`MANIFEST`).
+    the settings as ``render.json`` (:data:`MANIFEST`) with ``test_symmetries``: the number of
+    rotations that map each test model onto itself (:func:`~equipose.render.symmetry.mesh_symmetries`;
+    1 = no rotational symmetry).
     """
     renderer = Renderer(image_size, backend)
     os.makedirs(out, exist_ok=True)
@@ -93,6 +96,8 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
     settings = modelnet10_synth_settings(models_per_class=models_per_class, test_models_per_class=test_models_per_class,
                                          train_views=train_views, test_views=test_views, image_size=image_size,
                                          seed=seed, classes=classes)
+    # rotational symmetries of each test model (mesh_symmetries; 1 = none but the identity)
+    settings["test_symmetries"] = {cad: len(mesh_symmetries(mesh.vertices, mesh.faces)) for cad, mesh in splits["test"]}
     with open(os.path.join(out, MANIFEST), "w") as f:
         json.dump(settings, f, indent=1)
     return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}

@@ -1,4 +1,5 @@
-"""Rotational symmetry groups of the SYMSOL solids, in model coordinates.
+"""Rotational symmetry groups of the SYMSOL solids, in model coordinates, and a test of which
+rotations map an arbitrary mesh onto itself (which ModelNet10-like models are symmetric).
 
 If ``S`` maps a mesh onto itself, an object rotation R and ``R S`` give the same image, so the
 equivalent labels of an image rendered with R are ``{R S : S ∈ G}``.
@@ -8,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["polyhedron_group", "axial_group"]
+__all__ = ["polyhedron_group", "axial_group", "canonical_candidates", "mesh_symmetries"]
 
 
 def _frame(a, b):
@@ -56,3 +57,63 @@ def axial_group(axis=(0.0, 0.0, 1.0), step_deg: float = 1.0, flip: bool = False)
     perp = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
     half = Rotation.from_rotvec(np.pi * perp / np.linalg.norm(perp)).as_matrix()
     return np.concatenate([spins, spins @ half])
+
+
+def canonical_candidates(step_deg: float = 15.0) -> np.ndarray:
+    """Candidate symmetries of a model in a canonical pose: the 24 rotations of the cube group
+    (signed axis permutations) and the turns about +z by multiples of ``step_deg``; (G, 3, 3),
+    identity first, without repeats."""
+    import itertools
+
+    from scipy.spatial.transform import Rotation
+
+    out = [np.eye(3)]
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            m = np.zeros((3, 3))
+            m[range(3), perm] = signs
+            if np.linalg.det(m) > 0:
+                out.append(m)
+    out.extend(Rotation.from_rotvec(np.deg2rad(a) * np.array([0.0, 0.0, 1.0])).as_matrix()
+               for a in np.arange(step_deg, 360.0, step_deg))
+    unique = []
+    for m in out:
+        if not any(np.allclose(m, u, atol=1e-9) for u in unique):
+            unique.append(m)
+    return np.stack(unique)
+
+
+def mesh_symmetries(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndarray | None = None,
+                    tol: float = 0.005, n_points: int = 2000, n_dense: int = 20000, seed: int = 0) -> np.ndarray:
+    """The candidate rotations (G, 3, 3) that map a mesh onto itself, identity included.
+
+    The mesh is centred on its bounding-box centre and scaled to unit bounding radius.
+    ``n_points`` surface samples are rotated by a candidate S, and by Sᵀ, and their mean
+    distance to a dense set of ``n_dense`` samples of the unrotated surface is measured; S is a
+    symmetry when both exceed the unrotated samples' own distance (the sampling noise, ~0.5–1 %
+    of the radius) by less than ``tol`` (0.5 %; a drawer, a back or an arm moved elsewhere adds
+    1–5 % on the ModelNet10-like models).
+
+    Parameters
+    ----------
+    vertices, faces : arrays (V, 3), (F, 3)
+    candidates : array (G, 3, 3), optional
+        Default :func:`canonical_candidates` (models with +z up, ModelNet's pose).
+    """
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    v = np.asarray(vertices, dtype=np.float64)
+    lo, hi = v.min(0), v.max(0)
+    v = v - (lo + hi) / 2
+    v = v / np.linalg.norm(v, axis=1).max()
+    mesh = trimesh.Trimesh(v, np.asarray(faces), process=False)
+    rng = np.random.default_rng(seed)
+    points = np.asarray(trimesh.sample.sample_surface(mesh, n_points, seed=rng)[0])
+    dense = cKDTree(np.asarray(trimesh.sample.sample_surface(mesh, n_dense, seed=rng)[0]))
+    cands = canonical_candidates() if candidates is None else np.asarray(candidates, dtype=np.float64)
+    floor = dense.query(points)[0].mean()  # the sampling noise: the identity's distance
+    both = np.concatenate([cands, cands.transpose(0, 2, 1)])  # S and Sᵀ
+    moved = np.einsum("gij,nj->gni", both, points).reshape(-1, 3)
+    dist = dense.query(moved)[0].reshape(2, len(cands), -1).mean(-1).max(0)  # (G,)
+    return cands[dist - floor < tol]

@@ -12,10 +12,13 @@ from equipose.platform.schema import register_configs
 from equipose.render import render_modelnet10_synth
 
 CONF = os.path.join(os.path.dirname(__file__), "..", "..", "conf")
+TINY_RENDER = dict(models_per_class=1, test_models_per_class=1, train_views=4, test_views=2, image_size=32)
 TINY = [
     "model/backbone=resnet18", "image_size=32", "model.channels=16", "batch_size=8", "readout.level=2",
     "logger=none", "callbacks.progress=null", "callbacks.plots.level=1", "dataset.datamodule.num_workers=0",
     "+trainer.fast_dev_run=2",
+    # the rendered set's settings, as on disk (a folder rendered otherwise is refused)
+    *[f"dataset.datamodule.render.{k}={v}" for k, v in TINY_RENDER.items() if k != "image_size"],
 ]
 
 
@@ -23,8 +26,7 @@ TINY = [
 def tiny_data(tmp_path_factory):
     """data_dir holding modelnet10_synth_32: 1 model per class, 4 train and 2 test views."""
     data = tmp_path_factory.mktemp("data")
-    render_modelnet10_synth(str(data / "modelnet10_synth_32"), models_per_class=1, test_models_per_class=1,
-                            train_views=4, test_views=2, image_size=32, progress=False)
+    render_modelnet10_synth(str(data / "modelnet10_synth_32"), **TINY_RENDER, progress=False)
     return data
 
 

@@ -46,9 +46,12 @@ def test_modelnet_renders_when_missing(tmp_path):
     assert dm.class_names[0] == "bathtub"
     again = ModelNet10DataModule(str(tmp_path / "synth"), render=dict(dm.render))
     again.prepare_data()  # same settings: the folder is reused
+    assert isinstance(dm.symmetric_classes, tuple) and set(dm.symmetric_classes) <= set(dm.class_names)
     stale = ModelNet10DataModule(str(tmp_path / "synth"), render={**dm.render, "train_views": 5})
     with pytest.raises(ValueError, match=r"train_views: 2 on disk, 5 asked.*Delete .*synth"):
         stale.prepare_data()
+    (tmp_path / "synth" / "render.json").rename(tmp_path / "synth" / "settings.json")
+    assert again.symmetric_classes is None  # no record: not known
 
 
 def test_symsol_batches(tmp_path):

@@ -24,7 +24,8 @@ def test_two_process_ddp_evaluation_equals_one_process(tiny_data, tmp_path):
                    cwd=ROOT, check=True, capture_output=True, timeout=600)
     ckpt = train_dir / "checkpoints" / "last.ckpt"
     common = [sys.executable, "eval.py", f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "batch_size=4",
-              "dataset.datamodule.num_workers=0", f"paths.data_dir={tiny_data}"]
+              "dataset.datamodule.num_workers=0", f"paths.data_dir={tiny_data}",
+              *[o for o in TINY if o.startswith("dataset.datamodule.render.")]]
     one, two = tmp_path / "one", tmp_path / "two"
     subprocess.run([*common, f"hydra.run.dir={one}"], cwd=ROOT, check=True, capture_output=True, timeout=600)
     proc = subprocess.run([*common, f"hydra.run.dir={two}", "trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2",

@@ -66,8 +66,9 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         assert module.model.head.name == "wigner"
         out = tmp_path / "eval"
         out.mkdir()
+        render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
         ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
-                                    "+trainer.limit_test_batches=1"], out, tiny_data)
+                                    "+trainer.limit_test_batches=1", *render], out, tiny_data)
         result = evaluate(ecfg)
         assert "median_deg" in result and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
 
@@ -128,7 +129,8 @@ def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
     render_symsol(str(data / "symsol"), shapes=("tet", "cone"), train_views=8, test_views=4, image_size=32, progress=False)
     out = tmp_path / "run"
     out.mkdir()
-    cfg = compose_cfg("train", [*TINY, "dataset=symsol1", "dataset.datamodule.shapes=[tet,cone]", "dataset.loglik_level=1",
+    generic = [o for o in TINY if not o.startswith("dataset.datamodule.render.")]
+    cfg = compose_cfg("train", [*generic, "dataset=symsol1", "dataset.datamodule.shapes=[tet,cone]", "dataset.loglik_level=1",
                                 "dataset.datamodule.val_fraction=0.25", "batch_size=4"], out, data)
     train(cfg)
     test = json.load(open(out / "metrics.json"))["test"]

@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -31,6 +33,9 @@ def test_modelnet10_synth_in_the_official_layout(tmp_path):
     assert set(train.cad_ids).isdisjoint(test.cad_ids)
     assert len(ModelNet10SO3(str(out), "train", views_per_model=2)) == 40
     assert (out / "meshes" / "chair" / "chair_0001.off").is_file()
+    record = json.loads((out / "render.json").read_text())
+    assert record["train_views"] == 5 and record["image_size"] == 32
+    assert set(record["test_symmetries"]) == set(test.cad_ids) and all(n >= 1 for n in record["test_symmetries"].values())
     # deterministic by seed
     again = render_modelnet10_synth(str(tmp_path / "again"), 2, 1, 5, 3, image_size=32, progress=False)
     assert again["counts"] == info["counts"]
