@@ -27,7 +27,7 @@ loss:
 readout:
   level: 4
 trainer:
-  max_epochs: 8
+  max_epochs: 7
 dataset:
   datamodule:
     render:

@@ -68,8 +68,9 @@ class PoseModule(L.LightningModule):
         consistent with the trunk is therefore ``flat_wigner(Rᵀ)``. Leave it off for labels that
         already transform on the right (image2sphere's ModelNet10-SO(3) use).
     symmetric_classes : sequence of str, optional
-        Classes whose objects are rotationally symmetric (from the rendered set's record); the
-        metrics then add ``asymmetric/<metric>``, the class mean over the other classes.
+        Classes whose objects are rotationally symmetric; the metrics then add
+        ``asymmetric/<metric>``, the class mean over the other classes. ``None`` (default) asks
+        the trainer's DataModule (``symmetric_classes`` of a rendered set, from its record).
     """
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
@@ -160,8 +161,11 @@ class PoseModule(L.LightningModule):
         values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}
         metric.reset()
         loglik.reset()
-        if self.symmetric_classes is not None:
-            values.update(asymmetric_class_mean(values, self.class_names, self.symmetric_classes))
+        symmetric = self.symmetric_classes
+        if symmetric is None and self._trainer is not None:
+            symmetric = getattr(self._trainer.datamodule, "symmetric_classes", None)
+        if symmetric is not None:
+            values.update(asymmetric_class_mean(values, self.class_names, symmetric))
         for k, v in values.items():
             if isinstance(v, float | int) and k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
                 self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)

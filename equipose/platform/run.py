@@ -96,14 +96,12 @@ def train(cfg: DictConfig) -> float | None:
             return done["test"].get("median_deg")
     L.seed_everything(cfg.seed, workers=True)
     datamodule = instantiate(cfg.dataset.datamodule)
-    datamodule.prepare_data()  # renders a missing rendered set now: its symmetry record is read below
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     loss_cfg = OmegaConf.to_container(cfg.loss, resolve=True)
     scheduler = instantiate(cfg.scheduler) if cfg.get("scheduler") else None
     module = PoseModule(model=model_cfg, loss=loss_cfg, class_names=_class_names(cfg, datamodule),
                         optimizer=instantiate(cfg.optimizer), scheduler=scheduler, readout=_readout(cfg),
-                        loglik_level=cfg.dataset.get("loglik_level"), invert_labels=bool(cfg.dataset.get("invert_labels", False)),
-                        symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+                        loglik_level=cfg.dataset.get("loglik_level"), invert_labels=bool(cfg.dataset.get("invert_labels", False)))
     loggers = _loggers(cfg)
     info = run_info(cfg)
     trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, metrics_path))

@@ -62,6 +62,8 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
     ckpt = tmp_path / "checkpoints" / "last.ckpt"
     assert ckpt.is_file()
     if overrides == ["model/head=wigner"]:
+        # the rendered set records which classes are symmetric: the class mean without them
+        assert metrics["test"]["asymmetric/median_deg"] >= 0 and metrics["test"]["asymmetric/classes"]
         module = load_module(str(ckpt))
         assert module.model.head.name == "wigner"
         out = tmp_path / "eval"
