@@ -11,7 +11,7 @@ import torch
 
 from equipose import so3
 
-__all__ = ["rotation_error_deg", "summarize_errors", "THRESHOLDS"]
+__all__ = ["rotation_error_deg", "summarize_errors", "asymmetric_class_mean", "THRESHOLDS"]
 
 THRESHOLDS = (3, 5, 10, 15, 30)
 
@@ -53,4 +53,16 @@ def summarize_errors(errors: torch.Tensor, classes: torch.Tensor, class_names, t
     for key in next(iter(per.values())):
         out[key] = sum(p[key] for p in per.values()) / len(per)
     out.update({f"global/{k}": v for k, v in _stats(errors, thresholds).items()})
+    return out
+
+
+def asymmetric_class_mean(values: dict, class_names, symmetric_classes) -> dict:
+    """``asymmetric/<metric>``: the mean of ``per_class/<name>/<metric>`` over the classes seen
+    that are not in ``symmetric_classes``; ``asymmetric/classes`` lists them."""
+    keep = [n for n in class_names if n not in symmetric_classes and f"per_class/{n}/median_deg" in values]
+    if not keep:
+        return {}
+    metrics = sorted({k.rsplit("/", 1)[1] for k in values if k.startswith(f"per_class/{keep[0]}/")} - {"count"})
+    out = {f"asymmetric/{m}": sum(values[f"per_class/{n}/{m}"] for n in keep) / len(keep) for m in metrics}
+    out["asymmetric/classes"] = ",".join(keep)
     return out

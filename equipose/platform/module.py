@@ -22,21 +22,10 @@ from equipose import so3
 from equipose.nn import PosePredictor
 from equipose.nn.losses import build_loss
 
+from .functional import asymmetric_class_mean
 from .metrics import LogLikelihoodMetric, RotationErrorMetric
 
-__all__ = ["PoseModule", "NonFiniteLossError", "asymmetric_class_mean"]
-
-
-def asymmetric_class_mean(values: dict, class_names, symmetric_classes) -> dict:
-    """``asymmetric/<metric>``: the mean of ``per_class/<name>/<metric>`` over the classes seen
-    that are not in ``symmetric_classes``; ``asymmetric/classes`` lists them."""
-    keep = [n for n in class_names if n not in symmetric_classes and f"per_class/{n}/median_deg" in values]
-    if not keep:
-        return {}
-    metrics = sorted({k.rsplit("/", 1)[1] for k in values if k.startswith(f"per_class/{keep[0]}/")} - {"count"})
-    out = {f"asymmetric/{m}": sum(values[f"per_class/{n}/{m}"] for n in keep) / len(keep) for m in metrics}
-    out["asymmetric/classes"] = ",".join(keep)
-    return out
+__all__ = ["PoseModule", "NonFiniteLossError"]
 
 
 class NonFiniteLossError(RuntimeError):

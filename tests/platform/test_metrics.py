@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from equipose import so3
-from equipose.platform.functional import rotation_error_deg, summarize_errors
+from equipose.platform.functional import asymmetric_class_mean, rotation_error_deg, summarize_errors
 from equipose.platform.metrics import LogLikelihoodMetric, RotationErrorMetric
 
 
@@ -45,3 +45,11 @@ def test_metric_classes_accumulate_and_reset():
     ll.update(torch.tensor([1.0, 3.0, -2.0]), torch.tensor([0, 0, 1]))
     out = ll.compute()
     assert out["per_class/a/loglik"] == 2.0 and out["loglik"] == 0.0 and out["global/loglik"] == pytest.approx(2 / 3)
+
+
+def test_asymmetric_class_mean_leaves_out_the_symmetric_and_unseen_classes():
+    values = {"per_class/a/median_deg": 10.0, "per_class/a/acc30": 0.8, "per_class/b/median_deg": 170.0,
+              "per_class/b/acc30": 0.0, "per_class/c/median_deg": 30.0, "per_class/c/acc30": 0.4, "median_deg": 70.0}
+    out = asymmetric_class_mean(values, ("a", "b", "c", "d"), symmetric_classes=("b",))
+    assert out == {"asymmetric/median_deg": 20.0, "asymmetric/acc30": pytest.approx(0.6), "asymmetric/classes": "a,c"}
+    assert asymmetric_class_mean(values, ("b",), ("b",)) == {}

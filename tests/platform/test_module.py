@@ -2,7 +2,7 @@ import torch
 
 from equipose import so3
 from equipose.nn import rotate_so3
-from equipose.platform.module import PoseModule, asymmetric_class_mean
+from equipose.platform.module import PoseModule
 
 MODEL = dict(backbone="resnet18", image_size=32, channels=8, lmax=4)
 
@@ -41,11 +41,3 @@ def test_flat_readout_on_a_configured_grid_is_built_once():
     grid = module._flat_grid(torch.device("cpu"))
     module.rotations(so3.flat_wigner(rot, 4))
     assert module._flat_grid(torch.device("cpu")) is grid
-
-
-def test_asymmetric_class_mean_leaves_out_the_symmetric_and_unseen_classes():
-    values = {"per_class/a/median_deg": 10.0, "per_class/a/acc30": 0.8, "per_class/b/median_deg": 170.0,
-              "per_class/b/acc30": 0.0, "per_class/c/median_deg": 30.0, "per_class/c/acc30": 0.4, "median_deg": 70.0}
-    out = asymmetric_class_mean(values, ("a", "b", "c", "d"), symmetric_classes=("b",))
-    assert out == {"asymmetric/median_deg": 20.0, "asymmetric/acc30": 0.6000000000000001, "asymmetric/classes": "a,c"}
-    assert asymmetric_class_mean(values, ("b",), ("b",)) == {}
