@@ -7,7 +7,8 @@
 # the held-out models. The backbone keeps layer1..layer2 (an 8 × 8 feature map, as fine as the
 # paper's 7 × 7 at 224²): with the whole ResNet-18 a 64² image leaves a 2 × 2 map, and the
 # spherical mapper has almost no geometry to lift onto the sphere — that variant was still at
-# ~100° median after 12 minutes here, the 8 × 8 one learns about twice as fast.
+# ~100° median after 12 minutes on both cores, a training loss the 8 × 8 one reached in 5 minutes
+# on one core. Measured result and timing: README, "The main job, measured".
 defaults:
   - override /dataset: modelnet10_synth
   - override /model/backbone: resnet18

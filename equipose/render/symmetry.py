@@ -99,6 +99,12 @@ def mesh_symmetries(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndar
     vertices, faces : arrays (V, 3), (F, 3)
     candidates : array (G, 3, 3), optional
         Default :func:`canonical_candidates` (models with +z up, ModelNet's pose).
+
+    Returns
+    -------
+    array (S, 3, 3)
+        The candidates that are symmetries, in the candidates' order; S = 1 (the identity) for
+        a mesh without rotational symmetry.
     """
     import trimesh
     from scipy.spatial import cKDTree
