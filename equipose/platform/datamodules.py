@@ -9,7 +9,6 @@ caches), so workers never re-read whole files per item.
 from __future__ import annotations
 
 import copy
-import json
 import os
 
 import lightning as L
@@ -89,7 +88,8 @@ class ModelNet10DataModule(_Base):
         As :class:`equipose.data.ModelNet10SO3`.
     render : dict, optional
         When ``root`` has no data, render ``modelnet10-synth`` there first with these keyword
-        arguments of :func:`equipose.render.render_modelnet10_synth` (in ``prepare_data``).
+        arguments of :func:`equipose.render.render_modelnet10_synth` (in ``prepare_data``); a
+        folder whose ``render.json`` records other settings is refused.
     batch_size, num_workers, val_fraction, seed :
         Validation = ``val_fraction`` of the training CAD models.
     """
@@ -107,15 +107,14 @@ class ModelNet10DataModule(_Base):
     def prepare_data(self):
         if self.render is None:
             return
-        from equipose.render.jobs import MANIFEST, modelnet10_synth_settings, render_modelnet10_synth
+        from equipose.render.jobs import MANIFEST, modelnet10_synth_settings, read_manifest, render_modelnet10_synth
 
         if not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
             render_modelnet10_synth(self.root, **self.render)
             return
-        manifest = os.path.join(self.root, MANIFEST)
-        if os.path.isfile(manifest):  # a folder rendered here: it must hold what the config asks for
-            with open(manifest) as f:
-                found = json.load(f)
+        found = read_manifest(self.root)
+        if found is not None:  # a folder rendered here: it must hold what the config asks for
+            manifest = os.path.join(self.root, MANIFEST)
             wanted = modelnet10_synth_settings(**self.render)
             diff = {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
             if diff:
@@ -140,13 +139,9 @@ class ModelNet10DataModule(_Base):
         """Classes of a rendered folder whose test models are mostly (≥ half) rotationally
         symmetric, from ``render.json``; ``None`` when the folder has no such record (the
         official release, mesh folders)."""
-        from equipose.render.jobs import MANIFEST
+        from equipose.render.jobs import read_manifest
 
-        path = os.path.join(self.root, MANIFEST)
-        if not os.path.isfile(path):
-            return None
-        with open(path) as f:
-            counts = json.load(f).get("test_symmetries")
+        counts = (read_manifest(self.root) or {}).get("test_symmetries")
         if counts is None:
             return None
         per_class: dict[str, list[bool]] = {}

@@ -16,9 +16,19 @@ from .solids import make_solid
 from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
-__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings"]
+__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings",
+           "read_manifest"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
+
+
+def read_manifest(root: str) -> dict | None:
+    """The ``render.json`` record of a rendered folder, or ``None`` when it has none."""
+    path = os.path.join(root, MANIFEST)
+    if not os.path.isfile(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
 
 
 def modelnet10_synth_settings(**kwargs) -> dict:

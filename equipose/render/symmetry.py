@@ -76,11 +76,9 @@ def canonical_candidates(step_deg: float = 15.0) -> np.ndarray:
                 out.append(m)
     out.extend(Rotation.from_rotvec(np.deg2rad(a) * np.array([0.0, 0.0, 1.0])).as_matrix()
                for a in np.arange(step_deg, 360.0, step_deg))
-    unique = []
-    for m in out:
-        if not any(np.allclose(m, u, atol=1e-9) for u in unique):
-            unique.append(m)
-    return np.stack(unique)
+    out = np.stack(out)
+    first = np.unique(np.round(out, 9).reshape(len(out), 9) + 0.0, axis=0, return_index=True)[1]  # + 0.0: −0 == 0
+    return out[np.sort(first)]
 
 
 def mesh_symmetries(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndarray | None = None,
