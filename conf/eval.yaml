@@ -1,10 +1,11 @@
-# Evaluation entry point: python eval.py ckpt_path=PATH [dataset=...] [readout.level=...]
+# Evaluation entry point: python eval.py ckpt_path=PATH [dataset=...] [readout=paper] [readout.level=...]
+# Image size, normalisation and channels come from the checkpoint unless given here.
 defaults:
   - eval_schema
   - _self_
   - paths: default
   - dataset: modelnet10_synth
-  - grid: healpix
+  - readout: default
   - trainer: cpu
   - logger: none
   - hydra: default
@@ -13,9 +14,7 @@ defaults:
 task: eval
 name: ${dataset.name}
 seed: 0
-image_size: 224
+image_size: null         # null: the checkpoint's
 batch_size: 64
-readout:
-  method: hierarchical
-  level: 5
 ckpt_path: ???
+sweep_tag: ""

@@ -2,7 +2,8 @@
 #   python train.py                                  # paper model on the rendered modelnet10_synth
 #   python train.py dataset=pascal loss=huber
 #   python train.py experiment=modelnet10_resnet50
-#   python train.py -m sweep=loss                    # an ablation sweep (one job per setting)
+#   python train.py -m experiment=modelnet10_ablation sweep=loss   # an ablation sweep (one job per setting)
+#   python train.py debug=fdr                        # one batch of everything (also debug=overfit|limit|profiler)
 defaults:
   - train_schema         # structured config (equipose/platform/schema.py): types are checked
   - _self_
@@ -10,15 +11,17 @@ defaults:
   - dataset: modelnet10_synth
   - model: default
   - loss: mse
-  - grid: healpix
+  - readout: default     # readout=paper: the paper's flat argmax over the level-5 HEALPix grid
   - optimizer: sgd
   - scheduler: step
   - trainer: cpu
   - logger: wandb
   - callbacks: default
+  - module: default
   - hydra: default
   - experiment: null
   - sweep: null
+  - debug: null
 
 task: train
 name: ${dataset.name}
@@ -26,9 +29,7 @@ seed: 0
 lmax: 6
 image_size: 224
 batch_size: 64
-# readout at validation and test: hierarchical | flat (on `grid`) | refine
-readout:
-  method: hierarchical
-  level: 5
-ckpt_path: null          # "last" resumes the run in this output directory
+ckpt_path: null          # "last" resumes the run in this output directory (also automatic, see `resume`)
+resume: true             # an unfinished run whose folder has checkpoints/last.ckpt continues from it
 skip_if_done: true       # a job whose metrics.json holds test metrics is not run again
+sweep_tag: ""            # appended to the multirun folder name (it is otherwise the same for the same command)

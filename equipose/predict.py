@@ -1,69 +1,181 @@
-"""``python -m equipose.predict IMAGE [IMAGE ...] --ckpt PATH [--level 5] [--plots DIR]``
+"""``python -m equipose.predict INPUT [INPUT ...] --ckpt PATH [--cls NAME] [--json] [--plots DIR]``
 
-Prints each image's predicted rotation (matrix, scalar-first quaternion, e3nn Y-X-Y and Z-Y-Z
-Euler angles in degrees) and saves its SO(3) distribution plot.
+Predicts the rotation of the object in each image with a trained checkpoint: INPUT is an image
+file, a folder (its images, sorted) or a glob pattern. Images are fed as in training — the
+checkpoint's image size, channels (grayscale models see the image in gray) and normalisation.
+Rotations are **object-to-camera** (the label frame of every dataset,
+:mod:`equipose.data.label_frame`) and equal :meth:`PoseModule.predict_rotations` on the same
+input, read out with the checkpoint's readout (``--level`` / ``--readout`` change it).
+
+Prints a table (matrix, scalar-first quaternion, e3nn Y-X-Y and Z-Y-Z Euler angles in degrees)
+or, with ``--json``, one JSON list with an object per image: ``image`` (the path as given),
+``rotation`` (3 × 3, nested lists), ``quaternion_wxyz``, ``euler_yxy_deg``, ``euler_zyz_deg``,
+``class``. Saves ``<DIR>/<image stem>_prediction.png``: the image beside its SO(3) distribution
+(Mollweide of the first two Euler angles, colour = the third) with the prediction marked.
+An unreadable image is reported by name and the others still print (exit status 1).
 """
 
 from __future__ import annotations
 
 import argparse
+import glob
+import json
 import os
 import sys
 
 import numpy as np
 import torch
-from PIL import Image
+from PIL import Image, UnidentifiedImageError
 
 from equipose import so3
 from equipose.data.images import to_tensor
-from equipose.platform.plots import close, plot_so3_distribution
+from equipose.platform.plots import close, plot_prediction
 from equipose.platform.run import load_module
 
+__all__ = ["predict_images", "collect_images", "load_image", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
 
-def predict_images(paths, ckpt: str, level: int = 5, normalize: str = "none"):
-    """[(path, rotation (3, 3), Ψ (M,) for the Wigner head else None)] for image files."""
-    module = load_module(ckpt).eval()
-    size = module.model.image_size
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+MIN_IMAGE_SIDE = 16
+
+
+def collect_images(inputs) -> list[str]:
+    """Image paths from files, folders (their images with :data:`IMAGE_EXTENSIONS`, sorted) and
+    glob patterns, in the order given."""
+    paths: list[str] = []
+    for item in inputs:
+        if any(c in item for c in "*?[") and not os.path.exists(item):
+            found = sorted(glob.glob(item, recursive=True))
+            if not found:
+                raise FileNotFoundError(f"no file matches the pattern {item!r}.")
+            paths.extend(p for p in found if os.path.isfile(p))
+        elif os.path.isdir(item):
+            found = sorted(os.path.join(item, f) for f in os.listdir(item) if f.lower().endswith(IMAGE_EXTENSIONS))
+            if not found:
+                raise FileNotFoundError(f"folder {item} holds no image (looked for {', '.join(IMAGE_EXTENSIONS)}).")
+            paths.extend(found)
+        elif os.path.isfile(item):
+            paths.append(item)
+        else:
+            raise FileNotFoundError(f"image {item} does not exist.")
+    return paths
+
+
+def load_image(path: str, mode: str = "RGB") -> np.ndarray:
+    """uint8 (H, W) for ``mode="L"`` or (H, W, 3) for ``"RGB"``: 16-bit images scaled to 8 bits,
+    transparency composited on black (the rendered sets' background); a ``ValueError`` naming the
+    file for non-images, truncated files and images under :data:`MIN_IMAGE_SIDE` pixels."""
+    try:
+        with Image.open(path) as im:
+            im.load()
+            if im.mode in ("I;16", "I;16B", "I;16L", "I"):
+                arr = np.asarray(im, dtype=np.float64)
+                peak = 65535.0 if im.mode.startswith("I;16") or arr.max() > 255 else 255.0
+                im = Image.fromarray(np.clip(np.round(arr * 255.0 / peak), 0, 255).astype(np.uint8), "L")
+            if im.mode in ("RGBA", "LA", "PA") or (im.mode == "P" and "transparency" in im.info):
+                rgba = im.convert("RGBA")
+                black = Image.new("RGBA", rgba.size, (0, 0, 0, 255))
+                im = Image.alpha_composite(black, rgba)
+            arr = np.array(im.convert(mode))
+    except (UnidentifiedImageError, OSError, SyntaxError) as err:
+        raise ValueError(f"{path} is not a readable image ({err}).") from err
+    if min(arr.shape[:2]) < MIN_IMAGE_SIDE:
+        raise ValueError(f"{path} is {arr.shape[1]}×{arr.shape[0]} pixels; images need at least "
+                         f"{MIN_IMAGE_SIDE} pixels per side.")
+    return arr
+
+
+def _class_index(module, cls: str | None) -> torch.Tensor:
+    if cls is None:
+        if module.model.num_classes:
+            raise ValueError(f"this model has a class embedding: pass --cls NAME, one of {list(module.class_names)}.")
+        return torch.zeros(1, dtype=torch.long)
+    if cls not in module.class_names:
+        raise ValueError(f"--cls {cls!r} is not a class of this model; choose one of {list(module.class_names)}.")
+    return torch.tensor([module.class_names.index(cls)])
+
+
+def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | None = None, plot_level: int = 3):
+    """Predict every image; one dict per path, in order.
+
+    Returns
+    -------
+    list of dict
+        ``{"image": path, "rotation": (3, 3) tensor (object-to-camera), "class": str or None,
+        "input": uint8 image as fed, "probabilities": (N,) or None, "grid": (N, 3, 3) or None}``,
+        or ``{"image": path, "error": message}`` for a file that could not be read.
+    """
+    module = load_module(ckpt)
+    if readout:
+        module = load_module(ckpt, readout={**module.readout.config(), **readout})
+    module.eval()
+    mode = module.data.get("image_mode", "RGB")
+    index = _class_index(module, cls)
+    size, normalize, channels = module.model.image_size, module.data.get("normalize", "none"), module.data.get("channels")
     out = []
     for path in paths:
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"image {path} does not exist.")
-        with Image.open(path) as im:
-            arr = np.array(im.convert("RGB"))  # grayscale models see gray as three equal channels
-        x = to_tensor(arr, size, normalize)[None]
+        try:
+            arr = load_image(path, mode)
+        except ValueError as err:
+            out.append({"image": path, "error": str(err)})
+            continue
+        x = to_tensor(arr, size, normalize, channels)[None]
         with torch.no_grad():
-            raw = module(x, torch.zeros(1, dtype=torch.long))
-            if module.model.head.name == "wigner":
-                rot = so3.readout(raw.float(), module.model.lmax, "hierarchical", level)[0][0]
-            else:
-                rot = module.model.head.to_rotation(raw)[0]
-        out.append((path, rot, raw[0] if module.model.head.name == "wigner" else None))
+            raw = module(x, index)
+            rot = module.predict_rotations(raw)[0]
+            probs, grid = module.distribution(raw, plot_level) if module.model.head.name == "wigner" else (None, None)
+        out.append({"image": path, "rotation": rot, "class": cls, "input": arr,
+                    "probabilities": None if probs is None else probs[0], "grid": grid})
     return out
 
 
+def _record(r: dict) -> dict:
+    r64 = r["rotation"].double()
+    return {"image": r["image"], "class": r["class"], "rotation": r64.tolist(),
+            "quaternion_wxyz": so3.matrix_to_quaternion(r64).tolist(),
+            "euler_yxy_deg": torch.rad2deg(torch.stack(so3.matrix_to_angles(r64))).tolist(),
+            "euler_zyz_deg": torch.rad2deg(so3.matrix_to_euler_zyz(r64)).tolist()}
+
+
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m equipose.predict", description=__doc__)
-    p.add_argument("images", nargs="+")
-    p.add_argument("--ckpt", required=True)
-    p.add_argument("--level", type=int, default=5, help="SO(3) HEALPix level of the readout")
-    p.add_argument("--plots", default=".", help="folder for <image>_distribution.png")
-    p.add_argument("--normalize", default="none", choices=["none", "imagenet"])
+    p = argparse.ArgumentParser(prog="python -m equipose.predict", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="image files, folders or glob patterns")
+    p.add_argument("--ckpt", required=True, help="a Lightning checkpoint of equipose (runs/.../checkpoints/*.ckpt)")
+    p.add_argument("--cls", default=None, help="class name, for models with a class embedding")
+    p.add_argument("--readout", default=None, choices=so3.READOUT_METHODS, help="readout method (default: the checkpoint's)")
+    p.add_argument("--level", type=int, default=None, help="SO(3) HEALPix level of the readout (default: the checkpoint's)")
+    p.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
+    p.add_argument("--plots", default=".", help="folder for <image stem>_prediction.png (default: the current folder)")
+    p.add_argument("--no-plots", action="store_true", help="save no figure")
     a = p.parse_args(argv)
-    for path, rot, raw in predict_images(a.images, a.ckpt, a.level, a.normalize):
-        r64 = rot.double()
-        q = so3.matrix_to_quaternion(r64)
-        yxy = torch.rad2deg(torch.stack(so3.matrix_to_angles(r64)))
-        zyz = torch.rad2deg(so3.matrix_to_euler_zyz(r64))
-        print(f"{path}\n  rotation matrix:\n" + "\n".join("    " + " ".join(f"{v:+.4f}" for v in row) for row in r64.tolist()))
-        print(f"  quaternion (w, x, y, z): {' '.join(f'{v:+.4f}' for v in q.tolist())}")
-        print(f"  Euler Y-X-Y (deg): {' '.join(f'{v:+.2f}' for v in yxy.tolist())}   Z-Y-Z (deg): {' '.join(f'{v:+.2f}' for v in zyz.tolist())}")
-        if raw is not None:
+    readout = {k: v for k, v in (("method", a.readout), ("level", a.level)) if v is not None}
+    results = predict_images(collect_images(a.inputs), a.ckpt, a.cls, readout or None)
+    records, failed = [], 0
+    for r in results:
+        if "error" in r:
+            failed += 1
+            print(f"[equipose] {r['error']}", file=sys.stderr)
+            if a.json:
+                records.append({"image": r["image"], "error": r["error"]})
+            continue
+        rec = _record(r)
+        if not a.no_plots:
             os.makedirs(a.plots, exist_ok=True)
-            probs = so3.grid_probabilities(raw[None].float(), 3)[0]
-            png = os.path.join(a.plots, os.path.splitext(os.path.basename(path))[0] + "_distribution.png")
-            close(plot_so3_distribution(probs, so3.so3_healpix_grid(3), path=png, title=os.path.basename(path)))
-            print(f"  distribution plot: {png}")
-    return 0
+            png = os.path.join(a.plots, os.path.splitext(os.path.basename(r["image"]))[0] + "_prediction.png")
+            close(plot_prediction(r["input"], r["probabilities"], r["grid"], r["rotation"], png, os.path.basename(r["image"])))
+            rec["plot"] = png
+        records.append(rec)
+        if not a.json:
+            print(f"{r['image']}\n  rotation (object-to-camera):\n"
+                  + "\n".join("    " + " ".join(f"{v:+.4f}" for v in row) for row in rec["rotation"]))
+            print(f"  quaternion (w, x, y, z): {' '.join(f'{v:+.4f}' for v in rec['quaternion_wxyz'])}")
+            print(f"  Euler Y-X-Y (deg): {' '.join(f'{v:+.2f}' for v in rec['euler_yxy_deg'])}   "
+                  f"Z-Y-Z (deg): {' '.join(f'{v:+.2f}' for v in rec['euler_zyz_deg'])}")
+            if "plot" in rec:
+                print(f"  figure: {rec['plot']}")
+    if a.json:
+        print(json.dumps(records, indent=1))
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

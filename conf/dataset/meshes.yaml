@@ -1,10 +1,11 @@
 # Any folder of meshes rendered with python -m equipose.render meshes FOLDER --out data/meshes
 name: meshes
 class_names: auto
-invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's renderer (equipose/platform/module.py)
+label_frame: object_to_camera   # what the files store (equipose/data/label_frame.py); camera_to_object is transposed on load
 loglik_level: null
 datamodule:
   _target_: equipose.platform.ModelNet10DataModule
+  label_frame: ${dataset.label_frame}
   root: ${paths.data_dir}/meshes
   class_names: auto
   image_size: ${image_size}

@@ -1,10 +1,11 @@
 # ModelNet10-SO(3) (Liao et al.): the official LMDB release in data/ModelNet10-SO3
 name: modelnet10
 class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
-invert_labels: false  # labels used as given: the release's quaternions, as image2sphere uses them (equipose/platform/module.py)
+label_frame: object_to_camera   # what the files store (equipose/data/label_frame.py); camera_to_object is transposed on load
 loglik_level: null
 datamodule:
   _target_: equipose.platform.ModelNet10DataModule
+  label_frame: ${dataset.label_frame}
   root: ${paths.data_dir}/ModelNet10-SO3
   image_size: ${image_size}
   batch_size: ${batch_size}

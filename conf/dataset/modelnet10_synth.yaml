@@ -2,10 +2,11 @@
 # into data/modelnet10_synth on first use.
 name: modelnet10_synth
 class_names: [bathtub, bed, chair, desk, dresser, monitor, night_stand, sofa, table, toilet]
-invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's renderer (equipose/platform/module.py)
+label_frame: object_to_camera   # what the files store (equipose/data/label_frame.py); camera_to_object is transposed on load
 loglik_level: null
 datamodule:
   _target_: equipose.platform.ModelNet10DataModule
+  label_frame: ${dataset.label_frame}
   root: ${paths.data_dir}/modelnet10_synth_${image_size}
   image_size: ${image_size}
   batch_size: ${batch_size}

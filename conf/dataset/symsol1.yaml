@@ -1,10 +1,11 @@
 # SYMSOL I (IPDF raw layout) in data/symsol; render with python -m equipose.render symsol
 name: symsol1
 class_names: [tet, cube, icosa, cone, cyl, sphereX, cylO, tetX]
-invert_labels: true   # train on Rᵀ: object-to-camera labels of equipose's renderer (set false for IPDF's release) (equipose/platform/module.py)
+label_frame: object_to_camera   # what the files store (equipose/data/label_frame.py); camera_to_object is transposed on load
 loglik_level: 5
 datamodule:
   _target_: equipose.platform.SymsolDataModule
+  label_frame: ${dataset.label_frame}
   root: ${paths.data_dir}/symsol
   shapes: [tet, cube, icosa, cone, cyl]
   image_size: ${image_size}

@@ -1,8 +1,11 @@
-# runs/<task>/<experiment>/<timestamp>/ and runs/<task>/multirun/<timestamp>/<n>/
+# runs/<task>/<name>/<timestamp>/ for single runs, and for multiruns
+# runs/<task>/multirun/<experiment>-<sweep>[-<hash of the other overrides>]<sweep_tag>/<job number>/:
+# the same command always writes into the same folder, so re-running it skips finished jobs and
+# resumes unfinished ones from their last.ckpt (sweep_tag='_${now:%Y-%m-%d_%H-%M-%S}' for a new one).
 run:
   dir: ${paths.log_dir}/${task}/${name}/${now:%Y-%m-%d_%H-%M-%S}
 sweep:
-  dir: ${paths.log_dir}/${task}/multirun/${now:%Y-%m-%d_%H-%M-%S}
+  dir: ${paths.log_dir}/${task}/multirun/${equipose.sweep_id:${hydra.runtime.choices.experiment},${hydra.runtime.choices.sweep},${hydra.overrides.task}}${sweep_tag}
   subdir: ${hydra.job.num}
 job:
   chdir: false

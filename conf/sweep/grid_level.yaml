@@ -4,4 +4,4 @@ hydra:
   sweeper:
     params:
       readout.method: flat
-      grid.level: range(0,7)
+      readout.level: range(0,7)

@@ -4,4 +4,4 @@ hydra:
   sweeper:
     params:
       readout.method: flat
-      grid: healpix,random,fibonacci
+      readout.grid: healpix,random,fibonacci

@@ -16,8 +16,10 @@ image2sphere's conversion: ``<root>/modelnet10_{train,limited_train,test}.npz`` 
 by workers), ``index.npz`` (keys, CAD ids, class ids, rotations) and ``meta.json``; it verifies
 that every pickle entry has an image. The loader prefers the cache, then the LMDB, then npz.
 
-Rotation labels are the release's quaternions as matrices (the object's rotation in the camera
-frame, as image2sphere uses them).
+Rotation labels: the release's quaternions as matrices, object-to-camera (the rotation applied
+to the CAD model in front of the fixed camera), equipose's one label frame
+(:mod:`equipose.data.label_frame`); ``label_frame="camera_to_object"`` transposes a folder that
+stores the inverse.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from equipose import so3
 from equipose.so3._checks import check_rotations
 
 from .images import decode_image, to_tensor
+from .label_frame import check_label_frame, to_object_to_camera
 
 __all__ = ["ModelNet10SO3", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions"]
 
@@ -194,20 +197,25 @@ class ModelNet10SO3(Dataset):
         the keys (rendered folders of arbitrary meshes).
     skip_invalid : bool
         Drop entries with invalid quaternions (counted in ``self.skipped``) instead of failing.
+    label_frame : {"object_to_camera", "camera_to_object"}
+        What the stored rotations mean; items are always object-to-camera
+        (:mod:`equipose.data.label_frame`).
 
     Items
     -----
-    ``{"img": (C, H, W) float, "rot": (3, 3) float, "cls": int, "cad_id": str, "index": int}``.
+    ``{"img": (C, H, W) float, "rot": (3, 3) float object-to-camera, "cls": int, "cad_id": str,
+    "key": str (e.g. ``chair_0901.v003``), "index": int}``.
     """
 
     def __init__(self, root: str, split: str = "train", image_size: int | None = None, views_per_model: int | None = None,
                  classes=None, normalize: str = "none", channels: int | None = None, source: str = "auto",
-                 class_names=None, skip_invalid: bool = False):
+                 class_names=None, skip_invalid: bool = False, label_frame: str = "object_to_camera"):
         if not os.path.isdir(root):
             raise FileNotFoundError(f"ModelNet10-SO(3) root {root} does not exist; render one with "
                                     f"`python -m equipose.render modelnet10-synth --out {root}` or point to the release.")
         lmdb_dir(root, split)  # validates the split
         self.root, self.split = root, split
+        self.label_frame = check_label_frame(label_frame)
         self.class_names = CLASSES if class_names is None else class_names
         self.image_size, self.normalize, self.channels = image_size, normalize, channels
         self.skipped = 0
@@ -250,6 +258,7 @@ class ModelNet10SO3(Dataset):
                 self.class_names = CLASSES
             self.keys = [f"{self.class_names[c]}_npz{i:06d}" for i, c in enumerate(self.cat_ids)]
             self.cad_ids = [None] * len(self.keys)
+        self.rots = to_object_to_camera(self.rots, self.label_frame).astype(np.float32)
         self.indices = np.arange(len(self.keys))
         if classes is not None:
             unknown = sorted(set(classes) - set(self.class_names))
@@ -312,6 +321,10 @@ class ModelNet10SO3(Dataset):
     def __len__(self) -> int:
         return len(self.indices)
 
+    def key(self, i: int) -> str:
+        """Item key of item i (``chair_0901.v003``), as stored in the release."""
+        return self.keys[int(self.indices[i])]
+
     def image(self, i: int) -> np.ndarray:
         """uint8 (H, W) image of item i."""
         j = int(self.indices[i])
@@ -326,6 +339,7 @@ class ModelNet10SO3(Dataset):
             "rot": torch.from_numpy(self.rots[j]),
             "cls": int(self.cat_ids[j]),
             "cad_id": self.cad_ids[j] or "",
+            "key": self.keys[j],
             "index": i,
         }
 

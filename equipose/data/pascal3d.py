@@ -243,6 +243,11 @@ class Pascal3D(Dataset):
     def __len__(self) -> int:
         return self.n_real + len(self.synthetic)
 
+    def key(self, i: int) -> str:
+        """Item key: ``<cls>_<source>/<image id>#<object>`` for annotated objects, the file name
+        for RenderForCNN images."""
+        return os.path.basename(self.synthetic[i - self.n_real][0]) if i >= self.n_real else self.items[i]["key"]
+
     def __getitem__(self, i: int) -> dict:
         rng = np.random.default_rng() if self.augment else None
         if i >= self.n_real:
@@ -272,7 +277,8 @@ class Pascal3D(Dataset):
             du, dv = (box[0] + box[2]) / 2 - px, (box[1] + box[3]) / 2 - py
             rot = box_centre_correction(-du if flip else du, dv, focal * viewport) @ rot
         return {"img": to_tensor(np.array(img), None, self.normalize, 3), "rot": torch.from_numpy(rot).float(),
-                "cls": int(cls), "synthetic": i >= self.n_real, "index": i}
+                "cls": int(cls), "synthetic": i >= self.n_real, "index": i,
+                "key": self.key(i)}
 
     @staticmethod
     def _open(path: str) -> Image.Image:

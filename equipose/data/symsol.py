@@ -21,6 +21,7 @@ from torch.utils.data import Dataset
 from equipose.so3._checks import check_rotations
 
 from .images import decode_image, to_tensor
+from .label_frame import check_label_frame, to_object_to_camera
 
 __all__ = ["Symsol", "SYMSOL_I", "SYMSOL_II", "SHAPES", "collate_symsol"]
 
@@ -41,15 +42,19 @@ class Symsol(Dataset):
         The first k images of each shape.
     image_size, normalize, channels :
         As :func:`equipose.data.images.to_tensor`.
+    label_frame : {"object_to_camera", "camera_to_object"}
+        What ``rotations.npz`` holds; items are always object-to-camera
+        (:mod:`equipose.data.label_frame`).
 
     Items
     -----
     ``{"img": (3, H, W), "rot": (3, 3) the first equivalent, "rot_equiv": (n, 3, 3),
-    "cls": index of the shape in SHAPES}``. Batch them with :func:`collate_symsol`.
+    "cls": index of the shape in SHAPES, "key": "<shape>_<idx:05d>", "index": int}``. Batch them with :func:`collate_symsol`.
     """
 
     def __init__(self, root: str, split: str = "train", shapes="I", views_per_shape: int | None = None,
-                 image_size: int | None = None, normalize: str = "none", channels: int | None = 3):
+                 image_size: int | None = None, normalize: str = "none", channels: int | None = 3,
+                 label_frame: str = "object_to_camera"):
         if split not in ("train", "test"):
             raise ValueError(f"`split` must be 'train' or 'test', got {split!r}.")
         names = {"I": SYMSOL_I, "II": SYMSOL_II}.get(shapes, shapes) if isinstance(shapes, str) else tuple(shapes)
@@ -61,6 +66,7 @@ class Symsol(Dataset):
         if not os.path.isfile(path):
             raise FileNotFoundError(f"missing {path}; render SYMSOL with `python -m equipose.render symsol --out {root}` "
                                     f"or unpack the IPDF release there.")
+        self.label_frame = check_label_frame(label_frame)
         table = np.load(path)
         self.items: list[tuple[str, int]] = []
         self.rotations: dict[str, np.ndarray] = {}
@@ -72,12 +78,17 @@ class Symsol(Dataset):
                 raise ValueError(f"{path}[{name!r}] must have shape (N, n_equiv, 3, 3), got {rots.shape}.")
             check_rotations(torch.from_numpy(rots), f"{path}[{name!r}]", atol=1e-3)
             n = rots.shape[0] if views_per_shape is None else min(views_per_shape, rots.shape[0])
-            self.rotations[name] = rots
+            self.rotations[name] = to_object_to_camera(rots, self.label_frame)
             self.items.extend((name, i) for i in range(n))
         self.folder, self.image_size, self.normalize, self.channels = folder, image_size, normalize, channels
 
     def __len__(self) -> int:
         return len(self.items)
+
+    def key(self, i: int) -> str:
+        """Item key ``<shape>_<idx:05d>`` (its image's file name without extension)."""
+        name, idx = self.items[i]
+        return f"{name}_{idx:05d}"
 
     def image_path(self, i: int) -> str:
         name, idx = self.items[i]
@@ -97,6 +108,7 @@ class Symsol(Dataset):
             "rot": equiv[0],
             "rot_equiv": equiv,
             "cls": SHAPES.index(name),
+            "key": self.key(i),
             "index": i,
         }
 
@@ -113,4 +125,5 @@ def collate_symsol(items: list[dict]) -> dict:
         "n_equiv": torch.tensor([it["rot_equiv"].shape[0] for it in items]),
         "cls": torch.tensor([it["cls"] for it in items]),
         "index": torch.tensor([it["index"] for it in items]),
+        "key": [it["key"] for it in items],
     }

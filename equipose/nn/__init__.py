@@ -7,6 +7,7 @@ from .activations import SO3GridActivation, SO3NormActivation
 from .backbones import BACKBONES, Backbone, pretrained_weights_path
 from .convolutions import S2Conv, SO3Conv
 from .heads import HEADS, PoseHead
+from .label_frame import label_to_network, network_to_label
 from .irreps import rotate_s2, rotate_so3, s2_irreps, so3_irreps
 from .mappers import MAPPERS, MLPMapper, SphericalMapper
 from .predictor import ACTIVATIONS, EquivariantTrunk, NonEquivariantTrunk, PosePredictor
@@ -16,6 +17,6 @@ __all__ = [
     "Backbone", "BACKBONES", "pretrained_weights_path",
     "SphericalMapper", "MLPMapper", "MAPPERS",
     "S2Conv", "SO3Conv", "SO3GridActivation", "SO3NormActivation",
-    "PoseHead", "HEADS",
+    "PoseHead", "HEADS", "label_to_network", "network_to_label",
     "s2_irreps", "so3_irreps", "rotate_s2", "rotate_so3",
 ]

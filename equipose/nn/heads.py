@@ -41,13 +41,14 @@ class PoseHead(nn.Module):
         One of :data:`HEADS`.
     lmax : int
         Degree of Ψ.
-    readout : str
-        ``wigner`` only: readout method used by :meth:`to_rotation`.
-    readout_level : int
-        ``wigner`` only: target HEALPix level of that readout.
+
+    Notes
+    -----
+    Targets and decodings are in the network's frame (:mod:`equipose.nn.label_frame`); the
+    Wigner head's Ψ is read out by :class:`equipose.so3.Readout`, which the head does not hold.
     """
 
-    def __init__(self, name: str, lmax: int, readout: str = "hierarchical", readout_level: int = 5):
+    def __init__(self, name: str, lmax: int):
         super().__init__()
         if name not in HEADS:
             raise ValueError(f"`head` must be one of {HEADS}, got {name!r}.")
@@ -55,7 +56,6 @@ class PoseHead(nn.Module):
         m = so3.wigner_dim(lmax)
         self.out_dim = m if name == "wigner" else _SIZES[name]
         self.linear = None if name == "wigner" else nn.Linear(m, self.out_dim)
-        self.readout, self.readout_level = readout, readout_level
 
     @property
     def default_loss(self) -> str:
@@ -80,9 +80,11 @@ class PoseHead(nn.Module):
         return so3.matrix_to_rot6d(rotations)
 
     def to_rotation(self, raw: torch.Tensor) -> torch.Tensor:
-        """Decode raw outputs (B, k) to rotations (B, 3, 3); differentiable except ``wigner``."""
+        """Decode raw outputs (B, k) to rotations (B, 3, 3), differentiably; the ``wigner`` head's
+        Ψ needs a grid readout (:class:`equipose.so3.Readout`) instead."""
         if self.name == "wigner":
-            return so3.readout(raw.detach(), self.lmax, self.readout, self.readout_level)[0]
+            raise ValueError("the wigner head's output is read out on an SO(3) grid: use equipose.so3.Readout "
+                             "(PoseModule.predict_rotations), not PoseHead.to_rotation.")
         if self.name == "euler":
             return so3.angles_to_matrix(raw[..., 0], raw[..., 1], raw[..., 2])
         if self.name == "quaternion":

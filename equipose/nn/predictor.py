@@ -106,8 +106,11 @@ class PosePredictor(nn.Module):
     num_classes : int
         > 0 concatenates a one-hot class embedding to the backbone feature map (image2sphere);
         0 (default) is the paper's class-agnostic model.
-    readout, readout_level :
-        Default readout of :meth:`predict` for the Wigner head.
+
+    Notes
+    -----
+    The output is in the network's frame; :mod:`equipose.nn.label_frame` converts rotations,
+    and :class:`equipose.so3.Readout` reads out the Wigner head (``PoseModule`` does both).
     """
 
     def __init__(
@@ -127,8 +130,6 @@ class PosePredictor(nn.Module):
         equivariant: bool = True,
         head: str = "wigner",
         num_classes: int = 0,
-        readout: str = "hierarchical",
-        readout_level: int = 5,
     ):
         super().__init__()
         lmax = check_lmax(lmax)
@@ -149,7 +150,7 @@ class PosePredictor(nn.Module):
                                           so3_kernel_max_beta=so3_kernel_max_beta)
         else:
             self.trunk = NonEquivariantTrunk(channels, lmax, hidden)
-        self.head = PoseHead(head, lmax, readout=readout, readout_level=readout_level)
+        self.head = PoseHead(head, lmax)
         self.lmax, self.image_size = lmax, image_size
 
     def features(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
@@ -180,12 +181,3 @@ class PosePredictor(nn.Module):
     def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Images → the head's raw output: Ψ (B, M) for the Wigner head, (B, k) otherwise."""
         return self.head(self.sphere_to_wigner(self.encode_sphere(images, cls)))
-
-    @torch.no_grad()
-    def predict(self, images: torch.Tensor, cls: torch.Tensor | None = None, readout: str | None = None,
-                level: int | None = None) -> torch.Tensor:
-        """Rotations (B, 3, 3); the Wigner head reads out on the SO(3) HEALPix grid."""
-        raw = self(images, cls)
-        if self.head.name == "wigner":
-            return so3.readout(raw, self.lmax, readout or self.head.readout, level or self.head.readout_level)[0]
-        return self.head.to_rotation(raw)

@@ -1,18 +1,22 @@
-"""Lightning callbacks of the platform: ``metrics.json`` and SO(3) distribution plots."""
+"""Lightning callbacks of the platform: ``metrics.json``, ``predictions.csv`` and SO(3)
+distribution plots. Every rotation they write or draw is object-to-camera (the label frame)."""
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 
 import lightning as L
 import torch
 
-from equipose import so3
-
+from .functional import rotation_error_deg
 from .plots import close, plot_so3_distribution
 
-__all__ = ["MetricsJson", "DistributionPlots"]
+__all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "PREDICTION_COLUMNS"]
+
+PREDICTION_COLUMNS = ("key", "class", *(f"r{i}{j}" for i in range(3) for j in range(3)),
+                      *(f"g{i}{j}" for i in range(3) for j in range(3)), "error_deg")
 
 
 class MetricsJson(L.Callback):
@@ -43,18 +47,82 @@ class MetricsJson(L.Callback):
     def on_validation_end(self, trainer, pl_module):
         if trainer.sanity_checking:
             return
-        self.content.update(val=getattr(pl_module, "last_val_metrics", {}), epoch=trainer.current_epoch,
+        self.content.update(val=pl_module.val_results, epoch=trainer.current_epoch,
                             global_step=trainer.global_step)
         self._write(trainer)
 
     def on_test_end(self, trainer, pl_module):
-        self.content.update(test=getattr(pl_module, "last_test_metrics", {}))
+        self.content.update(test=pl_module.test_results)
         self._write(trainer)
+
+
+def _dataset_key(dataset, i: int) -> str:
+    """Item key of item i of a dataset, through ``Subset`` wrappers."""
+    while hasattr(dataset, "dataset") and hasattr(dataset, "indices"):
+        dataset, i = dataset.dataset, int(dataset.indices[i])
+    return dataset.key(i) if hasattr(dataset, "key") else str(i)
+
+
+class PredictionsCsv(L.Callback):
+    """Write ``predictions.csv`` after testing: one row per test item, columns
+    :data:`PREDICTION_COLUMNS` — ``key`` (the dataset's item key), ``class``, ``r00…r22`` the
+    predicted rotation and ``g00…g22`` the ground truth (the first of an equivalent set), both
+    row-major and object-to-camera, and ``error_deg`` (against the whole equivalent set, as the
+    metrics). Under DDP the rows of every process are gathered; rank zero writes them, sorted
+    by dataset index, each item once.
+
+    Parameters
+    ----------
+    path : str
+    """
+
+    def __init__(self, path: str):
+        self.path = path
+        self._rows: list[dict] = []
+
+    def on_test_epoch_start(self, trainer, pl_module):
+        self._rows = []
+
+    def on_test_batch_end(self, trainer, pl_module, outputs, batch, batch_idx, dataloader_idx=0):
+        rot = outputs["rot"].float()
+        labels = batch.get("rot_equiv", batch["rot"]).float()
+        self._rows.append({"index": batch["index"].long(), "cls": batch["cls"].long(), "rot": rot.reshape(-1, 9),
+                           "gt": batch["rot"].float().reshape(-1, 9),
+                           "err": rotation_error_deg(rot, labels, batch.get("n_equiv"))})
+
+    def on_test_epoch_end(self, trainer, pl_module):
+        if not self._rows:
+            return
+        cols = {k: torch.cat([r[k] for r in self._rows]) for k in self._rows[0]}
+        if trainer.world_size > 1:
+            cols = {k: pl_module.all_gather(v).flatten(0, 1) for k, v in cols.items()}
+        if not trainer.is_global_zero:
+            return
+        order = torch.argsort(cols["index"].cpu())
+        dataset = trainer.test_dataloaders.dataset if hasattr(trainer.test_dataloaders, "dataset") else trainer.test_dataloaders[0].dataset
+        names = pl_module.class_names
+        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        tmp = self.path + ".tmp"
+        seen = set()
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(PREDICTION_COLUMNS)
+            for j in order.tolist():
+                i = int(cols["index"][j])
+                if i in seen:  # DDP pads the last batches with repeated items
+                    continue
+                seen.add(i)
+                w.writerow([_dataset_key(dataset, i), names[int(cols["cls"][j])],
+                            *(f"{v:.6f}" for v in cols["rot"][j].tolist()), *(f"{v:.6f}" for v in cols["gt"][j].tolist()),
+                            f"{float(cols['err'][j]):.4f}"])
+        os.replace(tmp, self.path)
 
 
 class DistributionPlots(L.Callback):
     """Plot the predicted distribution of the first ``num_images`` validation images at every
     validation end into ``<out_dir>/epoch<NNN>_<i>.png`` and to wandb when it is the logger.
+    Distribution and ground truth are both drawn in the label frame (object-to-camera), via
+    :meth:`PoseModule.distribution`.
 
     Parameters
     ----------
@@ -79,9 +147,9 @@ class DistributionPlots(L.Callback):
             return
         os.makedirs(self.out_dir, exist_ok=True)
         with torch.no_grad():
-            raw = pl_module(self._batch["img"], self._batch["cls"]).float()
-            probs = so3.grid_probabilities(raw, self.level)
-        grid = so3.so3_healpix_grid(self.level)
+            raw = pl_module(self._batch["img"], self._batch["cls"])
+        probs, grid = pl_module.distribution(raw, self.level)  # grid in the label frame, as the truths
+        grid = grid.cpu()
         truths = self._batch.get("rot_equiv", self._batch["rot"])
         images = []
         for i in range(raw.shape[0]):

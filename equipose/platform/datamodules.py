@@ -17,6 +17,7 @@ import torch
 from torch.utils.data import DataLoader, Sampler, Subset
 
 from equipose.data import ModelNet10SO3, Pascal3D, Symsol, collate_symsol
+from equipose.data.label_frame import check_label_frame
 
 __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
 
@@ -41,6 +42,7 @@ class EpochSeededSampler(Sampler):
 
 class _Base(L.LightningDataModule):
     collate_fn = None
+    image_mode = "RGB"  # how the datasets decode images ("L": grayscale); stored in checkpoints for predict
 
     def __init__(self, batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.1, seed: int = 0):
         super().__init__()
@@ -84,7 +86,7 @@ class ModelNet10DataModule(_Base):
     views_per_model : int, optional
         Few-shot: k training views per CAD model (the test set is unchanged).
     train_split : {"train", "train_20V"}
-    normalize, channels, source, class_names :
+    normalize, channels, source, class_names, label_frame :
         As :class:`equipose.data.ModelNet10SO3`.
     render : dict, optional
         When ``root`` has no data, render ``modelnet10-synth`` there first with these keyword
@@ -94,14 +96,16 @@ class ModelNet10DataModule(_Base):
         Validation = ``val_fraction`` of the training CAD models.
     """
 
+    image_mode = "L"  # ModelNet10-SO(3) is grayscale (the release stores gray as 3 equal channels)
+
     def __init__(self, root: str, image_size: int | None = None, views_per_model: int | None = None,
                  train_split: str = "train", normalize: str = "none", channels: int | None = None, source: str = "auto",
                  class_names=None, render: dict | None = None, batch_size: int = 64, num_workers: int = 0,
-                 val_fraction: float = 0.1, seed: int = 0):
+                 val_fraction: float = 0.1, seed: int = 0, label_frame: str = "object_to_camera"):
         super().__init__(batch_size, num_workers, val_fraction, seed)
         self.root, self.train_split, self.render = root, train_split, render
         self.options = dict(image_size=image_size, normalize=normalize, channels=channels, source=source,
-                            class_names=class_names)
+                            class_names=class_names, label_frame=check_label_frame(label_frame, "dataset.label_frame"))
         self.views_per_model = views_per_model
 
     def prepare_data(self):
@@ -151,16 +155,18 @@ class ModelNet10DataModule(_Base):
 
 
 class SymsolDataModule(_Base):
-    """SYMSOL I / II; batches carry ``rot_equiv`` padded with ``n_equiv`` (:func:`collate_symsol`)."""
+    """SYMSOL I / II; batches carry ``rot_equiv`` padded with ``n_equiv`` (:func:`collate_symsol`);
+    ``label_frame`` as :class:`equipose.data.Symsol`."""
 
     collate_fn = staticmethod(collate_symsol)
 
     def __init__(self, root: str, shapes="I", views_per_shape: int | None = None, image_size: int | None = None,
                  normalize: str = "none", batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.05,
-                 seed: int = 0):
+                 seed: int = 0, label_frame: str = "object_to_camera"):
         super().__init__(batch_size, num_workers, val_fraction, seed)
         self.root = root
-        self.options = dict(shapes=shapes, image_size=image_size, normalize=normalize)
+        self.options = dict(shapes=shapes, image_size=image_size, normalize=normalize,
+                            label_frame=check_label_frame(label_frame, "dataset.label_frame"))
         self.views_per_shape = views_per_shape
 
     def setup(self, stage: str | None = None):
@@ -173,12 +179,16 @@ class SymsolDataModule(_Base):
 
 class Pascal3DDataModule(_Base):
     """PASCAL3D+ with optional RenderForCNN images; validation holds out real annotated images
-    (the synthetic ones stay in training)."""
+    (the synthetic ones stay in training). Labels are computed from the viewpoints as
+    object-to-camera rotations, so ``label_frame`` can only be ``object_to_camera``."""
 
     def __init__(self, root: str, classes=None, image_size: int = 224, synthetic_root: str | None = None,
                  synthetic_ratio: float = 0.75, augment: bool = True, normalize: str = "imagenet", batch_size: int = 64,
-                 num_workers: int = 0, val_fraction: float = 0.05, seed: int = 0):
+                 num_workers: int = 0, val_fraction: float = 0.05, seed: int = 0, label_frame: str = "object_to_camera"):
         super().__init__(batch_size, num_workers, val_fraction, seed)
+        if check_label_frame(label_frame, "dataset.label_frame") != "object_to_camera":
+            raise ValueError("dataset.label_frame: PASCAL3D+ labels are computed from the annotated viewpoints as "
+                             "object-to-camera rotations (equipose.data.pascal3d); only 'object_to_camera' applies.")
         self.root = root
         self.options = dict(classes=classes, image_size=image_size, normalize=normalize)
         self.synthetic = dict(synthetic_root=synthetic_root, synthetic_ratio=synthetic_ratio, seed=seed)

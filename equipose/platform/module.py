@@ -4,22 +4,27 @@ Batches are dicts with ``img``, ``rot``, ``cls`` and, for symmetric objects, ``r
 (B, K, 3, 3) with ``n_equiv`` (B,) — losses take the minimum over the set (padding repeats a
 member, which changes no minimum), metrics mask the padding.
 
-Validation and test read out rotations with the configured readout (``flat`` on a grid,
-``hierarchical`` or ``refine`` at a HEALPix level) and update :class:`RotationErrorMetric`;
-with ``loglik_level`` set, the IPDF log-likelihood on that grid too.
+Validation and test read out rotations with the module's one :class:`equipose.so3.Readout`
+(``flat`` on a grid, ``hierarchical`` or ``refine`` at a HEALPix level) and update
+:class:`RotationErrorMetric`; with ``loglik_level`` set, the IPDF log-likelihood on that grid
+too. Labels are object-to-camera; the network's frame is reached only through
+:mod:`equipose.nn.label_frame`.
 """
 
 from __future__ import annotations
 
 import math
 import random
+from enum import Enum
 
 import lightning as L
 import numpy as np
 import torch
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from equipose import so3
-from equipose.nn import PosePredictor
+from equipose.so3._checks import check_level
+from equipose.nn import PosePredictor, label_to_network, network_to_label
 from equipose.nn.losses import build_loss
 
 from .functional import asymmetric_class_mean
@@ -32,6 +37,19 @@ class NonFiniteLossError(RuntimeError):
     """Raised when the training loss is NaN or infinite."""
 
 
+def _plain(value):
+    """OmegaConf containers and enums → plain dicts, lists and strings (recursively)."""
+    if isinstance(value, DictConfig | ListConfig):
+        value = OmegaConf.to_container(value, resolve=True, enum_to_str=True)
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(_plain(v) for v in value)
+    return value
+
+
 class PoseModule(L.LightningModule):
     """Training, evaluation and prediction of a pose predictor.
 
@@ -41,62 +59,68 @@ class PoseModule(L.LightningModule):
         Keyword arguments of :class:`~equipose.nn.PosePredictor`.
     loss : dict
         ``name`` and keyword arguments of :func:`equipose.nn.losses.build_loss`.
+    class_names : sequence of str
     optimizer, scheduler : callable, optional
         Partials (Hydra ``_partial_: true``): ``optimizer(params)``, ``scheduler(optimizer)``.
-    readout : dict
-        ``method`` (flat | hierarchical | refine), ``level``, and for ``flat`` optionally a
-        ``grid`` (kind, level/size, seed) of :func:`equipose.so3.so3_grid`.
-    class_names : sequence of str
+    readout : dict, optional
+        Keyword arguments of :class:`equipose.so3.Readout` (method, level, grid, grid_size,
+        grid_seed, top_k, …); default the hierarchical readout to level 5.
     loglik_level : int, optional
         HEALPix level of the log-likelihood grid (SYMSOL); ``None`` skips it.
-    invert_labels : bool
-        Train the network on ``Rᵀ`` and transpose its predictions back. The equivariant trunk
-        maps a rotation g of its S² input to ``Ψ^l → Ψ^l D^l(g)ᵀ``, i.e. ``flat_wigner(X) →
-        flat_wigner(X gᵀ)``, while an in-plane turn g of the image changes an object-to-camera
-        label R (equipose's rendered sets and PASCAL3D+ conversion) to ``g R``: the target
-        consistent with the trunk is therefore ``flat_wigner(Rᵀ)``. Leave it off for labels that
-        already transform on the right (image2sphere's ModelNet10-SO(3) use).
+    scheduler_interval : {"epoch", "step"}
     symmetric_classes : sequence of str, optional
         Classes whose objects are rotationally symmetric; the metrics then add
-        ``asymmetric/<metric>``, the class mean over the other classes. ``None`` (default) asks
-        the trainer's DataModule (``symmetric_classes`` of a rendered set, from its record).
+        ``asymmetric/<metric>``, the class mean over the other classes.
+    data : dict, optional
+        How images reach the network — ``normalize``, ``channels`` — and where labels came
+        from — ``dataset``, ``label_frame`` of its files; stored in checkpoints so that eval and
+        predict feed images as in training.
+
+    Notes
+    -----
+    Batch labels are object-to-camera rotations (:mod:`equipose.data.label_frame`). The network
+    is trained on :func:`~equipose.nn.label_to_network` of them, and every rotation it
+    produces goes back through :func:`~equipose.nn.network_to_label`
+    (:meth:`predict_rotations`, :meth:`distribution`, :meth:`log_likelihood`).
     """
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
                  readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch",
-                 invert_labels: bool = False, symmetric_classes=None):
+                 symmetric_classes=None, data: dict | None = None):
         super().__init__()
+        # plain Python values in the checkpoint (no OmegaConf nodes or enums: loads with weights_only=True)
+        model, loss, readout, data = _plain(model), _plain(loss), _plain(readout), _plain(data)
+        class_names = tuple(_plain(class_names))
+        symmetric_classes = None if symmetric_classes is None else tuple(_plain(symmetric_classes))
         self.save_hyperparameters(ignore=["optimizer", "scheduler"])
         self.model = PosePredictor(**model)
         loss = dict(loss)
         self.loss = build_loss(loss.pop("name"), self.model.head, **loss)
-        self.optimizer_factory, self.scheduler_factory = optimizer, scheduler
-        self.readout_cfg = {"method": "hierarchical", "level": 4, **(readout or {})}
+        self.optimizer_factory, self.scheduler_factory = optimizer, scheduler or None  # scheduler=none is {}
+        self.readout = so3.Readout(**(readout or {}))
         self.class_names = tuple(class_names)
-        self.loglik_level = loglik_level
-        self.invert_labels = invert_labels
+        self.loglik_level = None if loglik_level is None else check_level(loglik_level, "dataset.loglik_level")
         self.symmetric_classes = None if symmetric_classes is None else tuple(symmetric_classes)
+        self.data = {"normalize": "none", "channels": None, "dataset": None, "label_frame": "object_to_camera", **(data or {})}
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
         self.val_loglik = LogLikelihoodMetric(self.class_names)
         self.test_loglik = LogLikelihoodMetric(self.class_names)
+        self.val_results: dict = {}
+        self.test_results: dict = {}
 
     def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
+        """Images (B, C, H, W) → the head's raw output (B, k), network frame."""
         return self.model(images, cls if self.model.num_classes else None)
 
     @staticmethod
     def _labels(batch):
-        """Ground truth (B, 3, 3) or equivalent sets (B, K, 3, 3), in the dataset's label frame."""
+        """Ground truth (B, 3, 3) or equivalent sets (B, K, 3, 3), object-to-camera."""
         return batch.get("rot_equiv", batch["rot"])
-
-    def _targets(self, batch):
-        """What the network is trained on: the labels, transposed with ``invert_labels``."""
-        labels = self._labels(batch)
-        return labels.transpose(-1, -2) if self.invert_labels else labels
 
     def training_step(self, batch, batch_idx):
         raw = self(batch["img"], batch["cls"])
-        out = self.loss(raw, self._targets(batch))
+        out = self.loss(raw, label_to_network(self._labels(batch)))
         if not torch.isfinite(out.loss):
             terms = {k: float(v) for k, v in out.terms.items()}
             bad = torch.nonzero(~torch.isfinite(out.per_sample)).flatten().tolist()
@@ -109,62 +133,79 @@ class PoseModule(L.LightningModule):
             self.log(f"train/{k}", v, batch_size=raw.shape[0])
         return out.loss
 
-    def rotations(self, raw: torch.Tensor) -> torch.Tensor:
-        """Predicted rotations (B, 3, 3) in the label frame, with the configured readout."""
-        if self.model.head.name != "wigner":
-            rot = self.model.head.to_rotation(raw)
-        elif self.readout_cfg["method"] == "flat" and self.readout_cfg.get("grid"):
-            rot = so3.readout_flat(raw, self._flat_grid(raw.device))[0]
-        else:
-            rot = so3.readout(raw, self.model.lmax, self.readout_cfg["method"], self.readout_cfg["level"])[0]
-        return rot.transpose(-1, -2) if self.invert_labels else rot
+    @torch.no_grad()
+    def predict_rotations(self, raw: torch.Tensor) -> torch.Tensor:
+        """Predicted rotations (B, 3, 3), object-to-camera (the label frame), from the raw output
+        (B, k): the configured :attr:`readout` for the Wigner head, the head's decoding otherwise."""
+        raw = raw.float()
+        rot = self.readout(raw)[0] if self.model.head.name == "wigner" else self.model.head.to_rotation(raw)
+        return network_to_label(rot)
 
-    def _flat_grid(self, device) -> so3.SO3Grid:
-        """The configured readout grid, built once per device (millions of rotations)."""
-        cached = getattr(self, "_grid_cache", None)
-        if cached is None or cached[0] != device:
-            self._grid_cache = (device, so3.so3_grid(**self.readout_cfg["grid"], device=device))
-        return self._grid_cache[1]
+    @torch.no_grad()
+    def distribution(self, raw: torch.Tensor, level: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """The predicted distribution on the SO(3) HEALPix grid of ``level``.
+
+        Returns
+        -------
+        probabilities : torch.Tensor
+            (B, N), rows sum to 1.
+        rotations : torch.Tensor
+            (N, 3, 3) grid rotations, object-to-camera (the label frame), so that they can be
+            compared with labels.
+        """
+        self._require_distribution("a distribution")
+        level = check_level(level, "level")
+        probs = so3.grid_probabilities(raw.float(), level)
+        grid = so3.so3_healpix_grid(level, device=raw.device)
+        return probs, network_to_label(grid)
+
+    @torch.no_grad()
+    def log_likelihood(self, raw: torch.Tensor, labels: torch.Tensor, level: int, n_equiv=None) -> torch.Tensor:
+        """IPDF log-likelihood (B,) of label rotations (B, 3, 3) or sets (B, K, 3, 3), object-to-camera."""
+        self._require_distribution("a log-likelihood")
+        return so3.log_likelihood(raw.float(), label_to_network(labels), level, n_equiv=n_equiv)
+
+    def _require_distribution(self, what: str) -> None:
+        if self.model.head.name != "wigner":
+            raise ValueError(f"the {self.model.head.name!r} head regresses one rotation and has no distribution over "
+                             f"SO(3): {what} needs model/head=wigner.")
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])
-        rot = self.rotations(raw.float())
+        rot = self.predict_rotations(raw)
         metric.update(rot, self._labels(batch), batch["cls"], batch.get("n_equiv"))
         if self.loglik_level is not None and self.model.head.name == "wigner":
-            ll = so3.log_likelihood(raw.float(), self._targets(batch), self.loglik_level, n_equiv=batch.get("n_equiv"))
-            loglik.update(ll, batch["cls"])
+            loglik.update(self.log_likelihood(raw, self._labels(batch), self.loglik_level, batch.get("n_equiv")), batch["cls"])
         return raw, rot
 
     def validation_step(self, batch, batch_idx):
         raw, _ = self._evaluate(batch, self.val_metric, self.val_loglik)
-        self.log("val/loss", self.loss(raw, self._targets(batch)).loss, batch_size=raw.shape[0])
+        self.log("val/loss", self.loss(raw, label_to_network(self._labels(batch))).loss, batch_size=raw.shape[0])
 
     def test_step(self, batch, batch_idx):
-        self._evaluate(batch, self.test_metric, self.test_loglik)
+        _, rot = self._evaluate(batch, self.test_metric, self.test_loglik)
+        return {"rot": rot}
 
     def predict_step(self, batch, batch_idx, dataloader_idx=0):
         raw = self(batch["img"], batch.get("cls"))
-        return {"rot": self.rotations(raw.float()), "raw": raw}
+        return {"rot": self.predict_rotations(raw), "raw": raw}
 
     def _log_metrics(self, prefix, metric, loglik):
         values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}
         metric.reset()
         loglik.reset()
-        symmetric = self.symmetric_classes
-        if symmetric is None and self._trainer is not None:
-            symmetric = getattr(self._trainer.datamodule, "symmetric_classes", None)
-        if symmetric is not None:
-            values.update(asymmetric_class_mean(values, self.class_names, symmetric))
+        if self.symmetric_classes is not None:
+            values.update(asymmetric_class_mean(values, self.class_names, self.symmetric_classes))
         for k, v in values.items():
             if isinstance(v, float | int) and k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
                 self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)
         return values
 
     def on_validation_epoch_end(self):
-        self.last_val_metrics = self._log_metrics("val", self.val_metric, self.val_loglik)
+        self.val_results = self._log_metrics("val", self.val_metric, self.val_loglik)
 
     def on_test_epoch_end(self):
-        self.last_test_metrics = self._log_metrics("test", self.test_metric, self.test_loglik)
+        self.test_results = self._log_metrics("test", self.test_metric, self.test_loglik)
 
     # Random states travel with checkpoints, so that a run resumed from an epoch-end checkpoint
     # draws the same mapper subsets and augmentations as an uninterrupted one.

@@ -1,8 +1,11 @@
 """SO(3) distribution plots in the style of IPDF and image2sphere.
 
-Each grid rotation R is drawn at the S² point ``R e_y`` (e3nn's pole; Mollweide projection of
-longitude α and latitude π/2 − β of its Y-X-Y angles), coloured by its tilt γ (cyclic colour
-map) and sized by its probability; ground truths are drawn as circles of their tilt's colour.
+Each grid rotation R is drawn at its first two e3nn Y-X-Y Euler angles — longitude α and
+latitude π/2 − β, i.e. the S² point ``R e_y``, in a Mollweide projection — coloured by the third
+angle γ (a cyclic colour map, shown as a colour wheel) and sized by its probability. Ground
+truths are drawn as open circles of their γ's colour, a predicted rotation as a cross. Callers
+pass grid, truths and predictions in one frame — the platform's is the label frame
+(object-to-camera, :meth:`equipose.platform.PoseModule.distribution`).
 """
 
 from __future__ import annotations
@@ -13,22 +16,56 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 import torch  # noqa: E402
 
 from equipose import so3  # noqa: E402
 
-__all__ = ["plot_so3_distribution"]
+__all__ = ["plot_so3_distribution", "plot_prediction", "mollweide_coords", "close"]
+
+CMAP = "hsv"
 
 
-def _coords(rotations: torch.Tensor):
-    alpha, beta, gamma = so3.matrix_to_angles(rotations.double())
+def mollweide_coords(rotations: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Plot coordinates of rotations (N, 3, 3): longitude α ∈ [−π, π), latitude π/2 − β, and
+    γ / 2π ∈ [0, 1) (the colour)."""
+    alpha, beta, gamma = so3.matrix_to_angles(rotations.detach().double().cpu())
     lon = torch.remainder(alpha + math.pi, 2 * math.pi) - math.pi
     return lon.numpy(), (math.pi / 2 - beta).numpy(), (torch.remainder(gamma, 2 * math.pi) / (2 * math.pi)).numpy()
 
 
+def _draw(ax, probabilities, grid, truth=None, prediction=None, top: int = 2000) -> None:
+    p = probabilities.detach().double().cpu()
+    idx = torch.argsort(p, descending=True)[:top]
+    lon, lat, tilt = mollweide_coords(grid[idx])
+    size = (p[idx] / p.max()).numpy() * 200 + 1
+    cmap = plt.get_cmap(CMAP)
+    ax.scatter(lon, lat, s=size, c=cmap(tilt), linewidths=0, alpha=0.8, label="distribution")
+    if truth is not None:
+        tlon, tlat, ttilt = mollweide_coords(truth.reshape(-1, 3, 3))
+        ax.scatter(tlon, tlat, s=300, facecolors="none", edgecolors=cmap(ttilt), linewidths=2, label="ground truth")
+    if prediction is not None:
+        plon, plat, ptilt = mollweide_coords(prediction.reshape(-1, 3, 3))
+        ax.scatter(plon, plat, s=160, marker="x", c=cmap(ptilt), linewidths=2.5, label="prediction")
+    ax.grid(True, alpha=0.3)
+    ax.set_xticklabels([])
+
+
+def _colour_wheel(fig, rect) -> None:
+    ax = fig.add_axes(rect, projection="polar")
+    theta = np.linspace(0, 2 * np.pi, 256)
+    ax.scatter(theta, np.ones_like(theta), c=plt.get_cmap(CMAP)(theta / (2 * np.pi)), s=30, linewidths=0)
+    ax.set_yticks([])
+    ax.set_xticks([0, np.pi / 2, np.pi, 3 * np.pi / 2], ["0°", "90°", "180°", "270°"], fontsize=6)
+    ax.set_ylim(0, 1.2)
+    ax.set_title("γ", fontsize=8)
+    ax.spines["polar"].set_visible(False)
+
+
 def plot_so3_distribution(probabilities: torch.Tensor, grid: torch.Tensor, truth: torch.Tensor | None = None,
-                          path: str | None = None, top: int = 2000, title: str | None = None):
+                          path: str | None = None, top: int = 2000, title: str | None = None,
+                          prediction: torch.Tensor | None = None):
     """Plot one distribution over a grid.
 
     Parameters
@@ -36,32 +73,26 @@ def plot_so3_distribution(probabilities: torch.Tensor, grid: torch.Tensor, truth
     probabilities : torch.Tensor
         (N,) probabilities of the grid rotations.
     grid : torch.Tensor
-        (N, 3, 3) rotations.
+        (N, 3, 3) rotations, in the same frame as ``truth`` and ``prediction``.
     truth : torch.Tensor, optional
-        (3, 3) or (K, 3, 3) ground truth(s).
+        (3, 3) or (K, 3, 3) ground truth(s): open circles.
     path : str, optional
         Where to save a PNG.
     top : int
         Only the ``top`` most probable grid points are drawn.
+    prediction : torch.Tensor, optional
+        (3, 3) predicted rotation: a cross.
 
     Returns
     -------
     matplotlib.figure.Figure
+        Its first axes holds the Mollweide plot, with the distribution, truths and prediction
+        as its collections 0, 1, 2 (those given).
     """
-    p = probabilities.detach().double().cpu()
-    idx = torch.argsort(p, descending=True)[:top]
-    lon, lat, tilt = _coords(grid.detach().cpu()[idx])
-    size = (p[idx] / p.max()).numpy() * 200 + 1
     fig = plt.figure(figsize=(8, 4.2))
     ax = fig.add_subplot(111, projection="mollweide")
-    cmap = plt.get_cmap("hsv")
-    ax.scatter(lon, lat, s=size, c=cmap(tilt), linewidths=0, alpha=0.8)
-    if truth is not None:
-        t = truth.detach().cpu().reshape(-1, 3, 3)
-        tlon, tlat, ttilt = _coords(t)
-        ax.scatter(tlon, tlat, s=300, facecolors="none", edgecolors=cmap(ttilt), linewidths=2)
-    ax.grid(True, alpha=0.3)
-    ax.set_xticklabels([])
+    _draw(ax, probabilities, grid, truth, prediction, top)
+    _colour_wheel(fig, [0.86, 0.05, 0.12, 0.22])
     if title:
         ax.set_title(title)
     if path is not None:
@@ -69,7 +100,44 @@ def plot_so3_distribution(probabilities: torch.Tensor, grid: torch.Tensor, truth
     return fig
 
 
+def plot_prediction(image: np.ndarray, probabilities: torch.Tensor | None, grid: torch.Tensor | None,
+                    prediction: torch.Tensor, path: str | None = None, title: str | None = None, top: int = 2000):
+    """The input image beside its SO(3) distribution with the predicted rotation marked.
+
+    Parameters
+    ----------
+    image : np.ndarray
+        (H, W) or (H, W, 3) uint8 image as given to the model.
+    probabilities, grid : torch.Tensor, optional
+        (N,) and (N, 3, 3) as :func:`plot_so3_distribution`; ``None`` for heads without a
+        distribution (only the prediction is drawn).
+    prediction : torch.Tensor
+        (3, 3), the same frame as ``grid``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Axes 0 is the image, axes 1 the Mollweide plot.
+    """
+    fig = plt.figure(figsize=(11, 4.2))
+    ax_img = fig.add_axes([0.02, 0.08, 0.25, 0.84])
+    ax_img.imshow(image, cmap="gray" if image.ndim == 2 else None)
+    ax_img.set_axis_off()
+    if title:
+        ax_img.set_title(title, fontsize=9)
+    ax = fig.add_axes([0.30, 0.08, 0.58, 0.84], projection="mollweide")
+    if probabilities is None:
+        plon, plat, ptilt = mollweide_coords(prediction.reshape(-1, 3, 3))
+        ax.scatter(plon, plat, s=160, marker="x", c=plt.get_cmap(CMAP)(ptilt), linewidths=2.5, label="prediction")
+        ax.grid(True, alpha=0.3)
+        ax.set_xticklabels([])
+    else:
+        _draw(ax, probabilities, grid, None, prediction, top)
+    _colour_wheel(fig, [0.89, 0.06, 0.1, 0.25])
+    if path is not None:
+        fig.savefig(path, dpi=100, bbox_inches="tight")
+    return fig
+
+
 def close(fig) -> None:
     plt.close(fig)
-
-

@@ -1,26 +1,93 @@
 """Structured configs (dataclasses) that type-check the composed Hydra configuration.
 
-``register_configs()`` stores them in Hydra's ConfigStore: ``train_schema`` and ``eval_schema``
-(the roots of ``conf/train.yaml`` and ``conf/eval.yaml``) and ``model/schema`` (the base of
-``conf/model/default.yaml``). A wrong type (``lmax=abc``) or an unknown key (``model.lmx=3``)
-fails at composition with Hydra's message naming the key.
+``register_configs()`` stores them in Hydra's ConfigStore — ``train_schema`` and ``eval_schema``
+(the roots of ``conf/train.yaml`` and ``conf/eval.yaml``, which type ``dataset``, ``loss`` and
+``readout``) and ``model/schema`` (the base of ``conf/model/default.yaml``) — and registers the
+resolver ``equipose.sweep_id`` of the sweep folders. A wrong type (``lmax=abc``), an unknown key
+(``model.lmx=3``, ``dataset.invert_label=true``) or an unknown choice
+(``dataset.label_frame=up``, ``readout.method=argmax``) fails at composition with Hydra's
+message naming the key. ``tests/platform/test_schema.py`` holds :class:`ModelSchema` against
+:class:`equipose.nn.PosePredictor`'s signature, :class:`LossSchema` against
+:func:`equipose.nn.losses.build_loss` and :class:`ReadoutSchema` against
+:class:`equipose.so3.Readout`, so that the defaults live in one place each.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
 
-__all__ = ["register_configs", "TrainSchema", "EvalSchema", "ModelSchema", "ReadoutSchema"]
+from equipose.data.label_frame import LabelFrame
+
+__all__ = ["register_configs", "sweep_id", "TrainSchema", "EvalSchema", "ModelSchema", "ReadoutSchema", "DatasetSchema",
+           "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName"]
+
+
+class ReadoutMethod(str, Enum):
+    flat = "flat"
+    hierarchical = "hierarchical"
+    refine = "refine"
+
+
+class GridKind(str, Enum):
+    healpix = "healpix"
+    random = "random"
+    fibonacci = "fibonacci"
+
+
+class LossName(str, Enum):
+    mse = "mse"
+    l1 = "l1"
+    huber = "huber"
+    cosine = "cosine"
+    geodesic = "geodesic"
+    dist = "dist"
+    joint = "joint"
 
 
 @dataclass
 class ReadoutSchema:
-    method: str = "hierarchical"  # hierarchical | flat | refine
+    """:class:`equipose.so3.Readout` — ``readout/default`` (hierarchical to level 5) or
+    ``readout=paper`` (flat argmax over the level-5 HEALPix grid)."""
+
+    method: ReadoutMethod = ReadoutMethod.hierarchical
     level: int = 5
+    grid: GridKind = GridKind.healpix
+    grid_size: Optional[int] = None
+    grid_seed: int = 0
+    top_k: int = 8
+    refine_steps: int = 10
+    cache_wigner: bool = False
+    chunk_size: int = 65536
+
+
+@dataclass
+class LossSchema:
+    """:func:`equipose.nn.losses.build_loss` (``name`` and its keyword arguments)."""
+
+    name: LossName = LossName.mse
+    weights: Any = "uniform"  # uniform | per_degree | [w_0, ..., w_L]
+    delta: float = 1.0
+    level: int = 3
+    subset: Optional[int] = None
+    dist_weight: float = 1.0
+
+
+@dataclass
+class DatasetSchema:
+    """One dataset: its DataModule (``_target_``) and what the platform needs to know of it."""
+
+    name: str = MISSING
+    class_names: Any = MISSING  # a list, or "auto" (from the data)
+    label_frame: LabelFrame = LabelFrame.object_to_camera  # what the files store (equipose.data.label_frame)
+    loglik_level: Optional[int] = None
+    datamodule: Any = MISSING
 
 
 @dataclass
@@ -47,26 +114,28 @@ class _Common:
     task: str = MISSING
     name: str = MISSING
     seed: int = 0
-    image_size: int = 224
+    image_size: Optional[int] = 224
     batch_size: int = 64
     readout: ReadoutSchema = field(default_factory=ReadoutSchema)
+    dataset: DatasetSchema = field(default_factory=DatasetSchema)
     paths: Any = MISSING
-    dataset: Any = MISSING
-    grid: Any = MISSING
     trainer: Any = MISSING
     logger: Any = None
+    callbacks: Any = None
+    sweep_tag: str = ""  # appended to the sweep folder, e.g. sweep_tag='_${now:%Y-%m-%d_%H-%M-%S}'
 
 
 @dataclass
 class TrainSchema(_Common):
     lmax: int = 6
     ckpt_path: Optional[str] = None
+    resume: bool = True  # an unfinished run with checkpoints/last.ckpt continues from it
     skip_if_done: bool = True
     model: Any = MISSING
-    loss: Any = MISSING
+    loss: LossSchema = field(default_factory=LossSchema)
     optimizer: Any = MISSING
     scheduler: Any = None
-    callbacks: Any = None
+    module: Any = MISSING
 
 
 @dataclass
@@ -74,8 +143,39 @@ class EvalSchema(_Common):
     ckpt_path: str = MISSING
 
 
+_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "resume", "ckpt_path", "experiment", "sweep")
+
+
+_SWEEP_ENV = "EQUIPOSE_SWEEP_ID"
+
+
+def sweep_id(experiment, sweep, overrides) -> str:
+    """The folder name of a multirun: ``<experiment>-<sweep>`` and, when other overrides were
+    given on the command line, 8 hex digits of their hash (sorted, so their order does not
+    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``resume`` and ``ckpt_path``
+    excluded). The same command gives the same folder — the basis of skip and resume.
+
+    Hydra resolves ``hydra.sweep.dir`` first for the whole sweep (its overrides hold the swept
+    lists, ``model/head=wigner,euler``) and then again in every job (its own values only). The
+    sweep's name is therefore kept in the environment variable ``EQUIPOSE_SWEEP_ID`` at the
+    first resolution in a process, and the jobs — in this process or in launchers' workers,
+    which inherit the environment — use it.
+    """
+    if os.environ.get(_SWEEP_ENV):
+        return os.environ[_SWEEP_ENV]
+    rest = sorted(str(o) for o in (overrides or ()) if not str(o).lstrip("+~").startswith(_NOT_IN_ID))
+    name = f"{experiment or 'default'}-{sweep or 'cli'}"
+    if rest:
+        name += "-" + hashlib.sha256("\n".join(rest).encode()).hexdigest()[:8]
+    name = name.replace("/", "_")
+    os.environ[_SWEEP_ENV] = name
+    return name
+
+
 def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainSchema)
     cs.store(name="eval_schema", node=EvalSchema)
     cs.store(group="model", name="schema", node=ModelSchema)
+    if not OmegaConf.has_resolver("equipose.sweep_id"):
+        OmegaConf.register_new_resolver("equipose.sweep_id", sweep_id)

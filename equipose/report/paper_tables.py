@@ -31,7 +31,7 @@ PAPER_TABLES = {
     },
     "grid_type": {
         "caption": "Table 5 (second group): SO(3) grid at inference",
-        "key": "grid",
+        "key": "readout.grid",
         "rows": {"healpix": (0.6807, 0.6956, 22.27), "random": (0.6797, 0.6946, 22.16), "fibonacci": (0.6785, 0.6932, 22.15)},
     },
     "lmax": {
@@ -45,7 +45,7 @@ PAPER_TABLES = {
     },
     "grid_level": {
         "caption": "Table A (SO(3) HEALPix grid level at inference; full ModelNet10-SO(3), ResNet-50)",
-        "key": "grid.level",
+        "key": "readout.level",
         "rows": {"0": (0.055, 0.415, 45.9), "1": (0.396, 0.765, 27.1), "2": (0.750, 0.767, 19.7), "3": (0.757, 0.766, 17.1),
                  "4": (0.758, 0.766, 15.8), "5": (0.760, 0.767, 14.7), "6": (0.759, 0.768, 15.0)},
     },

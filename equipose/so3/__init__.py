@@ -33,7 +33,7 @@ from .grids import (
     so3_random_grid,
     so3_resolution_deg,
 )
-from .readout import READOUT_METHODS, readout, readout_flat, readout_hierarchical, readout_refine
+from .readout import READOUT_METHODS, Readout, readout, readout_flat, readout_hierarchical, readout_refine
 from .rotations import (
     angles_to_matrix,
     axis_angle_to_matrix,
@@ -77,6 +77,6 @@ __all__ = [
     "so3_random_grid", "so3_fibonacci_grid", "s2_near_identity_grid", "so3_near_identity_grid",
     "so3_healpix_nested_angles", "so3_healpix_nested_to_flat", "so3_healpix_children", "so3_healpix_nearest",
     # readout and distributions
-    "READOUT_METHODS", "readout", "readout_flat", "readout_hierarchical", "readout_refine",
+    "READOUT_METHODS", "Readout", "readout", "readout_flat", "readout_hierarchical", "readout_refine",
     "grid_logits", "grid_probabilities", "grid_logsumexp", "nearest_grid_index", "log_likelihood",
 ]

@@ -36,7 +36,7 @@ from .grids import so3_healpix_children, so3_healpix_nested_angles
 from .rotations import angles_to_matrix
 from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
 
-__all__ = ["readout", "readout_flat", "readout_hierarchical", "readout_refine", "READOUT_METHODS"]
+__all__ = ["Readout", "readout", "readout_flat", "readout_hierarchical", "readout_refine", "READOUT_METHODS"]
 
 READOUT_METHODS = ("flat", "hierarchical", "refine")
 
@@ -262,3 +262,111 @@ def readout_refine(
                 break
             omega = omega * 0.5
     return rot, value
+
+
+class Readout:
+    """One readout setting — how Ψ̂ becomes a rotation — shared by validation, test, predict,
+    the plots and the benchmarks.
+
+    Parameters
+    ----------
+    method : {"flat", "hierarchical", "refine"}
+        ``flat``: argmax over every point of the grid (the paper: ``flat`` on ``healpix`` level
+        5); ``hierarchical``: coarse to fine over the nested SO(3) HEALPix hierarchy to
+        ``level``; ``refine``: hierarchical, then Newton ascent (see the module docstring).
+    level : int
+        SO(3) HEALPix level 0..6. For ``flat`` on a ``random`` or ``fibonacci`` grid without
+        ``grid_size``, the grid has as many rotations as that HEALPix level (72 · 8^level).
+    grid : {"healpix", "random", "fibonacci"}
+        Grid of the ``flat`` readout; the other methods work on the HEALPix hierarchy only.
+    grid_size : int, optional
+        Rotations of a ``random`` / ``fibonacci`` grid (default: the HEALPix size of ``level``).
+    grid_seed : int
+        Seed of the ``random`` grid.
+    top_k : int
+        ``hierarchical`` / ``refine``: cells kept per level (≥ 4).
+    refine_steps : int
+        ``refine``: Newton iterations.
+    cache_wigner : bool
+        ``flat``: keep the grid's (N, M) Wigner matrix (the paper's way: 4.3 GB at level 5 in
+        float32) instead of recomputing it chunk by chunk for every batch.
+    chunk_size : int
+        ``flat``: grid points scored at once.
+
+    Notes
+    -----
+    A readout works in the frame of Ψ̂, the network's. Rotations for users (labels, metrics,
+    predictions) pass through :func:`equipose.nn.network_to_label`.
+    """
+
+    def __init__(self, method: str = "hierarchical", level: int = 5, grid: str = "healpix", grid_size: int | None = None,
+                 grid_seed: int = 0, top_k: int = 8, refine_steps: int = 10, cache_wigner: bool = False,
+                 chunk_size: int = 65536):
+        from .grids import GRID_KINDS
+
+        method, grid = getattr(method, "value", method), getattr(grid, "value", grid)
+        if method not in READOUT_METHODS:
+            raise ValueError(f"`readout.method` must be one of {READOUT_METHODS}, got {method!r}.")
+        if grid not in GRID_KINDS:
+            raise ValueError(f"`readout.grid` must be one of {GRID_KINDS}, got {grid!r}.")
+        self.level = check_level(level, "readout.level")
+        if method != "flat" and grid != "healpix":
+            raise ValueError(f"readout.method={method!r} walks the SO(3) HEALPix hierarchy; readout.grid={grid!r} "
+                             f"needs readout.method=flat.")
+        if grid_size is not None and grid == "healpix":
+            raise ValueError("`readout.grid_size` is for the random and fibonacci grids; the HEALPix grid's size "
+                             "follows `readout.level`.")
+        self.grid_size = None if grid_size is None else check_positive_int(grid_size, "readout.grid_size")
+        self.top_k = check_positive_int(top_k, "readout.top_k")
+        if self.top_k < 4:
+            raise ValueError(f"`readout.top_k` must be ≥ 4 so that several modes survive, got {top_k}.")
+        self.method, self.grid_kind, self.grid_seed = method, grid, int(grid_seed)
+        self.refine_steps = check_positive_int(refine_steps, "readout.refine_steps")
+        self.chunk_size = check_positive_int(chunk_size, "readout.chunk_size")
+        self.cache_wigner = bool(cache_wigner)
+        self._grid = None  # (device, SO3Grid)
+        self._wigner = None  # (device, dtype, lmax, (N, M))
+
+    def config(self) -> dict:
+        """The keyword arguments that rebuild this readout (checkpoints, metrics.json)."""
+        return {"method": self.method, "level": self.level, "grid": self.grid_kind, "grid_size": self.grid_size,
+                "grid_seed": self.grid_seed, "top_k": self.top_k, "refine_steps": self.refine_steps,
+                "cache_wigner": self.cache_wigner, "chunk_size": self.chunk_size}
+
+    def __repr__(self) -> str:
+        return "Readout(" + ", ".join(f"{k}={v!r}" for k, v in self.config().items()) + ")"
+
+    def grid(self, device: torch.device | str | None = None):
+        """The ``flat`` readout's grid (:class:`~equipose.so3.SO3Grid`), built once per device."""
+        from .grids import so3_grid
+
+        device = torch.device(device or "cpu")
+        if self._grid is None or self._grid[0] != device:
+            size = self.grid_size if self.grid_kind != "healpix" else None
+            self._grid = (device, so3_grid(self.grid_kind, level=self.level, size=size, seed=self.grid_seed, device=device))
+        return self._grid[1]
+
+    def _grid_wigner(self, psi: torch.Tensor, lmax: int) -> torch.Tensor | None:
+        if not self.cache_wigner:
+            return None
+        key = (psi.device, psi.dtype, lmax)
+        if self._wigner is None or self._wigner[0] != key:
+            self._wigner = (key, flat_wigner(self.grid(psi.device).rotations.to(psi.dtype), lmax))
+        return self._wigner[1]
+
+    @torch.no_grad()
+    def __call__(self, psi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Rotations (B, 3, 3) maximising ``⟨Ψ̂, flat_wigner(R)⟩`` and their scores (B,).
+
+        Parameters
+        ----------
+        psi : torch.Tensor
+            Shape (B, M), the network's frame.
+        """
+        lmax = _check_psi(psi, None)
+        if self.method == "flat":
+            return readout_flat(psi, self.grid(psi.device), grid_wigner=self._grid_wigner(psi, lmax), chunk_size=self.chunk_size)
+        rot, score = readout_hierarchical(psi, self.level, top_k=self.top_k)
+        if self.method == "refine":
+            rot, score = readout_refine(psi, rot, steps=self.refine_steps)
+        return rot, score

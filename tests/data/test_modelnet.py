@@ -150,3 +150,26 @@ def test_bad_input(tmp_path):
         ModelNet10SO3(str(tmp_path / "cut"), "test")
     assert pickle  # the fixtures write the pickle with protocol 2
     assert os.path.isdir(tmp_path)
+
+
+def test_label_frame_of_each_source(release, tmp_path):
+    """LMDB, cache and npz give object-to-camera labels; a camera-to-object folder is transposed."""
+    root, train, _ = release
+    prepare(str(root), progress=False)
+    for source in ("lmdb", "cache"):
+        plain = ModelNet10SO3(str(root), "train", source=source)
+        inverse = ModelNet10SO3(str(root), "train", source=source, label_frame="camera_to_object")
+        for i in (0, 7):
+            key = plain.key(i)
+            ref = Rotation.from_quat(train[key][1], scalar_first=True).as_matrix()
+            assert plain[i]["key"] == key and np.abs(plain[i]["rot"].numpy() - ref).max() < 1e-6
+            assert np.abs(inverse[i]["rot"].numpy() - ref.T).max() < 1e-6
+    rots = Rotation.random(3, random_state=4).as_matrix().astype(np.float32)
+    npz_root = tmp_path / "npz"
+    npz_root.mkdir()
+    np.savez(npz_root / "modelnet10_test.npz", imgs=np.zeros((3, 8, 8, 1), np.uint8), rots=rots, cat_ids=np.array([0, 1, 2]))
+    npz = ModelNet10SO3(str(npz_root), "test", label_frame="camera_to_object")
+    assert npz.source == "npz"
+    assert torch.equal(npz[1]["rot"], torch.from_numpy(rots[1].T.copy()))
+    with pytest.raises(ValueError, match="label_frame.*object_to_camera"):
+        ModelNet10SO3(str(root), "train", label_frame="world")

@@ -68,3 +68,13 @@ def test_bad_input(symsol, tmp_path):
     write_symsol(tmp_path / "bad", "train", {"tet": ([np.zeros((4, 4, 3), np.uint8)], bad)})
     with pytest.raises(ValueError, match="rotation"):
         Symsol(str(tmp_path / "bad"), "train", shapes=["tet"])
+
+
+def test_label_frame_camera_to_object_transposes_every_equivalent(symsol):
+    root, shapes = symsol
+    ds = Symsol(str(root), "train", shapes=["tet"], label_frame="camera_to_object")
+    item = ds[2]
+    assert torch.equal(item["rot_equiv"], torch.from_numpy(shapes["tet"][1][2]).transpose(-1, -2))
+    assert item["key"] == "tet_00002" and ds.key(2) == "tet_00002"
+    with pytest.raises(ValueError, match="label_frame"):
+        Symsol(str(root), "train", shapes=["tet"], label_frame="sideways")

@@ -39,7 +39,10 @@ def test_every_variant_shapes_and_gradients(head, mapper, equivariant):
     zero = [n for n, p in m.named_parameters() if p.grad.abs().sum() == 0]
     assert not zero, zero
     m.eval()
-    assert m.predict(x, level=2).shape == (3, 3, 3)
+    with torch.no_grad():
+        out = m(x)
+    rot = so3.Readout("hierarchical", 2)(out)[0] if m.head.name == "wigner" else m.head.to_rotation(out)
+    assert rot.shape == (3, 3, 3) and torch.allclose(rot @ rot.transpose(-1, -2), torch.eye(3).expand(3, 3, 3), atol=1e-4)
 
 
 def test_parameter_counts():

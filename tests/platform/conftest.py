@@ -16,7 +16,7 @@ TINY_RENDER = dict(models_per_class=1, test_models_per_class=1, train_views=4, t
 TINY = [
     "model/backbone=resnet18", "image_size=32", "model.channels=16", "batch_size=8", "readout.level=2",
     "logger=none", "callbacks.progress=null", "callbacks.plots.level=1", "dataset.datamodule.num_workers=0",
-    "+trainer.fast_dev_run=2",
+    "trainer.fast_dev_run=2",
     # the rendered set's settings, as on disk (a folder rendered otherwise is refused)
     *[f"dataset.datamodule.render.{k}={v}" for k, v in TINY_RENDER.items() if k != "image_size"],
 ]

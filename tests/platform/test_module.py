@@ -1,43 +1,73 @@
+import math
+
+import pytest
 import torch
 
 from equipose import so3
-from equipose.nn import rotate_so3
 from equipose.platform.module import PoseModule
 
 MODEL = dict(backbone="resnet18", image_size=32, channels=8, lmax=4)
 
 
-def _module(invert):
-    return PoseModule(model=MODEL, loss={"name": "mse"}, class_names=("a",), readout={"method": "hierarchical", "level": 3},
-                      invert_labels=invert)
+def _module(**kw):
+    return PoseModule(model={**MODEL, **kw.pop("model", {})}, loss={"name": "mse"}, class_names=("a",),
+                      readout=kw.pop("readout", {"method": "hierarchical", "level": 3}), **kw)
 
 
-def test_inverted_labels_train_on_the_transpose_and_predict_in_the_label_frame():
+def test_trains_on_the_transpose_and_predicts_in_the_label_frame():
     rot = so3.random_rotations(4, generator=torch.Generator().manual_seed(0))
-    batch = {"rot": rot}
-    plain, inverted = _module(False), _module(True)
-    assert torch.equal(plain._targets(batch), rot) and torch.equal(inverted._targets(batch), rot.transpose(-1, -2))
-    psi = so3.flat_wigner(rot.transpose(-1, -2), 4)  # what a perfect inverted-label network outputs
-    assert (so3.geodesic_distance(inverted.rotations(psi), rot) < torch.deg2rad(torch.tensor(7.5))).all()
+    module = _module()
+    psi = so3.flat_wigner(rot.transpose(-1, -2), 4)  # what a perfect network outputs (network frame)
+    assert module.loss(psi, rot.transpose(-1, -2)).loss < 1e-6  # ... is what training asks of it
+    got = module.predict_rotations(psi)
+    assert (torch.rad2deg(so3.geodesic_distance(got, rot)) < so3.so3_healpix_resolution_deg(3)).all()
+    # the untransposed readout would be far off
+    assert (torch.rad2deg(so3.geodesic_distance(got.transpose(-1, -2), rot)) > 5).any()
 
 
-def test_the_inverse_target_transforms_like_the_trunk_under_a_camera_axis_turn():
-    # an in-plane image turn is g = R_y(θ) in the camera frame: labels R → g R; the trunk maps Ψ → Ψ D(g)ᵀ
-    rot = so3.random_rotations(3, dtype=torch.float64)
-    g = so3.rotvec_to_matrix(torch.tensor([0.0, 0.7, 0.0], dtype=torch.float64))
-    target = so3.flat_wigner(rot.transpose(-1, -2), 4)
-    turned = so3.flat_wigner((g @ rot).transpose(-1, -2), 4)
-    assert torch.allclose(rotate_so3(target, g), turned, atol=1e-10)
-    # while the plain target does not
-    assert not torch.allclose(rotate_so3(so3.flat_wigner(rot, 4), g), so3.flat_wigner(g @ rot, 4), atol=1e-3)
+def test_non_wigner_heads_decode_through_the_same_frame():
+    rot = so3.random_rotations(3, generator=torch.Generator().manual_seed(2))
+    module = _module(model={"head": "rot6d"})
+    raw = module.model.head.target(rot.transpose(-1, -2))
+    assert torch.allclose(module.predict_rotations(raw), rot, atol=1e-5)
+    with pytest.raises(ValueError, match="no distribution"):
+        module.distribution(raw, 2)
+    with pytest.raises(ValueError, match="log-likelihood"):
+        module.log_likelihood(raw, rot, 2)
+
+
+def test_distribution_grid_is_in_the_label_frame_and_peaks_at_the_label():
+    rot = so3.random_rotations(2, generator=torch.Generator().manual_seed(5))
+    module = _module()
+    psi = 3 * so3.flat_wigner(rot.transpose(-1, -2), 4)
+    probs, grid = module.distribution(psi, 2)
+    assert probs.shape == (2, so3.so3_healpix_size(2)) and torch.allclose(probs.sum(1), torch.ones(2))
+    mode = grid[probs.argmax(1)]
+    assert (torch.rad2deg(so3.geodesic_distance(mode, rot)) <= so3.so3_healpix_resolution_deg(2)).all()
+    # log-likelihood of the label equals that of the network's rotation on the raw grid
+    ll = module.log_likelihood(psi, rot, 2)
+    assert torch.allclose(ll, so3.log_likelihood(psi, rot.transpose(-1, -2), 2))
+    assert (ll > so3.log_likelihood(psi, so3.random_rotations(2, generator=torch.Generator().manual_seed(9)), 2)).all()
 
 
 def test_flat_readout_on_a_configured_grid_is_built_once():
-    module = PoseModule(model=MODEL, loss={"name": "mse"}, class_names=("a",),
-                        readout={"method": "flat", "level": 5, "grid": {"kind": "fibonacci", "size": 20000}})
+    module = _module(readout={"method": "flat", "level": 2, "grid": "fibonacci", "grid_size": 20000})
     rot = so3.random_rotations(4, generator=torch.Generator().manual_seed(1))
-    got = module.rotations(so3.flat_wigner(rot, 4))
+    got = module.predict_rotations(so3.flat_wigner(rot.transpose(-1, -2), 4))
     assert (torch.rad2deg(so3.geodesic_distance(got, rot)) <= so3.so3_resolution_deg(20000)).all()
-    grid = module._flat_grid(torch.device("cpu"))
-    module.rotations(so3.flat_wigner(rot, 4))
-    assert module._flat_grid(torch.device("cpu")) is grid
+    grid = module.readout.grid("cpu")
+    assert len(grid) == 20000 and module.readout.grid("cpu") is grid
+
+
+@pytest.mark.parametrize("readout,match", [({"level": 9}, "readout.level"), ({"method": "argmax"}, "readout.method"),
+                                           ({"method": "hierarchical", "grid": "random"}, "readout.grid"),
+                                           ({"grid": "voronoi"}, "readout.grid"), ({"top_k": 2}, "readout.top_k")])
+def test_bad_readouts_fail_at_construction(readout, match):
+    with pytest.raises(ValueError, match=match):
+        _module(readout=readout)
+
+
+def test_random_grid_defaults_to_the_healpix_size_of_its_level():
+    r = so3.Readout("flat", 1, grid="random", grid_seed=3)
+    assert len(r.grid()) == so3.so3_healpix_size(1) and r.config()["grid_seed"] == 3
+    assert math.isclose(r.grid().resolution_deg, so3.so3_resolution_deg(576))

@@ -16,8 +16,8 @@ from .conftest import TINY, compose_cfg
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 # three short epochs with checkpoints: no fast_dev_run (which disables them)
-EPOCHS = [o for o in TINY if not o.startswith("+trainer.fast_dev_run")] + [
-    "trainer.max_epochs=3", "+trainer.limit_train_batches=3", "+trainer.limit_val_batches=1", "+trainer.limit_test_batches=2",
+EPOCHS = [o for o in TINY if not o.startswith("trainer.fast_dev_run")] + [
+    "trainer.max_epochs=3", "trainer.limit_train_batches=3", "trainer.limit_val_batches=1", "trainer.limit_test_batches=2",
     "optimizer=adamw", "scheduler=none", "callbacks.plots=null"]
 
 
@@ -35,7 +35,7 @@ def test_same_seed_same_metrics(tiny_data, tmp_path):
 
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_data, tmp_path):
     # batch 2: enough steps per epoch for the kill to land mid-run
-    slow = [o.replace("+trainer.limit_train_batches=3", "+trainer.limit_train_batches=15") for o in EPOCHS]
+    slow = [o.replace("trainer.limit_train_batches=3", "trainer.limit_train_batches=15") for o in EPOCHS]
     base = [sys.executable, "train.py", *slow, "batch_size=2", "trainer.max_epochs=4", f"paths.data_dir={tiny_data}"]
     full = tmp_path / "full"
     subprocess.run([*base, f"hydra.run.dir={full}"], cwd=ROOT, check=True, capture_output=True, timeout=600)

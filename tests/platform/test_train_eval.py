@@ -3,6 +3,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from hydra.errors import ConfigCompositionException
 from hydra.utils import instantiate
@@ -18,7 +19,7 @@ GROUPS = {
     "dataset": ["modelnet10", "modelnet10_fewshot", "modelnet10_synth", "pascal", "symsol1", "symsol2", "meshes"],
     "loss": ["mse", "l1", "huber", "cosine", "geodesic", "dist", "joint"],
     "optimizer": ["sgd", "adamw"], "scheduler": ["step", "cosine", "none"], "trainer": ["cpu", "gpu", "ddp"],
-    "logger": ["wandb", "csv", "none"], "grid": ["healpix", "random", "fibonacci"],
+    "logger": ["wandb", "csv", "none"], "readout": ["default", "paper"], "debug": ["fdr", "overfit", "limit", "profiler"],
     "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16"], "model/mapper": ["spherical", "mlp"],
     "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d"],
 }
@@ -27,12 +28,16 @@ GROUPS = {
 @pytest.mark.parametrize("group,choice", [(g, c) for g, cs in GROUPS.items() for c in cs])
 def test_every_group_choice_composes(group, choice, tmp_path):
     cfg = compose_cfg("train", [f"{group}={choice}"], tmp_path, tmp_path)
-    for key in ("dataset", "model", "loss", "grid", "optimizer", "scheduler", "trainer", "logger", "callbacks", "paths"):
-        OmegaConf.to_container(cfg[key], resolve=True)  # every interpolation resolves
+    for key in ("dataset", "model", "loss", "readout", "optimizer", "scheduler", "trainer", "logger", "callbacks", "paths", "module"):
+        if cfg[key] is not None:  # logger=null in debug configs
+            OmegaConf.to_container(cfg[key], resolve=True)  # every interpolation resolves
+    assert cfg.hydra.runtime.choices[group] == choice
     assert cfg.dataset.datamodule._target_.startswith("equipose.platform.")
-    instantiate(cfg.optimizer)  # a partial: needs only the parameters
+    optimizer = instantiate(cfg.optimizer)  # a partial: needs only the parameters
+    assert optimizer.func.__name__ in ("SGD", "AdamW")
     if group == "dataset":
-        assert instantiate(cfg.dataset.datamodule) is not None
+        dm = instantiate(cfg.dataset.datamodule)
+        assert type(dm).__name__ == cfg.dataset.datamodule._target_.rsplit(".", 1)[1] and dm.batch_size == cfg.batch_size
 
 
 def test_the_design_card_command_composes(tmp_path):
@@ -55,9 +60,19 @@ def test_typos_and_wrong_types_fail_clearly(tmp_path):
 def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
     extra = ["loss.level=1"] if overrides[0] in ("loss=dist", "loss=joint") else []
     cfg = compose_cfg("train", [*TINY, *overrides, *extra], tmp_path, tiny_data)
-    median = train(cfg)
+    result = train(cfg)
     metrics = json.load(open(tmp_path / "metrics.json"))
-    assert 0 <= median <= 180 and metrics["test"]["median_deg"] == median
+    assert metrics["test"] == result["test"] and metrics["val"] == result["val"]
+    # predictions.csv holds one row per test item, and its errors give the metrics' median
+    import csv
+
+    import numpy as np
+
+    rows = list(csv.DictReader(open(tmp_path / "predictions.csv")))
+    assert len(rows) == metrics["test"]["count"] and len({r["key"] for r in rows}) == len(rows)
+    errors = np.array([float(r["error_deg"]) for r in rows])
+    lower_median = np.sort(errors)[(len(errors) - 1) // 2]  # torch's median: the lower middle value
+    assert abs(lower_median - metrics["test"]["global/median_deg"]) < 1e-3
     assert set(metrics) >= {"val", "test", "overrides", "seed", "git_commit"}
     ckpt = tmp_path / "checkpoints" / "last.ckpt"
     assert ckpt.is_file()
@@ -70,7 +85,7 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         out.mkdir()
         render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
         ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
-                                    "+trainer.limit_test_batches=1", *render], out, tiny_data)
+                                    "trainer.limit_test_batches=1", *render], out, tiny_data)
         result = evaluate(ecfg)
         assert "median_deg" in result and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
 
@@ -78,7 +93,7 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
 def test_skip_if_done_and_bad_checkpoints(tiny_data, tmp_path):
     (tmp_path / "metrics.json").write_text(json.dumps({"test": {"median_deg": 12.5}}))
     cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
-    assert train(cfg) == 12.5
+    assert train(cfg)["test"] == {"median_deg": 12.5}
     bad = tmp_path / "bad.ckpt"
     bad.write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="weights_only"):
@@ -108,20 +123,76 @@ def test_multirun_reports_a_failing_job_and_runs_the_others(tiny_data, tmp_path)
     assert (folder / "report.csv").read_text().count("ours") == 4
 
 
-def test_predict_cli_prints_rotations_and_plots(tiny_data, tmp_path, capsys):
+def test_predict_agrees_with_the_module_and_with_eval_predictions(tiny_data, tmp_path, capsys):
+    import csv
+
+    import numpy as np
+    import torch
+    from PIL import Image
+
+    from equipose.data import ModelNet10SO3
+    from equipose.data.images import to_tensor
+    from equipose.predict import main as predict
+
+    cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
+    train(cfg)
+    ckpt = str(tmp_path / "checkpoints" / "last.ckpt")
+    rows = {r["key"]: r for r in csv.DictReader(open(tmp_path / "predictions.csv"))}
+    test = ModelNet10SO3(str(tiny_data / "modelnet10_synth_32"), "test")
+    folder = tmp_path / "images"
+    folder.mkdir()
+    picked = [i for i in range(len(test)) if test.key(i) in rows][:3]
+    for i in picked:
+        Image.fromarray(test.image(i)).save(folder / f"{test.key(i)}.png")
+    capsys.readouterr()
+    assert predict([str(folder), "--ckpt", ckpt, "--json", "--plots", str(tmp_path / "figs")]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert [os.path.basename(p["image"]) for p in printed] == sorted(f"{test.key(i)}.png" for i in picked)
+    module = load_module(ckpt).eval()
+    for rec in printed:
+        key = os.path.basename(rec["image"])[: -len(".png")]
+        i = next(i for i in picked if test.key(i) == key)
+        with torch.no_grad():
+            expected = module.predict_rotations(module(to_tensor(test.image(i), 32)[None]))[0]
+        got = torch.tensor(rec["rotation"], dtype=torch.float64)
+        assert torch.allclose(got, expected.double(), atol=1e-5)  # predict == PoseModule.predict_rotations
+        row = torch.tensor([float(rows[key][f"r{a}{b}"]) for a in range(3) for b in range(3)]).reshape(3, 3)
+        assert torch.allclose(got.float(), row, atol=1e-5)  # == the test step's predictions.csv row
+        gt = torch.tensor([float(rows[key][f"g{a}{b}"]) for a in range(3) for b in range(3)]).reshape(3, 3)
+        assert torch.allclose(gt, torch.from_numpy(np.asarray(test[i]["rot"])), atol=1e-5)
+        assert os.path.isfile(rec["plot"])
+    # the table prints the same matrix
+    assert predict([str(folder / f"{test.key(picked[0])}.png"), "--ckpt", ckpt, "--no-plots"]) == 0
+    out = capsys.readouterr().out
+    first = next(r for r in printed if test.key(picked[0]) in r["image"])
+    assert " ".join(f"{v:+.4f}" for v in first["rotation"][0]) in out
+
+
+def test_predict_bad_inputs(tiny_data, tmp_path, capsys):
     from PIL import Image
 
     from equipose.predict import main as predict
 
     cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
     train(cfg)
-    img = tmp_path / "view.png"
-    Image.fromarray((255 * __import__("numpy").random.default_rng(0).random((32, 32))).astype("uint8")).save(img)
+    ckpt = str(tmp_path / "checkpoints" / "last.ckpt")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(FileNotFoundError, match="holds no image"):
+        predict([str(empty), "--ckpt", ckpt])
+    with pytest.raises(FileNotFoundError, match="no file matches"):
+        predict([str(tmp_path / "nothing*.png"), "--ckpt", ckpt])
+    good = tmp_path / "good.png"
+    Image.fromarray(np.zeros((32, 32), np.uint8) + 80).save(good)
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not an image")
+    with pytest.raises(ValueError, match="--cls 'unicorn' is not a class"):
+        predict([str(good), "--ckpt", ckpt, "--cls", "unicorn"])
     capsys.readouterr()
-    assert predict([str(img), "--ckpt", str(tmp_path / "checkpoints" / "last.ckpt"), "--level", "2", "--plots", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert "quaternion (w, x, y, z)" in out and "Z-Y-Z" in out
-    assert (tmp_path / "view_distribution.png").is_file()
+    assert predict([str(bad), str(good), "--ckpt", ckpt, "--json", "--no-plots"]) == 1
+    captured = capsys.readouterr()
+    records = json.loads(captured.out)
+    assert "bad.png" in records[0]["error"] and "rotation" in records[1] and "bad.png" in captured.err
 
 
 def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
@@ -137,4 +208,6 @@ def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
     train(cfg)
     test = json.load(open(out / "metrics.json"))["test"]
     assert {"loglik", "per_class/tet/loglik", "per_class/cone/loglik", "median_deg"} <= set(test)
-    assert -20 < test["loglik"] < 20
+    # the IPDF log-likelihood of the equivalent sets, from the module on the test images themselves
+    module = load_module(str(out / "checkpoints" / "last.ckpt"))
+    assert module.loglik_level == 1

@@ -1,2 +1,0 @@
-kind: fibonacci
-size: 2359296

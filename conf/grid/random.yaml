@@ -1,3 +1,0 @@
-kind: random
-size: 2359296
-seed: 0

@@ -1,0 +1,75 @@
+"""Plots put the ground truth where the distribution peaks: both in the label frame."""
+
+import math
+import types
+
+import numpy as np
+import torch
+
+from equipose import so3
+from equipose.platform import callbacks as callbacks_module
+from equipose.platform.callbacks import DistributionPlots
+from equipose.platform.module import PoseModule
+from equipose.platform.plots import close, mollweide_coords, plot_prediction, plot_so3_distribution
+
+MODEL = dict(backbone="resnet18", image_size=32, channels=8, lmax=4)
+
+
+def _labels(n, seed):
+    rot = so3.random_rotations(64, generator=torch.Generator().manual_seed(seed))
+    beta = so3.matrix_to_angles(rot)[1]
+    return rot[(beta > 0.5) & (beta < math.pi - 0.5)][:n]  # away from the poles, where longitude is ill-defined
+
+
+def _mode_and_truth(fig):
+    ax = fig.axes[0]
+    dist, truth = ax.collections[0], ax.collections[1]
+    mode = dist.get_offsets()[int(np.argmax(dist.get_sizes()))]
+    return np.asarray(mode), np.asarray(truth.get_offsets()[0])
+
+
+def test_a_sharp_distribution_peaks_under_the_ground_truth_marker(tmp_path):
+    module = PoseModule(model=MODEL, loss={"name": "mse"}, class_names=("a",))
+    for label in _labels(3, 0):
+        psi = 4 * so3.flat_wigner(label.transpose(-1, -2)[None], 4)  # sharp, network frame
+        probs, grid = module.distribution(psi, 3)
+        fig = plot_so3_distribution(probs[0], grid, label, str(tmp_path / "d.png"))
+        mode, truth = _mode_and_truth(fig)
+        close(fig)
+        assert np.linalg.norm(mode - truth) < math.radians(2 * so3.so3_healpix_resolution_deg(3))
+        # the same plot of the network-frame grid (the old mistake) puts the truth elsewhere
+        wrong = plot_so3_distribution(probs[0], grid.transpose(-1, -2), label)
+        w_mode, w_truth = _mode_and_truth(wrong)
+        close(wrong)
+        assert np.linalg.norm(w_mode - w_truth) > math.radians(20) or np.allclose(label, label.T, atol=0.2)
+
+
+def test_the_plots_callback_draws_truth_and_distribution_in_one_frame(monkeypatch, tmp_path):
+    module = PoseModule(model=MODEL, loss={"name": "mse"}, class_names=("a",))
+    labels = _labels(2, 1)
+    monkeypatch.setattr(module, "forward", lambda img, cls=None: 4 * so3.flat_wigner(labels.transpose(-1, -2), 4))
+    drawn = []
+    monkeypatch.setattr(callbacks_module, "plot_so3_distribution",
+                        lambda p, g, t, path, title: drawn.append(plot_so3_distribution(p, g, t, path, title=title)) or drawn[-1])
+    monkeypatch.setattr(callbacks_module, "close", lambda fig: None)
+    cb = DistributionPlots(str(tmp_path), num_images=2, level=3)
+    cb._batch = {"img": torch.zeros(2, 1, 32, 32), "cls": torch.zeros(2, dtype=torch.long), "rot": labels}
+    trainer = types.SimpleNamespace(sanity_checking=False, is_global_zero=True, current_epoch=0, loggers=[], global_step=0)
+    cb.on_validation_epoch_end(trainer, module)
+    assert len(drawn) == 2 and (tmp_path / "epoch000_1.png").is_file()
+    for fig in drawn:
+        mode, truth = _mode_and_truth(fig)
+        assert np.linalg.norm(mode - truth) < math.radians(2 * so3.so3_healpix_resolution_deg(3))
+        close(fig)
+
+
+def test_prediction_figure_marks_the_prediction_at_its_euler_angles():
+    label = _labels(1, 2)[0]
+    grid = so3.so3_healpix_grid(2)
+    probs = torch.softmax(torch.randn(len(grid)), 0)
+    fig = plot_prediction(np.zeros((32, 32), np.uint8), probs, grid, label)
+    ax = fig.axes[1]
+    cross = np.asarray(ax.collections[-1].get_offsets()[0])
+    lon, lat, _ = mollweide_coords(label[None])
+    assert np.allclose(cross, [lon[0], lat[0]], atol=1e-6)
+    close(fig)

@@ -1,0 +1,127 @@
+"""The structured schemas: defaults held against the code they configure, typos and wrong
+values refused at composition, and every experiment and sweep config composing."""
+
+import inspect
+import os
+
+import pytest
+from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf
+from omegaconf.errors import ValidationError
+
+from equipose import so3
+from equipose.nn import PosePredictor
+from equipose.nn.losses import build_loss
+from equipose.platform.schema import LossSchema, ModelSchema, ReadoutSchema, sweep_id
+
+from .conftest import CONF, compose_cfg
+
+EVAL_SWEEPS = {"grid_level", "grid_type", "readout", "cross_dataset"}
+
+
+def _defaults(fn, skip=()):
+    return {k: p.default for k, p in inspect.signature(fn).parameters.items()
+            if k not in skip and p.kind is p.KEYWORD_ONLY or (k not in skip and p.default is not p.empty)}
+
+
+def _schema_defaults(schema):
+    return {k: getattr(v, "value", v) for k, v in OmegaConf.to_container(OmegaConf.structured(schema)).items()}
+
+
+def test_model_schema_is_the_predictor_signature():
+    ours = _schema_defaults(ModelSchema)
+    theirs = _defaults(PosePredictor)
+    theirs["mapper_options"] = {} if theirs["mapper_options"] is None else theirs["mapper_options"]
+    assert ours == theirs
+
+
+def test_loss_schema_is_build_loss_signature():
+    ours = _schema_defaults(LossSchema)
+    theirs = _defaults(build_loss, skip=("head",))
+    assert ours.pop("name") == "mse" and ours == theirs
+
+
+def test_readout_schema_is_the_readout_signature():
+    assert _schema_defaults(ReadoutSchema) == _defaults(so3.Readout)
+
+
+@pytest.mark.parametrize("override,key", [
+    ("dataset.invert_label=true", "invert_label"), ("dataset.label_frame=upside_down", "label_frame"),
+    ("readout.method=argmax", "method"), ("readout.grid=voronoi", "grid"), ("readout.level=abc", "level"),
+    ("loss.dleta=2", "dleta"), ("loss.name=focal", "name"), ("loss.delta=big", "delta"), ("trainer.fast_dev_rn=1", "fast_dev_rn"),
+])
+def test_typos_and_wrong_values_fail_at_composition_naming_the_key(override, key, tmp_path):
+    with pytest.raises((ConfigCompositionException, ValidationError)) as err:
+        compose_cfg("train", [override], tmp_path, tmp_path)
+    assert key in str(err.value) + str(err.value.__cause__)
+
+
+def test_lightning_options_work_without_a_plus(tmp_path):
+    cfg = compose_cfg("train", ["trainer.fast_dev_run=true", "trainer.max_steps=7", "trainer.limit_train_batches=0.5",
+                                "trainer.precision=bf16-mixed", "trainer.gradient_clip_val=1.0"], tmp_path, tmp_path)
+    t = cfg.trainer
+    assert (t.fast_dev_run, t.max_steps, t.limit_train_batches, t.precision, t.gradient_clip_val) == (True, 7, 0.5, "bf16-mixed", 1.0)
+
+
+def test_readout_paper_is_the_flat_level_5_healpix_argmax(tmp_path):
+    cfg = compose_cfg("eval", ["ckpt_path=x", "readout=paper"], tmp_path, tmp_path)
+    r = so3.Readout(**OmegaConf.to_container(cfg.readout, enum_to_str=True))
+    assert (r.method, r.level, r.grid_kind) == ("flat", 5, "healpix")
+    default = compose_cfg("eval", ["ckpt_path=x"], tmp_path, tmp_path).readout
+    assert (default.method.value, default.level) == ("hierarchical", 5)
+
+
+def _names(group):
+    return sorted(f[:-5] for f in os.listdir(os.path.join(CONF, group)) if f.endswith(".yaml"))
+
+
+@pytest.mark.parametrize("name", _names("experiment"))
+def test_every_experiment_composes(name, tmp_path):
+    cfg = compose_cfg("train", [f"experiment={name}"], tmp_path, tmp_path)
+    for key in ("dataset", "model", "loss", "readout", "optimizer", "trainer", "module"):
+        OmegaConf.to_container(cfg[key], resolve=True)
+    assert cfg.hydra.runtime.choices.experiment == name
+
+
+def _sweep_values(value):
+    value = str(value)
+    if value.startswith("range("):
+        lo, hi = (int(v) for v in value[6:-1].split(","))
+        return [str(v) for v in range(lo, hi)]
+    return value.split(",")
+
+
+@pytest.mark.parametrize("name", _names("sweep"))
+def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
+    root = "eval" if name in EVAL_SWEEPS else "train"
+    base = ["ckpt_path=x"] if root == "eval" else []
+    if name == "fewshot":
+        base.append("experiment=modelnet10_fewshot")
+    if name == "symsol_loss":
+        base.append("experiment=symsol1")
+    cfg = compose_cfg(root, [*base, f"sweep={name}"], tmp_path, tmp_path)
+    params = cfg.hydra.sweeper.params
+    assert params, f"sweep={name} sweeps nothing"
+    job = []
+    for key, value in params.items():
+        values = _sweep_values(value)
+        if "/" in key or key in ("dataset", "loss", "readout", "model"):
+            assert set(values) <= set(_names(key)), (key, values)
+        else:
+            assert OmegaConf.select(cfg, key, throw_on_missing=False) is not None or key == "seed", key
+        job.append(f"{key}={values[-1]}")
+    composed = compose_cfg(root, [*base, *job], tmp_path, tmp_path)  # one job of the sweep composes
+    OmegaConf.to_container(composed.readout, resolve=True)
+
+
+def test_sweep_folder_is_the_same_for_the_same_command(monkeypatch):
+    monkeypatch.delenv("EQUIPOSE_SWEEP_ID", raising=False)
+    a = sweep_id("demo", "loss", ["loss=mse,l1", "seed=0,1", "paths.data_dir=/a"])
+    monkeypatch.delenv("EQUIPOSE_SWEEP_ID")
+    b = sweep_id("demo", "loss", ["seed=0,1", "loss=mse,l1", "paths.data_dir=/elsewhere", "skip_if_done=false"])
+    monkeypatch.delenv("EQUIPOSE_SWEEP_ID")
+    c = sweep_id("demo", "loss", ["loss=mse,huber", "seed=0,1"])
+    monkeypatch.delenv("EQUIPOSE_SWEEP_ID")
+    assert a == b and a != c and a.startswith("demo-loss-") and sweep_id(None, None, []) == "default-cli"
+    # the jobs of a running sweep (their own overrides) land in the sweep's folder
+    assert sweep_id("demo", "loss", ["loss=l1", "seed=1"]) == "default-cli"

@@ -1,0 +1,62 @@
+"""Sweeps resume themselves: the same command writes into the same folder, skips finished jobs
+and resumes an unfinished one from its own last.ckpt."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from .conftest import TINY
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+JOBS = [o for o in TINY if not o.startswith("trainer.fast_dev_run")] + [
+    "trainer.max_epochs=3", "trainer.limit_train_batches=8", "trainer.limit_val_batches=1", "trainer.limit_test_batches=2",
+    "batch_size=2", "optimizer=adamw", "scheduler=none", "callbacks.plots=null", "seed=0,1"]
+
+
+def _command(data, log_dir):
+    return [sys.executable, "train.py", "-m", *JOBS, f"paths.data_dir={data}", f"paths.log_dir={log_dir}"]
+
+
+def _env():
+    env = dict(os.environ)
+    env.pop("EQUIPOSE_SWEEP_ID", None)
+    return env
+
+
+def _test_metrics(sweep, job):
+    return json.load(open(sweep / str(job) / "metrics.json"))["test"]
+
+
+def test_killed_sweep_reruns_skip_the_finished_job_and_resume_the_other(tiny_data, tmp_path):
+    full = tmp_path / "full"
+    subprocess.run(_command(tiny_data, full), cwd=ROOT, check=True, capture_output=True, timeout=600, env=_env())
+    (full_sweep,) = (full / "train" / "multirun").iterdir()
+
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(_command(tiny_data, killed), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True, env=_env())
+    deadline = time.time() + 300
+    sweep = killed / "train" / "multirun" / full_sweep.name  # the same command: the same folder
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if (sweep / "1" / "checkpoints" / "last.ckpt").is_file() and json.load(open(sweep / "1" / "metrics.json"))["epoch"] >= 1:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep finished before its second job could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert "test" in json.load(open(sweep / "0" / "metrics.json"))
+    assert "test" not in json.load(open(sweep / "1" / "metrics.json"))
+
+    again = subprocess.run(_command(tiny_data, killed), cwd=ROOT, check=True, capture_output=True, text=True, timeout=600, env=_env())
+    out = again.stdout + again.stderr
+    assert f"{sweep / '0' / 'metrics.json'} exists: skipping" in out
+    assert f"resuming from {sweep / '1' / 'checkpoints' / 'last.ckpt'}" in out
+    assert sorted(p.name for p in (killed / "train" / "multirun").iterdir()) == [full_sweep.name]
+    for job in (0, 1):
+        assert _test_metrics(sweep, job) == _test_metrics(full_sweep, job)
