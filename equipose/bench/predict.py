@@ -15,7 +15,6 @@ import time
 import torch
 
 from equipose import so3
-from equipose.nn import PosePredictor
 
 from .so3 import _proc_status_bytes, _reset_peak_rss
 
@@ -32,9 +31,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def child(method: str, device: str, frames: int, backbone: str, size: int, level: int) -> dict:
     """One method in a fresh process: per-frame time and peak memory of model + readout."""
+    from equipose.platform.module import PoseModule
+
     dev = torch.device(device)
     torch.manual_seed(0)
-    model = PosePredictor(backbone=backbone, image_size=size).to(dev).eval()
+    # the platform's path: PoseModule.predict_rotations with its Readout (the flat one keeps the
+    # grid's Wigner matrix, as the paper)
+    readout = {"method": method, "level": level, "cache_wigner": method == "flat"}
+    module = PoseModule(model=dict(backbone=backbone, image_size=size), loss={"name": "mse"}, class_names=("object",),
+                        readout=readout).to(dev).eval()
     x = torch.randn(1, 3, size, size, device=dev)
     cuda = dev.type == "cuda"
     if cuda:
@@ -43,19 +48,11 @@ def child(method: str, device: str, frames: int, backbone: str, size: int, level
     else:
         _reset_peak_rss()
         base = _proc_status_bytes("VmRSS") or 0
-    grid_wigner = None
-    if method == "flat":
-        a, b, g = so3.so3_healpix_angles(level, device=dev)
-        grid_wigner = so3.flat_wigner_from_angles(a, b, g, 6)
-
     def frame():
         with torch.no_grad():
-            psi = model(x)
-            if method == "flat":
-                return so3.readout_flat(psi, level, grid_wigner=grid_wigner)
-            return so3.readout_hierarchical(psi, level)
+            return module.predict_rotations(module(x))
 
-    frame()  # warm-up
+    frame()  # warm-up (builds the flat readout's grid matrix)
     times = []
     for _ in range(frames):
         if cuda:

@@ -29,6 +29,7 @@ import json
 import os
 import pickle
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -40,7 +41,7 @@ from equipose.so3._checks import check_rotations
 from .images import decode_image, to_tensor
 from .label_frame import check_label_frame, to_object_to_camera
 
-__all__ = ["ModelNet10SO3", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions"]
+__all__ = ["ModelNet10SO3", "SplitIndex", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions"]
 
 CLASSES = ("bathtub", "bed", "chair", "desk", "dresser", "monitor", "night_stand", "sofa", "table", "toilet")
 SPLITS = {"train": "train_100V", "train_20V": "train_20V", "test": "test_20V"}
@@ -95,6 +96,52 @@ def _quaternions_to_rotations(keys, quats: np.ndarray, source: str, skip_invalid
     return rots, keep
 
 
+@dataclass
+class SplitIndex:
+    """What every source of a split lists, one entry per image: ``keys`` (``chair_0901.v003``),
+    ``cad_ids`` (``None`` where a source has none: image2sphere's npz), ``classes`` (class
+    names) and ``rots`` (N, 3, 3) float32 as stored. Built from the LMDB release by
+    :meth:`from_lmdb`, saved by :func:`prepare` into the cache and read back by
+    :meth:`from_cache`; :meth:`from_npz` reads image2sphere's conversion."""
+
+    keys: list
+    cad_ids: list
+    classes: list
+    rots: np.ndarray
+    skipped: int = 0
+
+    @classmethod
+    def from_lmdb(cls, src: str, skip_invalid: bool = False) -> "SplitIndex":
+        table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
+        keys = sorted(table)
+        quats = np.stack([table[k] for k in keys]) if keys else np.zeros((0, 4))
+        rots, keep = _quaternions_to_rotations(keys, quats, src, skip_invalid)
+        keys = [k for k, ok in zip(keys, keep) if ok]
+        parsed = [parse_key(k) for k in keys]
+        return cls(keys, [c for c, _ in parsed], [n for _, n in parsed], rots.astype(np.float32), int((~keep).sum()))
+
+    @classmethod
+    def from_cache(cls, cache: str) -> "SplitIndex":
+        index = np.load(os.path.join(cache, "index.npz"))
+        return cls([str(k) for k in index["keys"]], [str(c) for c in index["cad_ids"]], [str(c) for c in index["classes"]],
+                   index["rots"].astype(np.float32))
+
+    @classmethod
+    def from_npz(cls, data, path: str, class_names) -> "SplitIndex":
+        rots = data["rots"].astype(np.float32)
+        check_rotations(torch.from_numpy(rots), f"{path}: rots", atol=1e-3)
+        cat_ids = data["cat_ids"].astype(np.int64)
+        bad = (cat_ids < 0) | (cat_ids >= len(class_names))
+        if bad.any():
+            raise ValueError(f"{path}: cat_ids must index the {len(class_names)} classes, found {int(cat_ids[bad][0])}.")
+        names = [class_names[c] for c in cat_ids]
+        return cls([f"{n}_npz{i:06d}" for i, n in enumerate(names)], [None] * len(names), names, rots)
+
+    def save(self, cache: str) -> None:
+        np.savez(os.path.join(cache, "index.npz"), keys=np.array(self.keys), cad_ids=np.array(self.cad_ids),
+                 classes=np.array(self.classes), rots=self.rots)
+
+
 _ENVS: dict[tuple[str, int], object] = {}
 
 
@@ -137,11 +184,8 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
         src = lmdb_dir(root, split)
         if not os.path.isdir(src):
             continue
-        table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
-        keys = sorted(table)
-        quats = np.stack([table[k] for k in keys]) if keys else np.zeros((0, 4))
-        rots, keep = _quaternions_to_rotations(keys, quats, src, skip_invalid)
-        keys = [k for k, ok in zip(keys, keep) if ok]
+        index = SplitIndex.from_lmdb(src, skip_invalid)
+        keys = index.keys
         db = _Lmdb(src)
         out = os.path.join(root, "cache", split)
         os.makedirs(out, exist_ok=True)
@@ -160,10 +204,9 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
             images[i] = img
         images.flush()
         del images
-        cad, cls = zip(*(parse_key(k) for k in keys)) if keys else ((), ())
-        np.savez(os.path.join(out, "index.npz"), keys=np.array(keys), cad_ids=np.array(cad), classes=np.array(cls), rots=rots)
+        index.save(out)
         os.replace(os.path.join(out, "images.npy.tmp"), os.path.join(out, "images.npy"))
-        meta = {"split": split, "count": len(keys), "skipped_invalid": int((~keep).sum()), "image_shape": list(first.shape),
+        meta = {"split": split, "count": len(keys), "skipped_invalid": index.skipped, "image_shape": list(first.shape),
                 "source": os.path.basename(src)}
         with open(os.path.join(out, "meta.json"), "w") as f:
             json.dump(meta, f, indent=1)
@@ -223,41 +266,29 @@ class ModelNet10SO3(Dataset):
         self.source = self._resolve_source(source)
         if self.source == "cache":
             cache = os.path.join(root, "cache", split)
-            index = np.load(os.path.join(cache, "index.npz"))
-            self.keys = [str(k) for k in index["keys"]]
-            self.cad_ids = [str(c) for c in index["cad_ids"]]
-            self.cat_ids = self._class_ids([str(c) for c in index["classes"]], cache)
-            self.rots = index["rots"].astype(np.float32)
+            index = SplitIndex.from_cache(cache)
             self._images = np.load(os.path.join(cache, "images.npy"), mmap_mode="r")
-            if len(self._images) != len(self.keys):
-                raise ValueError(f"{cache} is inconsistent ({len(self._images)} images, {len(self.keys)} keys); rerun `{PREPARE}`.")
+            if len(self._images) != len(index.keys):
+                raise ValueError(f"{cache} is inconsistent ({len(self._images)} images, {len(index.keys)} keys); rerun `{PREPARE}`.")
+            where = cache
         elif self.source == "lmdb":
-            src = lmdb_dir(root, split)
-            table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
-            keys = sorted(table)
-            rots, keep = _quaternions_to_rotations(keys, np.stack([table[k] for k in keys]), src, skip_invalid)
-            self.skipped = int((~keep).sum())
-            self.keys = [k for k, ok in zip(keys, keep) if ok]
-            parsed = [parse_key(k) for k in self.keys]
-            self.cad_ids = [c for c, _ in parsed]
-            self.cat_ids = self._class_ids([c for _, c in parsed], src)
-            self.rots = rots
-            self._lmdb = _Lmdb(src)
+            where = lmdb_dir(root, split)
+            index = SplitIndex.from_lmdb(where, skip_invalid)
+            self._lmdb = _Lmdb(where)
         else:
-            path = os.path.join(root, NPZ_FILES[split])
-            data = np.load(path)
+            where = os.path.join(root, NPZ_FILES[split])
+            data = np.load(where)
             missing = {"imgs", "rots", "cat_ids"} - set(data.files)
             if missing:
-                raise ValueError(f"{path} lacks the keys {sorted(missing)} (image2sphere's npz has imgs, rots, cat_ids).")
-            imgs = data["imgs"]
-            self._images = imgs[..., 0] if imgs.ndim == 4 else imgs
-            self.rots = data["rots"].astype(np.float32)
-            check_rotations(torch.from_numpy(self.rots), f"{path}: rots", atol=1e-3)
-            self.cat_ids = data["cat_ids"].astype(np.int64)
+                raise ValueError(f"{where} lacks the keys {sorted(missing)} (image2sphere's npz has imgs, rots, cat_ids).")
             if self.class_names == "auto":
                 self.class_names = CLASSES
-            self.keys = [f"{self.class_names[c]}_npz{i:06d}" for i, c in enumerate(self.cat_ids)]
-            self.cad_ids = [None] * len(self.keys)
+            index = SplitIndex.from_npz(data, where, self.class_names)
+            imgs = data["imgs"]
+            self._images = imgs[..., 0] if imgs.ndim == 4 else imgs
+        self.skipped = index.skipped
+        self.keys, self.cad_ids, self.rots = index.keys, index.cad_ids, index.rots
+        self.cat_ids = self._class_ids(index.classes, where)
         self.rots = to_object_to_camera(self.rots, self.label_frame).astype(np.float32)
         self.indices = np.arange(len(self.keys))
         if classes is not None:

@@ -125,11 +125,10 @@ def _subset_train_20v(out: str, views: int) -> None:
     keep = {k: q for k, q in quats.items() if int(k.rsplit(".v", 1)[1]) <= views}
     writer = ModelNetLmdbWriter(out, "train_20V")
     env = lmdb.open(src, readonly=True, lock=False)
-    with env.begin() as txn, writer._env.begin(write=True) as wtxn:
-        for k in keep:
-            wtxn.put(k.encode("utf8"), txn.get(k.encode("utf8")))
+    with env.begin() as txn:
+        for k, q in keep.items():
+            writer.add_encoded(k, txn.get(k.encode("utf8")), q)
     env.close()
-    writer._quats = {k: list(map(float, q)) for k, q in keep.items()}
     writer.close()
 
 

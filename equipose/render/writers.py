@@ -26,10 +26,16 @@ class ModelNetLmdbWriter:
         self._quats: dict[str, list[float]] = {}
 
     def add(self, key: str, gray: np.ndarray, quaternion) -> None:
+        """Encode a uint8 (H, W) image as JPEG (3 equal channels) and store it with its
+        scalar-first quaternion."""
         buf = io.BytesIO()
         Image.fromarray(np.repeat(gray[..., None], 3, axis=2)).save(buf, format="JPEG", quality=95)
+        self.add_encoded(key, buf.getvalue(), quaternion)
+
+    def add_encoded(self, key: str, jpeg: bytes, quaternion) -> None:
+        """Store already encoded image bytes (e.g. copied from another LMDB of the layout)."""
         with self._env.begin(write=True) as txn:
-            txn.put(key.encode("utf8"), buf.getvalue())
+            txn.put(key.encode("utf8"), jpeg)
         self._quats[key] = [float(x) for x in quaternion]
 
     def close(self) -> int:

@@ -351,7 +351,15 @@ class Readout:
             return None
         key = (psi.device, psi.dtype, lmax)
         if self._wigner is None or self._wigner[0] != key:
-            self._wigner = (key, flat_wigner(self.grid(psi.device).rotations.to(psi.dtype), lmax))
+            if self.grid_kind == "healpix":  # straight from the grid's angles, chunked (no rotation matrices)
+                from .grids import so3_healpix_angles
+                from .wigner import flat_wigner_from_angles
+
+                a, b, g = (x.to(psi.dtype) for x in so3_healpix_angles(self.level, device=psi.device))
+                matrix = flat_wigner_from_angles(a, b, g, lmax)
+            else:
+                matrix = flat_wigner(self.grid(psi.device).rotations.to(psi.dtype), lmax)
+            self._wigner = (key, matrix)
         return self._wigner[1]
 
     @torch.no_grad()

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from equipose.bench.__main__ import main
 
 
@@ -19,6 +21,7 @@ def test_so3_bench_cli_small(capsys):
     assert result["wigner"]["max_abs_diff_float32"] < 1e-3
 
 
+@pytest.mark.slow  # the same benchmark as test_so3_bench_cli_small, printed as a table
 def test_so3_bench_cli_table(capsys):
     assert main(["so3", "--rotations", "200", "--images", "4", "--level", "1"]) == 0
     out = capsys.readouterr().out

@@ -61,9 +61,11 @@ def test_distribution_loss(rot):
     other = so3.random_rotations(6, generator=torch.Generator().manual_seed(7))
     pred = 0.05 * (so3.flat_wigner(rot, 6) + so3.flat_wigner(other, 6))
     assert (loss(pred, torch.stack([rot, other], 1)).per_sample < loss(pred, rot).per_sample).all()
-    sub = DistributionLoss(6, level=2, subset=100)(sharp_pred := 3 * so3.flat_wigner(rot, 6), rot)
+    sub = DistributionLoss(6, level=2, subset=100)(3 * so3.flat_wigner(rot, 6), rot)
     assert torch.isfinite(sub.per_sample).all() and (sub.per_sample < sharp.per_sample + 1e-4).all()
-    assert sharp_pred.shape == (6, 455)
+    # a flat prediction over 100 drawn points + the target (once, even when drawn) is uniform over them
+    flat = DistributionLoss(6, level=2, subset=100)(torch.zeros(6, 455), rot).per_sample
+    assert all(math.isclose(v, math.log(101), abs_tol=1e-4) or math.isclose(v, math.log(100), abs_tol=1e-4) for v in flat.tolist())
 
 
 def test_joint_is_the_weighted_sum(rot):

@@ -71,3 +71,13 @@ def test_random_grid_defaults_to_the_healpix_size_of_its_level():
     r = so3.Readout("flat", 1, grid="random", grid_seed=3)
     assert len(r.grid()) == so3.so3_healpix_size(1) and r.config()["grid_seed"] == 3
     assert math.isclose(r.grid().resolution_deg, so3.so3_resolution_deg(576))
+
+
+@pytest.mark.parametrize("grid", ["healpix", "fibonacci"])
+def test_flat_readout_with_the_cached_grid_matrix_returns_the_same_cells(grid):
+    psi = so3.flat_wigner(so3.random_rotations(6, generator=torch.Generator().manual_seed(4)), 4) + 0.3 * torch.randn(6, 165)
+    streamed = so3.Readout("flat", 2, grid=grid)(psi)
+    cached_readout = so3.Readout("flat", 2, grid=grid, cache_wigner=True)
+    cached = cached_readout(psi)
+    assert torch.equal(streamed[0], cached[0]) and torch.allclose(streamed[1], cached[1], atol=1e-4)
+    assert cached_readout._wigner[1].shape == (so3.so3_healpix_size(2), 165)

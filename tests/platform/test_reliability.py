@@ -33,6 +33,7 @@ def test_same_seed_same_metrics(tiny_data, tmp_path):
     assert _test_metrics(a / "metrics.json") == _test_metrics(b / "metrics.json")
 
 
+@pytest.mark.slow  # the default suite resumes a killed sweep job (tests/platform/test_sweeps.py)
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_data, tmp_path):
     # batch 2: enough steps per epoch for the kill to land mid-run
     slow = [o.replace("trainer.limit_train_batches=3", "trainer.limit_train_batches=15") for o in EPOCHS]

@@ -125,3 +125,15 @@ def test_sweep_folder_is_the_same_for_the_same_command(monkeypatch):
     assert a == b and a != c and a.startswith("demo-loss-") and sweep_id(None, None, []) == "default-cli"
     # the jobs of a running sweep (their own overrides) land in the sweep's folder
     assert sweep_id("demo", "loss", ["loss=l1", "seed=1"]) == "default-cli"
+
+
+def test_the_default_model_config_is_the_paper_predictor(tmp_path):
+    cfg = compose_cfg("train", [], tmp_path, tmp_path)
+    model = OmegaConf.to_container(cfg.model, resolve=True)
+    theirs = _defaults(PosePredictor)
+    mapper_options = model.pop("mapper_options")
+    theirs.pop("mapper_options")
+    assert model == theirs
+    # the spherical mapper's options are its own defaults
+    sig = _defaults(__import__("equipose.nn", fromlist=["SphericalMapper"]).SphericalMapper)
+    assert all(sig[k] == v for k, v in mapper_options.items()), mapper_options

@@ -208,6 +208,19 @@ def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
     train(cfg)
     test = json.load(open(out / "metrics.json"))["test"]
     assert {"loglik", "per_class/tet/loglik", "per_class/cone/loglik", "median_deg"} <= set(test)
-    # the IPDF log-likelihood of the equivalent sets, from the module on the test images themselves
-    module = load_module(str(out / "checkpoints" / "last.ckpt"))
-    assert module.loglik_level == 1
+    # the IPDF log-likelihood of the equivalent sets, recomputed from the module on the same test items
+    import torch
+
+    from equipose.data import Symsol, collate_symsol
+
+    module = load_module(str(out / "checkpoints" / "last.ckpt")).eval()
+    items = Symsol(str(data / "symsol"), "test", shapes=["tet", "cone"], image_size=32)
+    batches = [collate_symsol([items[i] for i in range(j, min(j + 4, len(items)))]) for j in (0, 4)]  # fast_dev_run=2
+    total = {}
+    with torch.no_grad():
+        for b in batches:
+            ll = module.log_likelihood(module(b["img"]), b["rot_equiv"], 1, b["n_equiv"])
+            for c, v in zip(b["cls"].tolist(), ll.tolist()):
+                total.setdefault(c, []).append(v)
+    per_class = [sum(v) / len(v) for v in total.values()]
+    assert abs(sum(per_class) / len(per_class) - test["loglik"]) < 1e-4
