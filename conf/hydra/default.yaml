@@ -9,3 +9,6 @@ sweep:
   subdir: ${hydra.job.num}
 job:
   chdir: false
+# .hydra/ of each run is written by equipose once the run passes its checks (a refused re-run
+# leaves a finished run's record untouched): equipose.platform.run._write_hydra_files
+output_subdir: null

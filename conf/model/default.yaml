@@ -7,7 +7,8 @@ defaults:
   - _self_
 lmax: ${lmax}
 image_size: ${image_size}
-backbone_stages: 4          # ResNet stages kept: 4 = whole backbone (paper); 2 = 8×8 feature map at 64² (CPU demo)
+# backbone_stages (schema default 4 = the whole ResNet, the paper; 2 = an 8×8 map at 64², the CPU demo)
+# is left to model/backbone, so that efficientnet_lite0 can bring its own (MBConv blocks kept)
 channels: 512
 hidden: 8
 activation: grid_relu       # grid_relu | norm | none

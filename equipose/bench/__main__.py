@@ -10,8 +10,9 @@ from . import data as data_bench
 from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
+from . import train as train_bench
 
-SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench}
+SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -75,7 +75,29 @@ def read_quaternions(path: str) -> dict[str, np.ndarray]:
             raise ValueError(f"{path} is not a readable latin-1 pickle ({err}).") from err
     if not isinstance(table, dict):
         raise ValueError(f"{path} must hold a dict of key → quaternion, got {type(table).__name__}.")
-    return {str(k): np.asarray(v, dtype=np.float64) for k, v in table.items()}
+    out = {}
+    for k, v in table.items():
+        try:
+            q = np.asarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            q = np.zeros(0)
+        if q.shape != (4,):
+            raise ValueError(f"{path}: the quaternion of {k!r} must be 4 numbers (w, x, y, z), got {v!r}.")
+        out[str(k)] = q
+    return out
+
+
+def lmdb_fingerprint(src: str) -> dict:
+    """What a prepared cache was built from: size and mtime of ``data.mdb`` and a sha256 of
+    ``viewID2quat.pkl`` (labels edited after ``prepare`` make the cache stale)."""
+    import hashlib
+
+    mdb = os.path.join(src, "data.mdb")
+    with open(os.path.join(src, "viewID2quat.pkl"), "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    st = os.stat(mdb) if os.path.isfile(mdb) else None
+    return {"data_mdb_bytes": st.st_size if st else None, "data_mdb_mtime": int(st.st_mtime) if st else None,
+            "labels_sha256": digest}
 
 
 def _quaternions_to_rotations(keys, quats: np.ndarray, source: str, skip_invalid: bool):
@@ -113,6 +135,13 @@ class SplitIndex:
     @classmethod
     def from_lmdb(cls, src: str, skip_invalid: bool = False) -> "SplitIndex":
         table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
+        if not table:
+            raise ValueError(f"{src}: viewID2quat.pkl lists no image; the split is empty.")
+        stored = _Lmdb(src).keys()
+        unlabelled = sorted(stored - set(table))
+        if unlabelled:
+            raise ValueError(f"{src}: {len(unlabelled)} image(s) have no quaternion in viewID2quat.pkl (first: "
+                             f"{unlabelled[0]!r}); the LMDB and its labels disagree.")
         keys = sorted(table)
         quats = np.stack([table[k] for k in keys]) if keys else np.zeros((0, 4))
         rots, keep = _quaternions_to_rotations(keys, quats, src, skip_invalid)
@@ -152,16 +181,40 @@ class _Lmdb:
     def __init__(self, path: str):
         self.path = path
 
-    def _env(self):
+    def _open(self):
+        """A new read-only environment, refused when ``data.mdb`` is shorter than its pages
+        (a truncated file would be memory-mapped and crash the process with SIGBUS on read)."""
         import lmdb
 
+        try:
+            env = lmdb.open(self.path, readonly=True, lock=False, readahead=False, meminit=False)
+        except lmdb.Error as err:
+            raise ValueError(f"{self.path} is not a readable LMDB ({err}).") from err
+        need = (env.info()["last_pgno"] + 1) * env.stat()["psize"]
+        size = os.path.getsize(os.path.join(self.path, "data.mdb"))
+        if size < need:
+            env.close()
+            raise ValueError(f"{self.path}/data.mdb is truncated: {size} bytes, its pages need {need}. Copy or "
+                             f"unpack the LMDB again.")
+        return env
+
+    def _env(self):
         key = (os.path.realpath(self.path), os.getpid())
         if key not in _ENVS:
-            try:
-                _ENVS[key] = lmdb.open(self.path, readonly=True, lock=False, readahead=False, meminit=False)
-            except lmdb.Error as err:
-                raise ValueError(f"{self.path} is not a readable LMDB ({err}).") from err
+            _ENVS[key] = self._open()
         return _ENVS[key]
+
+    def keys(self) -> set:
+        """Every key stored in the LMDB (read with an environment of its own, closed again, so
+        that DataLoader workers forked later open theirs)."""
+        cached = _ENVS.get((os.path.realpath(self.path), os.getpid()))
+        env = cached or self._open()
+        try:
+            with env.begin(buffers=False) as txn:
+                return {bytes(k).decode("utf8") for k in txn.cursor().iternext(keys=True, values=False)}
+        finally:
+            if cached is None:
+                env.close()
 
     def get(self, key: str) -> bytes:
         import lmdb
@@ -207,7 +260,7 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
         index.save(out)
         os.replace(os.path.join(out, "images.npy.tmp"), os.path.join(out, "images.npy"))
         meta = {"split": split, "count": len(keys), "skipped_invalid": index.skipped, "image_shape": list(first.shape),
-                "source": os.path.basename(src)}
+                "source": os.path.basename(src), "source_fingerprint": lmdb_fingerprint(src)}
         with open(os.path.join(out, "meta.json"), "w") as f:
             json.dump(meta, f, indent=1)
         counts[split] = meta
@@ -266,6 +319,7 @@ class ModelNet10SO3(Dataset):
         self.source = self._resolve_source(source)
         if self.source == "cache":
             cache = os.path.join(root, "cache", split)
+            self._check_cache_fresh(cache)
             index = SplitIndex.from_cache(cache)
             self._images = np.load(os.path.join(cache, "images.npy"), mmap_mode="r")
             if len(self._images) != len(index.keys):
@@ -299,6 +353,17 @@ class ModelNet10SO3(Dataset):
             self.indices = self.indices[np.isin(self.cat_ids[self.indices], wanted)]
         if views_per_model is not None:
             self.indices = self._few_shot(views_per_model)
+
+    def _check_cache_fresh(self, cache: str) -> None:
+        """Refuse a prepared cache whose LMDB changed since ``prepare`` (labels or images)."""
+        src = lmdb_dir(self.root, self.split)
+        if not os.path.isdir(src):
+            return  # the cache alone (the LMDB was removed after preparing): nothing to compare
+        with open(os.path.join(cache, "meta.json")) as f:
+            recorded = json.load(f).get("source_fingerprint")
+        if recorded != lmdb_fingerprint(src):
+            raise ValueError(f"{cache} is stale: {src} changed since it was prepared (labels or images). Rebuild it with "
+                             f"`{PREPARE.replace('<root>', self.root)}`, or read the LMDB with source=lmdb.")
 
     def _class_ids(self, names: list[str], source: str) -> np.ndarray:
         if self.class_names == "auto":

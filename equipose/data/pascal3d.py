@@ -105,12 +105,17 @@ def _read_ids(path: str, labelled: bool) -> list[str]:
         raise FileNotFoundError(f"missing image set {path} (PASCAL3D+ release 1.1 layout).")
     ids = []
     with open(path) as f:
-        for line in f:
+        for n, line in enumerate(f, 1):
             parts = line.split()
             if not parts:
                 continue
-            if labelled and (len(parts) < 2 or int(parts[1]) != 1):
-                continue
+            if labelled:
+                try:
+                    flag = int(parts[1]) if len(parts) >= 2 else 0
+                except ValueError:
+                    raise ValueError(f"{path}, line {n}: expected '<image id> <-1|0|1>', got {line.strip()!r}.") from None
+                if flag != 1:
+                    continue
             ids.append(parts[0])
     return ids
 
@@ -120,6 +125,15 @@ def _field(obj, name, default=None):
     if isinstance(value, np.ndarray) and value.size == 0:
         return default
     return value
+
+
+def _image_size(record):
+    """(width, height) from ``record.size`` (VOC style) or ``record.imgsize``; ``None`` if absent."""
+    size = _field(record, "size")
+    if size is not None and _field(size, "width") is not None:
+        return float(_field(size, "width")), float(_field(size, "height"))
+    flat = np.asarray(_field(record, "imgsize", []), dtype=np.float64).ravel()
+    return (flat[0], flat[1]) if flat.size >= 2 else None
 
 
 def _objects(record):
@@ -169,7 +183,11 @@ class Pascal3D(Dataset):
         if split not in ("train", "test"):
             raise ValueError(f"`split` must be 'train' or 'test', got {split!r}.")
         if not os.path.isdir(root):
-            raise FileNotFoundError(f"PASCAL3D+ root {root} does not exist (expected the release 1.1 folder).")
+            raise FileNotFoundError(
+                f"PASCAL3D+ root {root} does not exist. Unpack PASCAL3D+_release1.1 there (Images/<cls>_{{pascal,imagenet}}/, "
+                f"Annotations/<cls>_{{pascal,imagenet}}/*.mat, Image_sets/, PASCAL/VOCdevkit/VOC2012/ImageSets/Main/) or point to "
+                f"it with dataset.datamodule.root=<folder> (RenderForCNN images: dataset.datamodule.synthetic_root=<folder>, "
+                f"or =null to train without them).")
         classes = PASCAL_CLASSES if classes is None else tuple(classes)
         unknown = sorted(set(classes) - set(PASCAL_CLASSES))
         if unknown:
@@ -223,6 +241,13 @@ class Pascal3D(Dataset):
             az = float(_field(vp, "azimuth", _field(vp, "azimuth_coarse", 0.0)))
             el = float(_field(vp, "elevation", _field(vp, "elevation_coarse", 0.0)))
             th = float(_field(vp, "theta", 0.0))
+            if not np.isfinite([az, el, th]).all():
+                self.skipped["non-finite viewpoint"] += 1
+                continue
+            size = _image_size(record)
+            if size is not None and (bbox[2] <= 1 or bbox[3] <= 1 or bbox[0] >= size[0] or bbox[1] >= size[1]):
+                self.skipped["box outside the image"] += 1  # MATLAB 1-based pixel coordinates
+                continue
             camera = tuple(float(_field(vp, n, 0.0) or 0.0) for n in ("px", "py", "focal", "viewport"))
             self.items.append({"path": os.path.join(folder, name), "bbox": bbox, "viewpoint": (az, el, th),
                                "camera": camera, "cls": PASCAL_CLASSES.index(cls), "key": f"{cls}_{source}/{image_id}#{k}"})

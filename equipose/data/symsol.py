@@ -13,6 +13,7 @@ On disk::
 from __future__ import annotations
 
 import os
+import zipfile
 
 import numpy as np
 import torch
@@ -67,13 +68,22 @@ class Symsol(Dataset):
             raise FileNotFoundError(f"missing {path}; render SYMSOL with `python -m equipose.render symsol --out {root}` "
                                     f"or unpack the IPDF release there.")
         self.label_frame = check_label_frame(label_frame)
-        table = np.load(path)
+        try:
+            table = np.load(path, allow_pickle=False)
+            files = list(table.files)
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
+            raise ValueError(f"{path} is not a readable rotations.npz (an npz of float arrays (N, n_equiv, 3, 3), one per "
+                             f"shape): {type(err).__name__}. Re-render or re-unpack it.") from None
         self.items: list[tuple[str, int]] = []
         self.rotations: dict[str, np.ndarray] = {}
         for name in names:
-            if name not in table.files:
-                raise ValueError(f"{path} has no array {name!r} (it has {table.files}).")
-            rots = table[name].astype(np.float32)
+            if name not in files:
+                raise ValueError(f"{path} has no array {name!r} (it has {files}).")
+            try:
+                rots = table[name].astype(np.float32)
+            except (ValueError, TypeError) as err:
+                raise ValueError(f"{path}[{name!r}] is not an array of numbers ({err}); equipose loads SYMSOL without "
+                                 f"pickles. Re-render or re-unpack it.") from None
             if rots.ndim != 4 or rots.shape[-2:] != (3, 3):
                 raise ValueError(f"{path}[{name!r}] must have shape (N, n_equiv, 3, 3), got {rots.shape}.")
             check_rotations(torch.from_numpy(rots), f"{path}[{name!r}]", atol=1e-3)

@@ -213,7 +213,7 @@ class ParametrizationLoss(nn.Module):
         if self.kind == "mse":
             per_set = (pred[:, None] - self.head.target(rots).to(pred.dtype)).pow(2).mean(-1)
         else:
-            per_set = so3.geodesic_distance(self.head.to_rotation(pred)[:, None], rots.to(pred.dtype))
+            per_set = so3.geodesic_distance(self.head.to_rotation(pred)[:, None], rots.to(pred.dtype), check=False)
         per_sample = per_set.min(dim=1).values
         return LossOutput(per_sample.mean(), per_sample, {self.kind: per_sample.mean().detach()})
 

@@ -133,6 +133,11 @@ class PosePredictor(nn.Module):
     ):
         super().__init__()
         lmax = check_lmax(lmax)
+        if lmax < 1:
+            raise ValueError(f"`lmax` must be ≥ 1, got {lmax}: at L = 0 Ψ is the constant D⁰, every rotation scores the "
+                             f"same and every prediction would be one rotation.")
+        if isinstance(image_size, bool) or not isinstance(image_size, int) or image_size < 16:
+            raise ValueError(f"`image_size` must be an integer ≥ 16 (the backbones halve it 2–5 times), got {image_size!r}.")
         if mapper not in MAPPERS:
             raise ValueError(f"`mapper` must be one of {MAPPERS}, got {mapper!r}.")
         if num_classes < 0:

@@ -3,7 +3,8 @@
 Each grid rotation R is drawn at its first two e3nn Y-X-Y Euler angles — longitude α and
 latitude π/2 − β, i.e. the S² point ``R e_y``, in a Mollweide projection — coloured by the third
 angle γ (a cyclic colour map, shown as a colour wheel) and sized by its probability. Ground
-truths are drawn as open circles of their γ's colour, a predicted rotation as a cross. Callers
+truths are drawn as open circles of their γ's colour, a predicted rotation as a black cross
+(coloured by its γ when there is no distribution to read it from). Callers
 pass grid, truths and predictions in one frame — the platform's is the label frame
 (object-to-camera, :meth:`equipose.platform.PoseModule.distribution`).
 """
@@ -47,7 +48,7 @@ def _draw(ax, probabilities, grid, truth=None, prediction=None, top: int = 2000)
         ax.scatter(tlon, tlat, s=300, facecolors="none", edgecolors=cmap(ttilt), linewidths=2, label="ground truth")
     if prediction is not None:
         plon, plat, ptilt = mollweide_coords(prediction.reshape(-1, 3, 3))
-        ax.scatter(plon, plat, s=160, marker="x", c=cmap(ptilt), linewidths=2.5, label="prediction")
+        ax.scatter(plon, plat, s=220, marker="x", c="black", linewidths=3, label="prediction", zorder=5)
     ax.grid(True, alpha=0.3)
     ax.set_xticklabels([])
 
@@ -128,7 +129,7 @@ def plot_prediction(image: np.ndarray, probabilities: torch.Tensor | None, grid:
     ax = fig.add_axes([0.30, 0.08, 0.58, 0.84], projection="mollweide")
     if probabilities is None:
         plon, plat, ptilt = mollweide_coords(prediction.reshape(-1, 3, 3))
-        ax.scatter(plon, plat, s=160, marker="x", c=plt.get_cmap(CMAP)(ptilt), linewidths=2.5, label="prediction")
+        ax.scatter(plon, plat, s=220, marker="x", c=[plt.get_cmap(CMAP)(ptilt[0])], linewidths=3, label="prediction")
         ax.grid(True, alpha=0.3)
         ax.set_xticklabels([])
     else:

@@ -17,8 +17,9 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from .callbacks import MetricsJson, PredictionsCsv
 from .module import PoseModule
+from .outputs import AtomicCheckpointIO, RunLock, RunLockedError, atomic_write_text, config_differences, config_fingerprint
 
-__all__ = ["train", "evaluate", "load_module", "run_info"]
+__all__ = ["train", "evaluate", "load_module", "run_info", "resolved_config", "FinishedRunError"]
 
 
 def _git_commit() -> str | None:
@@ -34,6 +35,97 @@ def run_info(cfg: DictConfig) -> dict:
     hc = HydraConfig.get()
     return {"overrides": list(hc.overrides.task), "seed": int(cfg.seed), "git_commit": _git_commit(),
             "output_dir": hc.runtime.output_dir, "task": cfg.task, "name": cfg.name}
+
+
+def resolved_config(cfg: DictConfig) -> dict:
+    """The job's configuration resolved to plain values (without the ``hydra`` node), with the
+    run's folders written as ``<output_dir>``, ``<data_dir>``, ``<log_dir>``, ``<root_dir>`` so that
+    moving them does not change the fingerprint."""
+    out = {k: (OmegaConf.to_container(cfg[k], resolve=True, enum_to_str=True) if OmegaConf.is_config(cfg[k]) else cfg[k])
+           for k in cfg if k != "hydra"}
+    out = {k: getattr(v, "value", v) for k, v in out.items()}
+    paths = out.get("paths") or {}
+    text = json.dumps(out, default=str)
+    for key in ("output_dir", "data_dir", "log_dir", "root_dir"):  # longest first is not needed: each is a full prefix
+        if paths.get(key):
+            text = text.replace(json.dumps(str(paths[key]))[1:-1], f"<{key}>")
+    return json.loads(text)
+
+
+def _write_hydra_files(cfg: DictConfig, out: str) -> None:
+    """``<run>/.hydra/{config,overrides,hydra}.yaml`` — written by equipose once a run passes its
+    checks (``hydra.output_subdir`` is off), so that a refused re-run leaves a finished run's
+    record as it was."""
+    folder = os.path.join(out, ".hydra")
+    body = OmegaConf.create({k: cfg[k] for k in cfg if k != "hydra"})
+    atomic_write_text(os.path.join(folder, "config.yaml"), OmegaConf.to_yaml(body))
+    hc = HydraConfig.get()
+    atomic_write_text(os.path.join(folder, "overrides.yaml"), OmegaConf.to_yaml(OmegaConf.create(list(hc.overrides.task))))
+    atomic_write_text(os.path.join(folder, "hydra.yaml"), OmegaConf.to_yaml(OmegaConf.create({"hydra": hc})))
+
+
+class FinishedRunError(ValueError):
+    """The output folder holds a finished run of other settings (nothing is written there)."""
+
+
+def _check_finished(cfg: DictConfig, metrics_path: str, fingerprint: str, config: dict) -> dict | None:
+    """A finished run in this folder: its results when it ran this configuration (skip), an
+    error naming the differing keys when it ran another; ``None`` when there is none."""
+    if not os.path.isfile(metrics_path):
+        return None
+    with open(metrics_path) as f:
+        done = json.load(f)
+    if "test" not in done:
+        return None
+    if not cfg.skip_if_done:
+        print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
+        return None
+    if done.get("config_fingerprint") == fingerprint:
+        print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
+        return {"val": done.get("val", {}), "test": done["test"]}
+    if "config" not in done:
+        raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
+                         f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
+    diff = config_differences(done["config"], config)
+    listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
+    raise FinishedRunError(f"{os.path.dirname(metrics_path)} holds a finished run with other settings ({listed}). Nothing was "
+                     f"changed there. Run elsewhere (hydra.run.dir=..., or sweep_tag=... for a sweep) or pass "
+                     f"skip_if_done=false to replace it.")
+
+
+def _check_values(cfg: DictConfig) -> None:
+    """Values checked before any data is touched or rendered: ``image_size`` ≥ 16, ``lmax`` ≥ 1,
+    and numeric optimizer and scheduler settings (``optimizer.lr=abc`` fails here instead of
+    inside ``fit``)."""
+    size = cfg.get("image_size")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 16):
+        raise ValueError(f"`image_size` must be an integer ≥ 16 (the backbones halve it 2–5 times), got {size!r}.")
+    lmax = OmegaConf.select(cfg, "model.lmax")
+    if lmax is not None and lmax < 1:
+        raise ValueError(f"`lmax` must be ≥ 1, got {lmax}: at L = 0 every rotation scores the same.")
+    for group in ("optimizer", "scheduler"):
+        node = cfg.get(group) or {}
+        for key, value in node.items():
+            if key.startswith("_") or key in ("nesterov", "amsgrad", "foreach", "maximize", "fused", "capturable",
+                                               "differentiable", "decoupled_weight_decay"):
+                continue
+            values = value if OmegaConf.is_list(value) else [value]
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, int | float):
+                    raise ValueError(f"`{group}.{key}` must be a number, got {v!r}.")
+                if key in ("lr", "weight_decay", "momentum", "eps") and v < 0:
+                    raise ValueError(f"`{group}.{key}` must be ≥ 0, got {v!r}.")
+
+
+def _check_splits(cfg: DictConfig, datamodule, stages=("train", "test")) -> None:
+    """Every split a run needs holds items, before any training."""
+    datamodule.setup("fit")
+    for stage in stages:
+        split = getattr(datamodule, f"{stage}_set", None)
+        if split is not None and len(split) == 0:
+            root = getattr(datamodule, "root", "?")
+            raise ValueError(f"the {stage} split of dataset {cfg.dataset.name} (root {root}) is empty; check the folder "
+                             f"(dataset.datamodule.root=...) and its selection options (classes, views_per_model, shapes).")
 
 
 def _class_names(cfg: DictConfig, datamodule) -> tuple:
@@ -73,6 +165,9 @@ def _guard(fn):
             if HydraConfig.get().mode != RunMode.MULTIRUN:
                 raise
             out = HydraConfig.get().runtime.output_dir
+            if isinstance(err, FinishedRunError | RunLockedError):  # another run's folder: write nothing into it
+                print(f"[equipose] job {HydraConfig.get().job.num} not run: {err}")
+                return None
             with open(os.path.join(out, "failed.json"), "w") as f:
                 json.dump({"error": repr(err), "traceback": traceback.format_exc(), **run_info(cfg)}, f, indent=1)
             print(f"[equipose] job {HydraConfig.get().job.num} failed: {err!r} (details in {out}/failed.json)")
@@ -93,10 +188,54 @@ def _resume_path(cfg: DictConfig, out: str) -> str | None:
         return last
     if cfg.ckpt_path is not None:
         return cfg.ckpt_path
-    if cfg.resume and os.path.isfile(last):
+    finished = False
+    metrics = os.path.join(out, "metrics.json")
+    if os.path.isfile(metrics):
+        with open(metrics) as f:
+            finished = "test" in json.load(f)
+    if cfg.resume and os.path.isfile(last) and not finished:  # a finished run re-run (skip_if_done=false) starts afresh
         print(f"[equipose] resuming from {last} (an earlier attempt of this run; resume=false starts afresh)")
         return last
     return None
+
+
+def _read_checkpoint(path: str) -> dict:
+    """A checkpoint's contents, or a ``ValueError`` naming it and the other checkpoints beside it."""
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # noqa: BLE001 - truncated, corrupt or foreign files alike
+        folder = os.path.dirname(os.path.abspath(path))
+        others = sorted(f for f in os.listdir(folder) if f.endswith(".ckpt") and f != os.path.basename(path)) if os.path.isdir(folder) else []
+        hint = (f" Other checkpoints there: {', '.join(others)} (resume from one with ckpt_path={os.path.join(folder, others[-1])})."
+                if others else " There is no other checkpoint there.")
+        raise ValueError(f"checkpoint {path} cannot be read ({type(err).__name__}: {str(err)[:200]}).{hint}") from err
+    if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "hyper_parameters" not in ckpt:
+        raise ValueError(f"{path} is not a Lightning checkpoint of equipose's PoseModule (no state_dict/hyper_parameters).")
+    return ckpt
+
+
+def _check_resume(path: str, module: PoseModule, optimizer_name: str) -> None:
+    """Resuming continues the same training: the checkpoint's hyperparameters (model, loss,
+    readout, data, classes) and optimizer must be this run's."""
+    ckpt = _read_checkpoint(path)
+    theirs, ours = ckpt["hyper_parameters"], dict(module.hparams)
+    keys = ("model", "loss", "class_names", "loglik_level", "data")
+    diff = {k: (theirs.get(k), ours.get(k)) for k in keys if _plain_eq(theirs.get(k), ours.get(k)) is False}
+    states = ckpt.get("optimizer_states") or []
+    if states and "param_groups" in states[0]:
+        group = states[0]["param_groups"][0]
+        kind = "SGD" if "nesterov" in group else "AdamW" if "amsgrad" in group else None
+        if kind and kind != optimizer_name:
+            diff["optimizer"] = (kind, optimizer_name)
+    if diff:
+        listed = "; ".join(f"{k}: {a!r} in the checkpoint, {b!r} now" for k, (a, b) in diff.items())
+        raise ValueError(f"cannot resume {path} into another configuration ({listed}). Resume with the settings it was "
+                         f"trained with, or start afresh elsewhere (resume=false, hydra.run.dir=...).")
+
+
+def _plain_eq(a, b) -> bool:
+    norm = lambda x: json.loads(json.dumps(x, default=str))  # noqa: E731 - tuples and lists alike
+    return norm(a) == norm(b)
 
 
 @_guard
@@ -111,25 +250,32 @@ def train(cfg: DictConfig) -> dict | None:
     """
     out = HydraConfig.get().runtime.output_dir
     metrics_path = os.path.join(out, "metrics.json")
-    if cfg.skip_if_done and os.path.isfile(metrics_path):
-        with open(metrics_path) as f:
-            done = json.load(f)
-        if "test" in done:
-            print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
-            return {"val": done.get("val", {}), "test": done["test"]}
-    L.seed_everything(cfg.seed, workers=True)
-    datamodule = instantiate(cfg.dataset.datamodule)
-    datamodule.prepare_data()  # renders a missing rendered set; its record names the symmetric classes
-    data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),
-            "image_mode": getattr(datamodule, "image_mode", "RGB")}
-    module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
-                         symmetric_classes=getattr(datamodule, "symmetric_classes", None))
-    loggers = _loggers(cfg)
-    info = run_info(cfg)
-    trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, out))
-    trainer.fit(module, datamodule, ckpt_path=_resume_path(cfg, out), weights_only=True)
-    best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
-    trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
+    config = resolved_config(cfg)
+    fingerprint = config_fingerprint(config)
+    with RunLock(out):
+        done = _check_finished(cfg, metrics_path, fingerprint, config)
+        if done is not None:
+            return done
+        _check_values(cfg)
+        L.seed_everything(cfg.seed, workers=True)
+        datamodule = instantiate(cfg.dataset.datamodule)
+        datamodule.prepare_data()  # renders a missing rendered set; its record names the symmetric classes
+        _check_splits(cfg, datamodule)
+        data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),
+                "image_mode": getattr(datamodule, "image_mode", "RGB")}
+        module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
+                             symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+        resume = _resume_path(cfg, out)
+        if resume is not None:
+            _check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
+        _write_hydra_files(cfg, out)
+        loggers = _loggers(cfg)
+        info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config}
+        trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, out),
+                              plugins=[AtomicCheckpointIO()])
+        trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
+        best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
+        trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
     _print_summary(module.test_results, module.class_names, out)
     return {"val": module.val_results, "test": module.test_results}
 
@@ -165,12 +311,7 @@ def load_module(path: str, **overrides) -> PoseModule:
     """
     if not os.path.isfile(path):
         raise FileNotFoundError(f"checkpoint {path} does not exist.")
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # noqa: BLE001 - unpickling errors of any kind mean: not our format
-        raise ValueError(f"{path} is not a checkpoint that loads with weights_only=True ({err}).") from err
-    if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "hyper_parameters" not in ckpt:
-        raise ValueError(f"{path} is not a Lightning checkpoint of equipose's PoseModule (no state_dict/hyper_parameters).")
+    ckpt = _read_checkpoint(path)
     hp = ckpt["hyper_parameters"]
     if hp.get("invert_labels") is False:
         raise ValueError(f"{path} was trained on untransposed labels (invert_labels=false), a convention equipose no "
@@ -222,14 +363,20 @@ def evaluate(cfg: DictConfig) -> dict:
             cfg.image_size = probe.model.image_size  # every ${image_size} (dataset folder, render settings) follows
     datamodule = instantiate(cfg.dataset.datamodule, **_input_overrides(cfg, probe))
     datamodule.prepare_data()
+    datamodule.setup("test")
+    if datamodule.test_set is not None and len(datamodule.test_set) == 0:
+        raise ValueError(f"the test split of dataset {cfg.dataset.name} is empty; nothing to evaluate.")
     names = tuple(cfg.dataset.class_names) if cfg.dataset.class_names != "auto" else probe.class_names
     readout = OmegaConf.to_container(cfg.readout, resolve=True, enum_to_str=True)
     module = load_module(cfg.ckpt_path, readout=readout, loglik_level=cfg.dataset.get("loglik_level"), class_names=names,
                          symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     print(_frames_line(module, cfg))
     out = HydraConfig.get().runtime.output_dir
-    info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config()}
-    trainer = instantiate(cfg.trainer, logger=_loggers(cfg) or False, callbacks=_output_callbacks(info, out))
-    trainer.test(module, datamodule)
+    info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config(),
+            "config": resolved_config(cfg)}
+    with RunLock(out):
+        _write_hydra_files(cfg, out)
+        trainer = instantiate(cfg.trainer, logger=_loggers(cfg) or False, callbacks=_output_callbacks(info, out))
+        trainer.test(module, datamodule)
     _print_summary(module.test_results, module.class_names, out)
     return module.test_results

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import json
 import os
+import shutil
+import tempfile
 
 import numpy as np
 import trimesh
@@ -29,6 +32,37 @@ def read_manifest(root: str) -> dict | None:
         return None
     with open(path) as f:
         return json.load(f)
+
+
+@contextlib.contextmanager
+def staged_folder(out: str):
+    """Render into a temporary sibling of ``out`` and rename it to ``out`` once complete, so that
+    an interrupted render leaves no half-written dataset behind (only a ``.<name>.partial-*``
+    sibling, removed when the failure is an exception). A folder that already holds files is
+    refused — a rendered one (it has a ``render.json``) and, above all, someone's own data."""
+    out = os.path.abspath(out)
+    if os.path.isdir(out) and os.listdir(out):
+        if read_manifest(out) is None:
+            raise FileExistsError(f"{out} already holds files and no {MANIFEST}: it is not a folder rendered by equipose "
+                                  f"(a release or your own data?), so nothing is written into it. Render into another "
+                                  f"folder (--out, or dataset.datamodule.root=...), or empty it first.")
+        raise FileExistsError(f"{out} is already a rendered folder ({os.path.join(out, MANIFEST)}); delete it to re-render.")
+    parent = os.path.dirname(out)
+    os.makedirs(parent, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(out)}.partial-", dir=parent)
+    try:
+        yield tmp
+        if os.path.isdir(out):
+            os.rmdir(out)  # empty (checked above)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _write_manifest(folder: str, settings: dict) -> None:
+    with open(os.path.join(folder, MANIFEST), "w") as f:
+        json.dump(settings, f, indent=1)
 
 
 def modelnet10_synth_settings(**kwargs) -> dict:
@@ -82,7 +116,14 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
     1 = no rotational symmetry).
     """
     renderer = Renderer(image_size, backend)
-    os.makedirs(out, exist_ok=True)
+    with staged_folder(out) as tmp:
+        counts = _render_modelnet10_synth_into(tmp, renderer, models_per_class, test_models_per_class, train_views,
+                                               test_views, image_size, seed, classes, progress)
+    return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}
+
+
+def _render_modelnet10_synth_into(out, renderer, models_per_class, test_models_per_class, train_views, test_views,
+                                  image_size, seed, classes, progress) -> dict:
     splits = {"train": [], "test": []}
     for cls in classes:
         for i in range(models_per_class + test_models_per_class):
@@ -108,9 +149,8 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
                                          seed=seed, classes=classes)
     # rotational symmetries of each test model (mesh_symmetries; 1 = none but the identity)
     settings["test_symmetries"] = {cad: len(mesh_symmetries(mesh.vertices, mesh.faces)) for cad, mesh in splits["test"]}
-    with open(os.path.join(out, MANIFEST), "w") as f:
-        json.dump(settings, f, indent=1)
-    return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}
+    _write_manifest(out, settings)
+    return counts
 
 
 def _subset_train_20v(out: str, views: int) -> None:
@@ -149,11 +189,13 @@ def render_meshes(folder: str, out: str, train_views: int = 100, test_views: int
         models.append((f"{os.path.splitext(f)[0].replace('.', '_')}_0001", mesh))
     bar, task = _progress(len(models) * (train_views + test_views), f"meshes ({renderer.backend})", progress)
     counts = {}
-    with bar:
+    with bar, staged_folder(out) as tmp:
         for name, views, s in (("train_100V", train_views, seed), ("test_20V", test_views, seed + 1)):
-            writer = ModelNetLmdbWriter(out, name)
+            writer = ModelNetLmdbWriter(tmp, name)
             _render_split(renderer, models, views, s, writer, bar, task)
             counts[name] = writer.close()
+        _write_manifest(tmp, {"job": "meshes", "folder": os.path.abspath(folder), "files": files, "train_views": train_views,
+                              "test_views": test_views, "image_size": image_size, "seed": seed})
     return {"backend": renderer.backend, "counts": counts, "classes": [m[0].rsplit("_", 1)[0] for m in models]}
 
 
@@ -163,7 +205,9 @@ def render_symsol(out: str, shapes=("tet", "cube", "icosa", "cone", "cyl"), trai
     """SYMSOL shapes in the raw layout, with the full set of equivalent rotations per image."""
     renderer = Renderer(image_size, backend, background=0.0)
     bar, task = _progress(len(shapes) * (train_views + test_views), f"symsol ({renderer.backend})", progress)
-    with bar:
+    with bar, staged_folder(out) as tmp:
+        _write_manifest(tmp, {"job": "symsol", "shapes": list(shapes), "train_views": train_views, "test_views": test_views,
+                              "image_size": image_size, "seed": seed})
         for split, views, s in (("train", train_views, seed), ("test", test_views, seed + 1)):
             images, rotations = {}, {}
             for k, name in enumerate(shapes):
@@ -172,5 +216,5 @@ def render_symsol(out: str, shapes=("tet", "cube", "icosa", "cone", "cyl"), trai
                 images[name] = list(renderer.render_views(v, f, rots, colors))
                 rotations[name] = rots[:, None] @ group[None]  # (N, |G|, 3, 3): R S
                 bar.advance(task, views)
-            write_symsol_split(out, split, images, rotations)
+            write_symsol_split(tmp, split, images, rotations)
     return {"backend": renderer.backend, "shapes": list(shapes)}

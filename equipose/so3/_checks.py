@@ -43,6 +43,9 @@ def check_rotations(rotations: torch.Tensor, name: str = "rotations", atol: floa
         :func:`equipose.so3.project_to_so3` first for matrices that are only close to SO(3).
     """
     check_tensor(rotations, name, (3, 3))
+    if rotations.dtype in (torch.float16, torch.bfloat16):
+        raise ValueError(f"`{name}` is {rotations.dtype}; rotations need float32 or float64 here "
+                         f"(convert with .float()).")
     if rotations.numel() == 0:
         return
     if atol is None:

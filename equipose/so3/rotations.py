@@ -214,6 +214,15 @@ def rot6d_to_matrix(x: torch.Tensor) -> torch.Tensor:
     of the first two columns; the third column is their cross product. Differentiable.
     """
     check_tensor(x, "x", (6,))
+    a, b = x[..., :3], x[..., 3:]
+    na = a.norm(dim=-1)
+    rejection = (b - (b * a).sum(-1, keepdim=True) / na.clamp_min(1e-30)[..., None] ** 2 * a).norm(dim=-1)  # b ⟂ a
+    scale = torch.maximum(na, b.norm(dim=-1)).clamp_min(1e-30)
+    bad = (na <= 1e-8 * scale.clamp_min(1.0)) | (rejection <= 1e-6 * scale)
+    if bool(bad.any()):
+        i = int(torch.nonzero(bad.flatten())[0])
+        raise ValueError(f"`x` holds a degenerate 6D rotation at flat index {i} ({x.reshape(-1, 6)[i].tolist()}): its "
+                         f"two vectors are zero or parallel, so they span no plane.")
     cols = x.reshape(*x.shape[:-1], 2, 3).transpose(-1, -2)
     return roma.special_gramschmidt(cols, epsilon=1e-12)
 
@@ -247,7 +256,7 @@ def random_rotations(
     return roma.random_rotmat(shape, dtype=dtype, device=device, generator=generator)
 
 
-def geodesic_distance(r1: torch.Tensor, r2: torch.Tensor) -> torch.Tensor:
+def geodesic_distance(r1: torch.Tensor, r2: torch.Tensor, *, check: bool = True) -> torch.Tensor:
     """Geodesic (angular) distance between rotations, in radians in [0, π].
 
     Mathematically ``θ = arccos(clamp((tr(R₁ R₂ᵀ) − 1) / 2, −1, 1))``; computed as
@@ -258,15 +267,26 @@ def geodesic_distance(r1: torch.Tensor, r2: torch.Tensor) -> torch.Tensor:
     Parameters
     ----------
     r1, r2 : torch.Tensor
-        Broadcastable rotation matrices (..., 3, 3).
+        Broadcastable rotation matrices (..., 3, 3). float16 / bfloat16 are computed in float32
+        and the result cast back.
+    check : bool
+        Reject inputs that are not rotations (``0.2·R`` would otherwise read as 180°); ``False``
+        skips the check in inner loops whose inputs are rotations by construction.
 
     Returns
     -------
     torch.Tensor
         Shape (...), radians. Use ``torch.rad2deg`` for reports.
     """
-    check_tensor(r1, "r1", (3, 3))
-    check_tensor(r2, "r2", (3, 3))
+    low = r1.dtype if r1.dtype in (torch.float16, torch.bfloat16) else r2.dtype if r2.dtype in (torch.float16, torch.bfloat16) else None
+    if low is not None:
+        return geodesic_distance(r1.float(), r2.float(), check=check).to(low)
+    if check:
+        check_rotations(r1, "r1")
+        check_rotations(r2, "r2")
+    else:
+        check_tensor(r1, "r1", (3, 3))
+        check_tensor(r2, "r2", (3, 3))
     m = r1 @ r2.transpose(-1, -2)
     cos = (m.diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2
     vee = torch.stack([m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1)

@@ -148,8 +148,7 @@ def test_bad_input(tmp_path):
     (tmp_path / "cut" / "test_20V.Rawjpg.lmdb" / "viewID2quat.pkl").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="pickle"):
         ModelNet10SO3(str(tmp_path / "cut"), "test")
-    assert pickle  # the fixtures write the pickle with protocol 2
-    assert os.path.isdir(tmp_path)
+
 
 
 def test_label_frame_of_each_source(release, tmp_path):
@@ -173,3 +172,48 @@ def test_label_frame_of_each_source(release, tmp_path):
     assert torch.equal(npz[1]["rot"], torch.from_numpy(rots[1].T.copy()))
     with pytest.raises(ValueError, match="label_frame.*object_to_camera"):
         ModelNet10SO3(str(root), "train", label_frame="world")
+
+
+def test_lmdb_and_labels_that_disagree_fail_naming_file_and_key(tmp_path):
+    img, q = np.zeros((8, 8), np.uint8), (1.0, 0.0, 0.0, 0.0)
+    src = write_modelnet_lmdb(tmp_path / "short", "test_20V", {"bed_0001.v001": (img, q)}, extra_pickle={"bed_0001.v002": (1.0, 0, 0)})
+    with pytest.raises(ValueError, match=r"viewID2quat.pkl: the quaternion of 'bed_0001.v002' must be 4 numbers"):
+        ModelNet10SO3(str(tmp_path / "short"), "test")
+    assert src.endswith("test_20V.Rawjpg.lmdb")
+    write_modelnet_lmdb(tmp_path / "empty", "test_20V", {})
+    with pytest.raises(ValueError, match="lists no image"):
+        ModelNet10SO3(str(tmp_path / "empty"), "test")
+    path = write_modelnet_lmdb(tmp_path / "unlabelled", "test_20V", {"bed_0001.v001": (img, q), "bed_0001.v002": (img, q)})
+    table = pickle.load(open(os.path.join(path, "viewID2quat.pkl"), "rb"))
+    del table["bed_0001.v002"]
+    pickle.dump(table, open(os.path.join(path, "viewID2quat.pkl"), "wb"), protocol=2)
+    with pytest.raises(ValueError, match=r"1 image\(s\) have no quaternion .*'bed_0001.v002'"):
+        ModelNet10SO3(str(tmp_path / "unlabelled"), "test")
+
+
+def test_a_truncated_data_file_is_refused_before_it_is_mapped(tmp_path):
+    rng = np.random.default_rng(0)
+    entries = {f"bed_0001.v{v:03d}": (rng.integers(0, 255, (64, 64), dtype=np.uint8), (1.0, 0.0, 0.0, 0.0)) for v in range(1, 40)}
+    path = write_modelnet_lmdb(tmp_path, "test_20V", entries)
+    data = os.path.join(path, "data.mdb")
+    raw = open(data, "rb").read()
+    open(data, "wb").write(raw[: len(raw) // 2])  # the meta pages survive, the data pages do not
+    with pytest.raises(ValueError, match=r"data.mdb is truncated: \d+ bytes, its pages need \d+"):
+        ModelNet10SO3(str(tmp_path), "test")
+
+
+def test_a_cache_older_than_its_labels_is_refused(release):
+    root, train, _ = release
+    prepare(str(root), progress=False)
+    assert ModelNet10SO3(str(root), "train").source == "cache"
+    pkl = os.path.join(root, "train_100V.Rawjpg.lmdb", "viewID2quat.pkl")
+    table = pickle.load(open(pkl, "rb"), encoding="latin1")
+    first = sorted(table)[0]
+    table[first] = [0.0, 1.0, 0.0, 0.0]  # a label changed after prepare
+    pickle.dump(table, open(pkl, "wb"), protocol=2)
+    with pytest.raises(ValueError, match=r"cache/train is stale: .* changed since it was prepared.*prepare"):
+        ModelNet10SO3(str(root), "train")
+    ds = ModelNet10SO3(str(root), "train", source="lmdb")
+    assert np.allclose(ds[[ds.key(i) for i in range(len(ds))].index(first)]["rot"].numpy(), np.diag([1.0, -1.0, -1.0]), atol=1e-6)
+    prepare(str(root), progress=False)
+    assert ModelNet10SO3(str(root), "train").source == "cache"

@@ -151,3 +151,17 @@ def test_perspective_correction(pascal):
     # box (11, 21, 60, 70) → centre (35, 45) vs principal point (50, 40) at f·M = 2000
     expected = box_centre_correction(35.0 - 50.0, 45.0 - 40.0, 2000.0) @ plain[0]["rot"].double().numpy()
     assert np.allclose(fixed[0]["rot"].numpy(), expected, atol=1e-6)
+
+
+def test_bad_records_are_counted_by_reason_and_bad_image_sets_named(pascal):
+    write_pascal3d_image(pascal, "car", "pascal", "2010_000001", (100, 80),
+                         [_obj(vp=_vp(float("nan"), 10, 0)), _obj(bbox=(150, 10, 180, 40)), _obj()])
+    main = pascal / "PASCAL" / "VOCdevkit" / "VOC2012" / "ImageSets" / "Main" / "car_train.txt"
+    main.write_text(main.read_text() + "2010_000001  1\n")
+    train = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=False)
+    assert train.skipped["non-finite viewpoint"] == 1 and train.skipped["box outside the image"] == 1
+    assert len(train) == 4 + 1  # the good object of the new image is kept
+    assert all(np.isfinite(train[i]["rot"].numpy()).all() for i in range(len(train)))
+    main.write_text(main.read_text() + "2010_000002  yes\n")
+    with pytest.raises(ValueError, match=r"car_train.txt, line \d+: expected '<image id> <-1\|0\|1>', got '2010_000002  yes'"):
+        Pascal3D(str(pascal), "train", classes=["car"])

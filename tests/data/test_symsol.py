@@ -78,3 +78,14 @@ def test_label_frame_camera_to_object_transposes_every_equivalent(symsol):
     assert item["key"] == "tet_00002" and ds.key(2) == "tet_00002"
     with pytest.raises(ValueError, match="label_frame"):
         Symsol(str(root), "train", shapes=["tet"], label_frame="sideways")
+
+
+def test_a_garbage_rotations_file_is_named(symsol):
+    root, _ = symsol
+    (root / "train" / "rotations.npz").write_bytes(b"PK\x03\x04 not really a zip")
+    with pytest.raises(ValueError, match=r"rotations.npz is not a readable rotations.npz") as err:
+        Symsol(str(root), "train", shapes=["tet"])
+    assert "allow_pickle" not in str(err.value)
+    np.savez(root / "train" / "rotations.npz", tet=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(ValueError, match=r"\['tet'\] is not an array of numbers"):
+        Symsol(str(root), "train", shapes=["tet"])

@@ -20,7 +20,7 @@ GROUPS = {
     "loss": ["mse", "l1", "huber", "cosine", "geodesic", "dist", "joint"],
     "optimizer": ["sgd", "adamw"], "scheduler": ["step", "cosine", "none"], "trainer": ["cpu", "gpu", "ddp"],
     "logger": ["wandb", "csv", "none"], "readout": ["default", "paper"], "debug": ["fdr", "overfit", "limit", "profiler"],
-    "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16"], "model/mapper": ["spherical", "mlp"],
+    "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16", "efficientnet_lite0"], "model/mapper": ["spherical", "mlp"],
     "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d"],
 }
 
@@ -91,12 +91,14 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
 
 
 def test_skip_if_done_and_bad_checkpoints(tiny_data, tmp_path):
+    # a finished run without a configuration record cannot be matched: refused, not skipped
     (tmp_path / "metrics.json").write_text(json.dumps({"test": {"median_deg": 12.5}}))
     cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
-    assert train(cfg)["test"] == {"median_deg": 12.5}
+    with pytest.raises(ValueError, match="without a configuration record.*skip_if_done=false"):
+        train(cfg)
     bad = tmp_path / "bad.ckpt"
     bad.write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="weights_only"):
+    with pytest.raises(ValueError, match="bad.ckpt cannot be read"):
         load_module(str(bad))
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_module(str(tmp_path / "none.ckpt"))

@@ -173,3 +173,19 @@ def test_gradients_flow_where_smooth():
     rot = so3.random_rotations(3, dtype=torch.float64).requires_grad_()
     so3.flat_wigner(rot, 3).sum().backward()
     assert torch.isfinite(rot.grad).all()
+
+
+def test_non_rotations_are_refused_where_rotations_are_required():
+    rot = so3.random_rotations(2, generator=torch.Generator().manual_seed(0))
+    for scaled in (0.2 * rot, 1.5 * rot):
+        with pytest.raises(ValueError, match="r1.*rotation matrices"):
+            so3.geodesic_distance(scaled, rot)
+    assert torch.allclose(so3.geodesic_distance(rot, rot, check=False), torch.zeros(2), atol=1e-3)
+    with pytest.raises(ValueError, match="degenerate 6D rotation at flat index 0"):
+        so3.rot6d_to_matrix(torch.tensor([1.0, 0, 0, 2, 0, 0]))
+    with pytest.raises(ValueError, match="degenerate"):
+        so3.rot6d_to_matrix(torch.tensor([0.0, 0, 0, 0, 1, 0]))
+    half = so3.geodesic_distance(rot.half(), rot[[1, 0]].half())
+    assert half.dtype == torch.float16 and torch.allclose(half.float(), so3.geodesic_distance(rot, rot[[1, 0]]), atol=2e-3)
+    with pytest.raises(ValueError, match="float16; rotations need float32"):
+        so3.matrix_to_quaternion(rot.half())

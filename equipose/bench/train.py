@@ -1,0 +1,124 @@
+"""Training-step profile: the time of each part of one training step, and its share.
+
+``python -m equipose.bench train [--experiment demo] [--override KEY=VALUE ...] [--json]`` composes
+``conf/train.yaml`` as ``train.py`` would (``--experiment none`` and ``--override
+model/backbone=resnet50 image_size=224 batch_size=8`` for the paper's configuration), builds the
+platform's ``PoseModule`` and times, per step: data loading (the configured DataLoader on the
+rendered or released training set, when it is on disk; JPEG/LMDB decoding or the prepared cache
+as configured), backbone, 1×1 reduction, spherical mapper, S² convolution, SO(3) activation,
+SO(3) convolution, head, loss, backward and optimizer step. Forward parts are timed one after
+the other on the step's own tensors; the median over ``--steps`` steps (after one warm-up) is
+reported with each part's share of the total.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import torch
+
+__all__ = ["add_arguments", "run", "format_report", "PARTS"]
+
+PARTS = ("data", "backbone", "reduce", "mapper", "s2_conv", "activation", "so3_conv", "head", "loss", "backward", "optimizer")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--experiment", default="demo", help="experiment config (none: the defaults)")
+    p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides, e.g. image_size=224")
+    p.add_argument("--steps", type=int, default=5)
+    p.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
+
+
+def _compose(experiment: str, overrides: list[str]):
+    from hydra import compose, initialize_config_dir
+
+    from equipose.platform.schema import register_configs
+
+    register_configs()
+    conf = os.path.join(os.path.dirname(__file__), "..", "..", "conf")
+    extra = [] if experiment in ("none", "", None) else [f"experiment={experiment}"]
+    with initialize_config_dir(config_dir=os.path.abspath(conf), version_base="1.3"):
+        return compose("train", overrides=[*extra, *overrides, "paths.root_dir=.", "paths.output_dir=/tmp"])
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def run(args: argparse.Namespace) -> dict:
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    from equipose.nn import label_to_network
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    cfg = _compose(args.experiment, args.override)
+    names = cfg.dataset.class_names if cfg.dataset.class_names != "auto" else ["object"]
+    module = instantiate(cfg.module, class_names=list(names), _convert_="all").train()
+    optimizer = module.configure_optimizers()
+    optimizer = optimizer["optimizer"] if isinstance(optimizer, dict) else optimizer
+    batch_size, size = int(cfg.batch_size), int(cfg.image_size)
+    loader = None
+    root = OmegaConf.select(cfg, "dataset.datamodule.root")
+    if root and os.path.isdir(root):
+        dm = instantiate(cfg.dataset.datamodule)
+        dm.setup("fit")
+        loader = iter(dm.train_dataloader())
+    m = module.model
+    times = {p: [] for p in PARTS}
+    for step in range(args.steps + 1):
+        if loader is not None:
+            batch, t = _timed(lambda: next(loader))
+        else:
+            gen = torch.Generator().manual_seed(step)
+            batch, t = {"img": torch.rand(batch_size, 1, size, size, generator=gen),
+                        "rot": __import__("equipose").so3.random_rotations(batch_size, generator=gen),
+                        "cls": torch.zeros(batch_size, dtype=torch.long)}, float("nan")
+        parts = {"data": t}
+        fmap, parts["backbone"] = _timed(lambda: m.backbone(batch["img"]))
+        reduced, parts["reduce"] = _timed(lambda: m.reduce(fmap))
+        coeffs, parts["mapper"] = _timed(lambda: m.mapper(reduced))
+        if hasattr(m.trunk, "s2_conv"):
+            x, parts["s2_conv"] = _timed(lambda: m.trunk.s2_conv(coeffs))
+            x, parts["activation"] = _timed(lambda: m.trunk.activation(x))
+            x, parts["so3_conv"] = _timed(lambda: m.trunk.so3_conv(x)[:, 0])
+        else:  # the non-equivariant ablation: one part
+            x, parts["s2_conv"] = _timed(lambda: m.trunk(coeffs))
+            parts["activation"] = parts["so3_conv"] = 0.0
+        raw, parts["head"] = _timed(lambda: m.head(x))
+        labels = batch.get("rot_equiv", batch["rot"])
+        out, parts["loss"] = _timed(lambda: module.loss(raw, label_to_network(labels)))
+        optimizer.zero_grad(set_to_none=True)
+        _, parts["backward"] = _timed(lambda: out.loss.backward())
+        _, parts["optimizer"] = _timed(optimizer.step)
+        if step:  # the first step warms up (allocations, lazy tables)
+            for k, v in parts.items():
+                times[k].append(v)
+    median = {k: statistics.median(v) for k, v in times.items()}
+    measured = {k: v for k, v in median.items() if v == v}  # data is NaN without data on disk
+    total = sum(measured.values())
+    return {"experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
+            "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
+            "threads": torch.get_num_threads(), "steps": args.steps, "data_on_disk": loader is not None,
+            "seconds": median, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
+            "images_per_second": batch_size / total}
+
+
+def format_report(r: dict) -> str:
+    lines = [f"equipose.bench train — experiment {r['experiment']} {' '.join(r['overrides'])}: {r['backbone']} "
+             f"(stages {r['backbone_stages']}) at {r['image_size']}², batch {r['batch_size']}, {r['threads']} threads, "
+             f"median of {r['steps']} steps",
+             f"  {'part':<12}{'ms/step':>10}{'share':>9}"]
+    for k in PARTS:
+        v = r["seconds"][k]
+        share = r["share"].get(k)
+        lines.append(f"  {k:<12}{1e3 * v:>10.1f}{'' if share is None else f'{100 * share:>8.1f}%'}"
+                     + ("   (no data on disk: synthetic batches)" if k == "data" and share is None else ""))
+    lines.append(f"  {'step':<12}{1e3 * r['step_seconds']:>10.1f}    {r['images_per_second']:.1f} images/s")
+    return "\n".join(lines)

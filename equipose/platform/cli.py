@@ -1,0 +1,35 @@
+"""What ``train.py`` and ``eval.py`` do around a run: a user's error is one message."""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+
+from hydra.errors import InstantiationException
+
+from .outputs import RunLockedError
+
+__all__ = ["one_message_errors", "USER_ERRORS"]
+
+USER_ERRORS = (FileNotFoundError, FileExistsError, ValueError, RunLockedError, InstantiationException)
+
+
+def one_message_errors(fn):
+    """Run ``fn(cfg)``; a user error (missing data, a bad value, a locked folder) prints one line
+    ``[equipose] error: ...`` and exits with status 1. ``HYDRA_FULL_ERROR=1`` shows the traceback."""
+
+    @functools.wraps(fn)
+    def wrapped(cfg):
+        try:
+            return fn(cfg)
+        except USER_ERRORS as err:
+            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                raise
+            message = str(err)
+            if isinstance(err, InstantiationException) and err.__cause__ is not None:
+                message = f"{err.__cause__}"
+            print(f"[equipose] error: {message}\n(set HYDRA_FULL_ERROR=1 for the traceback)", file=sys.stderr)
+            sys.exit(1)
+
+    return wrapped

@@ -1,0 +1,118 @@
+"""Nothing lost, nothing silent: atomic checkpoints, one run per folder, honest skips, strict
+and explained checkpoint loading, and bad values stopped before training."""
+
+import errno
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from equipose.platform.outputs import AtomicCheckpointIO, RunLock, RunLockedError, config_differences, config_fingerprint
+from equipose.platform.run import load_module, train
+
+from .conftest import TINY, compose_cfg
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+
+
+def test_a_failed_checkpoint_save_leaves_the_previous_one_intact(tmp_path, monkeypatch):
+    io, path = AtomicCheckpointIO(), tmp_path / "last.ckpt"
+    io.save_checkpoint({"epoch": 1, "w": torch.ones(3)}, path)
+
+    def disk_full(obj, f, *a, **k):
+        f.write(b"half a checkpoint")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(torch, "save", disk_full)
+    with pytest.raises(OSError, match="no space left to save .*previous checkpoint there is unchanged"):
+        io.save_checkpoint({"epoch": 2, "w": torch.zeros(3)}, path)
+    monkeypatch.undo()
+    assert torch.load(path, weights_only=True)["epoch"] == 1
+    assert sorted(os.listdir(tmp_path)) == ["last.ckpt"]  # no temporary file left behind
+
+
+def test_the_lock_refuses_a_second_run_with_the_owner_pid(tmp_path):
+    with RunLock(str(tmp_path)):
+        with pytest.raises(RunLockedError, match=f"PID {os.getpid()}"):
+            with RunLock(str(tmp_path)):
+                pass
+    with RunLock(str(tmp_path)):  # free again once the first run is over
+        pass
+
+
+def test_a_concurrent_train_in_the_same_folder_is_refused(tiny_data, tmp_path):
+    cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
+    with RunLock(str(tmp_path)):
+        with pytest.raises(RunLockedError, match="another run"):
+            train(cfg)
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_fingerprint_ignores_paths_and_names_differences():
+    a = {"seed": 0, "optimizer": {"lr": 0.1}, "paths": {"output_dir": "/a"}, "skip_if_done": True, "callbacks": {"progress": 1}}
+    b = {"seed": 0, "optimizer": {"lr": 0.5}, "paths": {"output_dir": "/b"}, "skip_if_done": False, "callbacks": {}}
+    assert config_fingerprint(a) != config_fingerprint(b)
+    assert config_differences(a, b) == {"optimizer.lr": (0.1, 0.5)}
+    assert config_fingerprint(a) == config_fingerprint({**a, "paths": {"output_dir": "/c"}})
+
+
+def test_rerun_skips_the_same_settings_and_refuses_others_without_touching_the_record(tiny_data, tmp_path, capsys):
+    first = train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    record = (tmp_path / ".hydra" / "config.yaml").read_text()
+    metrics = (tmp_path / "metrics.json").read_text()
+    capsys.readouterr()
+    assert train(compose_cfg("train", TINY, tmp_path, tiny_data)) == first
+    assert "exists: skipping" in capsys.readouterr().out
+    with pytest.raises(ValueError, match=r"other settings \(.*loss.name: 'mse' there, 'l1' now.*optimizer.lr: 0.1 there, 0.5 now"):
+        train(compose_cfg("train", [*TINY, "optimizer.lr=0.5", "loss=l1"], tmp_path, tiny_data))
+    assert (tmp_path / ".hydra" / "config.yaml").read_text() == record and (tmp_path / "metrics.json").read_text() == metrics
+    # skip_if_done=false replaces it
+    train(compose_cfg("train", [*TINY, "loss=l1", "skip_if_done=false"], tmp_path, tiny_data))
+    assert json.load(open(tmp_path / "metrics.json"))["config"]["loss"]["name"] == "l1"
+
+
+def test_resume_refuses_a_corrupt_checkpoint_and_another_config(tiny_data, tmp_path):
+    train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    done = json.load(open(tmp_path / "metrics.json"))
+    done.pop("test")  # as if killed before testing
+    (tmp_path / "metrics.json").write_text(json.dumps(done))
+    ckpt = tmp_path / "checkpoints" / "last.ckpt"
+    good = ckpt.read_bytes()
+    torch.save({"state_dict": {}, "hyper_parameters": {}}, tmp_path / "checkpoints" / "epoch000.ckpt")
+    ckpt.write_bytes(good[: len(good) // 3])  # truncated
+    with pytest.raises(ValueError, match=r"last.ckpt cannot be read .*Other checkpoints there: epoch000.ckpt"):
+        train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    ckpt.write_bytes(good)
+    with pytest.raises(ValueError, match=r"cannot resume .*another configuration \(model: .*'channels': 16.*'channels': 8"):
+        train(compose_cfg("train", [*TINY, "model.channels=8"], tmp_path, tiny_data))
+    with pytest.raises(ValueError, match=r"optimizer: 'SGD' in the checkpoint, 'AdamW' now"):
+        train(compose_cfg("train", [*TINY, "optimizer=adamw"], tmp_path, tiny_data))
+
+
+def test_strict_loading_names_the_keys(tiny_data, tmp_path):
+    train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    ckpt = torch.load(tmp_path / "checkpoints" / "last.ckpt", weights_only=True)
+    del ckpt["state_dict"]["model.reduce.weight"]
+    ckpt["state_dict"]["model.extra"] = torch.zeros(1)
+    torch.save(ckpt, tmp_path / "bad.ckpt")
+    with pytest.raises(ValueError, match=r"missing keys \['model.reduce.weight'\], unexpected keys \['model.extra'\]"):
+        load_module(str(tmp_path / "bad.ckpt"))
+
+
+@pytest.mark.parametrize("override,match", [("lmax=0", "lmax"), ("image_size=0", "image_size"),
+                                            ("optimizer.lr=abc", "optimizer.lr"), ("readout.level=9", "readout.level")])
+def test_bad_values_stop_before_training(override, match, tiny_data, tmp_path):
+    with pytest.raises(Exception, match=match):
+        train(compose_cfg("train", [*TINY, override], tmp_path, tiny_data))
+    assert not (tmp_path / "checkpoints").exists() and not (tmp_path / "metrics.json").exists()
+
+
+def test_a_user_error_is_one_message(tmp_path):
+    cmd = [sys.executable, "train.py", "dataset=pascal", "loss=huber", f"paths.data_dir={tmp_path}", f"hydra.run.dir={tmp_path / 'run'}"]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1
+    assert "Traceback" not in proc.stderr and proc.stderr.count("[equipose] error:") == 1
+    assert f"{tmp_path}/PASCAL3D+_release1.1 does not exist" in proc.stderr and "dataset.datamodule.root=" in proc.stderr
