@@ -9,6 +9,8 @@ datamodule:
   root: ${paths.data_dir}/meshes
   class_names: auto
   image_size: ${image_size}
+  normalize: none          # none | imagenet (pretrained backbones)
+  channels: null           # 1 or 3; null: as stored (gray = 1)
   batch_size: ${batch_size}
   num_workers: 2
   val_fraction: 0.1

@@ -8,6 +8,8 @@ datamodule:
   label_frame: ${dataset.label_frame}
   root: ${paths.data_dir}/ModelNet10-SO3
   image_size: ${image_size}
+  normalize: none          # none | imagenet (pretrained backbones)
+  channels: null           # 1 or 3; null: as stored (gray = 1)
   batch_size: ${batch_size}
   num_workers: 4
   val_fraction: 0.05

@@ -9,6 +9,7 @@ datamodule:
   root: ${paths.data_dir}/symsol
   shapes: [tet, cube, icosa, cone, cyl]
   image_size: ${image_size}
+  normalize: none          # none | imagenet (pretrained backbones)
   batch_size: ${batch_size}
   num_workers: 4
   val_fraction: 0.02

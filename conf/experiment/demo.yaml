@@ -2,23 +2,24 @@
 # The main job on the embedded default, CPU-sized (make demo):
 #   python train.py experiment=demo
 # Renders modelnet10_synth at 64² on first use (20 CAD models × 50 views per class for training,
-# 3 held-out models × 20 views per class for testing), trains ResNet-18 + the equivariant head
-# with the Wigner-D regression loss (degree 1, the rotation itself, weighted up) and evaluates on
-# the held-out models. The backbone keeps layer1..layer2 (an 8 × 8 feature map, as fine as the
-# paper's 7 × 7 at 224²): with the whole ResNet-18 a 64² image leaves a 2 × 2 map, and the
-# spherical mapper has almost no geometry to lift onto the sphere — that variant was still at
-# ~100° median after 12 minutes on both cores, a training loss the 8 × 8 one reached in 5 minutes
-# on one core. Measured result and timing: README, "The main job, measured".
+# 3 held-out models × 20 views per class for testing), trains EfficientNet-Lite0 (ImageNet
+# weights from its wheel, the first 6 MBConv blocks: an 80-channel 4 × 4 map at 64²) + the
+# equivariant head with the Wigner-D regression loss (degree 1, the rotation itself, weighted
+# up) and evaluates on the held-out models. Measured against the earlier recipe — ResNet-18 from
+# scratch, its first two stages (8 × 8) — on this machine: 7 epochs of each, Lite0 40.2° on the
+# classes without rotational symmetry in 10.1 min of training, ResNet-18 56.8°; and with equal
+# short budgets Lite0 66.2° after 2 epochs (2.9 min) against ResNet-18 75.4° after 3 (3.8 min).
+# README, "The main job, measured".
 defaults:
   - override /dataset: modelnet10_synth
-  - override /model/backbone: resnet18
+  - override /model/backbone: efficientnet_lite0
   - override /optimizer: adamw
   - override /scheduler: cosine
 name: demo
 image_size: 64
 batch_size: 16
 model:
-  backbone_stages: 2
+  backbone_stages: 6
   channels: 256
   activation_resolution: 6
   mapper_options:
@@ -31,6 +32,7 @@ trainer:
   max_epochs: 7
 dataset:
   datamodule:
+    normalize: imagenet      # the pretrained backbone's input statistics (gray as three channels)
     render:
       models_per_class: 20
       test_models_per_class: 3

@@ -97,6 +97,18 @@ def _check_values(cfg: DictConfig) -> None:
     """Values checked before any data is touched or rendered: ``image_size`` ≥ 16, ``lmax`` ≥ 1,
     and numeric optimizer and scheduler settings (``optimizer.lr=abc`` fails here instead of
     inside ``fit``)."""
+    import dataclasses
+
+    from .schema import DatasetSchema, LossSchema, ModelSchema, ReadoutSchema
+
+    for group, schema in (("dataset", DatasetSchema), ("loss", LossSchema), ("readout", ReadoutSchema), ("model", ModelSchema)):
+        node = cfg.get(group)
+        if node is None:
+            continue
+        known = {f.name for f in dataclasses.fields(schema)}
+        unknown = sorted(set(node.keys()) - known)
+        if unknown:  # Hydra's `+key=value` adds keys even to typed groups
+            raise ValueError(f"unknown key(s) {unknown} in `{group}` (added with '+'?); `{group}` takes {sorted(known)}.")
     size = cfg.get("image_size")
     if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 16):
         raise ValueError(f"`image_size` must be an integer ≥ 16 (the backbones halve it 2–5 times), got {size!r}.")

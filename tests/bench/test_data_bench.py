@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
+
 from equipose.bench.__main__ import main
 
 
+@pytest.mark.slow  # a benchmark run; rendering and both loaders are tested in tests/render and tests/data
 def test_data_bench_cli_small(capsys):
     assert main(["data", "--json", "--image-size", "32", "--images", "20", "--items", "200"]) == 0
     r = json.loads(capsys.readouterr().out)

@@ -116,3 +116,52 @@ def test_a_user_error_is_one_message(tmp_path):
     assert proc.returncode == 1
     assert "Traceback" not in proc.stderr and proc.stderr.count("[equipose] error:") == 1
     assert f"{tmp_path}/PASCAL3D+_release1.1 does not exist" in proc.stderr and "dataset.datamodule.root=" in proc.stderr
+
+
+def test_predict_reads_16_bit_and_transparent_images_as_their_8_bit_copies(tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    from equipose.predict import MIN_IMAGE_SIDE, load_image
+
+    rng = np.random.default_rng(0)
+    gray8 = rng.integers(0, 256, (40, 40), dtype=np.uint8)
+    Image.fromarray(gray8.astype(np.uint16) * 257).save(tmp_path / "g16.png")  # the same picture in 16 bits
+    assert Image.open(tmp_path / "g16.png").mode.startswith("I")
+    assert np.array_equal(load_image(str(tmp_path / "g16.png"), "L"), gray8)
+    rgb = rng.integers(0, 256, (40, 40, 3), dtype=np.uint8)
+    alpha = np.zeros((40, 40), np.uint8)
+    alpha[10:30, 10:30] = 255
+    Image.fromarray(np.dstack([rgb, alpha]), "RGBA").save(tmp_path / "rgba.png")
+    got = load_image(str(tmp_path / "rgba.png"), "RGB")
+    expected = rgb * (alpha[..., None] // 255)  # composited on the black background of the rendered sets
+    assert np.array_equal(got, expected)
+    Image.fromarray(np.zeros((1, 1), np.uint8)).save(tmp_path / "tiny.png")
+    with pytest.raises(ValueError, match=f"tiny.png is 1×1 pixels; images need at least {MIN_IMAGE_SIDE}"):
+        load_image(str(tmp_path / "tiny.png"))
+    (tmp_path / "cut.png").write_bytes((tmp_path / "rgba.png").read_bytes()[:200])
+    with pytest.raises(ValueError, match="cut.png is not a readable image"):
+        load_image(str(tmp_path / "cut.png"))
+
+
+def test_an_empty_test_split_stops_before_training(tiny_data, tmp_path, monkeypatch):
+    import equipose.platform.datamodules as dms
+
+    original = dms.ModelNet10DataModule.setup
+
+    def no_test_items(self, stage=None):
+        original(self, stage)
+        self.test_set = torch.utils.data.Subset(self.test_set, [])
+
+    monkeypatch.setattr(dms.ModelNet10DataModule, "setup", no_test_items)
+    with pytest.raises(ValueError, match=r"the test split of dataset modelnet10_synth \(root .*\) is empty"):
+        train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    assert not (tmp_path / "checkpoints").exists()
+
+
+def test_an_unknown_dataset_key_fails_even_with_a_plus(tiny_data, tmp_path):
+    # Hydra's own hint for an unknown key is "+key=value", which bypasses the schema
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['invert_label'\] in `dataset`"):
+        train(compose_cfg("train", [*TINY, "+dataset.invert_label=true"], tmp_path, tiny_data))
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['dleta'\] in `loss`"):
+        train(compose_cfg("train", [*TINY, "+loss.dleta=2"], tmp_path, tiny_data))

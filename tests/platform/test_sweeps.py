@@ -12,7 +12,7 @@ from .conftest import TINY
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 JOBS = [o for o in TINY if not o.startswith("trainer.fast_dev_run")] + [
-    "trainer.max_epochs=3", "trainer.limit_train_batches=8", "trainer.limit_val_batches=1", "trainer.limit_test_batches=2",
+    "trainer.max_epochs=3", "trainer.limit_train_batches=5", "trainer.limit_val_batches=1", "trainer.limit_test_batches=2",
     "batch_size=2", "optimizer=adamw", "scheduler=none", "callbacks.plots=null", "seed=0,1"]
 
 
