@@ -140,6 +140,19 @@ def _check_splits(cfg: DictConfig, datamodule, stages=("train", "test")) -> None
                              f"(dataset.datamodule.root=...) and its selection options (classes, views_per_model, shapes).")
 
 
+def _skipped(datamodule) -> dict:
+    """Items each split's dataset skipped, by reason (PASCAL3D+ records, invalid quaternions)."""
+    out = {}
+    for stage in ("train", "test"):
+        ds = getattr(datamodule, f"{stage}_set", None)
+        while ds is not None and hasattr(ds, "dataset") and not hasattr(ds, "skipped"):
+            ds = ds.dataset
+        counts = getattr(ds, "skipped", None)
+        if counts:
+            out[stage] = dict(counts) if isinstance(counts, dict) else {"invalid quaternion": int(counts)}
+    return out
+
+
 def _class_names(cfg: DictConfig, datamodule) -> tuple:
     names = cfg.dataset.class_names
     if names == "auto":
@@ -282,7 +295,10 @@ def train(cfg: DictConfig) -> dict | None:
             _check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
         _write_hydra_files(cfg, out)
         loggers = _loggers(cfg)
-        info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config}
+        skipped = _skipped(datamodule)
+        for stage, counts in skipped.items():
+            print(f"[equipose] {stage} split: skipped " + ", ".join(f"{n} ({reason})" for reason, n in counts.items()))
+        info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config, "skipped": skipped}
         trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, out),
                               plugins=[AtomicCheckpointIO()])
         trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)

@@ -70,3 +70,11 @@ def test_pascal_validation_holds_out_real_images(pascal):  # noqa: F811
     assert len(dm.test_set) == 2
     assert next(iter(dm.val_dataloader()))["img"].shape[1:] == (3, 16, 16)
     assert torch.is_tensor(next(iter(dm.test_dataloader()))["rot"])
+
+
+def test_the_run_summary_counts_skipped_records_by_reason(pascal):  # noqa: F811
+    from equipose.platform.run import _skipped
+
+    dm = Pascal3DDataModule(str(pascal), classes=["car"], image_size=16, val_fraction=0.34, batch_size=2, normalize="none")
+    dm.setup()
+    assert _skipped(dm)["train"] == {"occluded": 1, "no viewpoint": 1, "difficult": 1, "truncated": 1, "invalid box": 1}
