@@ -10,6 +10,7 @@ defaults:
   - logger: none
   - hydra: default
   - sweep: null
+  - override hydra/sweeper: equipose   # the basic sweeper, refusing a folder of another sweep (hydra_plugins/equipose_sweeper)
 
 task: eval
 name: ${dataset.name}

@@ -22,6 +22,7 @@ defaults:
   - experiment: null
   - sweep: null
   - debug: null
+  - override hydra/sweeper: equipose   # the basic sweeper, refusing a folder of another sweep (hydra_plugins/equipose_sweeper)
 
 task: train
 name: ${dataset.name}

@@ -60,3 +60,17 @@ def test_killed_sweep_reruns_skip_the_finished_job_and_resume_the_other(tiny_dat
     assert sorted(p.name for p in (killed / "train" / "multirun").iterdir()) == [full_sweep.name]
     for job in (0, 1):
         assert _test_metrics(sweep, job) == _test_metrics(full_sweep, job)
+
+
+def test_a_sweep_of_other_settings_is_refused_in_a_used_folder(tiny_data, tmp_path):
+    folder = tmp_path / "sweep"
+    base = [sys.executable, "train.py", "-m", *TINY, f"paths.data_dir={tiny_data}", f"paths.log_dir={tmp_path}",
+            f"hydra.sweep.dir={folder}"]
+    subprocess.run([*base, "seed=0"], cwd=ROOT, check=True, capture_output=True, timeout=300, env=_env())
+    record = (folder / "multirun.yaml").read_text()
+    metrics = (folder / "0" / "metrics.json").read_text()
+    other = subprocess.run([*base, "seed=1", "loss=l1"], cwd=ROOT, capture_output=True, text=True, timeout=300, env=_env())
+    assert other.returncode != 0
+    assert "holds a sweep of other settings" in other.stderr and "loss=l1" in other.stderr and "seed=0" in other.stderr
+    assert (folder / "multirun.yaml").read_text() == record and (folder / "0" / "metrics.json").read_text() == metrics
+    # (the same sweep again skips its finished jobs: test_killed_sweep_reruns_...)

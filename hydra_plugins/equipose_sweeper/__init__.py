@@ -1,0 +1,1 @@
+"""Hydra plugin of equipose: the ``equipose`` sweeper (``hydra/sweeper=equipose``)."""

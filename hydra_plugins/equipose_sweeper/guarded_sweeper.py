@@ -1,0 +1,55 @@
+"""Hydra's basic sweeper with a guard for equipose's deterministic sweep folders.
+
+The same command writes into the same folder (``equipose.platform.schema.sweep_id``), so a
+re-run skips finished jobs and resumes unfinished ones. A folder can still receive a sweep of
+other settings — an edited ``conf/sweep/*.yaml``, or an explicit ``hydra.sweep.dir`` — and Hydra
+would then overwrite its ``multirun.yaml`` before any job runs. This sweeper compares the
+folder's ``multirun.yaml`` with the new sweep first (command-line overrides and swept
+parameters, without paths and the run switches) and stops, naming the differences and leaving
+the folder untouched, unless ``skip_if_done=false`` asks to replace it. Each job's own settings
+are checked again by the job (``metrics.json``'s configuration fingerprint).
+"""
+
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.config_store import ConfigStore
+from omegaconf import OmegaConf
+
+_IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path")
+
+
+@dataclass
+class GuardedSweeperConf:
+    _target_: str = "hydra_plugins.equipose_sweeper.guarded_sweeper.GuardedSweeper"
+    max_batch_size: Optional[int] = None
+    params: Optional[Dict[str, str]] = None
+
+
+ConfigStore.instance().store(group="hydra/sweeper", name="equipose", node=GuardedSweeperConf, provider="equipose")
+
+
+def _signature(cfg) -> tuple:
+    overrides = sorted(o for o in cfg.hydra.overrides.task if not o.lstrip("+~").startswith(_IGNORED))
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=False) if cfg.hydra.sweeper.get("params") else {}
+    return overrides, {str(k): str(v) for k, v in (params or {}).items()}
+
+
+class GuardedSweeper(BasicSweeper):
+    """:class:`BasicSweeper` that refuses a sweep folder holding a sweep of other settings."""
+
+    def sweep(self, arguments: List[str]):
+        folder = Path(str(self.config.hydra.sweep.dir))
+        previous = folder / "multirun.yaml"
+        if previous.is_file() and self.config.get("skip_if_done", True):
+            old, new = _signature(OmegaConf.load(previous)), _signature(self.config)
+            if old != new:
+                gone = sorted(set(old[0]) - set(new[0])) + [f"{k}={v}" for k, v in old[1].items() if new[1].get(k) != v]
+                added = sorted(set(new[0]) - set(old[0])) + [f"{k}={v}" for k, v in new[1].items() if old[1].get(k) != v]
+                raise ValueError(f"{folder} holds a sweep of other settings (there: {gone or 'nothing else'}; now: "
+                                 f"{added or 'nothing else'}). Nothing was changed there. Give this sweep its own folder "
+                                 f"(sweep_tag=_v2, or hydra.sweep.dir=...) or pass skip_if_done=false to replace it.")
+        return super().sweep(arguments)
