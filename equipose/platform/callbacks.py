@@ -11,7 +11,7 @@ import lightning as L
 import torch
 
 from .functional import rotation_error_deg
-from .plots import close, plot_so3_distribution
+from .plots import close, plot_error_histograms, plot_so3_distribution
 
 __all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "PREDICTION_COLUMNS"]
 
@@ -69,15 +69,18 @@ class PredictionsCsv(L.Callback):
     predicted rotation and ``g00…g22`` the ground truth (the first of an equivalent set), both
     row-major and object-to-camera, and ``error_deg`` (against the whole equivalent set, as the
     metrics). Under DDP the rows of every process are gathered; rank zero writes them, sorted
-    by dataset index, each item once.
+    by dataset index, each item once. With ``histograms`` it also writes
+    ``error_histograms.png`` beside it (one panel of errors per class,
+    :func:`~equipose.platform.plots.plot_error_histograms`) and logs it to wandb.
 
     Parameters
     ----------
     path : str
+    histograms : bool
     """
 
-    def __init__(self, path: str):
-        self.path = path
+    def __init__(self, path: str, histograms: bool = True):
+        self.path, self.histograms = path, histograms
         self._rows: list[dict] = []
 
     def on_test_epoch_start(self, trainer, pl_module):
@@ -116,6 +119,15 @@ class PredictionsCsv(L.Callback):
                             *(f"{v:.6f}" for v in cols["rot"][j].tolist()), *(f"{v:.6f}" for v in cols["gt"][j].tolist()),
                             f"{float(cols['err'][j]):.4f}"])
         os.replace(tmp, self.path)
+        if self.histograms:
+            png = os.path.join(os.path.dirname(os.path.abspath(self.path)), "error_histograms.png")
+            unique = {int(cols["index"][j]): j for j in order.tolist()}  # each item once
+            picked = list(unique.values())
+            close(plot_error_histograms(cols["err"][picked].cpu().numpy(), cols["cls"][picked].cpu().numpy(), names, png,
+                                        title="test errors per class (degrees)"))
+            for logger in trainer.loggers:
+                if type(logger).__name__ == "WandbLogger":
+                    logger.log_image(key="test/error_histograms", images=[png])
 
 
 class DistributionPlots(L.Callback):

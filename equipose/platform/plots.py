@@ -23,7 +23,9 @@ import torch  # noqa: E402
 
 from equipose import so3  # noqa: E402
 
-__all__ = ["plot_so3_distribution", "plot_prediction", "mollweide_coords", "close"]
+__all__ = ["plot_so3_distribution", "plot_prediction", "plot_error_histograms", "ERROR_BINS", "mollweide_coords", "close"]
+
+ERROR_BINS = np.arange(0, 181, 10)  # degrees: 18 bins of 10°; the last holds the half turns
 
 CMAP = "hsv"
 
@@ -137,6 +139,46 @@ def plot_prediction(image: np.ndarray, probabilities: torch.Tensor | None, grid:
     _colour_wheel(fig, [0.89, 0.06, 0.1, 0.25])
     if path is not None:
         fig.savefig(path, dpi=100, bbox_inches="tight")
+    return fig
+
+
+def plot_error_histograms(errors, classes, class_names, path: str | None = None, title: str | None = None):
+    """Histograms of the test errors, one panel per class (bins :data:`ERROR_BINS`, degrees).
+
+    They tell a spread of errors (a model that has not learnt a class) from a peak at 150–180°
+    (half turns: a model that is, or nearly is, symmetric under a 180° rotation).
+
+    Parameters
+    ----------
+    errors : array-like
+        (N,) geodesic errors in degrees.
+    classes : array-like
+        (N,) class indices into ``class_names``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes per class present, in ``class_names`` order; its bars are the counts.
+    """
+    errors, classes = np.asarray(errors, dtype=float), np.asarray(classes, dtype=int)
+    present = [c for c in range(len(class_names)) if (classes == c).any()]
+    cols = min(5, max(1, len(present)))
+    rows = max(1, math.ceil(len(present) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    for ax, c in zip(axes.flat, present):
+        err = errors[classes == c]
+        ax.hist(err, bins=ERROR_BINS, color="tab:blue")
+        median = np.sort(err)[(len(err) - 1) // 2]  # the lower middle value, as the metrics (torch.median)
+        ax.set_title(f"{class_names[c]} (median {median:.0f}°)", fontsize=9)
+        ax.set_xlim(0, 180)
+        ax.set_xticks([0, 45, 90, 135, 180])
+    for ax in list(axes.flat)[len(present):]:
+        ax.set_axis_off()
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=100)
     return fig
 
 

@@ -73,3 +73,17 @@ def test_prediction_figure_marks_the_prediction_at_its_euler_angles():
     lon, lat, _ = mollweide_coords(label[None])
     assert np.allclose(cross, [lon[0], lat[0]], atol=1e-6)
     close(fig)
+
+
+def test_error_histograms_count_each_class_in_10_degree_bins():
+    from equipose.platform.plots import ERROR_BINS, plot_error_histograms
+
+    rng = np.random.default_rng(0)
+    errors = np.concatenate([rng.uniform(0, 30, 40), rng.uniform(170, 180, 10), rng.uniform(0, 180, 30)])
+    classes = np.array([0] * 50 + [2] * 30)
+    fig = plot_error_histograms(errors, classes, ("desk", "unused", "sofa"))
+    desk, sofa = fig.axes[0], fig.axes[1]
+    assert [p.get_height() for p in desk.patches] == np.histogram(errors[:50], ERROR_BINS)[0].tolist()
+    assert [p.get_height() for p in sofa.patches] == np.histogram(errors[50:], ERROR_BINS)[0].tolist()
+    assert desk.patches[-1].get_height() == 10 and desk.get_title().startswith("desk")  # the half turns
+    close(fig)

@@ -71,6 +71,7 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "predictions.csv")))
     assert len(rows) == metrics["test"]["count"] and len({r["key"] for r in rows}) == len(rows)
     errors = np.array([float(r["error_deg"]) for r in rows])
+    assert (tmp_path / "error_histograms.png").is_file()  # its counts: tests/platform/test_plots.py
     lower_median = np.sort(errors)[(len(errors) - 1) // 2]  # torch's median: the lower middle value
     assert abs(lower_median - metrics["test"]["global/median_deg"]) < 1e-3
     assert set(metrics) >= {"val", "test", "overrides", "seed", "git_commit"}
