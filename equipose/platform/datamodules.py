@@ -54,7 +54,8 @@ class _Base(L.LightningDataModule):
     def _loader(self, dataset, shuffle: bool) -> DataLoader:
         sampler = EpochSeededSampler(len(dataset), self.seed) if shuffle else None
         return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
-                          collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False)
+                          collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False,
+                          pin_memory=torch.cuda.is_available())  # page-locked batches copy to a GPU asynchronously
 
     def train_dataloader(self):
         return self._loader(self.train_set, True)

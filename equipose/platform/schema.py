@@ -64,6 +64,7 @@ class ReadoutSchema:
     top_k: int = 8
     refine_steps: int = 10
     cache_wigner: bool = False
+    cache_dtype: str = "float32"  # float16 halves the flat readout's cached grid matrix (trainer=gpu)
     chunk_size: int = 65536
 
 

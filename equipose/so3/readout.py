@@ -290,6 +290,9 @@ class Readout:
     cache_wigner : bool
         ``flat``: keep the grid's (N, M) Wigner matrix (the paper's way: 4.3 GB at level 5 in
         float32) instead of recomputing it chunk by chunk for every batch.
+    cache_dtype : {"float32", "float16", "bfloat16"}
+        Storage of that matrix: ``float16`` halves it (2.1 GB at level 5; its entries are
+        bounded by √(2l+1) ≤ 3.6); scores are still computed in Ψ̂'s dtype, chunk by chunk.
     chunk_size : int
         ``flat``: grid points scored at once.
 
@@ -301,7 +304,7 @@ class Readout:
 
     def __init__(self, method: str = "hierarchical", level: int = 5, grid: str = "healpix", grid_size: int | None = None,
                  grid_seed: int = 0, top_k: int = 8, refine_steps: int = 10, cache_wigner: bool = False,
-                 chunk_size: int = 65536):
+                 cache_dtype: str = "float32", chunk_size: int = 65536):
         from .grids import GRID_KINDS
 
         method, grid = getattr(method, "value", method), getattr(grid, "value", grid)
@@ -324,6 +327,10 @@ class Readout:
         self.refine_steps = check_positive_int(refine_steps, "readout.refine_steps")
         self.chunk_size = check_positive_int(chunk_size, "readout.chunk_size")
         self.cache_wigner = bool(cache_wigner)
+        dtypes = {"float32": torch.float32, "float16": torch.float16, "bfloat16": torch.bfloat16}
+        if cache_dtype not in dtypes:
+            raise ValueError(f"`readout.cache_dtype` must be one of {tuple(dtypes)}, got {cache_dtype!r}.")
+        self.cache_dtype, self._cache_torch_dtype = cache_dtype, dtypes[cache_dtype]
         self._grid = None  # (device, SO3Grid)
         self._wigner = None  # (device, dtype, lmax, (N, M))
 
@@ -331,7 +338,7 @@ class Readout:
         """The keyword arguments that rebuild this readout (checkpoints, metrics.json)."""
         return {"method": self.method, "level": self.level, "grid": self.grid_kind, "grid_size": self.grid_size,
                 "grid_seed": self.grid_seed, "top_k": self.top_k, "refine_steps": self.refine_steps,
-                "cache_wigner": self.cache_wigner, "chunk_size": self.chunk_size}
+                "cache_wigner": self.cache_wigner, "cache_dtype": self.cache_dtype, "chunk_size": self.chunk_size}
 
     def __repr__(self) -> str:
         return "Readout(" + ", ".join(f"{k}={v!r}" for k, v in self.config().items()) + ")"
@@ -359,7 +366,7 @@ class Readout:
                 matrix = flat_wigner_from_angles(a, b, g, lmax)
             else:
                 matrix = flat_wigner(self.grid(psi.device).rotations.to(psi.dtype), lmax)
-            self._wigner = (key, matrix)
+            self._wigner = (key, matrix.to(self._cache_torch_dtype))
         return self._wigner[1]
 
     @torch.no_grad()

@@ -81,3 +81,15 @@ def test_flat_readout_with_the_cached_grid_matrix_returns_the_same_cells(grid):
     cached = cached_readout(psi)
     assert torch.equal(streamed[0], cached[0]) and torch.allclose(streamed[1], cached[1], atol=1e-4)
     assert cached_readout._wigner[1].shape == (so3.so3_healpix_size(2), 165)
+
+
+def test_a_half_precision_grid_matrix_returns_the_float32_cells():
+    rot = so3.random_rotations(32, generator=torch.Generator().manual_seed(11))
+    psi = so3.flat_wigner(rot, 4) + 0.1 * torch.randn(32, 165, generator=torch.Generator().manual_seed(12))
+    full = so3.Readout("flat", 2, cache_wigner=True)
+    half = so3.Readout("flat", 2, cache_wigner=True, cache_dtype="float16")
+    a, b = full(psi), half(psi)
+    assert half._wigner[1].dtype == torch.float16 and half._wigner[1].element_size() * 2 == full._wigner[1].element_size()
+    assert torch.equal(a[0], b[0]) and torch.allclose(a[1], b[1], rtol=2e-3)
+    with pytest.raises(ValueError, match="readout.cache_dtype"):
+        so3.Readout("flat", 2, cache_dtype="int8")
