@@ -79,6 +79,10 @@ class RunLockedError(RuntimeError):
 class RunLock:
     """Exclusive lock of a run folder for the lifetime of a run (a context manager).
 
+    Only the run's global rank zero takes it: the other processes of a multi-process run (DDP
+    ranks that Lightning or a cluster launches with ``LOCAL_RANK`` / ``RANK`` / ``SLURM_PROCID``)
+    share the folder with it.
+
     Parameters
     ----------
     folder : str
@@ -89,6 +93,10 @@ class RunLock:
         self._fd = None
 
     def __enter__(self) -> "RunLock":
+        from lightning.pytorch.utilities.rank_zero import rank_zero_only
+
+        if getattr(rank_zero_only, "rank", 0) != 0:
+            return self  # another process of the same run
         os.makedirs(os.path.dirname(self.path), exist_ok=True)
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
