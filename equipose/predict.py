@@ -30,7 +30,7 @@ from PIL import Image, UnidentifiedImageError
 from equipose import so3
 from equipose.data.images import to_tensor
 from equipose.platform.plots import close, plot_prediction
-from equipose.platform.run import load_module
+from equipose.platform.run import load_module, read_checkpoint
 
 __all__ = ["predict_images", "collect_images", "load_image", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
 
@@ -104,10 +104,12 @@ def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | Non
         "input": uint8 image as fed, "probabilities": (N,) or None, "grid": (N, 3, 3) or None}``,
         or ``{"image": path, "error": message}`` for a file that could not be read.
     """
-    module = load_module(ckpt)
-    if readout:
-        module = load_module(ckpt, readout={**module.readout.config(), **readout})
-    module.eval()
+    if not os.path.isfile(ckpt):
+        raise FileNotFoundError(f"checkpoint {ckpt} does not exist.")
+    contents = read_checkpoint(ckpt)
+    if readout:  # only the given readout settings change; the others stay the checkpoint's
+        readout = {**so3.Readout(**(contents["hyper_parameters"].get("readout") or {})).config(), **readout}
+    module = load_module(ckpt, contents, **({"readout": readout} if readout else {})).eval()
     mode = module.data.get("image_mode", "RGB")
     index = _class_index(module, cls)
     size, normalize, channels = module.model.image_size, module.data.get("normalize", "none"), module.data.get("channels")

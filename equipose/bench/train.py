@@ -54,6 +54,7 @@ def run(args: argparse.Namespace) -> dict:
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
 
+    from equipose import so3
     from equipose.nn import label_to_network
 
     if args.threads:
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> dict:
         else:
             gen = torch.Generator().manual_seed(step)
             batch, t = {"img": torch.rand(batch_size, 1, size, size, generator=gen),
-                        "rot": __import__("equipose").so3.random_rotations(batch_size, generator=gen),
+                        "rot": so3.random_rotations(batch_size, generator=gen),
                         "cls": torch.zeros(batch_size, dtype=torch.long)}, float("nan")
         parts = {"data": t}
         fmap, parts["backbone"] = _timed(lambda: m.backbone(batch["img"]))

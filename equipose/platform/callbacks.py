@@ -4,6 +4,7 @@ distribution plots. Every rotation they write or draw is object-to-camera (the l
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 
@@ -11,6 +12,7 @@ import lightning as L
 import torch
 
 from .functional import rotation_error_deg
+from .outputs import atomic_write_text
 from .plots import close, plot_error_histograms, plot_so3_distribution
 
 __all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "PREDICTION_COLUMNS"]
@@ -36,11 +38,7 @@ class MetricsJson(L.Callback):
 
     def _write(self, trainer):
         if trainer.is_global_zero:
-            os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-            tmp = self.path + ".tmp"
-            with open(tmp, "w") as f:
-                json.dump(self.content, f, indent=1, sort_keys=True)
-            os.replace(tmp, self.path)
+            atomic_write_text(self.path, json.dumps(self.content, indent=1, sort_keys=True))
 
     # *_end (not *_epoch_end): Lightning calls callbacks' epoch-end hooks before the module's,
     # which computes the metrics
@@ -101,29 +99,21 @@ class PredictionsCsv(L.Callback):
             cols = {k: pl_module.all_gather(v).flatten(0, 1) for k, v in cols.items()}
         if not trainer.is_global_zero:
             return
-        order = torch.argsort(cols["index"].cpu())
+        # rows sorted by dataset index, each item once (DDP pads the last batches with repeats)
+        rows = list({int(cols["index"][j]): j for j in torch.argsort(cols["index"].cpu()).tolist()}.values())
         dataset = trainer.test_dataloaders.dataset if hasattr(trainer.test_dataloaders, "dataset") else trainer.test_dataloaders[0].dataset
         names = pl_module.class_names
-        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        tmp = self.path + ".tmp"
-        seen = set()
-        with open(tmp, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(PREDICTION_COLUMNS)
-            for j in order.tolist():
-                i = int(cols["index"][j])
-                if i in seen:  # DDP pads the last batches with repeated items
-                    continue
-                seen.add(i)
-                w.writerow([_dataset_key(dataset, i), names[int(cols["cls"][j])],
-                            *(f"{v:.6f}" for v in cols["rot"][j].tolist()), *(f"{v:.6f}" for v in cols["gt"][j].tolist()),
-                            f"{float(cols['err'][j]):.4f}"])
-        os.replace(tmp, self.path)
+        text = io.StringIO()
+        w = csv.writer(text)
+        w.writerow(PREDICTION_COLUMNS)
+        for j in rows:
+            w.writerow([_dataset_key(dataset, int(cols["index"][j])), names[int(cols["cls"][j])],
+                        *(f"{v:.6f}" for v in cols["rot"][j].tolist()), *(f"{v:.6f}" for v in cols["gt"][j].tolist()),
+                        f"{float(cols['err'][j]):.4f}"])
+        atomic_write_text(self.path, text.getvalue())
         if self.histograms:
             png = os.path.join(os.path.dirname(os.path.abspath(self.path)), "error_histograms.png")
-            unique = {int(cols["index"][j]): j for j in order.tolist()}  # each item once
-            picked = list(unique.values())
-            close(plot_error_histograms(cols["err"][picked].cpu().numpy(), cols["cls"][picked].cpu().numpy(), names, png,
+            close(plot_error_histograms(cols["err"][rows].cpu().numpy(), cols["cls"][rows].cpu().numpy(), names, png,
                                         title="test errors per class (degrees)"))
             for logger in trainer.loggers:
                 if type(logger).__name__ == "WandbLogger":

@@ -30,7 +30,10 @@ from equipose.nn.losses import build_loss
 from .functional import asymmetric_class_mean
 from .metrics import LogLikelihoodMetric, RotationErrorMetric
 
-__all__ = ["PoseModule", "NonFiniteLossError"]
+__all__ = ["PoseModule", "NonFiniteLossError", "DATA_DEFAULTS"]
+
+DATA_DEFAULTS = {"normalize": "none", "channels": None, "dataset": None, "label_frame": "object_to_camera"}
+"""``PoseModule.data`` where a checkpoint or a caller leaves a key out."""
 
 
 class NonFiniteLossError(RuntimeError):
@@ -98,10 +101,10 @@ class PoseModule(L.LightningModule):
         self.loss = build_loss(loss.pop("name"), self.model.head, **loss)
         self.optimizer_factory, self.scheduler_factory = optimizer, scheduler or None  # scheduler=none is {}
         self.readout = so3.Readout(**(readout or {}))
-        self.class_names = tuple(class_names)
+        self.class_names = class_names
         self.loglik_level = None if loglik_level is None else check_level(loglik_level, "dataset.loglik_level")
-        self.symmetric_classes = None if symmetric_classes is None else tuple(symmetric_classes)
-        self.data = {"normalize": "none", "channels": None, "dataset": None, "label_frame": "object_to_camera", **(data or {})}
+        self.symmetric_classes = symmetric_classes
+        self.data = {**DATA_DEFAULTS, **(data or {})}
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
         self.val_loglik = LogLikelihoodMetric(self.class_names)

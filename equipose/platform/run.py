@@ -16,10 +16,10 @@ from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from .callbacks import MetricsJson, PredictionsCsv
-from .module import PoseModule
+from .module import DATA_DEFAULTS, PoseModule
 from .outputs import AtomicCheckpointIO, RunLock, RunLockedError, atomic_write_text, config_differences, config_fingerprint
 
-__all__ = ["train", "evaluate", "load_module", "run_info", "resolved_config", "FinishedRunError"]
+__all__ = ["train", "evaluate", "load_module", "read_checkpoint", "run_info", "resolved_config", "FinishedRunError"]
 
 
 def _git_commit() -> str | None:
@@ -68,21 +68,21 @@ class FinishedRunError(ValueError):
     """The output folder holds a finished run of other settings (nothing is written there)."""
 
 
-def _check_finished(cfg: DictConfig, metrics_path: str, fingerprint: str, config: dict) -> dict | None:
-    """A finished run in this folder: its results when it ran this configuration (skip), an
-    error naming the differing keys when it ran another; ``None`` when there is none."""
+def _check_finished(cfg: DictConfig, metrics_path: str, fingerprint: str, config: dict) -> tuple[bool, dict | None]:
+    """Whether this folder holds a finished run, and its results when it ran this configuration
+    (skip); an error naming the differing keys when it ran another (unless ``skip_if_done=false``)."""
     if not os.path.isfile(metrics_path):
-        return None
+        return False, None
     with open(metrics_path) as f:
         done = json.load(f)
     if "test" not in done:
-        return None
+        return False, None
     if not cfg.skip_if_done:
         print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
-        return None
+        return True, None
     if done.get("config_fingerprint") == fingerprint:
         print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
-        return {"val": done.get("val", {}), "test": done["test"]}
+        return True, {"val": done.get("val", {}), "test": done["test"]}
     if "config" not in done:
         raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
                          f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
@@ -202,9 +202,10 @@ def _guard(fn):
     return wrapped
 
 
-def _resume_path(cfg: DictConfig, out: str) -> str | None:
+def _resume_path(cfg: DictConfig, out: str, finished: bool) -> str | None:
     """The checkpoint to resume from: ``ckpt_path`` as given (``last`` = this folder's), or with
-    ``resume=true`` this folder's ``checkpoints/last.ckpt`` when an earlier attempt left one."""
+    ``resume=true`` this folder's ``checkpoints/last.ckpt`` when an earlier, unfinished attempt
+    left one (a finished run re-run with ``skip_if_done=false`` starts afresh)."""
     last = os.path.join(out, "checkpoints", "last.ckpt")
     if cfg.ckpt_path == "last":
         if not os.path.isfile(last):
@@ -213,18 +214,13 @@ def _resume_path(cfg: DictConfig, out: str) -> str | None:
         return last
     if cfg.ckpt_path is not None:
         return cfg.ckpt_path
-    finished = False
-    metrics = os.path.join(out, "metrics.json")
-    if os.path.isfile(metrics):
-        with open(metrics) as f:
-            finished = "test" in json.load(f)
-    if cfg.resume and os.path.isfile(last) and not finished:  # a finished run re-run (skip_if_done=false) starts afresh
+    if cfg.resume and os.path.isfile(last) and not finished:
         print(f"[equipose] resuming from {last} (an earlier attempt of this run; resume=false starts afresh)")
         return last
     return None
 
 
-def _read_checkpoint(path: str) -> dict:
+def read_checkpoint(path: str) -> dict:
     """A checkpoint's contents, or a ``ValueError`` naming it and the other checkpoints beside it."""
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
@@ -242,7 +238,7 @@ def _read_checkpoint(path: str) -> dict:
 def _check_resume(path: str, module: PoseModule, optimizer_name: str) -> None:
     """Resuming continues the same training: the checkpoint's hyperparameters (model, loss,
     readout, data, classes) and optimizer must be this run's."""
-    ckpt = _read_checkpoint(path)
+    ckpt = read_checkpoint(path)
     theirs, ours = ckpt["hyper_parameters"], dict(module.hparams)
     keys = ("model", "loss", "class_names", "loglik_level", "data")
     diff = {k: (theirs.get(k), ours.get(k)) for k in keys if _plain_eq(theirs.get(k), ours.get(k)) is False}
@@ -278,7 +274,7 @@ def train(cfg: DictConfig) -> dict | None:
     config = resolved_config(cfg)
     fingerprint = config_fingerprint(config)
     with RunLock(out):
-        done = _check_finished(cfg, metrics_path, fingerprint, config)
+        finished, done = _check_finished(cfg, metrics_path, fingerprint, config)
         if done is not None:
             return done
         _check_values(cfg)
@@ -290,7 +286,7 @@ def train(cfg: DictConfig) -> dict | None:
                 "image_mode": getattr(datamodule, "image_mode", "RGB")}
         module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
                              symmetric_classes=getattr(datamodule, "symmetric_classes", None))
-        resume = _resume_path(cfg, out)
+        resume = _resume_path(cfg, out, finished)
         if resume is not None:
             _check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
         _write_hydra_files(cfg, out)
@@ -327,19 +323,22 @@ def _print_summary(metrics: dict, class_names, out: str) -> None:
           f"(offline: `wandb sync {out}/wandb/offline-run-*`)")
 
 
-def load_module(path: str, **overrides) -> PoseModule:
+def load_module(path: str, ckpt: dict | None = None, **overrides) -> PoseModule:
     """A trained :class:`PoseModule` from a Lightning checkpoint, its weights loaded strictly.
 
     Parameters
     ----------
     path : str
+    ckpt : dict, optional
+        The checkpoint's contents when the caller has read them already (:func:`read_checkpoint`).
     **overrides
         Constructor arguments that replace the checkpoint's (``readout``, ``loglik_level``,
         ``class_names``, ``symmetric_classes``, ``data``), e.g. another readout for evaluation.
     """
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"checkpoint {path} does not exist.")
-    ckpt = _read_checkpoint(path)
+    if ckpt is None:
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"checkpoint {path} does not exist.")
+        ckpt = read_checkpoint(path)
     hp = ckpt["hyper_parameters"]
     if hp.get("invert_labels") is False:
         raise ValueError(f"{path} was trained on untransposed labels (invert_labels=false), a convention equipose no "
@@ -356,16 +355,25 @@ def load_module(path: str, **overrides) -> PoseModule:
     return module
 
 
-def _input_overrides(cfg: DictConfig, module: PoseModule) -> dict:
+def _checkpoint_inputs(hp: dict) -> tuple[int, dict]:
+    """Image size and input settings (:data:`~equipose.platform.module.DATA_DEFAULTS` keys) a
+    checkpoint's model was trained with, from its hyperparameters alone (no model is built)."""
+    from equipose.nn import PosePredictor
+
+    default_size = inspect.signature(PosePredictor).parameters["image_size"].default
+    return (hp.get("model") or {}).get("image_size", default_size), {**DATA_DEFAULTS, **(hp.get("data") or {})}
+
+
+def _input_overrides(cfg: DictConfig, image_size: int, data: dict) -> dict:
     """The checkpoint's image size, normalisation and channels for the evaluation DataModule,
     except where the command line sets them."""
     given = {o.split("=")[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
     target = get_class(cfg.dataset.datamodule._target_)
     params = inspect.signature(target).parameters
-    out = {"image_size": module.model.image_size}
+    out = {"image_size": image_size}
     for key in ("normalize", "channels"):
-        if key in params and f"dataset.datamodule.{key}" not in given and module.data.get(key) is not None:
-            out[key] = module.data[key]
+        if key in params and f"dataset.datamodule.{key}" not in given and data.get(key) is not None:
+            out[key] = data[key]
     return out
 
 
@@ -385,18 +393,21 @@ def evaluate(cfg: DictConfig) -> dict:
     metrics. The image size, normalisation and channels are the checkpoint's unless the command
     line sets them; the readout and the log-likelihood level are this run's.
     """
-    probe = load_module(cfg.ckpt_path)
+    if not os.path.isfile(cfg.ckpt_path):
+        raise FileNotFoundError(f"checkpoint {cfg.ckpt_path} does not exist.")
+    ckpt = read_checkpoint(cfg.ckpt_path)
+    image_size, data = _checkpoint_inputs(ckpt["hyper_parameters"])
     if cfg.image_size is None:
         with open_dict(cfg):
-            cfg.image_size = probe.model.image_size  # every ${image_size} (dataset folder, render settings) follows
-    datamodule = instantiate(cfg.dataset.datamodule, **_input_overrides(cfg, probe))
+            cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
+    datamodule = instantiate(cfg.dataset.datamodule, **_input_overrides(cfg, image_size, data))
     datamodule.prepare_data()
     datamodule.setup("test")
     if datamodule.test_set is not None and len(datamodule.test_set) == 0:
         raise ValueError(f"the test split of dataset {cfg.dataset.name} is empty; nothing to evaluate.")
-    names = tuple(cfg.dataset.class_names) if cfg.dataset.class_names != "auto" else probe.class_names
+    names = tuple(cfg.dataset.class_names) if cfg.dataset.class_names != "auto" else ckpt["hyper_parameters"]["class_names"]
     readout = OmegaConf.to_container(cfg.readout, resolve=True, enum_to_str=True)
-    module = load_module(cfg.ckpt_path, readout=readout, loglik_level=cfg.dataset.get("loglik_level"), class_names=names,
+    module = load_module(cfg.ckpt_path, ckpt, readout=readout, loglik_level=cfg.dataset.get("loglik_level"), class_names=names,
                          symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     print(_frames_line(module, cfg))
     out = HydraConfig.get().runtime.output_dir
