@@ -19,6 +19,7 @@ defaults:
   - callbacks: default
   - module: default
   - hydra: default
+  - method: null         # method=ours|i2s|ipdf|fisher|laplace: head + loss of one method (the peers as baselines)
   - experiment: null
   - sweep: null
   - debug: null

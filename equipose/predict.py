@@ -124,7 +124,7 @@ def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | Non
         with torch.no_grad():
             raw = module(x, index)
             rot = module.predict_rotations(raw)[0]
-            probs, grid = module.distribution(raw, plot_level) if module.model.head.name == "wigner" else (None, None)
+            probs, grid = module.distribution(raw, plot_level) if module.has_distribution else (None, None)
         out.append({"image": path, "rotation": rot, "class": cls, "input": arr,
                     "probabilities": None if probs is None else probs[0], "grid": grid})
     return out

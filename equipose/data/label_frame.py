@@ -51,6 +51,9 @@ class LabelFrame(str, Enum):
     object_to_camera = "object_to_camera"
     camera_to_object = "camera_to_object"
 
+    def __str__(self) -> str:  # interpolates and prints as its value
+        return self.value
+
 
 LABEL_FRAMES = tuple(f.value for f in LabelFrame)
 

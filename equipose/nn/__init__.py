@@ -6,6 +6,7 @@ Built on :mod:`equipose.so3`; no Lightning or Hydra here. See :class:`PosePredic
 from .activations import SO3GridActivation, SO3NormActivation
 from .backbones import BACKBONES, Backbone, pretrained_weights_path
 from .convolutions import S2Conv, SO3Conv
+from .density_heads import DENSITY_HEADS, IPDFHead, MatrixDensityHead
 from .heads import HEADS, PoseHead
 from .label_frame import label_to_network, network_to_label
 from .irreps import rotate_s2, rotate_so3, s2_irreps, so3_irreps
@@ -17,6 +18,6 @@ __all__ = [
     "Backbone", "BACKBONES", "pretrained_weights_path",
     "SphericalMapper", "MLPMapper", "MAPPERS",
     "S2Conv", "SO3Conv", "SO3GridActivation", "SO3NormActivation",
-    "PoseHead", "HEADS", "label_to_network", "network_to_label",
+    "PoseHead", "HEADS", "DENSITY_HEADS", "IPDFHead", "MatrixDensityHead", "label_to_network", "network_to_label",
     "s2_irreps", "so3_irreps", "rotate_s2", "rotate_so3",
 ]

@@ -30,10 +30,19 @@ Joint (:class:`JointLoss`): Wigner regression + λ · distribution.
 Parametrization (:class:`ParametrizationLoss`): MSE between a non-Wigner head's raw output and
 its target (the paper's ablation), or ``geodesic``: the rotation angle between the decoded
 rotation and the ground truth.
+
+Negative log-likelihood (``nll``, :class:`DensityNLLLoss`) of the peers' density heads
+(:mod:`equipose.nn.density_heads`): matrix Fisher and rotation Laplace with their exact
+normalisers; IPDF with its training estimate — the softmax of the scores over the ground truth
+and ``samples`` uniformly random rotations, drawn afresh each step, as density
+``softmax · (samples + 1) / π²``. With a set of equivalent ground truths: the mean over the set
+(the SYMSOL training target of IPDF and of both matrix densities' papers is one rotation; the
+mean keeps every equivalent one likely).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import torch
@@ -41,12 +50,14 @@ from torch import nn
 
 from equipose import so3
 
+from .density_heads import DENSITY_HEADS
 from .heads import PoseHead
 
-__all__ = ["LossOutput", "WignerLoss", "DistributionLoss", "JointLoss", "ParametrizationLoss", "LOSSES", "build_loss"]
+__all__ = ["LossOutput", "WignerLoss", "DistributionLoss", "JointLoss", "ParametrizationLoss", "DensityNLLLoss",
+           "LOSSES", "build_loss"]
 
 WIGNER_KINDS = ("mse", "l1", "huber", "cosine", "geodesic")
-LOSSES = WIGNER_KINDS + ("dist", "joint")
+LOSSES = WIGNER_KINDS + ("dist", "joint", "nll")
 
 
 @dataclass
@@ -218,10 +229,57 @@ class ParametrizationLoss(nn.Module):
         return LossOutput(per_sample.mean(), per_sample, {self.kind: per_sample.mean().detach()})
 
 
-def build_loss(name: str, head: PoseHead, *, weights="uniform", delta: float = 1.0, level: int = 3,
-               subset: int | None = None, dist_weight: float = 1.0) -> nn.Module:
+class DensityNLLLoss(nn.Module):
+    """``−log p(R)`` of a density head (IPDF, matrix Fisher, rotation Laplace); see the module
+    docstring.
+
+    Parameters
+    ----------
+    head : nn.Module
+        An :class:`~equipose.nn.density_heads.IPDFHead` or
+        :class:`~equipose.nn.density_heads.MatrixDensityHead`.
+    samples : int
+        IPDF: random rotations per image and step beside the ground truth.
+    """
+
+    def __init__(self, head: nn.Module, samples: int = 4096):
+        super().__init__()
+        if getattr(head, "name", None) not in DENSITY_HEADS:
+            raise ValueError(f"loss=nll is the loss of the density heads {DENSITY_HEADS}; head "
+                             f"{getattr(head, 'name', head)!r} needs its own loss.")
+        if samples < 1:
+            raise ValueError(f"`samples` must be ≥ 1, got {samples}.")
+        self.head, self.samples = head, int(samples)
+
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
+        _check_batch(pred, rotations, self.head.out_dim, "pred")
+        rots = _with_set(rotations).to(pred.dtype)  # (B, K, 3, 3)
+        if self.head.name == "ipdf":
+            b, k = rots.shape[:2]
+            noise = so3.random_rotations(b * self.samples, dtype=pred.dtype, device=pred.device).reshape(b, self.samples, 3, 3)
+            scores = self.head.score(pred, torch.cat([rots, noise], dim=1))  # (B, K + S)
+            truth, others = scores[:, :k], scores[:, k:]
+            log_z = torch.logsumexp(torch.cat([truth[:, :, None], others[:, None].expand(-1, k, -1)], 2), dim=2)  # (B, K)
+            log_p = truth - log_z + math.log((self.samples + 1) / math.pi**2)
+        else:
+            log_p = self.head.log_density(pred, rots)  # (B, K)
+        per_sample = -log_p.mean(dim=1)
+        return LossOutput(per_sample.mean(), per_sample, {"nll": per_sample.mean().detach()})
+
+
+def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 1.0, level: int = 3,
+               subset: int | None = None, dist_weight: float = 1.0, samples: int = 4096) -> nn.Module:
     """A loss by name for a head (configs): Wigner kinds, ``dist``, ``joint``; for the other
-    heads ``mse`` or ``geodesic`` (:class:`ParametrizationLoss`)."""
+    heads ``mse`` or ``geodesic`` (:class:`ParametrizationLoss`); ``nll`` for the density heads
+    (:class:`DensityNLLLoss`)."""
+    if head.name in DENSITY_HEADS:
+        if name != "nll":
+            raise ValueError(f"the {head.name!r} head is trained by its negative log-likelihood: use loss=nll "
+                             f"(or method={head.name}), not loss={name!r}.")
+        return DensityNLLLoss(head, samples)
+    if name == "nll":
+        raise ValueError(f"loss=nll is for the density heads {DENSITY_HEADS}; head {head.name!r} has no density "
+                         f"(the Wigner head's distribution loss is loss=dist).")
     if head.name != "wigner":
         return ParametrizationLoss(head, name)
     if name in WIGNER_KINDS:

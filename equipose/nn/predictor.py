@@ -22,6 +22,7 @@ from equipose.so3._checks import check_lmax
 from .activations import SO3GridActivation, SO3NormActivation
 from .backbones import Backbone
 from .convolutions import S2Conv, SO3Conv
+from .density_heads import DENSITY_HEADS, build_density_head
 from .heads import PoseHead
 from .mappers import MAPPERS, MLPMapper, SphericalMapper
 
@@ -102,7 +103,12 @@ class PosePredictor(nn.Module):
     equivariant : bool
         False replaces the equivariant trunk by :class:`NonEquivariantTrunk`.
     head : str
-        Output parametrization (:data:`equipose.nn.heads.HEADS`).
+        Output parametrization (:data:`equipose.nn.heads.HEADS`), or one of the peers' density
+        heads (:data:`equipose.nn.density_heads.DENSITY_HEADS`: ``ipdf``, ``fisher``,
+        ``laplace``), which take the spatially averaged reduced feature map instead of the
+        mapper and trunk (those are then not built).
+    head_options : dict, optional
+        Keyword arguments of the density head (``hidden``; IPDF ``layers``, ``frequencies``).
     num_classes : int
         > 0 concatenates a one-hot class embedding to the backbone feature map (image2sphere);
         0 (default) is the paper's class-agnostic model.
@@ -130,6 +136,7 @@ class PosePredictor(nn.Module):
         equivariant: bool = True,
         head: str = "wigner",
         num_classes: int = 0,
+        head_options: dict | None = None,
     ):
         super().__init__()
         lmax = check_lmax(lmax)
@@ -145,6 +152,14 @@ class PosePredictor(nn.Module):
         self.backbone = Backbone(backbone, pretrained=pretrained, image_size=image_size, stages=backbone_stages)
         self.num_classes = num_classes
         self.reduce = nn.Conv2d(self.backbone.out_channels + num_classes, channels, kernel_size=1)
+        self.lmax, self.image_size = lmax, image_size
+        if head in DENSITY_HEADS:  # the peers: pooled features → their own head, no S²/SO(3) trunk
+            self.mapper = self.trunk = None
+            self.head = build_density_head(head, channels, **dict(head_options or {}))
+            return
+        if head_options:
+            raise ValueError(f"`head_options` are for the density heads {DENSITY_HEADS}; head {head!r} takes none, "
+                             f"got {dict(head_options)}.")
         options = dict(mapper_options or {})
         if mapper == "spherical":
             self.mapper = SphericalMapper(channels, self.backbone.feature_size, lmax, **options)
@@ -156,7 +171,6 @@ class PosePredictor(nn.Module):
         else:
             self.trunk = NonEquivariantTrunk(channels, lmax, hidden)
         self.head = PoseHead(head, lmax)
-        self.lmax, self.image_size = lmax, image_size
 
     def features(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Backbone feature map with the optional class embedding, reduced to C′ channels."""
@@ -177,12 +191,22 @@ class PosePredictor(nn.Module):
 
     def encode_sphere(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Images (B, C, H, W) → S² harmonic coefficients (B, C′, (L+1)²)."""
+        if self.is_density:
+            raise ValueError(f"the {self.head.name!r} head sits on the pooled feature map: this model has no "
+                             f"spherical mapper or SO(3) trunk.")
         return self.mapper(self.features(images, cls))
 
     def sphere_to_wigner(self, coeffs: torch.Tensor) -> torch.Tensor:
         """S² coefficients (B, C′, (L+1)²) → SO(3) coefficients Ψ (B, M) (the trunk alone)."""
         return self.trunk(coeffs)
 
+    @property
+    def is_density(self) -> bool:
+        """True for the peers' density heads (:data:`DENSITY_HEADS`)."""
+        return self.trunk is None
+
     def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Images → the head's raw output: Ψ (B, M) for the Wigner head, (B, k) otherwise."""
+        if self.is_density:
+            return self.head(self.features(images, cls))
         return self.head(self.sphere_to_wigner(self.encode_sphere(images, cls)))

@@ -145,7 +145,7 @@ class DistributionPlots(L.Callback):
     def on_validation_epoch_end(self, trainer, pl_module):
         if trainer.sanity_checking or self._batch is None or not trainer.is_global_zero:
             return
-        if pl_module.model.head.name != "wigner":
+        if not pl_module.has_distribution:
             return
         os.makedirs(self.out_dir, exist_ok=True)
         with torch.no_grad():

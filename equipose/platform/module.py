@@ -13,6 +13,8 @@ too. Labels are object-to-camera; the network's frame is reached only through
 
 from __future__ import annotations
 
+import functools
+
 import math
 import random
 from enum import Enum
@@ -136,13 +138,26 @@ class PoseModule(L.LightningModule):
             self.log(f"train/{k}", v, batch_size=raw.shape[0])
         return out.loss
 
+    @property
+    def has_distribution(self) -> bool:
+        """True when the model predicts a distribution over SO(3) (the Wigner head, IPDF, matrix
+        Fisher, rotation Laplace); False for the regression heads."""
+        return self.model.head.name == "wigner" or self.model.is_density
+
     @torch.no_grad()
     def predict_rotations(self, raw: torch.Tensor) -> torch.Tensor:
         """Predicted rotations (B, 3, 3), object-to-camera (the label frame), from the raw output
-        (B, k): the configured :attr:`readout` for the Wigner head, the head's decoding otherwise."""
+        (B, k): the configured :attr:`readout` for the Wigner head and IPDF (its grid, level and
+        top-k), the mode for matrix Fisher / rotation Laplace, the decoding of the other heads."""
         raw = raw.float()
-        rot = self.readout(raw)[0] if self.model.head.name == "wigner" else self.model.head.to_rotation(raw)
-        return network_to_label(rot)
+        head = self.model.head
+        if head.name == "wigner":
+            rot = self.readout(raw)[0]
+        elif head.name == "ipdf":
+            rot = head.readout(raw, self.readout)
+        else:
+            rot = head.to_rotation(raw)
+        return network_to_label(rot.to(raw.dtype))
 
     @torch.no_grad()
     def distribution(self, raw: torch.Tensor, level: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -151,33 +166,61 @@ class PoseModule(L.LightningModule):
         Returns
         -------
         probabilities : torch.Tensor
-            (B, N), rows sum to 1.
+            (B, N), rows sum to 1 (the density heads: their density at each grid point times
+            the cell volume π²/N, renormalised).
         rotations : torch.Tensor
             (N, 3, 3) grid rotations, object-to-camera (the label frame), so that they can be
             compared with labels.
         """
         self._require_distribution("a distribution")
         level = check_level(level, "level")
-        probs = so3.grid_probabilities(raw.float(), level)
         grid = so3.so3_healpix_grid(level, device=raw.device)
+        if self.model.is_density:
+            probs = torch.softmax(self.model.head.grid_log_density(raw.float(), grid), dim=1)
+        else:
+            probs = so3.grid_probabilities(raw.float(), level)
         return probs, network_to_label(grid)
 
     @torch.no_grad()
     def log_likelihood(self, raw: torch.Tensor, labels: torch.Tensor, level: int, n_equiv=None) -> torch.Tensor:
-        """IPDF log-likelihood (B,) of label rotations (B, 3, 3) or sets (B, K, 3, 3), object-to-camera."""
+        """Log-likelihood (B,) of label rotations (B, 3, 3) or sets (B, K, 3, 3), object-to-camera.
+
+        The Wigner head and IPDF: IPDF's protocol, the log-density of the grid cell of ``level``
+        nearest to each label. Matrix Fisher and rotation Laplace: their exact log-density at the
+        label (``level`` unused). Both on IPDF's measure (uniform = −2 ln π); a set's mean over
+        its first ``n_equiv`` rotations.
+        """
         self._require_distribution("a log-likelihood")
-        return so3.log_likelihood(raw.float(), label_to_network(labels), level, n_equiv=n_equiv)
+        raw, rots = raw.float(), label_to_network(labels)
+        head = self.model.head
+        if head.name == "wigner":
+            return so3.log_likelihood(raw, rots, level, n_equiv=n_equiv)
+        rots = rots[:, None] if rots.dim() == 3 else rots
+        if head.name == "ipdf":
+            level = check_level(level, "level")
+            grid = so3.so3_healpix_grid(level, device=raw.device)
+            log_p = head.grid_log_density(raw, grid).gather(1, so3.so3_healpix_nearest(rots, level).to(raw.device))
+        else:
+            log_p = head.log_density(raw, rots)
+        if n_equiv is None:
+            return log_p.mean(dim=1)
+        valid = torch.arange(log_p.shape[1], device=log_p.device)[None] < n_equiv.to(log_p.device)[:, None]
+        return (log_p * valid).sum(dim=1) / valid.sum(dim=1)
 
     def _require_distribution(self, what: str) -> None:
-        if self.model.head.name != "wigner":
+        if not self.has_distribution:
             raise ValueError(f"the {self.model.head.name!r} head regresses one rotation and has no distribution over "
-                             f"SO(3): {what} needs model/head=wigner.")
+                             f"SO(3): {what} needs a distribution (model/head=wigner, or method=i2s|ipdf|fisher|laplace).")
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])
+        if not torch.isfinite(raw).all():
+            raise NonFiniteLossError(f"the model's output is non-finite in evaluation (global step {self.global_step}, epoch "
+                                     f"{self.current_epoch}): training diverged — lower optimizer.lr or set "
+                                     f"trainer.gradient_clip_val.")
         rot = self.predict_rotations(raw)
         metric.update(rot, self._labels(batch), batch["cls"], batch.get("n_equiv"))
-        if self.loglik_level is not None and self.model.head.name == "wigner":
+        if self.loglik_level is not None and self.has_distribution:
             loglik.update(self.log_likelihood(raw, self._labels(batch), self.loglik_level, batch.get("n_equiv")), batch["cls"])
         return raw, rot
 
@@ -230,5 +273,10 @@ class PoseModule(L.LightningModule):
         optimizer = factory(self.parameters())
         if self.scheduler_factory is None:
             return optimizer
-        return {"optimizer": optimizer,
-                "lr_scheduler": {"scheduler": self.scheduler_factory(optimizer), "interval": self.hparams.scheduler_interval}}
+        make, interval = self.scheduler_factory, self.hparams.scheduler_interval
+        if getattr(make, "keywords", {}).get("total_steps", False) is None:
+            # a per-step schedule over the whole run (scheduler=onecycle: total_steps: null): the
+            # Trainer's own count of optimizer steps (max_epochs × batches, limits included)
+            make = functools.partial(make, total_steps=max(1, int(self.trainer.estimated_stepping_batches)))
+            interval = "step"
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": make(optimizer), "interval": interval}}

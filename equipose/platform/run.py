@@ -119,7 +119,10 @@ def _check_values(cfg: DictConfig) -> None:
         node = cfg.get(group) or {}
         for key, value in node.items():
             if key.startswith("_") or key in ("nesterov", "amsgrad", "foreach", "maximize", "fused", "capturable",
-                                               "differentiable", "decoupled_weight_decay"):
+                                               "differentiable", "decoupled_weight_decay", "anneal_strategy",
+                                               "cycle_momentum", "three_phase"):
+                continue
+            if key == "total_steps" and value is None:  # one-cycle: filled in from the Trainer
                 continue
             values = value if OmegaConf.is_list(value) else [value]
             for v in values:

@@ -29,19 +29,26 @@ __all__ = ["register_configs", "sweep_id", "TrainSchema", "EvalSchema", "ModelSc
            "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName"]
 
 
-class ReadoutMethod(str, Enum):
+class _Choice(str, Enum):
+    """A config choice; interpolates as its value (``name: symsol1_${loss.name}`` → ``symsol1_mse``)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class ReadoutMethod(_Choice):
     flat = "flat"
     hierarchical = "hierarchical"
     refine = "refine"
 
 
-class GridKind(str, Enum):
+class GridKind(_Choice):
     healpix = "healpix"
     random = "random"
     fibonacci = "fibonacci"
 
 
-class LossName(str, Enum):
+class LossName(_Choice):
     mse = "mse"
     l1 = "l1"
     huber = "huber"
@@ -49,6 +56,7 @@ class LossName(str, Enum):
     geodesic = "geodesic"
     dist = "dist"
     joint = "joint"
+    nll = "nll"  # the density heads (method=ipdf|fisher|laplace)
 
 
 @dataclass
@@ -78,6 +86,7 @@ class LossSchema:
     level: int = 3
     subset: Optional[int] = None
     dist_weight: float = 1.0
+    samples: int = 4096  # loss=nll with head=ipdf: random rotations per image and step
 
 
 @dataclass
@@ -108,6 +117,7 @@ class ModelSchema:
     equivariant: bool = True
     head: str = "wigner"
     num_classes: int = 0
+    head_options: dict = field(default_factory=dict)  # the density heads (ipdf, fisher, laplace)
 
 
 @dataclass
@@ -129,6 +139,7 @@ class _Common:
 @dataclass
 class TrainSchema(_Common):
     lmax: int = 6
+    method: Optional[str] = None  # set by the method group (conf/method): ours | i2s | ipdf | fisher | laplace
     ckpt_path: Optional[str] = None
     resume: bool = True  # an unfinished run with checkpoints/last.ckpt continues from it
     skip_if_done: bool = True

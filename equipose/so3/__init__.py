@@ -33,7 +33,23 @@ from .grids import (
     so3_random_grid,
     so3_resolution_deg,
 )
-from .readout import READOUT_METHODS, Readout, readout, readout_flat, readout_hierarchical, readout_refine
+from .matrix_distributions import (
+    matrix_fisher_log_density,
+    matrix_fisher_log_normalizer,
+    matrix_mode,
+    proper_svd,
+    rotation_laplace_log_density,
+    rotation_laplace_log_normalizer,
+)
+from .readout import (
+    READOUT_METHODS,
+    Readout,
+    hierarchical_argmax,
+    readout,
+    readout_flat,
+    readout_hierarchical,
+    readout_refine,
+)
 from .rotations import (
     angles_to_matrix,
     axis_angle_to_matrix,
@@ -78,5 +94,9 @@ __all__ = [
     "so3_healpix_nested_angles", "so3_healpix_nested_to_flat", "so3_healpix_children", "so3_healpix_nearest",
     # readout and distributions
     "READOUT_METHODS", "Readout", "readout", "readout_flat", "readout_hierarchical", "readout_refine",
-    "grid_logits", "grid_probabilities", "grid_logsumexp", "nearest_grid_index", "log_likelihood",
+    "hierarchical_argmax", "grid_logits", "grid_probabilities", "grid_logsumexp", "nearest_grid_index",
+    "log_likelihood",
+    # matrix densities (the peers: matrix Fisher, rotation Laplace)
+    "proper_svd", "matrix_mode", "matrix_fisher_log_normalizer", "matrix_fisher_log_density",
+    "rotation_laplace_log_normalizer", "rotation_laplace_log_density",
 ]

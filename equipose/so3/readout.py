@@ -36,7 +36,8 @@ from .grids import so3_healpix_children, so3_healpix_nested_angles
 from .rotations import angles_to_matrix
 from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
 
-__all__ = ["Readout", "readout", "readout_flat", "readout_hierarchical", "readout_refine", "READOUT_METHODS"]
+__all__ = ["Readout", "readout", "readout_flat", "readout_hierarchical", "hierarchical_argmax", "readout_refine",
+           "READOUT_METHODS"]
 
 READOUT_METHODS = ("flat", "hierarchical", "refine")
 
@@ -166,26 +167,56 @@ def readout_hierarchical(
     rotations : (B, 3, 3), scores : (B,)
     """
     lmax = _check_psi(psi, None)
+
+    def start(lv):
+        pixel, tilt, w = nested_level_wigner(lv, lmax, psi.dtype, psi.device)
+        return pixel, tilt, psi @ w
+
+    def cells(lv, pixel, tilt):
+        a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
+        return torch.einsum("bm,bnm->bn", psi, _flat_wigner_from_angles(a, b, g, lmax))
+
+    rot, score = hierarchical_argmax(start, cells, level, top_k=top_k, start_level=start_level)
+    return rot.to(psi.dtype), score
+
+
+@torch.no_grad()
+def hierarchical_argmax(score_level, score_cells, level: int = 5, *, top_k: int = 8,
+                        start_level: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """The coarse-to-fine walk of :func:`readout_hierarchical` for any score on SO(3).
+
+    Parameters
+    ----------
+    score_level : callable
+        ``score_level(level) → (pixel (N,), tilt (N,), scores (B, N))``: every point of a
+        level in nested indexing and its scores.
+    score_cells : callable
+        ``score_cells(level, pixel (B, n), tilt (B, n)) → scores (B, n)``: the scores of given
+        cells, per image.
+    level, top_k, start_level
+        As :func:`readout_hierarchical`.
+
+    Returns
+    -------
+    rotations : (B, 3, 3) float64 points of the level-``level`` grid, scores : (B,)
+    """
     level = check_level(level)
     start_level = min(2, level) if start_level is None else check_level(start_level, "start_level", high=level)
     top_k = check_positive_int(top_k, "top_k")
     if top_k < 4:
         raise ValueError(f"`top_k` must be ≥ 4 so that several modes survive, got {top_k}.")
-    pixel0, tilt0, w0 = nested_level_wigner(start_level, lmax, psi.dtype, psi.device)
-    scores = psi @ w0  # (B, N0)
+    pixel0, tilt0, scores = score_level(start_level)  # (N0,), (N0,), (B, N0)
     k = min(top_k, scores.shape[1]) if start_level < level else 1
     scores, idx = scores.topk(k, dim=1)
     pixel, tilt = pixel0[idx], tilt0[idx]  # (B, k)
     for lv in range(start_level + 1, level + 1):
         pixel, tilt = (x.flatten(1) for x in so3_healpix_children(lv - 1, pixel, tilt))  # (B, 8k)
-        a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
-        w = _flat_wigner_from_angles(a, b, g, lmax)  # (B, 8k, M)
-        scores = torch.einsum("bm,bnm->bn", psi, w)
+        scores = score_cells(lv, pixel, tilt)
         kk = min(top_k, scores.shape[1]) if lv < level else 1
         scores, idx = scores.topk(kk, dim=1)
         pixel, tilt = pixel.gather(1, idx), tilt.gather(1, idx)
     a, b, g = so3_healpix_nested_angles(level, pixel[:, 0], tilt[:, 0])
-    return angles_to_matrix(a, b, g).to(psi.dtype), scores[:, 0]
+    return angles_to_matrix(a, b, g), scores[:, 0]
 
 
 @functools.lru_cache(maxsize=16)

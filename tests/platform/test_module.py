@@ -93,3 +93,31 @@ def test_a_half_precision_grid_matrix_returns_the_float32_cells():
     assert torch.equal(a[0], b[0]) and torch.allclose(a[1], b[1], rtol=2e-3)
     with pytest.raises(ValueError, match="readout.cache_dtype"):
         so3.Readout("flat", 2, cache_dtype="int8")
+
+
+@pytest.mark.parametrize("head", ["fisher", "laplace"])
+def test_matrix_density_methods_predict_their_mode_and_exact_log_likelihood(head):
+    rot = so3.random_rotations(3, generator=torch.Generator().manual_seed(7))
+    module = PoseModule(model={**MODEL, "head": head}, loss={"name": "nll"}, class_names=("a",))
+    a = 20 * rot.transpose(-1, -2)  # concentrated at the network-frame truth
+    raw = a.flatten(1)
+    torch.testing.assert_close(module.predict_rotations(raw), rot, atol=1e-5, rtol=0)  # back in the label frame
+    fn = so3.matrix_fisher_log_density if head == "fisher" else so3.rotation_laplace_log_density
+    torch.testing.assert_close(module.log_likelihood(raw, rot, 2), fn(a, rot.transpose(-1, -2)))
+    probs, grid = module.distribution(raw, 2)
+    torch.testing.assert_close(probs.sum(1), torch.ones(3))
+    best = grid[probs.argmax(1)]
+    assert (torch.rad2deg(so3.geodesic_distance(best, rot)) < so3.so3_healpix_resolution_deg(2)).all()
+
+
+def test_ipdf_log_likelihood_is_the_nearest_cell_density():
+    torch.manual_seed(0)
+    module = PoseModule(model={**MODEL, "head": "ipdf", "head_options": {"hidden": 16}}, loss={"name": "nll", "samples": 8},
+                        class_names=("a",), readout={"method": "hierarchical", "level": 2})
+    raw = torch.randn(2, 16)
+    rot = so3.random_rotations(2, generator=torch.Generator().manual_seed(1))
+    grid = so3.so3_healpix_grid(2)
+    log_p = module.model.head.grid_log_density(raw, grid)
+    nearest = so3.so3_healpix_nearest(rot.transpose(-1, -2), 2)
+    torch.testing.assert_close(module.log_likelihood(raw, rot, 2), log_p.gather(1, nearest[:, None])[:, 0])
+    assert module.has_distribution and module.predict_rotations(raw).shape == (2, 3, 3)

@@ -1,3 +1,4 @@
+import math
 import json
 import os
 import subprocess
@@ -17,11 +18,12 @@ from .conftest import TINY, compose_cfg
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 GROUPS = {
     "dataset": ["modelnet10", "modelnet10_fewshot", "modelnet10_synth", "pascal", "symsol1", "symsol2", "meshes"],
-    "loss": ["mse", "l1", "huber", "cosine", "geodesic", "dist", "joint"],
+    "loss": ["mse", "l1", "huber", "cosine", "geodesic", "dist", "joint", "nll"],
     "optimizer": ["sgd", "adamw"], "scheduler": ["step", "cosine", "none"], "trainer": ["cpu", "gpu", "ddp"],
     "logger": ["wandb", "csv", "none"], "readout": ["default", "paper"], "debug": ["fdr", "overfit", "limit", "profiler"],
     "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16", "efficientnet_lite0"], "model/mapper": ["spherical", "mlp"],
-    "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d"],
+    "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d", "ipdf", "fisher", "laplace"],
+    "method": ["ours", "i2s", "ipdf", "fisher", "laplace"],
 }
 
 
@@ -227,3 +229,50 @@ def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
                 total.setdefault(c, []).append(v)
     per_class = [sum(v) / len(v) for v in total.values()]
     assert abs(sum(per_class) / len(per_class) - test["loglik"]) < 1e-4
+
+
+# AdamW: plain SGD at lr 0.1 (the paper's) diverges on these few images with the distribution loss
+METHOD_TINY = {"ours": [], "i2s": ["loss.level=1", "optimizer=adamw"], "ipdf": ["loss.samples=16", "model.head_options.hidden=16"],
+               "fisher": ["model.head_options.hidden=16"], "laplace": ["model.head_options.hidden=16"]}
+
+
+@pytest.mark.parametrize("method", list(METHOD_TINY))
+def test_every_method_trains_evaluates_and_gives_a_symsol_log_likelihood(method, tiny_data, tmp_path):
+    from equipose.render import render_symsol
+
+    extra = METHOD_TINY[method]
+    cfg = compose_cfg("train", [*TINY, f"method={method}", *extra], tmp_path, tiny_data)
+    assert cfg.method == method
+    result = train(cfg)
+    assert math.isfinite(result["test"]["median_deg"])
+    ckpt = tmp_path / "checkpoints" / "last.ckpt"
+    module = load_module(str(ckpt))
+    expected_head = {"ours": "wigner", "i2s": "wigner"}.get(method, method)
+    assert module.model.head.name == expected_head
+    out = tmp_path / "eval"
+    out.mkdir()
+    render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
+    ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
+                                "trainer.limit_test_batches=1", *render], out, tiny_data)
+    result = evaluate(ecfg)
+    assert result["median_deg"] >= 0 and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
+    # the SYMSOL path: a log-likelihood of the equivalent sets, logged per class
+    data = tmp_path / "sym"
+    render_symsol(str(data / "symsol"), shapes=("tet",), train_views=8, test_views=4, image_size=32, progress=False)
+    run = tmp_path / "symsol"
+    run.mkdir()
+    generic = [o for o in TINY if not o.startswith("dataset.datamodule.render.")]
+    scfg = compose_cfg("train", [*generic, "dataset=symsol1", "dataset.datamodule.shapes=[tet]", "dataset.loglik_level=1",
+                                 "dataset.datamodule.val_fraction=0.25", "batch_size=4", f"method={method}", *extra], run, data)
+    test = train(scfg)["test"]
+    assert math.isfinite(test["loglik"]) and math.isfinite(test["per_class/tet/loglik"])
+
+
+def test_a_regression_head_refuses_a_log_likelihood_by_name(tiny_data, tmp_path):
+    cfg = compose_cfg("train", [*TINY, "model/head=rot6d"], tmp_path, tiny_data)
+    train(cfg)
+    module = load_module(str(tmp_path / "checkpoints" / "last.ckpt"))
+    import torch
+
+    with pytest.raises(ValueError, match="'rot6d' head regresses one rotation.*method=i2s\\|ipdf"):
+        module.log_likelihood(torch.zeros(1, 6), torch.eye(3)[None], 1)
