@@ -17,6 +17,7 @@ from typing import Dict, List, Optional
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
 _IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path")
@@ -42,6 +43,9 @@ class GuardedSweeper(BasicSweeper):
     """:class:`BasicSweeper` that refuses a sweep folder holding a sweep of other settings."""
 
     def sweep(self, arguments: List[str]):
+        # the folder's name resolves ${hydra:runtime.cwd} (paths.root_dir): Hydra sets its config
+        # only per job, so set it here for the sweep's own resolution
+        HydraConfig.instance().set_config(self.config)
         folder = Path(str(self.config.hydra.sweep.dir))
         previous = folder / "multirun.yaml"
         if previous.is_file() and self.config.get("skip_if_done", True):

@@ -74,3 +74,18 @@ def test_a_sweep_of_other_settings_is_refused_in_a_used_folder(tiny_data, tmp_pa
     assert "holds a sweep of other settings" in other.stderr and "loss=l1" in other.stderr and "seed=0" in other.stderr
     assert (folder / "multirun.yaml").read_text() == record and (folder / "0" / "metrics.json").read_text() == metrics
     # (the same sweep again skips its finished jobs: test_killed_sweep_reruns_...)
+
+
+def test_a_sweep_with_the_default_paths_runs_in_the_working_directory(tiny_data, tmp_path):
+    # paths.root_dir is ${hydra:runtime.cwd}: the sweep folder's name resolves it before any job
+    # (no paths.log_dir given, as a user types it); the run lands under <cwd>/runs
+    cmd = [sys.executable, os.path.abspath(os.path.join(ROOT, "train.py")), "-m", *TINY, f"paths.data_dir={tiny_data}",
+           "experiment=demo", "model/backbone=resnet18", "model.backbone_stages=2", "dataset.datamodule.normalize=none",
+           "seed=0,1"]
+    env = {**_env(), "PYTHONPATH": os.path.abspath(ROOT)}
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    folders = sorted((tmp_path / "runs" / "train" / "multirun").iterdir())
+    assert [f.name[: len("demo-cli-")] for f in folders] == ["demo-cli-"]
+    assert sorted(p.name for p in folders[0].iterdir() if p.is_dir()) == ["0", "1"]
+    assert all("test" in json.load(open(folders[0] / j / "metrics.json")) for j in ("0", "1"))
