@@ -1,4 +1,9 @@
-"""``python -m equipose.report <multirun dir> [--table NAME] [--csv PATH]``."""
+"""``python -m equipose.report <multirun dir> [--table NAME] [--csv PATH] [--out DIR] [--wandb]``.
+
+Without ``--out``: prints the table and writes ``report.md`` / ``report.csv`` into the folder.
+With ``--out DIR`` (and ``--table``): publishes ``DIR/<table>.md``, ``.csv`` and ``.png``
+(:func:`equipose.report.publish.publish`), e.g. ``--out results``.
+"""
 
 from __future__ import annotations
 
@@ -12,11 +17,23 @@ from .paper_tables import PAPER_TABLES
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m equipose.report", description=__doc__)
-    p.add_argument("folder", help="a multirun folder: runs/<task>/multirun/<timestamp>")
+    p.add_argument("folder", help="a multirun folder: runs/<task>/multirun/<experiment>-<sweep>")
     p.add_argument("--table", choices=sorted(PAPER_TABLES), help="lay out as this paper table, with its reference rows")
     p.add_argument("--csv", help="also write a CSV here (default: <folder>/report.csv)")
+    p.add_argument("--out", help="publish <out>/<table>.md, .csv and .png (needs --table)")
+    p.add_argument("--wandb", action="store_true", help="with --out: log the table and figure to an offline wandb run")
     a = p.parse_args(argv)
-    rows = aggregate(load_jobs(a.folder))
+    if a.out:
+        if not a.table:
+            p.error("--out needs --table")
+        from .publish import publish
+
+        paths = publish(a.folder, a.table, a.out, wandb=a.wandb)
+        print(open(paths["md"]).read())
+        print(f"[equipose] wrote {', '.join(paths.values())}")
+        return 0
+    per_seed = bool(a.table and PAPER_TABLES[a.table].get("per_seed"))
+    rows = aggregate(load_jobs(a.folder), per_seed=per_seed)
     text = format_markdown(rows, a.table)
     print(text)
     with open(os.path.join(a.folder, "report.md"), "w") as f:

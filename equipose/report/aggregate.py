@@ -8,15 +8,25 @@ import math
 import os
 from collections import defaultdict
 
-from .paper_tables import PAPER_TABLES, table_columns
+from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
-__all__ = ["load_jobs", "aggregate", "format_markdown", "write_csv"]
+__all__ = ["load_jobs", "aggregate", "format_markdown", "write_csv", "job_wall_seconds"]
 
-_IGNORED = ("seed=", "paths.", "hydra.", "skip_if_done=")
+_IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=")
+
+
+def job_wall_seconds(folder: str) -> float | None:
+    """Wall time of a finished job from its folder: ``.hydra/config.yaml`` (written when the run
+    starts, after its checks) to ``metrics.json`` (written when its test ends)."""
+    start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, "metrics.json")
+    if not (os.path.isfile(start) and os.path.isfile(end)):
+        return None
+    return max(0.0, os.path.getmtime(end) - os.path.getmtime(start))
 
 
 def load_jobs(folder: str) -> list[dict]:
-    """Every ``<folder>/<n>/metrics.json`` (finished or not) and ``failed.json``."""
+    """Every ``<folder>/<n>/metrics.json`` (finished or not) and ``failed.json``, with its
+    ``wall_s`` (:func:`job_wall_seconds`)."""
     if not os.path.isdir(folder):
         raise FileNotFoundError(f"multirun folder {folder} does not exist.")
     jobs = []
@@ -31,15 +41,20 @@ def load_jobs(folder: str) -> list[dict]:
                     data = json.load(fh)
                 if status == "done" and "test" not in data:
                     status = "unfinished"
-                jobs.append({"job": name, "status": status, **data})
+                jobs.append({"job": name, "status": status, "wall_s": job_wall_seconds(path) if status == "done" else None,
+                             **data})
                 break
     if not jobs:
         raise FileNotFoundError(f"no job folder with metrics.json or failed.json under {folder}.")
     return jobs
 
 
-def _setting(job: dict) -> tuple:
-    return tuple(sorted(o for o in job.get("overrides", []) if not o.startswith(_IGNORED)))
+def _setting(job: dict, per_seed: bool = False) -> tuple:
+    ignored = _IGNORED if per_seed else (*_IGNORED, "seed=")
+    overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
+    if per_seed and not any(o.startswith("seed=") for o in overrides):
+        overrides.append(f"seed={job.get('seed', 0)}")
+    return tuple(sorted(overrides))
 
 
 def _mean_std(values):
@@ -50,20 +65,26 @@ def _mean_std(values):
     return m, s
 
 
-def aggregate(jobs: list[dict], columns=None) -> list[dict]:
-    """One row per setting: mean ± std over its finished jobs (seeds) of each test metric in
-    ``columns`` (metrics.json test keys; default: every column of every paper table)."""
+def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[dict]:
+    """One row per setting: mean ± std (sample standard deviation) over its finished jobs
+    (seeds) of each test metric in ``columns`` (metrics.json test keys; default: every column
+    of every paper table), with ``values`` (the per-seed numbers) and ``wall_s`` (summed).
+    ``per_seed``: one row per seed instead (the 5-trial table)."""
     if columns is None:
         columns = sorted({k for t in [None, *PAPER_TABLES] for k in table_columns(t).values()})
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for job in jobs:
-        groups[_setting(job)].append(job)
+        groups[_setting(job, per_seed)].append(job)
     rows = []
     for setting, members in groups.items():
         done = [j for j in members if j["status"] == "done"]
-        row = {"setting": setting, "jobs": len(members), "done": len(done), "failed": sum(j["status"] == "failed" for j in members)}
+        row = {"setting": setting, "jobs": len(members), "done": len(done), "failed": sum(j["status"] == "failed" for j in members),
+               "seeds": sorted(j.get("seed", 0) for j in done), "values": {},
+               "wall_s": sum(j["wall_s"] or 0.0 for j in done)}
         for c in columns:
-            row[c] = _mean_std([float(j["test"][c]) for j in done if c in j["test"]])
+            values = [float(j["test"][c]) for j in done if c in j["test"]]
+            row[c] = _mean_std(values)
+            row["values"][c] = values
         rows.append(row)
     return rows
 
@@ -78,7 +99,7 @@ def _label(setting: tuple, key: str | None) -> str:
 
 def _number(key: str, value: float, std: float | None = None) -> str:
     """Accuracies to 4 decimals, angles in degrees to 2, other figures (log-likelihoods) to 2."""
-    if math.isnan(value):
+    if value is None or math.isnan(value):
         return "n/a"
     if key.endswith("deg"):
         return f"{value:.2f}°" + ("" if std is None else f" ± {std:.2f}")
@@ -86,10 +107,19 @@ def _number(key: str, value: float, std: float | None = None) -> str:
     return f"{value:.{digits}f}" + ("" if std is None else f" ± {std:.{digits}f}")
 
 
+def _present(rows, columns: dict) -> dict:
+    """The columns, less the non-symmetric class means where no row of ours has them (a release
+    without symmetry records)."""
+    return {h: k for h, k in columns.items()
+            if not k.startswith("asymmetric/") or any(not math.isnan(r.get(k, (math.nan,))[0]) for r in rows)}
+
+
 def format_markdown(rows: list[dict], table: str | None = None) -> str:
     """Markdown table of ``rows`` in the columns of ``table`` (a paper table name, see
-    :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours."""
-    columns = table_columns(table)
+    :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours.
+    Columns no row of ours has (the non-symmetric class means of a release without symmetry
+    records) are left out."""
+    columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key = ref["key"] if ref else None
     lines = []
@@ -102,24 +132,23 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
         cells = [_number(k, *r.get(k, (math.nan, math.nan))) for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
-    if ref:
-        for label, values in ref["rows"].items():
-            cells = [_number(k, v) for k, v in zip(columns.values(), values)]
-            lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
+    for label, values in reference_rows(table).items():
+        cells = [_number(k, values.get(k, math.nan)) for k in columns.values()]
+        lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
-    """The table of :func:`format_markdown` as CSV: mean and std columns per metric."""
-    columns = table_columns(table)
+    """The table of :func:`format_markdown` as CSV: mean and std columns per metric, and the
+    seeds each row averages."""
+    columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key = ref["key"] if ref else None
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["setting", "source", "jobs_done", "jobs", *[f"{c}_{s}" for c in columns for s in ("mean", "std")]])
+        w.writerow(["setting", "source", "jobs_done", "jobs", "seeds", *[f"{c}_{s}" for c in columns for s in ("mean", "std")]])
         for r in rows:
-            w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"],
+            w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
                         *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))]])
-        if ref:
-            for label, values in ref["rows"].items():
-                w.writerow([label, "paper", "", "", *[x for v in values for x in (v, "")]])
+        for label, values in reference_rows(table).items():
+            w.writerow([label, "paper", "", "", "", *[x for k in columns.values() for x in (values.get(k, ""), "")]])

@@ -1,15 +1,22 @@
 """Reference rows transcribed from the paper (Lee & Cho, NeurIPS 2024), for reports to print
-beside ours. Each table names the override that labels its rows (``key``) and its columns as
-``{header: metrics.json test key}``; the default columns are Acc@15°, Acc@30° and the median
-rotation error (class means). Unless a caption says otherwise the setting is the paper's
-ablation one: ModelNet10-SO(3), 20 training views per CAD model, ResNet-50.
+beside ours. Each table names the override that labels its rows (``key``), its columns as
+``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
+in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"). The default
+columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
+class means as the paper reports them — and, for rendered sets that record which classes are
+rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
+caption says otherwise the setting is the paper's ablation one: ModelNet10-SO(3), 20 training
+views per CAD model, ResNet-50.
 
 Not transcribed: the few-shot experiment (paper Fig. 4 and its finer-threshold twin in the
 appendix) is published as a plot only, without numbers; ``fewshot`` lays our sweep out by
 views per CAD model with no reference rows.
 """
 
-COLUMNS = {"acc15": "acc15", "acc30": "acc30", "median_deg": "median_deg"}
+COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
+           "median": "median_deg", "non-sym Acc@30": "asymmetric/acc30", "non-sym median": "asymmetric/median_deg"}
+SHORT = ("acc15", "acc30", "median_deg")  # the columns of most of the paper's tables
+FINE = ("acc3", "acc5", "acc10", "acc15", "acc30", "median_deg")  # its finer-threshold tables
 
 PAPER_TABLES = {
     "parametrization": {
@@ -64,6 +71,43 @@ PAPER_TABLES = {
         "key": "model/mapper",
         "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52)},
     },
+    "methods": {
+        "caption": "Table 1 and the finer-threshold table (ModelNet10-SO(3)): the peers on their own backbones",
+        "key": "method",
+        "ref_columns": FINE,
+        "rows": {"ours (ResNet-50)": (0.422, 0.640, 0.744, 0.759, 0.767, 15.1),
+                 "i2s — Klee et al. (ResNet-50)": (0.310, 0.561, 0.705, 0.728, 0.736, 15.7),
+                 "ipdf — Murphy et al. (ResNet-50)": (0.294, 0.534, 0.680, 0.719, 0.735, 21.5),
+                 "fisher — Mohlin et al. (ResNet-101)": (0.164, 0.389, 0.615, 0.693, 0.757, 17.1),
+                 "laplace — Yin et al. (ResNet-101)": (0.447, 0.611, 0.715, 0.742, 0.772, 12.7),
+                 "ours (ResNet-101)": (0.513, 0.688, 0.763, 0.773, 0.780, 11.9)},
+    },
+    "pascal_methods": {
+        "caption": "Table 2 and its finer-threshold table (PASCAL3D+, ResNet-101)",
+        "key": "method",
+        "ref_columns": FINE,
+        "rows": {"ours": (0.153, 0.310, 0.595, 0.754, 0.892, 8.6),
+                 "i2s — Klee et al.": (0.134, 0.270, 0.580, 0.716, 0.867, 9.6),
+                 "ipdf — Murphy et al.": (0.102, 0.242, 0.524, 0.672, 0.838, 10.2),
+                 "fisher — Mohlin et al.": (0.089, 0.215, 0.484, 0.650, 0.827, 11.5),
+                 "laplace — Yin et al.": (0.134, 0.292, 0.574, 0.714, 0.874, 9.3)},
+    },
+    "seeds": {
+        "caption": "5-trial table (ModelNet10-SO(3) 20 views per model, ResNet-50): one row per seed",
+        "key": "seed",
+        "per_seed": True,
+        "ref_columns": FINE,
+        "rows": {"trial 1": (0.2299, 0.4632, 0.6490, 0.6807, 0.6956, 22.27), "trial 2": (0.2336, 0.4687, 0.6503, 0.6793, 0.6944, 21.97),
+                 "trial 3": (0.2292, 0.4691, 0.6522, 0.6827, 0.6963, 21.00), "trial 4": (0.2252, 0.4593, 0.6465, 0.6802, 0.6949, 28.06),
+                 "trial 5": (0.2375, 0.4699, 0.6535, 0.6847, 0.6978, 18.93), "μ": (0.2311, 0.4660, 0.6503, 0.6815, 0.6958, 22.49),
+                 "σ": (0.0047, 0.0046, 0.0027, 0.0022, 0.0013, 3.92)},
+    },
+    "cross_dataset": {
+        "caption": "Cross-dataset table (one checkpoint evaluated on each dataset; paper rows: training → evaluation set)",
+        "key": "dataset",
+        "rows": {"ModelNet → ModelNet": (0.7590, 0.7668, 15.08), "ModelNet → PASCAL3D+": (0.0004, 0.0019, 112.98),
+                 "PASCAL3D+ → ModelNet": (0.0015, 0.0086, 130.44), "PASCAL3D+ → PASCAL3D+": (0.7495, 0.8965, 8.92)},
+    },
     "fewshot": {
         "caption": "Fig. 4: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
@@ -76,6 +120,14 @@ PAPER_TABLES = {
                     "tet": "per_class/tet/loglik", "cube": "per_class/cube/loglik", "icosa": "per_class/icosa/loglik"},
         "rows": {"mse": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "dist": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
                  "joint": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
+    },
+    "symsol1_methods": {
+        "caption": "SYMSOL I: average log-likelihood per method (paper rows: its appendix table; the peers' own SYMSOL numbers are not in it)",
+        "key": "method",
+        "columns": {"avg": "loglik", "cone": "per_class/cone/loglik", "cyl": "per_class/cyl/loglik",
+                    "tet": "per_class/tet/loglik", "cube": "per_class/cube/loglik", "icosa": "per_class/icosa/loglik"},
+        "rows": {"ours (Wigner-D loss)": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "i2s (distribution loss)": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
+                 "ours + distribution loss (joint)": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },
     "symsol2": {
         "caption": "SYMSOL II: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
@@ -94,3 +146,12 @@ def table_columns(table: str | None) -> dict:
     if table not in PAPER_TABLES:
         raise ValueError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     return dict(PAPER_TABLES[table].get("columns", COLUMNS))
+
+
+def reference_rows(table: str | None) -> dict:
+    """``{label: {metrics.json test key: value}}``: a table's paper rows by column."""
+    if table is None:
+        return {}
+    ref = PAPER_TABLES[table]
+    keys = ref.get("ref_columns") or (tuple(ref["columns"].values()) if "columns" in ref else SHORT)
+    return {label: dict(zip(keys, values)) for label, values in ref["rows"].items()}

@@ -25,8 +25,9 @@ def test_mean_and_std_over_seeds_with_paper_rows(tmp_path):
     assert w["done"] == 2 and w["median_deg"] == (22.0, pytest.approx(2 ** 0.5 * 2))
     assert rows[("model/head=rot6d",)]["failed"] == 1
     text = format_markdown(list(rows.values()), "parametrization")
-    assert "| wigner | ours | 2/2 | 0.6100 ± 0.0141 | 0.7000 ± 0.0000 | 22.00° ± 2.83 |" in text
-    assert "| wigner | paper | | 0.6807 | 0.6956 | 22.27° |" in text
+    assert text.splitlines()[2] == "| setting | source | jobs | Acc@3 | Acc@5 | Acc@10 | Acc@15 | Acc@30 | median |"
+    assert "| wigner | ours | 2/2 | n/a | n/a | n/a | 0.6100 ± 0.0141 | 0.7000 ± 0.0000 | 22.00° ± 2.83 |" in text
+    assert "| wigner | paper | | n/a | n/a | n/a | 0.6807 | 0.6956 | 22.27° |" in text
     assert report([str(tmp_path), "--table", "parametrization"]) == 0 and (tmp_path / "report.csv").is_file()
 
 
@@ -47,11 +48,82 @@ def test_symsol_table_has_log_likelihood_columns_per_shape(tmp_path):
     assert "| mse | ours | 1/1 | 1.00 ± 0.00 | n/a | n/a | 2.00 ± 0.00 | 1.00 ± 0.00 | n/a |" in text
     assert "| joint | paper | | 4.11 | 4.43 | 3.76 | 5.59 | 3.93 | 2.85 |" in text
     assert report([str(tmp_path), "--table", "symsol1"]) == 0
-    assert (tmp_path / "report.csv").read_text().splitlines()[0].startswith("setting,source,jobs_done,jobs,avg_mean,avg_std,cone_mean")
+    assert (tmp_path / "report.csv").read_text().splitlines()[0].startswith("setting,source,jobs_done,jobs,seeds,avg_mean,avg_std,cone_mean")
 
 
 def test_fewshot_table_has_no_reference_rows(tmp_path):
     _job(tmp_path, 0, ["dataset.datamodule.views_per_model=3"], {"acc15": 0.5, "acc30": 0.6, "median_deg": 30.0})
     text = format_markdown(aggregate(load_jobs(str(tmp_path))), "fewshot")
-    assert "| 3 | ours | 1/1 | 0.5000 ± 0.0000 | 0.6000 ± 0.0000 | 30.00° ± 0.00 |" in text
+    assert "| 3 | ours | 1/1 | n/a | n/a | n/a | 0.5000 ± 0.0000 | 0.6000 ± 0.0000 | 30.00° ± 0.00 |" in text
     assert "| paper |" not in text
+
+
+def _sweep(folder, rows):
+    """A finished multirun: multirun.yaml, and per job .hydra/config.yaml (start) and metrics.json (end)."""
+    import os
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n    - sweep=methods\n")
+    for n, (method, seed, test) in enumerate(rows):
+        _job(folder, n, [f"method={method}", f"seed={seed}"], test)
+        d = folder / str(n)
+        (d / ".hydra").mkdir()
+        (d / ".hydra" / "config.yaml").write_text("{}")
+        os.utime(d / ".hydra" / "config.yaml", (1000.0 + 300 * n, 1000.0 + 300 * n))
+        os.utime(d / "metrics.json", (1240.0 + 300 * n, 1240.0 + 300 * n))  # each job 240 s
+        data = json.loads((d / "metrics.json").read_text())
+        (d / "metrics.json").write_text(json.dumps({**data, "git_commit": "abc123def4567890", "seed": seed}))
+        os.utime(d / "metrics.json", (1240.0 + 300 * n, 1240.0 + 300 * n))
+
+
+def _test(med, acc3=0.1, asym=None):
+    out = {"acc3": acc3, "acc5": 0.2, "acc10": 0.3, "acc15": 0.4, "acc30": 0.5, "median_deg": med}
+    if asym is not None:
+        out.update({"asymmetric/median_deg": asym, "asymmetric/acc30": 0.55})
+    return out
+
+
+def test_publish_writes_the_table_its_provenance_and_a_figure_of_the_same_numbers(tmp_path):
+    from equipose.report.publish import publish
+
+    sweep = tmp_path / "runs" / "cpu_bench-methods"
+    _sweep(sweep, [("ours", 0, _test(20.0, 0.3, 18.0)), ("fisher", 0, _test(40.0, 0.1, 35.0)),
+                   ("ours", 1, _test(24.0, 0.4, 22.0)), ("fisher", 1, _test(44.0, 0.1, 39.0))])
+    paths = publish(str(sweep), "methods", str(tmp_path / "results"))
+    md = open(paths["md"]).read()
+    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
+    assert "abc123def456" in md and "seeds [0, 1]" in md and "4 finished of 4" in md
+    assert "0.27 h (16 min) summed over the jobs" in md  # 4 × 240 s
+    assert "| ours | ours | 2/2 | 0.3500 ± 0.0707 |" in md and "| non-sym Acc@30 | non-sym median |" in md
+    assert "| ours (ResNet-50) | paper | | 0.4220 | 0.6400 | 0.7440 | 0.7590 | 0.7670 | 15.10° | n/a | n/a |" in md
+    assert "- ours: seed 0: 18.000, seed 1: 22.000" in md
+    import csv
+
+    table = {r["setting"] + "/" + r["source"]: r for r in csv.DictReader(open(paths["csv"]))}
+    assert float(table["fisher/ours"]["non-sym median_mean"]) == 37.0 and table["fisher/ours"]["seeds"] == "0 1"
+
+
+def test_bar_chart_bars_are_the_means_and_the_diamonds_the_paper(tmp_path):
+    from equipose.report.aggregate import aggregate
+    from equipose.report.figures import bar_chart
+    from equipose.report.paper_tables import reference_rows
+
+    sweep = tmp_path / "s"
+    _sweep(sweep, [("ours", 0, _test(20.0)), ("ours", 1, _test(30.0)), ("i2s", 0, _test(50.0))])
+    rows = aggregate(load_jobs(str(sweep)))
+    labels = [r["setting"][0].split("=")[1] for r in rows]
+    fig = bar_chart(labels, rows, [("median", "median_deg")], reference_rows("methods"), "t", str(tmp_path / "f.png"))
+    ax = fig.axes[0]
+    heights = {lab: p.get_height() for lab, p in zip(labels, ax.patches)}
+    assert heights == {"ours": 25.0, "i2s": 50.0}
+    (diamonds,) = [line for line in ax.lines if line.get_marker() == "D"]
+    assert list(diamonds.get_ydata()) == [15.1, 15.7]  # ours (ResNet-50), i2s — Klee et al.
+    assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_the_seeds_table_has_one_row_per_seed(tmp_path):
+    sweep = tmp_path / "s"
+    _sweep(sweep, [("ours", 0, _test(20.0)), ("ours", 1, _test(30.0))])
+    assert report([str(sweep), "--table", "seeds"]) == 0
+    text = (sweep / "report.md").read_text()
+    assert "| 0 | ours | 1/1 |" in text and "| 1 | ours | 1/1 |" in text and "| μ | paper |" in text

@@ -1,0 +1,93 @@
+"""Figures of a report: a bar chart with error bars per table and the few-shot curve.
+
+Our bars are the mean over seeds with the sample standard deviation as error bar (one dot per
+seed on top); the paper's value of the same row, where the paper has one, is a hollow diamond.
+A paper row belongs to one of ours when its label is our row's label or starts with it and a
+space ("ours (ResNet-50)" → ``ours``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+__all__ = ["bar_chart", "fewshot_curve", "matching_reference"]
+
+
+def matching_reference(label: str, references: dict) -> dict | None:
+    """The paper row of one of our rows (see the module docstring), or None."""
+    for ref_label, values in references.items():
+        if ref_label == label or ref_label.startswith(label + " "):
+            return values
+    return None
+
+
+def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]], references: dict, title: str, path: str):
+    """One panel per metric ``(header, metrics.json key)``: bars of mean ± std over seeds.
+
+    Parameters
+    ----------
+    labels : list of str
+        Row labels (x axis).
+    rows : list of dict
+        :func:`~equipose.report.aggregate.aggregate` rows, in the order of ``labels``.
+    references : dict
+        ``{label: {key: value}}`` paper rows (:func:`~equipose.report.paper_tables.reference_rows`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = plt.subplots(1, len(metrics), figsize=(max(5.0, 1.1 * len(labels)) * len(metrics) / 1.4, 4.2), squeeze=False)
+    x = list(range(len(labels)))
+    for ax, (header, key) in zip(axes[0], metrics):
+        means = [r.get(key, (math.nan, math.nan))[0] for r in rows]
+        stds = [r.get(key, (math.nan, math.nan))[1] for r in rows]
+        ax.bar(x, means, yerr=stds, capsize=4, color="#4c72b0", alpha=0.85, label="ours (mean ± std)")
+        for i, r in enumerate(rows):
+            seeds = r.get("values", {}).get(key, [])
+            ax.plot([i] * len(seeds), seeds, "k.", markersize=4)
+        paper = [(i, (matching_reference(lab, references) or {}).get(key)) for i, lab in enumerate(labels)]
+        paper = [(i, v) for i, v in paper if v is not None]
+        if paper:
+            ax.plot([i for i, _ in paper], [v for _, v in paper], "D", mfc="none", mec="#c44e52", markersize=8, label="paper")
+        ax.set_xticks(x)
+        ax.set_xticklabels(labels, rotation=30, ha="right")
+        ax.set_title(header)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return fig
+
+
+def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path: str):
+    """Accuracy and median against views per CAD model, one line per method.
+
+    Parameters
+    ----------
+    series : dict
+        ``{method label: [(views, row), ...]}`` with aggregate rows.
+    """
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 4.0), squeeze=False)
+    for ax, (header, key) in zip(axes[0], metrics):
+        for name, points in series.items():
+            points = sorted(points, key=lambda p: p[0])
+            xs = [p[0] for p in points]
+            means = [p[1].get(key, (math.nan, math.nan))[0] for p in points]
+            stds = [p[1].get(key, (math.nan, math.nan))[1] for p in points]
+            ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=name)
+        ax.set_xscale("log")
+        ax.set_xlabel("training views per CAD model")
+        ax.set_title(header)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return fig
