@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test test-full bench demo clean
+.PHONY: help setup test test-full bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -33,6 +33,16 @@ bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
 
 demo: setup ## The main job: render the default dataset if needed, train and evaluate the paper's model (CPU-sized)
 	$(PY) train.py experiment=demo
+
+TABLE ?= methods
+reproduce: setup ## Re-run one published table on this machine and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
+	$(PY) -m equipose.reproduce $(TABLE)
+
+reproduce-all: setup ## Re-run every table of results/ (hours on 2 cores; each sweep resumes where it stopped)
+	$(PY) -m equipose.reproduce all
+
+reproduce-gpu: setup ## The same table with the paper's recipe (ResNet-50, 224², 50 epochs) on a GPU machine, into results/gpu/
+	$(PY) -m equipose.reproduce $(TABLE) --gpu
 
 clean: ## Remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache

@@ -11,6 +11,7 @@ datamodule:
   image_size: ${image_size}
   normalize: none          # none | imagenet (pretrained backbones)
   channels: null           # 1 or 3; null: as stored (gray = 1)
+  views_per_model: null    # the first N training views of every model (few-shot); null: all
   batch_size: ${batch_size}
   num_workers: 2
   val_fraction: 0.1

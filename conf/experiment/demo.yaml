@@ -13,6 +13,7 @@
 defaults:
   - override /dataset: modelnet10_synth
   - override /model/backbone: efficientnet_lite0
+  - override /model/mapper: spherical_dense   # every hemisphere point in training too (20 random ones is a strong regulariser)
   - override /optimizer: adamw
   - override /scheduler: cosine
 name: demo
@@ -22,8 +23,6 @@ model:
   backbone_stages: 6
   channels: 256
   activation_resolution: 6
-  mapper_options:
-    train_subset: null      # every hemisphere point in training too (20 random ones is a strong regulariser)
 loss:
   weights: [1.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
 readout:

@@ -1,0 +1,67 @@
+"""Every job of every `make reproduce` table composes — CPU recipe and GPU recipe — and the
+CPU jobs build their module (the GPU recipe is run only where a GPU is lent)."""
+
+import itertools
+
+import pytest
+from hydra.utils import instantiate
+
+from equipose.platform.run import _check_values
+from equipose.reproduce import TABLES, commands
+
+from .conftest import compose_cfg
+
+
+def _values(spec: str) -> list[str]:
+    spec = str(spec)
+    if spec.startswith("range("):
+        lo, hi = (int(x) for x in spec[6:-1].split(","))
+        return [str(v) for v in range(lo, hi)]
+    return spec.split(",")
+
+
+def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
+    script = cmd[0].removesuffix(".py")
+    args = [a for a in cmd[1:] if a != "-m" and not a.startswith("hydra.run.dir=")]
+    base = [a for a in args if "," not in a.split("=", 1)[1] or a.startswith("loss.weights")]
+    swept = {a.split("=", 1)[0]: _values(a.split("=", 1)[1]) for a in args if a not in base}
+    cfg = compose_cfg(script, base, tmp_path, tmp_path)
+    params = {str(k): _values(v) for k, v in (cfg.hydra.sweeper.params or {}).items()}
+    params.update(swept)  # the command line's lists replace the sweep config's
+    if "-m" not in cmd:
+        return script, [base]
+    keys = list(params)
+    return script, [[*base, *(f"{k}={v}" for k, v in zip(keys, combo))] for combo in itertools.product(*params.values())]
+
+
+@pytest.mark.parametrize("gpu", [False, True])
+@pytest.mark.parametrize("table", sorted(TABLES))
+def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
+    cmds = commands(table, gpu)
+    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", "results/gpu" if gpu else "results"]
+    runs = [c for c in cmds if c[0] in ("train.py", "eval.py")]
+    assert runs
+    built = 0
+    for cmd in runs:
+        script, jobs = _jobs(cmd, tmp_path)
+        if script == "eval":
+            jobs = [[o for o in job if not o.startswith("ckpt_path=")] + ["ckpt_path=x.ckpt"] for job in jobs]
+        assert len(jobs) >= (3 if script == "train" and "-m" in cmd and table != "seeds" else 1)
+        for job in jobs:
+            cfg = compose_cfg(script, job, tmp_path, tmp_path)
+            if script == "train":
+                _check_values(cfg)
+                assert (cfg.trainer.accelerator == "gpu") == gpu
+                if not gpu and "seed=0" in job and built < 1:  # one CPU module per table builds
+                    instantiate(cfg.module, class_names=list(cfg.dataset.class_names), _convert_="all")
+                    built += 1
+
+
+def test_cpu_tables_use_one_recipe():
+    experiments = {next(a for a in c if a.startswith("experiment=")) for t in TABLES for c in commands(t) if c[0] == "train.py"}
+    assert experiments == {"experiment=cpu_bench", "experiment=cpu_bench_symsol1"}
+
+
+def test_unknown_table_lists_the_choices():
+    with pytest.raises(ValueError, match="choose one of"):
+        commands("nope")
