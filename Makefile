@@ -44,5 +44,8 @@ reproduce-all: setup ## Re-run every table of results/ (hours on 2 cores; each s
 reproduce-gpu: setup ## The same table with the paper's recipe (ResNet-50, 224², 50 epochs) on a GPU machine, into results/gpu/
 	$(PY) -m equipose.reproduce $(TABLE) --gpu
 
+gpu-check: setup ## On a CUDA machine (≤ 8 min): CUDA tests, bench predict on CUDA, 2 min of paper-config training; one JSON object
+	$(PY) -m equipose.bench gpu-check --json
+
 clean: ## Remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache

@@ -7,12 +7,13 @@ import json
 import sys
 
 from . import data as data_bench
+from . import gpu_check
 from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
 from . import train as train_bench
 
-SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench}
+SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "gpu-check": gpu_check}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,7 +25,11 @@ def main(argv: list[str] | None = None) -> int:
         module.add_arguments(p)
     args = parser.parse_args(argv)
     module = SUITES[args.suite]
-    result = module.run(args)
+    try:
+        result = module.run(args)
+    except ValueError as err:  # a request this machine cannot serve (no CUDA, no data): one message
+        print(f"[equipose] error: {err}", file=sys.stderr)
+        return 1
     if args.json:
         print(json.dumps(result, indent=None))
     else:

@@ -30,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides, e.g. image_size=224")
     p.add_argument("--steps", type=int, default=5)
     p.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (synchronised around every part)")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="after the profile, train for this long on synthetic batches and report the throughput")
 
 
 def _compose(experiment: str, overrides: list[str]):
@@ -44,9 +47,16 @@ def _compose(experiment: str, overrides: list[str]):
         return compose("train", overrides=[*extra, *overrides, "paths.root_dir=.", "paths.output_dir=/tmp"])
 
 
+_SYNC = {"cuda": False}
+
+
 def _timed(fn):
+    if _SYNC["cuda"]:
+        torch.cuda.synchronize()
     t0 = time.perf_counter()
     out = fn()
+    if _SYNC["cuda"]:
+        torch.cuda.synchronize()
     return out, time.perf_counter() - t0
 
 
@@ -59,9 +69,13 @@ def run(args: argparse.Namespace) -> dict:
 
     if args.threads:
         torch.set_num_threads(args.threads)
+    device = torch.device(getattr(args, "device", "cpu"))
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError("--device cuda: no CUDA device is visible here (torch.cuda.is_available() is False).")
+    _SYNC["cuda"] = device.type == "cuda"
     cfg = _compose(args.experiment, args.override)
     names = cfg.dataset.class_names if cfg.dataset.class_names != "auto" else ["object"]
-    module = instantiate(cfg.module, class_names=list(names), _convert_="all").train()
+    module = instantiate(cfg.module, class_names=list(names), _convert_="all").train().to(device)
     optimizer = module.configure_optimizers()
     optimizer = optimizer["optimizer"] if isinstance(optimizer, dict) else optimizer
     batch_size, size = int(cfg.batch_size), int(cfg.image_size)
@@ -82,16 +96,21 @@ def run(args: argparse.Namespace) -> dict:
                         "rot": so3.random_rotations(batch_size, generator=gen),
                         "cls": torch.zeros(batch_size, dtype=torch.long)}, float("nan")
         parts = {"data": t}
+        batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in batch.items()}
         fmap, parts["backbone"] = _timed(lambda: m.backbone(batch["img"]))
         reduced, parts["reduce"] = _timed(lambda: m.reduce(fmap))
-        coeffs, parts["mapper"] = _timed(lambda: m.mapper(reduced))
-        if hasattr(m.trunk, "s2_conv"):
-            x, parts["s2_conv"] = _timed(lambda: m.trunk.s2_conv(coeffs))
-            x, parts["activation"] = _timed(lambda: m.trunk.activation(x))
-            x, parts["so3_conv"] = _timed(lambda: m.trunk.so3_conv(x)[:, 0])
-        else:  # the non-equivariant ablation: one part
-            x, parts["s2_conv"] = _timed(lambda: m.trunk(coeffs))
-            parts["activation"] = parts["so3_conv"] = 0.0
+        if m.is_density:  # the peers' heads take the reduced map: no mapper or trunk
+            x = reduced
+            parts["mapper"] = parts["s2_conv"] = parts["activation"] = parts["so3_conv"] = 0.0
+        else:
+            coeffs, parts["mapper"] = _timed(lambda: m.mapper(reduced))
+            if hasattr(m.trunk, "s2_conv"):
+                x, parts["s2_conv"] = _timed(lambda: m.trunk.s2_conv(coeffs))
+                x, parts["activation"] = _timed(lambda: m.trunk.activation(x))
+                x, parts["so3_conv"] = _timed(lambda: m.trunk.so3_conv(x)[:, 0])
+            else:  # the non-equivariant ablation: one part
+                x, parts["s2_conv"] = _timed(lambda: m.trunk(coeffs))
+                parts["activation"] = parts["so3_conv"] = 0.0
         raw, parts["head"] = _timed(lambda: m.head(x))
         labels = batch.get("rot_equiv", batch["rot"])
         out, parts["loss"] = _timed(lambda: module.loss(raw, label_to_network(labels)))
@@ -101,6 +120,9 @@ def run(args: argparse.Namespace) -> dict:
         if step:  # the first step warms up (allocations, lazy tables)
             for k, v in parts.items():
                 times[k].append(v)
+    throughput = None
+    if getattr(args, "seconds", None):
+        throughput = _throughput(module, optimizer, batch_size, size, batch["img"].shape[1], device, float(args.seconds))
     median = {k: statistics.median(v) for k, v in times.items()}
     measured = {k: v for k, v in median.items() if v == v}  # data is NaN without data on disk
     total = sum(measured.values())
@@ -108,7 +130,36 @@ def run(args: argparse.Namespace) -> dict:
             "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
             "threads": torch.get_num_threads(), "steps": args.steps, "data_on_disk": loader is not None,
             "seconds": median, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
-            "images_per_second": batch_size / total}
+            "images_per_second": batch_size / total, "device": str(device), "throughput": throughput}
+
+
+def _throughput(module, optimizer, batch_size: int, size: int, channels: int, device, seconds: float) -> dict:
+    """Whole training steps (forward, loss, backward, optimizer) on synthetic batches for
+    ``seconds``: steps, images and images per second (after one warm-up step)."""
+    from equipose import so3
+    from equipose.nn import label_to_network
+
+    gen = torch.Generator().manual_seed(0)
+    x = torch.rand(batch_size, channels, size, size, generator=gen).to(device)
+    rot = label_to_network(so3.random_rotations(batch_size, generator=gen)).to(device)
+
+    def step():
+        out = module.loss(module(x, torch.zeros(batch_size, dtype=torch.long, device=device)), rot)
+        optimizer.zero_grad(set_to_none=True)
+        out.loss.backward()
+        optimizer.step()
+
+    step()
+    if _SYNC["cuda"]:
+        torch.cuda.synchronize()
+    t0, steps = time.perf_counter(), 0
+    while time.perf_counter() - t0 < seconds:
+        step()
+        steps += 1
+    if _SYNC["cuda"]:
+        torch.cuda.synchronize()
+    elapsed = time.perf_counter() - t0
+    return {"seconds": elapsed, "steps": steps, "images": steps * batch_size, "images_per_second": steps * batch_size / elapsed}
 
 
 def format_report(r: dict) -> str:
@@ -122,4 +173,7 @@ def format_report(r: dict) -> str:
         lines.append(f"  {k:<12}{1e3 * v:>10.1f}{'' if share is None else f'{100 * share:>8.1f}%'}"
                      + ("   (no data on disk: synthetic batches)" if k == "data" and share is None else ""))
     lines.append(f"  {'step':<12}{1e3 * r['step_seconds']:>10.1f}    {r['images_per_second']:.1f} images/s")
+    if r.get("throughput"):
+        t = r["throughput"]
+        lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, {t['images_per_second']:.1f} images/s")
     return "\n".join(lines)

@@ -253,6 +253,9 @@ class DensityNLLLoss(nn.Module):
 
     def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
         _check_batch(pred, rotations, self.head.out_dim, "pred")
+        if not torch.isfinite(pred).all():
+            raise ValueError(f"the {self.head.name!r} head's output is non-finite: training diverged (lower "
+                             f"optimizer.lr or set trainer.gradient_clip_val).")
         rots = _with_set(rotations).to(pred.dtype)  # (B, K, 3, 3)
         if self.head.name == "ipdf":
             b, k = rots.shape[:2]

@@ -73,6 +73,9 @@ class PoseModule(L.LightningModule):
     loglik_level : int, optional
         HEALPix level of the log-likelihood grid (SYMSOL); ``None`` skips it.
     scheduler_interval : {"epoch", "step"}
+    channels_last : bool
+        Keep the backbone's weights and inputs in channels-last (NHWC) memory format, for the
+        GPU's tensor cores (``trainer=gpu`` turns it on; a layout, not a change of numbers).
     symmetric_classes : sequence of str, optional
         Classes whose objects are rotationally symmetric; the metrics then add
         ``asymmetric/<metric>``, the class mean over the other classes.
@@ -91,7 +94,7 @@ class PoseModule(L.LightningModule):
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
                  readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch",
-                 symmetric_classes=None, data: dict | None = None):
+                 symmetric_classes=None, data: dict | None = None, channels_last: bool = False):
         super().__init__()
         # plain Python values in the checkpoint (no OmegaConf nodes or enums: loads with weights_only=True)
         model, loss, readout, data = _plain(model), _plain(loss), _plain(readout), _plain(data)
@@ -106,6 +109,9 @@ class PoseModule(L.LightningModule):
         self.class_names = class_names
         self.loglik_level = None if loglik_level is None else check_level(loglik_level, "dataset.loglik_level")
         self.symmetric_classes = symmetric_classes
+        self.channels_last = bool(channels_last)
+        if self.channels_last:  # NHWC convolutions (tensor cores); the backbone's weights and its inputs
+            self.model.backbone.to(memory_format=torch.channels_last)
         self.data = {**DATA_DEFAULTS, **(data or {})}
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
@@ -116,6 +122,8 @@ class PoseModule(L.LightningModule):
 
     def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Images (B, C, H, W) → the head's raw output (B, k), network frame."""
+        if self.channels_last:
+            images = images.contiguous(memory_format=torch.channels_last)
         return self.model(images, cls if self.model.num_classes else None)
 
     @staticmethod

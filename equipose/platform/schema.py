@@ -184,6 +184,11 @@ def sweep_id(experiment, sweep, overrides) -> str:
     return name
 
 
+def on_gpu(accelerator) -> bool:
+    """``${equipose.on_gpu:${trainer.accelerator}}``: True for the GPU accelerators (gpu, cuda)."""
+    return str(accelerator) in ("gpu", "cuda")
+
+
 def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainSchema)
@@ -191,3 +196,5 @@ def register_configs() -> None:
     cs.store(group="model", name="schema", node=ModelSchema)
     if not OmegaConf.has_resolver("equipose.sweep_id"):
         OmegaConf.register_new_resolver("equipose.sweep_id", sweep_id)
+    if not OmegaConf.has_resolver("equipose.on_gpu"):
+        OmegaConf.register_new_resolver("equipose.on_gpu", on_gpu)

@@ -53,6 +53,8 @@ def _check_matrix(a: torch.Tensor, name: str = "A") -> None:
                          f"{tuple(a.shape) if isinstance(a, torch.Tensor) else type(a).__name__}.")
     if not a.is_floating_point():
         raise ValueError(f"`{name}` must be floating point, got {a.dtype}.")
+    if not torch.isfinite(a).all():
+        raise ValueError(f"`{name}` contains non-finite values (NaN or inf).")
 
 
 def proper_svd(a: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -124,3 +124,12 @@ def test_predictor_with_a_density_head_has_no_trunk_and_trains_end_to_end(head):
         model.encode_sphere(x)
     with pytest.raises(ValueError, match="head_options"):
         PosePredictor("resnet18", image_size=32, backbone_stages=2, channels=8, lmax=2, head="wigner", head_options={"hidden": 4})
+
+
+def test_a_non_finite_output_names_the_divergence():
+    head = MatrixDensityHead("fisher", 16)
+    raw = torch.full((2, 9), float("nan"))
+    with pytest.raises(ValueError, match="'fisher' head's output is non-finite: training diverged"):
+        DensityNLLLoss(head)(raw, so3.random_rotations(2))
+    with pytest.raises(ValueError, match="`A` contains non-finite"):
+        so3.matrix_mode(raw.reshape(2, 3, 3))

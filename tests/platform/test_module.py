@@ -121,3 +121,15 @@ def test_ipdf_log_likelihood_is_the_nearest_cell_density():
     nearest = so3.so3_healpix_nearest(rot.transpose(-1, -2), 2)
     torch.testing.assert_close(module.log_likelihood(raw, rot, 2), log_p.gather(1, nearest[:, None])[:, 0])
     assert module.has_distribution and module.predict_rotations(raw).shape == (2, 3, 3)
+
+
+def test_channels_last_is_a_layout_not_a_change_of_numbers():
+    torch.manual_seed(0)
+    plain = _module()
+    nhwc = PoseModule(model=dict(MODEL), loss={"name": "mse"}, class_names=("a",), channels_last=True)
+    nhwc.load_state_dict(plain.state_dict())
+    conv = next(m for m in nhwc.model.backbone.modules() if isinstance(m, torch.nn.Conv2d) and m.kernel_size != (1, 1))
+    assert conv.weight.is_contiguous(memory_format=torch.channels_last) and not conv.weight.is_contiguous()
+    x = torch.randn(2, 1, 32, 32)
+    plain.eval(), nhwc.eval()
+    torch.testing.assert_close(nhwc(x), plain(x), atol=1e-5, rtol=1e-4)
