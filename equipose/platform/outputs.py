@@ -28,7 +28,8 @@ __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprin
            "comparable_config", "atomic_write_text"]
 
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger")
-NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_bar"), ("trainer", "default_root_dir"))
+NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_bar"), ("trainer", "default_root_dir"),
+                       ("module", "channels_last"))  # a memory layout (tested: the same numbers)
 
 
 def atomic_write_text(path: str, text: str) -> None:

@@ -18,10 +18,13 @@ integrals over θ ∈ [0, π] and the unit sphere, computed here by a product Ga
 integrand's symmetry under n ↦ −n and each sign flip, one octant of the sphere in (cos φ, ψ).
 In these variables the rotation-Laplace integrand ``(2/π) sin(θ/2) e^{−a sin(θ/2)} / a``
 (``a = √(2 nᵀKn)``) is smooth: its 1/√t singularity at the mode cancels against the measure.
-The error of the default rule (64 × 24 × 24 nodes) is measured in
-``tests/so3/test_matrix_distributions.py`` against scipy's adaptive quadrature of the
-matrix-Fisher Bessel formula (Mohlin et al., eq. 12) and against brute-force sums over the
-SO(3) HEALPix grid: below 1e-6 in log c for ‖S‖ ≤ 100 and 1e-4 up to s = 3000.
+The error of the default rule (64 × 24 × 24 nodes), measured in
+``tests/so3/test_matrix_distributions.py``: against scipy's adaptive quadrature of the
+matrix-Fisher Bessel formula (Mohlin et al., eq. 12), |Δ log c| ≤ 2e-15 for s ≤ 300 and 9e-8 at
+s = (3000, 3000, 3000); against scipy's ``tplquad`` of the rotation-Laplace normaliser over Euler
+angles, |Δ log F| ≤ 2e-11 (s ≤ 4); doubling both node counts changes log F by < 1e-14 at
+s = 40. Both densities integrate to 1 within 1e-4 in exponential coordinates about their mode
+and within 1e-3 on the level-4 HEALPix grid where that grid resolves them.
 
 Densities are with respect to IPDF's measure on SO(3), of total volume π² (the uniform density
 is 1/π², log-density −2 ln π ≈ −2.29), so that their log-likelihoods compare with
