@@ -8,7 +8,7 @@ defaults:
   - readout: default
   - trainer: cpu
   - logger: none
-  - hydra: default
+  - hydra: eval           # hydra/default with the checkpoint in a sweep folder's name
   - sweep: null
   - override hydra/sweeper: equipose   # the basic sweeper, refusing a folder of another sweep (hydra_plugins/equipose_sweeper)
 

@@ -46,7 +46,7 @@ def _sweep_folder(task: str, experiment: str, sweep: str, extra: list[str]) -> s
     from equipose.platform.schema import sweep_id
 
     os.environ.pop("EQUIPOSE_SWEEP_ID", None)
-    name = sweep_id(experiment, sweep, extra)
+    name = sweep_id(experiment, sweep, extra, task)
     os.environ.pop("EQUIPOSE_SWEEP_ID", None)
     return os.path.join("runs", task, "multirun", name)
 

@@ -121,7 +121,8 @@ class RunLock:
 
 def comparable_config(cfg: dict) -> dict:
     """The resolved configuration (a plain dict) without the keys that do not change results."""
-    out = {k: v for k, v in cfg.items() if k not in NOT_COMPARED}
+    skip = NOT_COMPARED if cfg.get("task") != "eval" else tuple(k for k in NOT_COMPARED if k != "ckpt_path")
+    out = {k: v for k, v in cfg.items() if k not in skip}  # an evaluation's checkpoint is what it measures
     for parent, key in NOT_COMPARED_NESTED:
         if isinstance(out.get(parent), dict) and key in out[parent]:
             out[parent] = {k: v for k, v in out[parent].items() if k != key}

@@ -161,11 +161,13 @@ _NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "resume", "ckpt_p
 _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"
 
 
-def sweep_id(experiment, sweep, overrides) -> str:
+def sweep_id(experiment, sweep, overrides, task: str = "train") -> str:
     """The folder name of a multirun: ``<experiment>-<sweep>`` and, when other overrides were
     given on the command line, 8 hex digits of their hash (sorted, so their order does not
-    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``resume`` and ``ckpt_path``
-    excluded). The same command gives the same folder — the basis of skip and resume.
+    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``resume`` and — for training,
+    where ``ckpt_path=last`` means "resume" — ``ckpt_path`` excluded; an evaluation sweep's
+    checkpoint is part of its name). The same command gives the same folder — the basis of skip
+    and resume.
 
     Hydra resolves ``hydra.sweep.dir`` first for the whole sweep (its overrides hold the swept
     lists, ``model/head=wigner,euler``) and then again in every job (its own values only). The
@@ -175,7 +177,8 @@ def sweep_id(experiment, sweep, overrides) -> str:
     """
     if os.environ.get(_SWEEP_ENV):
         return os.environ[_SWEEP_ENV]
-    rest = sorted(str(o) for o in (overrides or ()) if not str(o).lstrip("+~").startswith(_NOT_IN_ID))
+    skip = _NOT_IN_ID if str(task) != "eval" else tuple(k for k in _NOT_IN_ID if k != "ckpt_path")  # eval: the checkpoint counts
+    rest = sorted(str(o) for o in (overrides or ()) if not str(o).lstrip("+~").startswith(skip))
     name = f"{experiment or 'default'}-{sweep or 'cli'}"
     if rest:
         name += "-" + hashlib.sha256("\n".join(rest).encode()).hexdigest()[:8]

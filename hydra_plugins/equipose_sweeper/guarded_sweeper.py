@@ -34,7 +34,8 @@ ConfigStore.instance().store(group="hydra/sweeper", name="equipose", node=Guarde
 
 
 def _signature(cfg) -> tuple:
-    overrides = sorted(o for o in cfg.hydra.overrides.task if not o.lstrip("+~").startswith(_IGNORED))
+    ignored = _IGNORED if cfg.get("task") != "eval" else tuple(k for k in _IGNORED if k != "ckpt_path")  # eval: its checkpoint
+    overrides = sorted(o for o in cfg.hydra.overrides.task if not o.lstrip("+~").startswith(ignored))
     params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=False) if cfg.hydra.sweeper.get("params") else {}
     return overrides, {str(k): str(v) for k, v in (params or {}).items()}
 

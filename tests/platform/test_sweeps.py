@@ -89,3 +89,27 @@ def test_a_sweep_with_the_default_paths_runs_in_the_working_directory(tiny_data,
     assert [f.name[: len("demo-cli-")] for f in folders] == ["demo-cli-"]
     assert sorted(p.name for p in folders[0].iterdir() if p.is_dir()) == ["0", "1"]
     assert all("test" in json.load(open(folders[0] / j / "metrics.json")) for j in ("0", "1"))
+
+
+def test_an_evaluation_sweep_runs_and_each_checkpoint_has_its_own_folder(tiny_data, tmp_path):
+    # train.py writes two checkpoints (two seeds); eval.py -m evaluates each under two readouts
+    train = subprocess.run(_command(tiny_data, tmp_path / "t"), cwd=ROOT, capture_output=True, text=True, timeout=600, env=_env())
+    assert train.returncode == 0, train.stderr[-2000:]
+    (sweep,) = (tmp_path / "t" / "train" / "multirun").iterdir()
+    render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
+    folders = []
+    for job in ("0", "1"):
+        ckpt = sweep / job / "checkpoints" / "last.ckpt"
+        cmd = [sys.executable, "eval.py", "-m", f"ckpt_path={ckpt}", "readout.method=flat,hierarchical", "readout.level=2",
+               "image_size=32", "dataset.datamodule.num_workers=0", "trainer.limit_test_batches=1", *render,
+               f"paths.data_dir={tiny_data}", f"paths.log_dir={tmp_path / 'e'}"]
+        done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=_env())
+        assert done.returncode == 0, done.stderr[-2000:]
+        folders = sorted((tmp_path / "e" / "eval" / "multirun").iterdir())
+        assert len(folders) == int(job) + 1 and all(f.name.startswith("default-cli-") for f in folders)
+    evaluated = set()
+    for folder in folders:  # each folder: both readouts of one checkpoint
+        ckpts = {json.load(open(folder / n / "metrics.json"))["ckpt_path"] for n in ("0", "1")}
+        assert len(ckpts) == 1 and all("median_deg" in json.load(open(folder / n / "metrics.json"))["test"] for n in ("0", "1"))
+        evaluated |= ckpts
+    assert evaluated == {str(sweep / j / "checkpoints" / "last.ckpt") for j in ("0", "1")}
