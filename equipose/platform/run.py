@@ -389,12 +389,26 @@ def _frames_line(module: PoseModule, cfg: DictConfig) -> str:
 
 
 @_guard
+def _rendered_record(cfg: DictConfig) -> dict | None:
+    """The ``render.json`` of the dataset's folder when the dataset renders itself and the folder
+    holds a finished render, else None."""
+    node = cfg.dataset.datamodule
+    if OmegaConf.select(node, "render") is None or not OmegaConf.select(node, "root"):
+        return None
+    from equipose.render.jobs import read_manifest
+
+    record = read_manifest(str(node.root))
+    return None if record is None else {k: v for k, v in record.items() if k != "test_symmetries"}
+
+
 def evaluate(cfg: DictConfig) -> dict:
     """Test a checkpoint on the configured dataset (also across datasets).
 
     Writes ``metrics.json`` and ``predictions.csv`` into the run folder and returns the test
     metrics. The image size, normalisation and channels are the checkpoint's unless the command
-    line sets them; the readout and the log-likelihood level are this run's.
+    line sets them; the readout and the log-likelihood level are this run's. A rendered set
+    already on disk is evaluated as rendered (its ``render.json``, recorded in metrics.json),
+    whatever ``dataset.datamodule.render`` says; a missing one is rendered with those settings.
     """
     if not os.path.isfile(cfg.ckpt_path):
         raise FileNotFoundError(f"checkpoint {cfg.ckpt_path} does not exist.")
@@ -403,7 +417,12 @@ def evaluate(cfg: DictConfig) -> dict:
     if cfg.image_size is None:
         with open_dict(cfg):
             cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
-    datamodule = instantiate(cfg.dataset.datamodule, **_input_overrides(cfg, image_size, data))
+    overrides, rendered = _input_overrides(cfg, image_size, data), _rendered_record(cfg)
+    if rendered is not None:  # a rendered set on disk is evaluated as it is (its settings need not be repeated)
+        overrides["render"] = None
+        print(f"[equipose] evaluating {cfg.dataset.datamodule.root} as rendered there: "
+              f"{ {k: rendered[k] for k in ('test_models_per_class', 'test_views', 'image_size') if k in rendered} }")
+    datamodule = instantiate(cfg.dataset.datamodule, **overrides)
     datamodule.prepare_data()
     datamodule.setup("test")
     if datamodule.test_set is not None and len(datamodule.test_set) == 0:
@@ -415,7 +434,7 @@ def evaluate(cfg: DictConfig) -> dict:
     print(_frames_line(module, cfg))
     out = HydraConfig.get().runtime.output_dir
     info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config(),
-            "config": resolved_config(cfg)}
+            "config": resolved_config(cfg), **({"rendered_set": rendered} if rendered is not None else {})}
     with RunLock(out):
         _write_hydra_files(cfg, out)
         trainer = instantiate(cfg.trainer, logger=_loggers(cfg) or False, callbacks=_output_callbacks(info, out))

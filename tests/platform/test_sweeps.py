@@ -96,12 +96,11 @@ def test_an_evaluation_sweep_runs_and_each_checkpoint_has_its_own_folder(tiny_da
     train = subprocess.run(_command(tiny_data, tmp_path / "t"), cwd=ROOT, capture_output=True, text=True, timeout=600, env=_env())
     assert train.returncode == 0, train.stderr[-2000:]
     (sweep,) = (tmp_path / "t" / "train" / "multirun").iterdir()
-    render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
     folders = []
     for job in ("0", "1"):
         ckpt = sweep / job / "checkpoints" / "last.ckpt"
         cmd = [sys.executable, "eval.py", "-m", f"ckpt_path={ckpt}", "readout.method=flat,hierarchical", "readout.level=2",
-               "image_size=32", "dataset.datamodule.num_workers=0", "trainer.limit_test_batches=1", *render,
+               "image_size=32", "dataset.datamodule.num_workers=0", "trainer.limit_test_batches=1",
                f"paths.data_dir={tiny_data}", f"paths.log_dir={tmp_path / 'e'}"]
         done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=_env())
         assert done.returncode == 0, done.stderr[-2000:]

@@ -91,6 +91,13 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
                                     "trainer.limit_test_batches=1", *render], out, tiny_data)
         result = evaluate(ecfg)
         assert "median_deg" in result and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
+        # without the render settings: the set on disk is evaluated as rendered (and recorded)
+        again = tmp_path / "eval2"
+        again.mkdir()
+        ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
+                                    "trainer.limit_test_batches=1"], again, tiny_data)
+        assert evaluate(ecfg) == result
+        assert json.load(open(again / "metrics.json"))["rendered_set"]["test_models_per_class"] == 1
 
 
 def test_skip_if_done_and_bad_checkpoints(tiny_data, tmp_path):
