@@ -32,9 +32,12 @@ TABLES = {
     "mapper": ("mapper", ["model/mapper=spherical_dense,mlp"], []),  # the recipe's spherical mapper against the MLP
     "seeds": ("seeds", [], []),
     "fewshot": ("fewshot", ["dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"], ["method=ours,i2s"]),
-    "grid_type": ("grid_type", [], []),
-    "grid_level": ("grid_level", [], []),
-    "readout": ("readout", [], []),
+    # the evaluation tables (extras of the eval command): on the CPU the flat readout keeps the
+    # level-5 grid's Wigner matrix (4.3 GB) instead of recomputing it for every batch, and level 6
+    # (18.9 M rotations, 34 GB as a matrix) is left out
+    "grid_type": ("grid_type", ["readout.cache_wigner=true"], []),
+    "grid_level": ("grid_level", ["readout.level=range(0,6)", "readout.cache_wigner=true"], []),
+    "readout": ("readout", ["readout.cache_wigner=true"], []),
     "symsol1_methods": ("methods", [], []),
 }
 EVAL_TABLES = ("grid_type", "grid_level", "readout")
@@ -71,12 +74,12 @@ def commands(table: str, gpu: bool = False) -> list[list[str]]:
         out.append(SYMSOL_RENDER)
     if table in EVAL_TABLES:
         reference = os.path.join("runs", "train", f"{experiment}_reference")
-        out.append(["train.py", f"experiment={experiment}", *extra, f"hydra.run.dir={reference}"])
+        device = ["trainer=gpu"] if gpu else []
+        out.append(["train.py", f"experiment={experiment}", *device, f"hydra.run.dir={reference}"])
         ckpt = os.path.join(reference, "checkpoints", "last.ckpt")
-        image = [] if not gpu else ["trainer=gpu"]
-        evals = ["eval.py", "-m", f"ckpt_path={ckpt}", f"sweep={sweep}", *image]
-        out.append(evals)
-        folder = _sweep_folder("eval", None, sweep, [f"ckpt_path={ckpt}", *image])
+        evals = [f"ckpt_path={ckpt}", f"sweep={sweep}", *extra]
+        out.append(["eval.py", "-m", *evals])
+        folder = _sweep_folder("eval", None, sweep, evals)
     else:
         out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={sweep}", *extra])
         folder = _sweep_folder("train", experiment, sweep, extra)
