@@ -133,3 +133,23 @@ def test_a_non_finite_output_names_the_divergence():
         DensityNLLLoss(head)(raw, so3.random_rotations(2))
     with pytest.raises(ValueError, match="`A` contains non-finite"):
         so3.matrix_mode(raw.reshape(2, 3, 3))
+
+
+@pytest.mark.parametrize("name", ["ipdf", "fisher", "laplace"])
+def test_each_head_learns_a_fixed_rotation_and_reads_it_out(name):
+    # two fixed "images" with their rotations: NLL training must put the mode on them
+    torch.manual_seed(0)
+    head = IPDFHead(8, hidden=64, layers=2, frequencies=2) if name == "ipdf" else MatrixDensityHead(name, 8, hidden=32)
+    loss = DensityNLLLoss(head, samples=256)
+    fmap = torch.randn(2, 8, 1, 1)
+    target = so3.random_rotations(2, generator=torch.Generator().manual_seed(3))
+    opt = torch.optim.Adam(head.parameters(), lr=3e-3)
+    # the Laplace NLL's ½ log t term is unbounded at the mode: its steps are noisy and it needs more of them
+    for _ in range(1000 if name == "laplace" else 300):
+        opt.zero_grad()
+        loss(head(fmap), target).loss.backward()
+        opt.step()
+    raw = head(fmap).detach()
+    rot = head.readout(raw, so3.Readout("hierarchical", 4)) if name == "ipdf" else head.to_rotation(raw)
+    err = torch.rad2deg(so3.geodesic_distance(rot, target))
+    assert (err < {"ipdf": 8.0, "fisher": 2.0, "laplace": 5.0}[name]).all(), err
