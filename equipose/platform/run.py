@@ -22,18 +22,25 @@ from .outputs import AtomicCheckpointIO, RunLock, RunLockedError, atomic_write_t
 __all__ = ["train", "evaluate", "load_module", "read_checkpoint", "run_info", "resolved_config", "FinishedRunError"]
 
 
-def _git_commit() -> str | None:
+def _git(*args: str) -> str | None:
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+        return subprocess.run(["git", *args], capture_output=True, text=True, check=True,
                               cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return None
 
 
+# the code this process runs: read when equipose.platform.run is imported (once per sweep, whose
+# jobs share the process), with whether tracked files differed from that commit then
+_CODE_COMMIT = _git("rev-parse", "HEAD")
+_CODE_DIRTY = None if _CODE_COMMIT is None else bool(_git("status", "--porcelain", "--untracked-files=no"))
+
+
 def run_info(cfg: DictConfig) -> dict:
-    """Overrides, seed, git commit and output directory of this job (for metrics.json)."""
+    """Overrides, seed, git commit of the running code (and whether the tracked files had
+    uncommitted changes when it was loaded) and output directory of this job (for metrics.json)."""
     hc = HydraConfig.get()
-    return {"overrides": list(hc.overrides.task), "seed": int(cfg.seed), "git_commit": _git_commit(),
+    return {"overrides": list(hc.overrides.task), "seed": int(cfg.seed), "git_commit": _CODE_COMMIT, "git_dirty": _CODE_DIRTY,
             "output_dir": hc.runtime.output_dir, "task": cfg.task, "name": cfg.name}
 
 

@@ -75,13 +75,14 @@ def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> di
     labels = [_label(r["setting"], key) for r in rows]
     os.makedirs(out_dir, exist_ok=True)
     paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "png")}
-    commits = sorted({j.get("git_commit", "?") for j in jobs if j["status"] == "done"})
+    commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
+                      for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
     span = _span(folder, jobs)
     seeds = sorted({s for r in rows for s in r["seeds"]})
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
              f"- command: `{sweep_command(folder)}`",
-             f"- git commit of the jobs: {', '.join(c[:12] for c in commits) or 'n/a'}",
+             f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
              f"- wall time: {_hours(wall)} summed over the jobs" + (f"; {_hours(span)} from the first start to the last end" if span else "")
              + f"; {os.cpu_count()} CPU cores",
