@@ -16,36 +16,53 @@ import argparse
 import os
 import subprocess
 import sys
+from dataclasses import dataclass
 
-__all__ = ["TABLES", "commands", "main"]
+__all__ = ["Table", "TABLES", "commands", "main"]
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 
-# table → (sweep, extra overrides of the CPU recipe, extra overrides of the GPU recipe)
+
+@dataclass(frozen=True)
+class Table:
+    """How one published table is made: its sweep, and the experiment and extra overrides of the
+    CPU and the GPU recipe. ``evaluation``: the sweep evaluates one reference checkpoint
+    (``eval.py -m``), trained first by ``train.py experiment=<experiment>``."""
+
+    sweep: str
+    cpu_extra: tuple = ()
+    gpu_extra: tuple = ("seed=0,1,2",)  # the paper's experiments pin no seeds: three, as on the CPU
+    cpu_experiment: str = "cpu_bench"
+    gpu_experiment: str = "modelnet10_ablation"
+    evaluation: bool = False
+    prepare: tuple = ()  # a command run first (CPU recipe), e.g. rendering a dataset
+
+
+# the evaluation tables on the CPU: the flat readout keeps the level-5 grid's Wigner matrix
+# (4.3 GB) instead of recomputing it for every batch, and level 6 (18.9 M rotations, 34 GB as a
+# matrix) is left out
+_CACHE = ("readout.cache_wigner=true",)
 TABLES = {
-    "methods": ("methods", [], []),
-    "parametrization": ("parametrization", [], []),
-    "loss": ("loss", [], []),
-    "equivariant": ("equivariant", [], []),
-    # the demo's per-degree loss weights have L + 1 = 7 entries: every L of this table uses uniform weights
-    "lmax": ("lmax", ["lmax=1,2,4,6,8", "loss.weights=uniform"], []),
-    "mapper": ("mapper", ["model/mapper=spherical_dense,mlp"], []),  # the recipe's spherical mapper against the MLP
-    "seeds": ("seeds", [], []),
-    "fewshot": ("fewshot", ["dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"], ["method=ours,i2s"]),
-    # the evaluation tables (extras of the eval command): on the CPU the flat readout keeps the
-    # level-5 grid's Wigner matrix (4.3 GB) instead of recomputing it for every batch, and level 6
-    # (18.9 M rotations, 34 GB as a matrix) is left out
-    "grid_type": ("grid_type", ["readout.cache_wigner=true"], []),
-    "grid_level": ("grid_level", ["readout.level=range(0,6)", "readout.cache_wigner=true"], []),
-    "readout": ("readout", ["readout.cache_wigner=true"], []),
-    "symsol1_methods": ("methods", [], []),
+    "methods": Table("methods"),
+    "parametrization": Table("parametrization"),
+    "loss": Table("loss"),
+    "equivariant": Table("equivariant"),
+    # the recipe's per-degree loss weights have L + 1 = 7 entries: every L of this table uses uniform weights
+    "lmax": Table("lmax", ("lmax=1,2,4,6,8", "loss.weights=uniform"), ("lmax=1,2,3,4,5,6,7,8", "seed=0,1,2")),
+    "mapper": Table("mapper", ("model/mapper=spherical_dense,mlp",)),  # the recipe's spherical mapper against the MLP
+    "seeds": Table("seeds", gpu_extra=()),  # its own five seeds
+    "fewshot": Table("fewshot", ("dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"),
+                     ("method=ours,i2s", "seed=0,1,2"), gpu_experiment="modelnet10_fewshot"),
+    "grid_type": Table("grid_type", _CACHE, (), evaluation=True),
+    "grid_level": Table("grid_level", ("readout.level=range(0,6)", *_CACHE), (), evaluation=True),
+    "readout": Table("readout", _CACHE, (), evaluation=True),
+    "symsol1_methods": Table("methods", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1",
+                             prepare=("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64",
+                                      "--train-views", "1000", "--test-views", "60", "--no-progress")),
 }
-EVAL_TABLES = ("grid_type", "grid_level", "readout")
-SYMSOL_RENDER = ["-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
-                 "--test-views", "60", "--no-progress"]
 
 
-def _sweep_folder(task: str, experiment: str, sweep: str, extra: list[str]) -> str:
+def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str]) -> str:
     from equipose.platform.schema import sweep_id
 
     os.environ.pop("EQUIPOSE_SWEEP_ID", None)
@@ -58,33 +75,21 @@ def commands(table: str, gpu: bool = False) -> list[list[str]]:
     """The argument lists (after ``python``) that reproduce ``table``, the report last."""
     if table not in TABLES:
         raise ValueError(f"unknown table {table!r}; choose one of {sorted(TABLES)}.")
-    sweep, cpu_extra, gpu_extra = TABLES[table]
-    experiment = "modelnet10_ablation" if gpu else ("cpu_bench_symsol1" if table == "symsol1_methods" else "cpu_bench")
-    if gpu and table == "symsol1_methods":
-        experiment = "symsol1"
-    extra = cpu_extra
-    if gpu:  # the paper's experiments pin no seeds: three, as on the CPU (seeds: its own five)
-        extra = gpu_extra + ["trainer=gpu"] + ([] if table in ("seeds", *EVAL_TABLES) else ["seed=0,1,2"])
-    if gpu and table == "fewshot":
-        experiment = "modelnet10_fewshot"
-    if gpu and table == "lmax":
-        extra = ["lmax=1,2,3,4,5,6,7,8"] + extra
-    out = []
-    if table == "symsol1_methods" and not gpu:
-        out.append(SYMSOL_RENDER)
-    if table in EVAL_TABLES:
+    t = TABLES[table]
+    experiment = t.gpu_experiment if gpu else t.cpu_experiment
+    device = ["trainer=gpu"] if gpu else []
+    extra = [*(t.gpu_extra if gpu else t.cpu_extra), *device]
+    out = [list(t.prepare)] if t.prepare and not gpu else []
+    if t.evaluation:
         reference = os.path.join("runs", "train", f"{experiment}_reference")
-        device = ["trainer=gpu"] if gpu else []
         out.append(["train.py", f"experiment={experiment}", *device, f"hydra.run.dir={reference}"])
-        ckpt = os.path.join(reference, "checkpoints", "last.ckpt")
-        evals = [f"ckpt_path={ckpt}", f"sweep={sweep}", *extra]
+        evals = [f"ckpt_path={os.path.join(reference, 'checkpoints', 'last.ckpt')}", f"sweep={t.sweep}", *extra]
         out.append(["eval.py", "-m", *evals])
-        folder = _sweep_folder("eval", None, sweep, evals)
+        folder = _sweep_folder("eval", None, t.sweep, evals)
     else:
-        out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={sweep}", *extra])
-        folder = _sweep_folder("train", experiment, sweep, extra)
-    results = "results/gpu" if gpu else "results"
-    out.append(["-m", "equipose.report", folder, "--table", table, "--out", results])
+        out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *extra])
+        folder = _sweep_folder("train", experiment, t.sweep, extra)
+    out.append(["-m", "equipose.report", folder, "--table", table, "--out", "results/gpu" if gpu else "results"])
     return out
 
 

@@ -128,8 +128,10 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
         lines.append("")
     lines.append("| setting | source | jobs | " + " | ".join(columns) + " |")
     lines.append("|---|---|---|" + "---|" * len(columns))
-    for r in rows:
-        cells = [_number(k, *r.get(k, (math.nan, math.nan))) for k in columns.values()]
+    for r in rows:  # a standard deviation only where there are two values or more
+        cells = [_number(k, r.get(k, (math.nan, math.nan))[0],
+                         r.get(k, (math.nan, math.nan))[1] if len(r.get("values", {}).get(k, [0, 0])) > 1 else None)
+                 for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():

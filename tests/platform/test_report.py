@@ -45,7 +45,7 @@ def test_symsol_table_has_log_likelihood_columns_per_shape(tmp_path):
     text = format_markdown(aggregate(load_jobs(str(tmp_path))), "symsol1")
     header = text.splitlines()[2]
     assert header == "| setting | source | jobs | avg | cone | cyl | tet | cube | icosa |"
-    assert "| mse | ours | 1/1 | 1.00 ± 0.00 | n/a | n/a | 2.00 ± 0.00 | 1.00 ± 0.00 | n/a |" in text
+    assert "| mse | ours | 1/1 | 1.00 | n/a | n/a | 2.00 | 1.00 | n/a |" in text  # one seed: no std
     assert "| joint | paper | | 4.11 | 4.43 | 3.76 | 5.59 | 3.93 | 2.85 |" in text
     assert report([str(tmp_path), "--table", "symsol1"]) == 0
     assert (tmp_path / "report.csv").read_text().splitlines()[0].startswith("setting,source,jobs_done,jobs,seeds,avg_mean,avg_std,cone_mean")
@@ -54,7 +54,7 @@ def test_symsol_table_has_log_likelihood_columns_per_shape(tmp_path):
 def test_fewshot_table_has_no_reference_rows(tmp_path):
     _job(tmp_path, 0, ["dataset.datamodule.views_per_model=3"], {"acc15": 0.5, "acc30": 0.6, "median_deg": 30.0})
     text = format_markdown(aggregate(load_jobs(str(tmp_path))), "fewshot")
-    assert "| 3 | ours | 1/1 | n/a | n/a | n/a | 0.5000 ± 0.0000 | 0.6000 ± 0.0000 | 30.00° ± 0.00 |" in text
+    assert "| 3 | ours | 1/1 | n/a | n/a | n/a | 0.5000 | 0.6000 | 30.00° |" in text
     assert "| paper |" not in text
 
 
