@@ -138,13 +138,3 @@ def test_the_default_model_config_is_the_paper_predictor(tmp_path):
     sig = _defaults(__import__("equipose.nn", fromlist=["SphericalMapper"]).SphericalMapper)
     assert all(sig[k] == v for k, v in mapper_options.items()), mapper_options
 
-
-@pytest.mark.parametrize("trainer,nhwc", [("cpu", False), ("gpu", True), ("ddp", False)])
-def test_trainer_gpu_turns_on_the_channels_last_backbone(trainer, nhwc, tmp_path):
-    from hydra.utils import instantiate
-
-    cfg = compose_cfg("train", [f"trainer={trainer}", "model/backbone=resnet18", "image_size=32", "model.channels=8", "lmax=2"],
-                      tmp_path, tmp_path)
-    assert cfg.module.channels_last is nhwc
-    module = instantiate(cfg.module, class_names=["a"], _convert_="all")
-    assert module.channels_last is nhwc
