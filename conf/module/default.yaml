@@ -7,6 +7,7 @@ readout: ${readout}
 optimizer: ${optimizer}
 scheduler: ${scheduler}
 scheduler_interval: epoch
+channels_last: ${equipose.on_gpu:${trainer.accelerator}}   # NHWC backbone on a GPU (trainer=gpu); false elsewhere
 class_names: ${dataset.class_names}
 loglik_level: ${dataset.loglik_level}
 data:

@@ -31,7 +31,8 @@ def _schema_defaults(schema):
 def test_model_schema_is_the_predictor_signature():
     ours = _schema_defaults(ModelSchema)
     theirs = _defaults(PosePredictor)
-    theirs["mapper_options"] = {} if theirs["mapper_options"] is None else theirs["mapper_options"]
+    for key in ("mapper_options", "head_options"):  # None in the signature, {} in the config
+        theirs[key] = {} if theirs[key] is None else theirs[key]
     assert ours == theirs
 
 
@@ -105,7 +106,7 @@ def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
     job = []
     for key, value in params.items():
         values = _sweep_values(value)
-        if "/" in key or key in ("dataset", "loss", "readout", "model"):
+        if "/" in key or key in ("dataset", "loss", "readout", "model", "method"):
             assert set(values) <= set(_names(key)), (key, values)
         else:
             assert OmegaConf.select(cfg, key, throw_on_missing=False) is not None or key == "seed", key
@@ -133,8 +134,19 @@ def test_the_default_model_config_is_the_paper_predictor(tmp_path):
     theirs = _defaults(PosePredictor)
     mapper_options = model.pop("mapper_options")
     theirs.pop("mapper_options")
+    assert model.pop("head_options") == {} and theirs.pop("head_options") is None  # the Wigner head takes none
     assert model == theirs
     # the spherical mapper's options are its own defaults
     sig = _defaults(__import__("equipose.nn", fromlist=["SphericalMapper"]).SphericalMapper)
     assert all(sig[k] == v for k, v in mapper_options.items()), mapper_options
 
+
+@pytest.mark.parametrize("trainer,nhwc", [("cpu", False), ("gpu", True), ("ddp", False)])
+def test_trainer_gpu_turns_on_the_channels_last_backbone(trainer, nhwc, tmp_path):
+    from hydra.utils import instantiate
+
+    cfg = compose_cfg("train", [f"trainer={trainer}", "model/backbone=resnet18", "image_size=32", "model.channels=8", "lmax=2"],
+                      tmp_path, tmp_path)
+    assert cfg.module.channels_last is nhwc
+    module = instantiate(cfg.module, class_names=["a"], _convert_="all")
+    assert module.channels_last is nhwc

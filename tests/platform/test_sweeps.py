@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from .conftest import TINY
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
@@ -91,6 +93,7 @@ def test_a_sweep_with_the_default_paths_runs_in_the_working_directory(tiny_data,
     assert all("test" in json.load(open(folders[0] / j / "metrics.json")) for j in ("0", "1"))
 
 
+@pytest.mark.slow  # a 2-job training sweep and two evaluation sweeps: ≈ 2 min
 def test_an_evaluation_sweep_runs_and_each_checkpoint_has_its_own_folder(tiny_data, tmp_path):
     # train.py writes two checkpoints (two seeds); eval.py -m evaluates each under two readouts
     train = subprocess.run(_command(tiny_data, tmp_path / "t"), cwd=ROOT, capture_output=True, text=True, timeout=600, env=_env())
