@@ -147,8 +147,8 @@ class IPDFHead(nn.Module):
                              "use readout.method=hierarchical or flat.")
         if readout.method == "flat":
             grid = readout.grid(raw.device).rotations.to(raw.dtype)
-            chunk = readout.chunk_size // max(1, raw.shape[0])
-            scores = torch.cat([self.score(raw, grid[i : i + chunk]) for i in range(0, grid.shape[0], max(1, chunk))], 1)
+            step = max(1, readout.chunk_size // max(1, raw.shape[0]))  # (image, rotation) pairs scored at once ≈ chunk_size
+            scores = torch.cat([self.score(raw, grid[i : i + step]) for i in range(0, grid.shape[0], step)], 1)
             return grid[scores.argmax(dim=1)]
 
         def at(lv, pixel, tilt):
