@@ -16,6 +16,7 @@ views per CAD model with no reference rows.
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
            "median": "median_deg", "non-sym Acc@30": "asymmetric/acc30", "non-sym median": "asymmetric/median_deg"}
 SHORT = ("acc15", "acc30", "median_deg")  # the columns of most of the paper's tables
+SYMSOL1_COLUMNS = {"avg": "loglik", **{shape: f"per_class/{shape}/loglik" for shape in ("cone", "cyl", "tet", "cube", "icosa")}}
 FINE = ("acc3", "acc5", "acc10", "acc15", "acc30", "median_deg")  # its finer-threshold tables
 
 PAPER_TABLES = {
@@ -116,16 +117,14 @@ PAPER_TABLES = {
     "symsol1": {
         "caption": "SYMSOL I: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
         "key": "loss",
-        "columns": {"avg": "loglik", "cone": "per_class/cone/loglik", "cyl": "per_class/cyl/loglik",
-                    "tet": "per_class/tet/loglik", "cube": "per_class/cube/loglik", "icosa": "per_class/icosa/loglik"},
+        "columns": SYMSOL1_COLUMNS,
         "rows": {"mse": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "dist": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
                  "joint": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },
     "symsol1_methods": {
         "caption": "SYMSOL I: average log-likelihood per method (paper rows: its appendix table; the peers' own SYMSOL numbers are not in it)",
         "key": "method",
-        "columns": {"avg": "loglik", "cone": "per_class/cone/loglik", "cyl": "per_class/cyl/loglik",
-                    "tet": "per_class/tet/loglik", "cube": "per_class/cube/loglik", "icosa": "per_class/icosa/loglik"},
+        "columns": SYMSOL1_COLUMNS,
         "rows": {"ours (Wigner-D loss)": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "i2s (distribution loss)": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
                  "ours + distribution loss (joint)": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },

@@ -39,7 +39,7 @@ import math
 import numpy as np
 import torch
 
-from ._checks import check_rotations
+from ._checks import check_rotations, check_tensor
 
 __all__ = [
     "proper_svd", "matrix_mode",
@@ -48,16 +48,6 @@ __all__ = [
 ]
 
 LOG_VOLUME = 2.0 * math.log(math.pi)  # log π², the SO(3) volume of IPDF's measure
-
-
-def _check_matrix(a: torch.Tensor, name: str = "A") -> None:
-    if not isinstance(a, torch.Tensor) or a.dim() < 2 or a.shape[-2:] != (3, 3):
-        raise ValueError(f"`{name}` must be a tensor of shape (..., 3, 3), got "
-                         f"{tuple(a.shape) if isinstance(a, torch.Tensor) else type(a).__name__}.")
-    if not a.is_floating_point():
-        raise ValueError(f"`{name}` must be floating point, got {a.dtype}.")
-    if not torch.isfinite(a).all():
-        raise ValueError(f"`{name}` contains non-finite values (NaN or inf).")
 
 
 def proper_svd(a: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -74,7 +64,7 @@ def proper_svd(a: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tenso
         Gradients flow through ``s`` (the densities' normalisers depend on A only through it);
         the sign fix of U and V is piecewise constant.
     """
-    _check_matrix(a)
+    check_tensor(a, "A", (3, 3))
     work = a.float() if a.dtype in (torch.float16, torch.bfloat16) else a
     u, s, vh = torch.linalg.svd(work)
     v = vh.transpose(-1, -2)
@@ -117,12 +107,6 @@ def _directional(s: torch.Tensor, n_sphere: int, n_theta: int):
     return torch.as_tensor(theta, **kw), torch.as_tensor(w_theta, **kw), quad, torch.as_tensor(w_n, **kw)
 
 
-def _check_s(s: torch.Tensor) -> None:
-    if not isinstance(s, torch.Tensor) or s.shape[-1:] != (3,) or not s.is_floating_point():
-        raise ValueError(f"`s` must be a floating-point tensor of proper singular values, shape (..., 3), got "
-                         f"{tuple(s.shape) if isinstance(s, torch.Tensor) else type(s).__name__}.")
-
-
 def matrix_fisher_log_normalizer(s: torch.Tensor, *, n_sphere: int = 24, n_theta: int = 64) -> torch.Tensor:
     """``log c(S)``, ``c = ∫ exp(tr(S Q)) dQ`` over the normalised Haar measure.
 
@@ -138,7 +122,7 @@ def matrix_fisher_log_normalizer(s: torch.Tensor, *, n_sphere: int = 24, n_theta
     torch.Tensor
         Shape (...); ``c(0) = 1`` (log 0) and ``log c ≈ tr S`` for large s.
     """
-    _check_s(s)
+    check_tensor(s, "s", (3,))
     theta, w_theta, quad, w_n = _directional(s, n_sphere, n_theta)
     sin2 = torch.sin(theta / 2) ** 2  # (T,)
     # ∫ exp(−t) with t = 2 sin²(θ/2) nᵀKn, measure (1 − cos θ)/π = 2 sin²(θ/2)/π
@@ -163,7 +147,7 @@ def rotation_laplace_log_normalizer(s: torch.Tensor, *, n_sphere: int = 24, n_th
         Shape (...). Infinite for S = 0 (the 1/√t factor is then not integrable); finite for
         every S with at most one zero in K = (s₂+s₃, s₁+s₃, s₁+s₂).
     """
-    _check_s(s)
+    check_tensor(s, "s", (3,))
     theta, w_theta, quad, w_n = _directional(s, n_sphere, n_theta)
     a = torch.sqrt(2 * quad.clamp_min(eps))  # (..., P)
     half = torch.sin(theta / 2)  # (T,)
@@ -179,7 +163,7 @@ def _trace_at(a: torch.Tensor, rotations: torch.Tensor) -> torch.Tensor:
 
 
 def _check_pair(a: torch.Tensor, rotations: torch.Tensor) -> torch.Tensor:
-    _check_matrix(a)
+    check_tensor(a, "A", (3, 3))
     if a.dim() != 3:
         raise ValueError(f"`A` must have shape (B, 3, 3), got {tuple(a.shape)}.")
     check_rotations(rotations)

@@ -27,6 +27,14 @@ GROUPS = {
 }
 
 
+def _evaluate_tiny(ckpt, out, tiny_data, *extra):
+    """eval.py on the tiny set (its test split, one batch) into ``out``; returns the test metrics."""
+    out.mkdir()
+    cfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
+                               "trainer.limit_test_batches=1", *extra], out, tiny_data)
+    return evaluate(cfg)
+
+
 @pytest.mark.parametrize("group,choice", [(g, c) for g, cs in GROUPS.items() for c in cs])
 def test_every_group_choice_composes(group, choice, tmp_path):
     cfg = compose_cfg("train", [f"{group}={choice}"], tmp_path, tmp_path)
@@ -85,18 +93,12 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         module = load_module(str(ckpt))
         assert module.model.head.name == "wigner"
         out = tmp_path / "eval"
-        out.mkdir()
         render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
-        ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
-                                    "trainer.limit_test_batches=1", *render], out, tiny_data)
-        result = evaluate(ecfg)
+        result = _evaluate_tiny(ckpt, out, tiny_data, *render)
         assert "median_deg" in result and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
         # without the render settings: the set on disk is evaluated as rendered (and recorded)
         again = tmp_path / "eval2"
-        again.mkdir()
-        ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
-                                    "trainer.limit_test_batches=1"], again, tiny_data)
-        assert evaluate(ecfg) == result
+        assert _evaluate_tiny(ckpt, again, tiny_data) == result
         assert json.load(open(again / "metrics.json"))["rendered_set"]["test_models_per_class"] == 1
 
 
@@ -257,11 +259,7 @@ def test_every_method_trains_evaluates_and_gives_a_symsol_log_likelihood(method,
     expected_head = {"ours": "wigner", "i2s": "wigner"}.get(method, method)
     assert module.model.head.name == expected_head
     out = tmp_path / "eval"
-    out.mkdir()
-    render = [o for o in TINY if o.startswith("dataset.datamodule.render.")]
-    ecfg = compose_cfg("eval", [f"ckpt_path={ckpt}", "image_size=32", "readout.level=2", "dataset.datamodule.num_workers=0",
-                                "trainer.limit_test_batches=1", *render], out, tiny_data)
-    result = evaluate(ecfg)
+    result = _evaluate_tiny(ckpt, out, tiny_data, *[o for o in TINY if o.startswith("dataset.datamodule.render.")])
     assert result["median_deg"] >= 0 and json.load(open(out / "metrics.json"))["test"]["median_deg"] == result["median_deg"]
     # the SYMSOL path: a log-likelihood of the equivalent sets, logged per class
     data = tmp_path / "sym"

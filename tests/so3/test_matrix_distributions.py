@@ -143,9 +143,9 @@ def test_gradients_reach_every_entry_of_a():
 
 
 def test_bad_shapes_are_named():
-    with pytest.raises(ValueError, match="`A` must be a tensor of shape"):
+    with pytest.raises(ValueError, match="`A` must have shape \\(\\.\\.\\., 3, 3\\)"):
         so3.matrix_mode(torch.zeros(3, 4))
     with pytest.raises(ValueError, match="`rotations` must have shape \\(2, 3, 3\\)"):
         so3.matrix_fisher_log_density(torch.zeros(2, 3, 3), torch.eye(3).expand(3, 3, 3))
-    with pytest.raises(ValueError, match="`s` must be"):
+    with pytest.raises(ValueError, match="`s` must have shape \\(\\.\\.\\., 3\\)"):
         so3.matrix_fisher_log_normalizer(torch.zeros(2))
