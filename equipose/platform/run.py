@@ -191,11 +191,18 @@ def _output_callbacks(info: dict, out: str) -> list:
 
 def _guard(fn):
     """In a multirun, a failing job is reported (``failed.json`` in its folder) and returns
-    None so that the other jobs go on; in a single run the error propagates."""
+    None so that the other jobs go on; in a single run the error propagates. A job that then
+    finishes in that folder (the sweep re-run, the job resumed) renames the earlier attempt's
+    report to ``failed.earlier.json``, so that ``failed.json`` always means "the last attempt failed"."""
 
     def wrapped(cfg: DictConfig):
         try:
-            return fn(cfg)
+            result = fn(cfg)
+            if HydraConfig.get().mode == RunMode.MULTIRUN:
+                earlier = os.path.join(HydraConfig.get().runtime.output_dir, "failed.json")
+                if os.path.isfile(earlier):
+                    os.replace(earlier, os.path.join(os.path.dirname(earlier), "failed.earlier.json"))
+            return result
         except Exception as err:  # noqa: BLE001
             if HydraConfig.get().mode != RunMode.MULTIRUN:
                 raise

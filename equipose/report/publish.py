@@ -23,13 +23,16 @@ __all__ = ["publish", "sweep_command"]
 
 
 def sweep_command(folder: str) -> str:
-    """``python train.py -m <overrides>`` (or eval.py) as the folder's ``multirun.yaml`` records it."""
+    """``python train.py -m <overrides>`` (or eval.py) as the folder's ``multirun.yaml`` records it,
+    without ``paths.*`` overrides (where this machine kept its data and runs: they do not change
+    a result, and the folder name ignores them too)."""
     path = os.path.join(folder, "multirun.yaml")
     if not os.path.isfile(path):
         return "(no multirun.yaml in the folder)"
     cfg = OmegaConf.load(path)
     task = OmegaConf.select(cfg, "task", default="train")
-    overrides = list(OmegaConf.select(cfg, "hydra.overrides.task", default=[]) or [])
+    overrides = [o for o in OmegaConf.select(cfg, "hydra.overrides.task", default=[]) or []
+                 if not o.lstrip("+~").startswith("paths.")]
     return " ".join([f"python {task}.py -m", *overrides])
 
 

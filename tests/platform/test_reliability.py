@@ -73,3 +73,38 @@ def test_non_finite_loss_stops_with_the_step_batch_and_terms(tiny_data, tmp_path
             train(cfg)
     finally:
         PoseModule.forward = original
+
+
+def _as_multirun_job(out_dir):
+    from hydra.conf import HydraConf
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.create({"hydra": OmegaConf.structured(HydraConf)})
+    cfg.hydra.mode, cfg.hydra.runtime.output_dir, cfg.hydra.job.num = RunMode.MULTIRUN, str(out_dir), 0
+    HydraConfig.instance().set_config(cfg)
+
+
+def test_a_job_that_finishes_after_a_failed_attempt_keeps_that_report_as_the_earlier_one(tmp_path):
+    from equipose.platform.run import _guard
+
+    from omegaconf import OmegaConf
+
+    _as_multirun_job(tmp_path)
+    cfg = OmegaConf.create({"seed": 0, "task": "train", "name": "x"})
+
+    def fails(cfg):
+        raise RuntimeError("DataLoader worker killed")
+
+    try:
+        assert _guard(fails)(cfg) is None
+        assert "worker killed" in json.loads((tmp_path / "failed.json").read_text())["error"]
+        assert _guard(lambda cfg: {"test": 1.0})(cfg) == {"test": 1.0}
+    finally:
+        from hydra.core.hydra_config import HydraConfig
+
+        HydraConfig.instance().cfg = None
+    assert not (tmp_path / "failed.json").exists()
+    assert "worker killed" in json.loads((tmp_path / "failed.earlier.json").read_text())["error"]
+

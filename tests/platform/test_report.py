@@ -76,6 +76,15 @@ def _sweep(folder, rows):
         os.utime(d / "metrics.json", (1240.0 + 300 * n, 1240.0 + 300 * n))
 
 
+def test_the_published_command_leaves_out_where_the_machine_kept_data_and_runs(tmp_path):
+    from equipose.report.publish import sweep_command
+
+    (tmp_path / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n"
+                                            "    - paths.log_dir=/somewhere/runs\n    - +paths.extra=x\n    - sweep=loss\n"
+                                            "    - loss.delta=0.5\n")
+    assert sweep_command(str(tmp_path)) == "python train.py -m experiment=cpu_bench sweep=loss loss.delta=0.5"
+
+
 def _test(med, acc3=0.1, asym=None):
     out = {"acc3": acc3, "acc5": 0.2, "acc10": 0.3, "acc15": 0.4, "acc30": 0.5, "median_deg": med}
     if asym is not None:
