@@ -51,6 +51,7 @@ TABLES = {
     "lmax": Table("lmax", ("lmax=1,2,4,6,8", "loss.weights=uniform"), ("lmax=1,2,3,4,5,6,7,8", "seed=0,1,2")),
     "mapper": Table("mapper", ("model/mapper=spherical_dense,mlp",)),  # the recipe's spherical mapper against the MLP
     "seeds": Table("seeds", gpu_extra=()),  # its own five seeds
+    "levers": Table("levers"),  # the training-recipe levers (conf/lever), not a paper table
     "fewshot": Table("fewshot", ("dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"),
                      ("method=ours,i2s", "seed=0,1,2"), gpu_experiment="modelnet10_fewshot"),
     "grid_type": Table("grid_type", _CACHE, (), evaluation=True),

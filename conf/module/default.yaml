@@ -8,6 +8,7 @@ optimizer: ${optimizer}
 scheduler: ${scheduler}
 scheduler_interval: epoch
 channels_last: ${equipose.on_gpu:${trainer.accelerator}}   # NHWC backbone on a GPU (trainer=gpu); false elsewhere
+compile: false           # torch.compile the predictor when fitting starts (lever=compile; eager fallback per part)
 class_names: ${dataset.class_names}
 loglik_level: ${dataset.loglik_level}
 data:

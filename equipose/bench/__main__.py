@@ -8,12 +8,14 @@ import sys
 
 from . import data as data_bench
 from . import gpu_check
+from . import levers as levers_bench
 from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
 from . import train as train_bench
 
-SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "gpu-check": gpu_check}
+SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
+          "gpu-check": gpu_check}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -38,6 +38,17 @@ DATA_DEFAULTS = {"normalize": "none", "channels": None, "dataset": None, "label_
 """``PoseModule.data`` where a checkpoint or a caller leaves a key out."""
 
 
+def compile_in_place(model: torch.nn.Module, backend="inductor") -> torch.nn.Module:
+    """``model.compile(backend=...)`` (TorchDynamo, Inductor by default), falling back to eager
+    execution, with a warning, for any part that fails to compile instead of stopping the run;
+    returns ``model`` (its parameters and state-dict keys unchanged)."""
+    import torch._dynamo
+
+    torch._dynamo.config.suppress_errors = True
+    model.compile(backend=backend)
+    return model
+
+
 class NonFiniteLossError(RuntimeError):
     """Raised when the training loss is NaN or infinite."""
 
@@ -76,6 +87,13 @@ class PoseModule(L.LightningModule):
     channels_last : bool
         Keep the backbone's weights and inputs in channels-last (NHWC) memory format, for the
         GPU's tensor cores (``trainer=gpu`` turns it on; a layout, not a change of numbers).
+    compile : bool
+        Compile the predictor (backbone, mapper, equivariant trunk and head) with
+        :func:`torch.compile` when fitting starts (``module.compile=true``, ``lever=compile``),
+        in place (:meth:`torch.nn.Module.compile`), so that checkpoints keep the eager key names.
+        A part TorchDynamo or its backend cannot compile runs eagerly
+        (``torch._dynamo.config.suppress_errors``), with a warning naming the error. The first
+        steps pay the compilation (``python -m equipose.bench levers`` times it).
     symmetric_classes : sequence of str, optional
         Classes whose objects are rotationally symmetric; the metrics then add
         ``asymmetric/<metric>``, the class mean over the other classes.
@@ -94,7 +112,8 @@ class PoseModule(L.LightningModule):
 
     def __init__(self, model: dict, loss: dict, class_names, optimizer=None, scheduler=None,
                  readout: dict | None = None, loglik_level: int | None = None, scheduler_interval: str = "epoch",
-                 symmetric_classes=None, data: dict | None = None, channels_last: bool = False):
+                 symmetric_classes=None, data: dict | None = None, channels_last: bool = False,
+                 compile: bool = False):
         super().__init__()
         # plain Python values in the checkpoint (no OmegaConf nodes or enums: loads with weights_only=True)
         model, loss, readout, data = _plain(model), _plain(loss), _plain(readout), _plain(data)
@@ -112,6 +131,7 @@ class PoseModule(L.LightningModule):
         self.channels_last = bool(channels_last)
         if self.channels_last:  # NHWC convolutions (tensor cores); the backbone's weights and its inputs
             self.model.backbone.to(memory_format=torch.channels_last)
+        self.compile_model = bool(compile)
         self.data = {**DATA_DEFAULTS, **(data or {})}
         self.val_metric = RotationErrorMetric(self.class_names)
         self.test_metric = RotationErrorMetric(self.class_names)
@@ -119,6 +139,10 @@ class PoseModule(L.LightningModule):
         self.test_loglik = LogLikelihoodMetric(self.class_names)
         self.val_results: dict = {}
         self.test_results: dict = {}
+
+    def setup(self, stage: str) -> None:
+        if stage == "fit" and self.compile_model:
+            compile_in_place(self.model)
 
     def forward(self, images: torch.Tensor, cls: torch.Tensor | None = None) -> torch.Tensor:
         """Images (B, C, H, W) → the head's raw output (B, k), network frame."""

@@ -30,6 +30,9 @@ __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprin
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger")
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_bar"), ("trainer", "default_root_dir"),
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)
+# keys added after runs were recorded: at their default they are left out of the comparison, so a
+# record without them (an older run) and one with the default value are the same settings
+NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None))
 
 
 def atomic_write_text(path: str, text: str) -> None:
@@ -126,7 +129,19 @@ def comparable_config(cfg: dict) -> dict:
     for parent, key in NOT_COMPARED_NESTED:
         if isinstance(out.get(parent), dict) and key in out[parent]:
             out[parent] = {k: v for k, v in out[parent].items() if k != key}
+    for dotted, default in NEW_KEY_DEFAULTS:
+        out = _without_default(out, dotted.split("."), default)
     return out
+
+
+def _without_default(d: dict, path: list[str], default) -> dict:
+    """``d`` without the key at ``path`` where it holds ``default`` (copies along the path only)."""
+    head, rest = path[0], path[1:]
+    if not isinstance(d, dict) or head not in d:
+        return d
+    if rest:
+        return {**d, head: _without_default(d[head], rest, default)}
+    return {k: v for k, v in d.items() if k != head} if d[head] == default else d
 
 
 def config_fingerprint(cfg: dict) -> str:

@@ -10,6 +10,7 @@ import traceback
 
 import lightning as L
 import torch
+from lightning.pytorch.callbacks import WeightAveraging
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from hydra.utils import get_class, instantiate
@@ -87,13 +88,15 @@ def _check_finished(cfg: DictConfig, metrics_path: str, fingerprint: str, config
     if not cfg.skip_if_done:
         print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
         return True, None
-    if done.get("config_fingerprint") == fingerprint:
+    diff = config_differences(done["config"], config) if "config" in done else None
+    # the same settings: the same fingerprint, or — a record written when the fingerprint left out
+    # fewer keys (NEW_KEY_DEFAULTS) — no difference between the recorded and the present configuration
+    if done.get("config_fingerprint") == fingerprint or diff == {}:
         print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
         return True, {"val": done.get("val", {}), "test": done["test"]}
-    if "config" not in done:
+    if diff is None:
         raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
                          f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
-    diff = config_differences(done["config"], config)
     listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
     raise FinishedRunError(f"{os.path.dirname(metrics_path)} holds a finished run with other settings ({listed}). Nothing was "
                      f"changed there. Run elsewhere (hydra.run.dir=..., or sweep_tag=... for a sweep) or pass "
@@ -316,6 +319,11 @@ def train(cfg: DictConfig) -> dict | None:
                               plugins=[AtomicCheckpointIO()])
         trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
         best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
+        if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
+            # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
+            # puts the raw ones back (for resuming); test the average, as eval.py and predict load it
+            module.load_state_dict(torch.load(best, map_location="cpu", weights_only=True)["state_dict"])
+            best = None
         trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
     _print_summary(module.test_results, module.class_names, out)
     return {"val": module.val_results, "test": module.test_results}

@@ -126,13 +126,16 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
     if ref:
         lines.append(f"**{ref['caption']}** — ours (mean ± std over seeds) and the paper's numbers")
         lines.append("")
-    lines.append("| setting | source | jobs | " + " | ".join(columns) + " |")
-    lines.append("|---|---|---|" + "---|" * len(columns))
+    wall = bool(ref and ref.get("wall"))  # a column of minutes per finished run (the levers table)
+    lines.append("| setting | source | jobs | " + " | ".join(columns) + " |" + (" min / run |" if wall else ""))
+    lines.append("|---|---|---|" + "---|" * (len(columns) + wall))
     for r in rows:  # a standard deviation only where there are two values or more
         cells = [_number(k, r.get(k, (math.nan, math.nan))[0],
                          r.get(k, (math.nan, math.nan))[1] if len(r.get("values", {}).get(k, [0, 0])) > 1 else None)
                  for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
+        if wall:
+            cells.append(f"{r['wall_s'] / r['done'] / 60:.1f}" if r["done"] else "n/a")
         lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():
         cells = [_number(k, values.get(k, math.nan)) for k in columns.values()]

@@ -114,6 +114,12 @@ PAPER_TABLES = {
         "key": "dataset.datamodule.views_per_model",
         "rows": {},
     },
+    "levers": {
+        "caption": "Training-recipe levers (conf/lever) at the CPU benchmark setting, equal epochs, with each run's wall time (not a paper table)",
+        "key": "lever",
+        "rows": {},
+        "wall": True,
+    },
     "symsol1": {
         "caption": "SYMSOL I: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
         "key": "loss",

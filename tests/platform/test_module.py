@@ -123,6 +123,71 @@ def test_ipdf_log_likelihood_is_the_nearest_cell_density():
     assert module.has_distribution and module.predict_rotations(raw).shape == (2, 3, 3)
 
 
+def test_compile_turns_on_when_fitting_starts_and_keeps_the_checkpoint_keys(monkeypatch):
+    import equipose.platform.module as module_lib
+
+    compiled = []
+    monkeypatch.setattr(module_lib, "compile_in_place", lambda model: compiled.append(model) or model)
+    module = _module(compile=True)
+    module.setup("test")
+    assert compiled == []  # evaluation and prediction stay eager
+    module.setup("fit")
+    assert compiled == [module.model]
+    plain = _module()
+    plain.setup("fit")
+    assert len(compiled) == 1  # compile=false (the default) does not
+
+
+def test_the_compiled_predictor_traces_and_gives_the_eager_numbers():
+    from equipose.platform.module import compile_in_place
+
+    torch.manual_seed(0)
+    module = _module().eval()
+    x = torch.randn(2, 1, 32, 32)
+    eager = module(x)
+    keys = list(module.state_dict())
+    compile_in_place(module.model, backend="eager")  # TorchDynamo's tracing, without Inductor's C++ build
+    torch.testing.assert_close(module(x), eager)
+    assert list(module.state_dict()) == keys
+
+
+def test_a_part_that_fails_to_compile_runs_eagerly(caplog):
+    from equipose.platform.module import compile_in_place
+
+    def broken_backend(gm, example_inputs):
+        raise RuntimeError("backend cannot build this graph")
+
+    torch.manual_seed(0)
+    module = _module().eval()
+    x = torch.randn(2, 1, 32, 32)
+    eager = module(x)
+    from torch import _dynamo
+
+    _dynamo.reset()
+    compile_in_place(module.model, backend=broken_backend)
+    with caplog.at_level("WARNING"):
+        torch.testing.assert_close(module(x), eager)
+    assert "backend cannot build this graph" in caplog.text  # the failure is named, not swallowed
+
+
+@pytest.mark.slow
+def test_inductor_compiled_training_step_matches_eager():
+    from equipose.platform.module import compile_in_place
+
+    torch.manual_seed(0)
+    eager, compiled = _module().eval(), _module().eval()  # eval: no random mapper points, fixed batch norm
+    compiled.load_state_dict(eager.state_dict())
+    compile_in_place(compiled.model)
+    x, rot = torch.randn(4, 1, 32, 32), so3.random_rotations(4, generator=torch.Generator().manual_seed(1))
+    out = {}
+    for name, m in (("eager", eager), ("compiled", compiled)):
+        out[name] = m(x)
+        m.loss(out[name], rot).loss.backward()
+    torch.testing.assert_close(out["compiled"], out["eager"], atol=1e-4, rtol=1e-3)
+    for (name, a), (_, b) in zip(eager.named_parameters(), compiled.named_parameters()):
+        torch.testing.assert_close(b.grad, a.grad, atol=1e-4, rtol=1e-3, msg=name)
+
+
 def test_channels_last_is_a_layout_not_a_change_of_numbers():
     torch.manual_seed(0)
     plain = _module()

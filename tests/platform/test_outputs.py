@@ -165,3 +165,32 @@ def test_an_unknown_dataset_key_fails_even_with_a_plus(tiny_data, tmp_path):
         train(compose_cfg("train", [*TINY, "+dataset.invert_label=true"], tmp_path, tiny_data))
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['dleta'\] in `loss`"):
         train(compose_cfg("train", [*TINY, "+loss.dleta=2"], tmp_path, tiny_data))
+
+
+def test_a_key_added_later_at_its_default_keeps_older_runs_the_same_settings():
+    older = {"task": "train", "module": {"channels_last": False, "loss": {"name": "mse"}}, "seed": 0}
+    now = {**older, "module": {**older["module"], "compile": False}}
+    compiled = {**older, "module": {**older["module"], "compile": True}}
+    assert config_fingerprint(now) == config_fingerprint(older)  # a finished run before module.compile existed is skipped
+    assert config_fingerprint(compiled) != config_fingerprint(older)
+    assert config_differences(older, compiled) == {"module.compile": ("<absent>", True)}
+    nested = {**older, "dataset": {"datamodule": {"root": "x", "views_per_model": None}}}
+    assert config_fingerprint(nested) == config_fingerprint({**older, "dataset": {"datamodule": {"root": "x"}}})
+    few = {**older, "dataset": {"datamodule": {"root": "x", "views_per_model": 3}}}
+    assert config_fingerprint(few) != config_fingerprint(nested)
+
+
+def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(tmp_path):
+    from omegaconf import OmegaConf
+
+    from equipose.platform.run import FinishedRunError, _check_finished
+
+    config = {"task": "train", "seed": 0, "module": {"loss": {"name": "mse"}}}
+    path = tmp_path / "metrics.json"
+    path.write_text(json.dumps({"test": {"median_deg": 12.0}, "config": config, "config_fingerprint": "0123456789abcdef"}))
+    cfg = OmegaConf.create({"skip_if_done": True})
+    finished, done = _check_finished(cfg, str(path), config_fingerprint(config), config)
+    assert finished and done["test"] == {"median_deg": 12.0}
+    other = {**config, "seed": 1}
+    with pytest.raises(FinishedRunError, match=r"seed: 0 there, 1 now"):
+        _check_finished(cfg, str(path), config_fingerprint(other), other)

@@ -85,6 +85,23 @@ def test_the_published_command_leaves_out_where_the_machine_kept_data_and_runs(t
     assert sweep_command(str(tmp_path)) == "python train.py -m experiment=cpu_bench sweep=loss loss.delta=0.5"
 
 
+def test_the_levers_table_gives_each_row_its_minutes_per_run(tmp_path):
+    import os
+
+    for n, (lever, seconds) in enumerate([("none", 240.0), ("none", 260.0), ("batch32", 150.0)]):
+        _job(tmp_path, n, [f"lever={lever}", f"seed={n}"], _test(30.0))
+        d = tmp_path / str(n)
+        (d / ".hydra").mkdir()
+        (d / ".hydra" / "config.yaml").write_text("{}")
+        os.utime(d / ".hydra" / "config.yaml", (1000.0, 1000.0))
+        os.utime(d / "metrics.json", (1000.0 + seconds, 1000.0 + seconds))
+    text = format_markdown(aggregate(load_jobs(str(tmp_path))), "levers")
+    assert "| median | non-sym Acc@30 | non-sym median | min / run |" not in text  # no non-sym columns without them
+    lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
+    assert lines["| none"].endswith(" | 4.2 |") and lines["| batch32"].endswith(" | 2.5 |")  # (240 + 260) / 2 s, 150 s
+    assert "min / run" not in format_markdown(aggregate(load_jobs(str(tmp_path))), "loss")
+
+
 def _test(med, acc3=0.1, asym=None):
     out = {"acc3": acc3, "acc5": 0.2, "acc10": 0.3, "acc15": 0.4, "acc30": 0.5, "median_deg": med}
     if asym is not None:

@@ -106,7 +106,7 @@ def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
     job = []
     for key, value in params.items():
         values = _sweep_values(value)
-        if "/" in key or key in ("dataset", "loss", "readout", "model", "method"):
+        if "/" in key or key in ("dataset", "loss", "readout", "model", "method", "lever"):
             assert set(values) <= set(_names(key)), (key, values)
         else:
             assert OmegaConf.select(cfg, key, throw_on_missing=False) is not None or key == "seed", key

@@ -24,6 +24,7 @@ GROUPS = {
     "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16", "efficientnet_lite0"], "model/mapper": ["spherical", "mlp"],
     "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d", "ipdf", "fisher", "laplace"],
     "method": ["ours", "i2s", "ipdf", "fisher", "laplace"],
+    "lever": ["none", "ema", "compile", "channels_last", "batch32", "batch8", "activation4", "activation8"],
 }
 
 
@@ -271,6 +272,27 @@ def test_every_method_trains_evaluates_and_gives_a_symsol_log_likelihood(method,
                                  "dataset.datamodule.val_fraction=0.25", "batch_size=4", f"method={method}", *extra], run, data)
     test = train(scfg)["test"]
     assert math.isfinite(test["loglik"]) and math.isfinite(test["per_class/tet/loglik"])
+
+
+def test_lever_ema_tests_with_the_averaged_weights_and_saves_them_as_the_checkpoint(tiny_data, tmp_path):
+    import torch
+
+    short = [o for o in TINY if not o.startswith("trainer.fast_dev_run")]  # fast_dev_run writes no checkpoint
+    cfg = compose_cfg("train", [*short, "lever=ema", "optimizer=adamw", "trainer.max_epochs=1", "trainer.limit_val_batches=1",
+                                "trainer.limit_test_batches=1"], tmp_path, tiny_data)
+    assert cfg.callbacks.ema.decay == 0.995
+    test = train(cfg)["test"]
+    ckpt = tmp_path / "checkpoints" / "last.ckpt"
+    raw = torch.load(ckpt, map_location="cpu", weights_only=False)
+    moved = [k for k, v in raw["current_model_state"].items()
+             if v.is_floating_point() and not torch.equal(v, raw["state_dict"][k])]
+    assert moved and all(k.startswith("model.") for k in moved)  # the saved weights are the average, not the last step's
+    module = load_module(str(ckpt))
+    for k in moved[:5]:
+        torch.testing.assert_close(module.state_dict()[k], raw["state_dict"][k])
+    evaluated = _evaluate_tiny(ckpt, tmp_path / "eval", tiny_data, "batch_size=8",
+                               *[o for o in TINY if o.startswith("dataset.datamodule.render.")])
+    assert evaluated["median_deg"] == pytest.approx(test["median_deg"], abs=1e-4)  # the test ran with the averaged weights
 
 
 def test_a_regression_head_refuses_a_log_likelihood_by_name(tiny_data, tmp_path):

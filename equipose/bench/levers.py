@@ -1,0 +1,124 @@
+"""Training-recipe levers: images/s of whole training steps, each lever against the recipe as it is.
+
+``python -m equipose.bench levers [--experiment cpu_bench] [--levers none,channels_last,...]
+[--steps 120] [--warmup 10] [--json]`` composes ``conf/train.yaml`` with ``experiment=<...>
+lever=<name>`` for each lever of ``conf/lever`` (as ``train.py`` would), builds its DataModule
+(the rendered set, rendered on first use as in training) and ``PoseModule``, and fits it with
+Lightning's ``Trainer`` — the lever's own callbacks (EMA) included; no validation, logging or
+checkpoints — for ``warmup + steps`` optimizer steps. A callback times the last ``steps`` of them
+(data loading included); the warm-up time is reported apart (it holds the compilation of
+``lever=compile``). Every lever runs in this one process, one after the other, and its
+images/s is printed as a ratio to the first lever's (``none``: the recipe as it is).
+
+What this does not measure is what a lever does to accuracy: ``python train.py -m
+experiment=cpu_bench sweep=levers`` trains each to the end (``results/levers.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import time
+
+import torch
+
+__all__ = ["add_arguments", "run", "format_report", "DEFAULT_LEVERS"]
+
+DEFAULT_LEVERS = ("none", "channels_last", "compile", "batch32", "batch8", "activation4", "activation8", "ema")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--experiment", default="cpu_bench", help="experiment config whose recipe the levers change")
+    p.add_argument("--levers", default=",".join(DEFAULT_LEVERS),
+                   help="comma-separated conf/lever choices, the first the reference (default: %(default)s)")
+    p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides for every lever")
+    p.add_argument("--steps", type=int, default=120, help="timed optimizer steps per lever")
+    p.add_argument("--warmup", type=int, default=10, help="steps before the timing starts (compilation, allocations)")
+
+
+def _step_clock():
+    """A Lightning callback noting the wall-clock time when fitting starts and at the end of
+    every training step (``start``, ``ends``)."""
+    from lightning.pytorch.callbacks import Callback
+
+    class StepClock(Callback):
+        def __init__(self):
+            self.start, self.ends = None, []
+
+        def on_train_start(self, trainer, pl_module):
+            self.start = time.perf_counter()
+
+        def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+            self.ends.append(time.perf_counter())
+
+    return StepClock()
+
+
+def _lever_callbacks(cfg, base_keys: set) -> list:
+    """The callbacks a lever adds to the recipe's (``cfg.callbacks`` keys not in ``base_keys``)."""
+    from hydra.utils import instantiate
+
+    return [instantiate(c) for k, c in (cfg.get("callbacks") or {}).items() if k not in base_keys and c is not None]
+
+
+def _measure(cfg, base_keys: set, steps: int, warmup: int) -> dict:
+    import lightning as L
+    from hydra.utils import instantiate
+
+    from equipose.platform.run import _class_names
+
+    L.seed_everything(int(cfg.seed), verbose=False)
+    dm = instantiate(cfg.dataset.datamodule)
+    dm.prepare_data()  # renders a missing rendered set, as train.py does
+    module = instantiate(cfg.module, class_names=list(_class_names(cfg, dm)), _convert_="all",
+                         symmetric_classes=getattr(dm, "symmetric_classes", None))
+    clock = _step_clock()
+    trainer = L.Trainer(accelerator=cfg.trainer.accelerator, devices=1, max_steps=warmup + steps, max_epochs=-1,
+                        limit_val_batches=0, num_sanity_val_steps=0, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, enable_model_summary=False,
+                        callbacks=[clock, *_lever_callbacks(cfg, base_keys)])
+    trainer.fit(module, dm)
+    if len(clock.ends) < warmup + steps:
+        raise ValueError(f"the training set gave {len(clock.ends)} steps, fewer than --warmup + --steps = {warmup + steps}.")
+    batch = int(cfg.batch_size)
+    timed = clock.ends[-1] - clock.ends[warmup - 1] if warmup else clock.ends[-1] - clock.start
+    return {"batch_size": batch, "steps": steps, "seconds": timed, "images_per_second": steps * batch / timed,
+            "ms_per_step": 1e3 * timed / steps, "warmup_seconds": (clock.ends[warmup - 1] - clock.start) if warmup else 0.0}
+
+
+def run(args: argparse.Namespace) -> dict:
+    from .train import _compose
+
+    levers = [s.strip() for s in args.levers.split(",") if s.strip()]
+    if not levers:
+        raise ValueError("--levers: name at least one conf/lever choice, e.g. --levers none,ema.")
+    if args.warmup < 1 or args.steps < 1:
+        raise ValueError("--warmup and --steps must be at least 1.")
+    base = _compose(args.experiment, ["lever=none", *args.override])
+    base_keys = set((base.get("callbacks") or {}).keys())
+    configs = {}
+    for name in levers:  # every name checked before anything is measured
+        try:
+            configs[name] = _compose(args.experiment, [f"lever={name}", *args.override])
+        except Exception as err:  # noqa: BLE001 - Hydra's "could not find lever/<name>" with the choices
+            raise ValueError(f"--levers: {name!r} is not a conf/lever choice ({err}).") from None
+    results = {}
+    for name, cfg in configs.items():
+        with contextlib.redirect_stdout(sys.stderr):  # rendering progress and Lightning's notes: not the report
+            results[name] = _measure(cfg, base_keys, args.steps, args.warmup)
+    ref = results[levers[0]]["images_per_second"]
+    for r in results.values():
+        r["ratio"] = r["images_per_second"] / ref
+    return {"experiment": args.experiment, "overrides": list(args.override), "reference": levers[0],
+            "threads": torch.get_num_threads(), "levers": results}
+
+
+def format_report(r: dict) -> str:
+    lines = [f"equipose.bench levers — experiment {r['experiment']} {' '.join(r['overrides'])}, {r['threads']} threads; "
+             f"images/s of whole training steps (data included), ratio to lever={r['reference']}",
+             f"  {'lever':<15}{'batch':>6}{'ms/step':>10}{'images/s':>10}{'ratio':>8}{'warm-up s':>11}"]
+    for name, m in r["levers"].items():
+        lines.append(f"  {name:<15}{m['batch_size']:>6}{m['ms_per_step']:>10.1f}{m['images_per_second']:>10.1f}"
+                     f"{m['ratio']:>8.2f}{m['warmup_seconds']:>11.1f}")
+    return "\n".join(lines)

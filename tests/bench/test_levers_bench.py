@@ -1,0 +1,45 @@
+import json
+
+import pytest
+
+from equipose.bench.__main__ import main
+
+TINY = ["model/backbone=resnet18", "image_size=32", "model.channels=16", "lmax=2", "dataset.datamodule.num_workers=0",
+        "dataset.datamodule.render.models_per_class=1", "dataset.datamodule.render.test_models_per_class=1",
+        "dataset.datamodule.render.train_views=4", "dataset.datamodule.render.test_views=2", "batch_size=4"]
+
+
+def test_each_lever_is_timed_with_its_own_recipe_against_the_first(tmp_path, capsys):
+    args = ["levers", "--json", "--experiment", "none", "--levers", "none,ema", "--steps", "3", "--warmup", "1",
+            "--override", *TINY, f"paths.data_dir={tmp_path}"]
+    assert main(args) == 0  # the first lever renders the missing tiny set, as train.py would
+    r = json.loads(capsys.readouterr().out)
+    levers = r["levers"]
+    assert list(levers) == ["none", "ema"] and r["reference"] == "none"
+    assert [levers[k]["batch_size"] for k in levers] == [4, 4]
+    for m in levers.values():
+        assert m["steps"] == 3 and m["seconds"] > 0 and m["warmup_seconds"] > 0
+        assert m["images_per_second"] == pytest.approx(3 * m["batch_size"] / m["seconds"])
+        assert m["ms_per_step"] == pytest.approx(1e3 * m["seconds"] / 3)
+    assert levers["none"]["ratio"] == 1.0
+    assert levers["ema"]["ratio"] == pytest.approx(levers["ema"]["images_per_second"] / levers["none"]["images_per_second"])
+
+
+def test_a_lever_adds_only_its_own_callbacks(tmp_path):
+    from lightning.pytorch.callbacks import EMAWeightAveraging
+
+    from equipose.bench.levers import _lever_callbacks
+    from equipose.bench.train import _compose
+
+    base = set(_compose("cpu_bench", ["lever=none"]).callbacks)
+    batch32 = _compose("cpu_bench", ["lever=batch32"])
+    assert batch32.batch_size == 32 and batch32.dataset.datamodule.batch_size == 32  # over the recipe's 16
+    assert _lever_callbacks(batch32, base) == []
+    (ema,) = _lever_callbacks(_compose("cpu_bench", ["lever=ema"]), base)
+    assert isinstance(ema, EMAWeightAveraging)
+
+
+def test_an_unknown_lever_is_named_with_the_fix(capsys):
+    assert main(["levers", "--levers", "none,fastest", "--steps", "1", "--override", "paths.data_dir=/nonexistent"]) == 1
+    err = capsys.readouterr().err
+    assert "'fastest' is not a conf/lever choice" in err
