@@ -106,10 +106,16 @@ def run(args: argparse.Namespace) -> dict:
     results = {}
     for name, cfg in configs.items():
         with contextlib.redirect_stdout(sys.stderr):  # rendering progress and Lightning's notes: not the report
-            results[name] = _measure(cfg, base_keys, args.steps, args.warmup)
+            try:
+                results[name] = _measure(cfg, base_keys, args.steps, args.warmup)
+            except Exception as err:  # noqa: BLE001 - one lever failing (e.g. no C++ compiler for compile) is a result
+                if name == levers[0]:
+                    raise
+                results[name] = {"error": repr(err)}
     ref = results[levers[0]]["images_per_second"]
     for r in results.values():
-        r["ratio"] = r["images_per_second"] / ref
+        if "error" not in r:
+            r["ratio"] = r["images_per_second"] / ref
     return {"experiment": args.experiment, "overrides": list(args.override), "reference": levers[0],
             "threads": torch.get_num_threads(), "levers": results}
 
@@ -119,6 +125,9 @@ def format_report(r: dict) -> str:
              f"images/s of whole training steps (data included), ratio to lever={r['reference']}",
              f"  {'lever':<15}{'batch':>6}{'ms/step':>10}{'images/s':>10}{'ratio':>8}{'warm-up s':>11}"]
     for name, m in r["levers"].items():
+        if "error" in m:
+            lines.append(f"  {name:<15}failed: {m['error']}")
+            continue
         lines.append(f"  {name:<15}{m['batch_size']:>6}{m['ms_per_step']:>10.1f}{m['images_per_second']:>10.1f}"
                      f"{m['ratio']:>8.2f}{m['warmup_seconds']:>11.1f}")
     return "\n".join(lines)

@@ -43,3 +43,20 @@ def test_an_unknown_lever_is_named_with_the_fix(capsys):
     assert main(["levers", "--levers", "none,fastest", "--steps", "1", "--override", "paths.data_dir=/nonexistent"]) == 1
     err = capsys.readouterr().err
     assert "'fastest' is not a conf/lever choice" in err
+
+
+def test_a_lever_that_fails_is_reported_and_the_others_measured(monkeypatch, capsys):
+    import equipose.bench.levers as levers
+
+    def measure(cfg, base_keys, steps, warmup):
+        if cfg.module.compile:
+            raise RuntimeError("no C++ compiler")
+        return {"batch_size": 16, "steps": steps, "seconds": 2.0, "images_per_second": 8.0 * steps, "ms_per_step": 2e3 / steps,
+                "warmup_seconds": 0.5}
+
+    monkeypatch.setattr(levers, "_measure", measure)
+    assert main(["levers", "--json", "--levers", "none,compile,batch8", "--steps", "2"]) == 0
+    r = json.loads(capsys.readouterr().out)["levers"]
+    assert r["compile"] == {"error": "RuntimeError('no C++ compiler')"} and r["batch8"]["ratio"] == 1.0
+    assert main(["levers", "--levers", "none,compile", "--steps", "2"]) == 0
+    assert "compile        failed: RuntimeError('no C++ compiler')" in capsys.readouterr().out
