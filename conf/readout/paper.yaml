@@ -6,3 +6,5 @@ grid: healpix
 grid_size: null
 grid_seed: 0
 top_k: 8
+cache_wigner: ${equipose.on_gpu:${trainer.accelerator}}  # on a GPU the grid's Wigner matrix stays on the device ...
+cache_dtype: float16   # ... in half precision: 2.1 GB instead of 4.3 GB (the same argmax cells as float32, tested)

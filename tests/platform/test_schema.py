@@ -150,3 +150,12 @@ def test_trainer_gpu_turns_on_the_channels_last_backbone(trainer, nhwc, tmp_path
     assert cfg.module.channels_last is nhwc
     module = instantiate(cfg.module, class_names=["a"], _convert_="all")
     assert module.channels_last is nhwc
+
+
+@pytest.mark.parametrize("trainer,cached", [("cpu", False), ("gpu", True)])
+def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, cached, tmp_path):
+    from equipose import so3
+
+    cfg = compose_cfg("eval", ["ckpt_path=x", f"trainer={trainer}", "readout=paper"], tmp_path, tmp_path)
+    readout = so3.Readout(**OmegaConf.to_container(cfg.readout, resolve=True))
+    assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
