@@ -10,7 +10,7 @@ TINY = ["model/backbone=resnet18", "image_size=32", "model.channels=16", "lmax=2
 
 
 def test_each_lever_is_timed_with_its_own_recipe_against_the_first(tmp_path, capsys):
-    args = ["levers", "--json", "--experiment", "none", "--levers", "none,ema", "--steps", "3", "--warmup", "1",
+    args = ["levers", "--json", "--experiment", "none", "--levers", "none,ema", "--steps", "3", "--warmup", "1", "--repeats", "1",
             "--override", *TINY, f"paths.data_dir={tmp_path}"]
     assert main(args) == 0  # the first lever renders the missing tiny set, as train.py would
     r = json.loads(capsys.readouterr().out)
@@ -55,8 +55,30 @@ def test_a_lever_that_fails_is_reported_and_the_others_measured(monkeypatch, cap
                 "warmup_seconds": 0.5}
 
     monkeypatch.setattr(levers, "_measure", measure)
-    assert main(["levers", "--json", "--levers", "none,compile,batch8", "--steps", "2"]) == 0
+    assert main(["levers", "--json", "--levers", "none,compile,batch8", "--steps", "2", "--repeats", "2"]) == 0
     r = json.loads(capsys.readouterr().out)["levers"]
     assert r["compile"] == {"error": "RuntimeError('no C++ compiler')"} and r["batch8"]["ratio"] == 1.0
-    assert main(["levers", "--levers", "none,compile", "--steps", "2"]) == 0
+    assert main(["levers", "--levers", "none,compile", "--steps", "2", "--repeats", "1"]) == 0
     assert "compile        failed: RuntimeError('no C++ compiler')" in capsys.readouterr().out
+
+
+def test_rounds_are_interleaved_and_the_median_round_reported(monkeypatch, capsys):
+    import equipose.bench.levers as levers
+
+    calls, speeds = [], {"none": iter([100.0, 300.0, 200.0]), "batch8": iter([50.0, 70.0, 60.0])}
+
+    def measure(cfg, base_keys, steps, warmup):
+        name = "batch8" if cfg.batch_size == 8 else "none"
+        calls.append(name)
+        ips = next(speeds[name])
+        return {"batch_size": int(cfg.batch_size), "steps": steps, "seconds": steps * cfg.batch_size / ips,
+                "images_per_second": ips, "ms_per_step": 1.0, "warmup_seconds": float(len(calls))}
+
+    monkeypatch.setattr(levers, "_measure", measure)
+    assert main(["levers", "--json", "--levers", "none,batch8", "--steps", "2", "--repeats", "3"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert calls == ["none", "batch8"] * 3 and r["repeats"] == 3
+    none, batch8 = r["levers"]["none"], r["levers"]["batch8"]
+    assert none["images_per_second"] == 200.0 and none["images_per_second_range"] == [100.0, 300.0]
+    assert batch8["images_per_second"] == 60.0 and batch8["ratio"] == 0.3 and batch8["ratio_range"] == [0.25, 0.35]
+    assert none["warmup_seconds"] == 1.0 and batch8["warmup_seconds"] == 2.0  # the first round's
