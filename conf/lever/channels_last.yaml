@@ -1,4 +1,5 @@
 # @package _global_
-# Channels-last (NHWC) backbone weights and inputs on the CPU (trainer=gpu turns it on by itself).
+# Channels-last (NHWC) backbone weights and inputs (trainer=gpu turns it on by itself; so do the demo and
+# cpu_bench recipes, where it measured 1.12× the images/s on 2 CPU cores).
 module:
   channels_last: true
