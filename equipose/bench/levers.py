@@ -79,7 +79,8 @@ def _measure(cfg, base_keys: set, steps: int, warmup: int) -> dict:
     module = instantiate(cfg.module, class_names=list(_class_names(cfg, dm)), _convert_="all",
                          symmetric_classes=getattr(dm, "symmetric_classes", None))
     clock = _step_clock()
-    trainer = L.Trainer(accelerator=cfg.trainer.accelerator, devices=1, max_steps=warmup + steps, max_epochs=-1,
+    trainer = L.Trainer(accelerator=cfg.trainer.accelerator, devices=1, precision=cfg.trainer.precision,
+                        max_steps=warmup + steps, max_epochs=-1,
                         limit_val_batches=0, num_sanity_val_steps=0, logger=False, enable_checkpointing=False,
                         enable_progress_bar=False, enable_model_summary=False,
                         callbacks=[clock, *_lever_callbacks(cfg, base_keys)])
@@ -87,9 +88,9 @@ def _measure(cfg, base_keys: set, steps: int, warmup: int) -> dict:
     if len(clock.ends) < warmup + steps:
         raise ValueError(f"the training set gave {len(clock.ends)} steps, fewer than --warmup + --steps = {warmup + steps}.")
     batch = int(cfg.batch_size)
-    timed = clock.ends[-1] - clock.ends[warmup - 1] if warmup else clock.ends[-1] - clock.start
+    timed = clock.ends[-1] - clock.ends[warmup - 1]  # warmup ≥ 1 (run)
     return {"batch_size": batch, "steps": steps, "seconds": timed, "images_per_second": steps * batch / timed,
-            "ms_per_step": 1e3 * timed / steps, "warmup_seconds": (clock.ends[warmup - 1] - clock.start) if warmup else 0.0}
+            "ms_per_step": 1e3 * timed / steps, "warmup_seconds": clock.ends[warmup - 1] - clock.start}
 
 
 def run(args: argparse.Namespace) -> dict:
