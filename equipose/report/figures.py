@@ -9,6 +9,7 @@ space ("ours (ResNet-50)" → ``ours``).
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib
 
@@ -60,7 +61,7 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
         ax.set_title(header)
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(title, fontsize=10)
+    _suptitle(fig, title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     return fig
@@ -87,7 +88,13 @@ def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path
         ax.set_title(header)
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(title, fontsize=10)
+    _suptitle(fig, title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     return fig
+
+
+def _suptitle(fig, title: str) -> None:
+    """The figure's title, wrapped to its width (a long caption over one panel is not cut off)."""
+    fig.suptitle(textwrap.fill(title, width=max(36, int(11 * fig.get_figwidth()))), fontsize=10)
+
