@@ -151,9 +151,12 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
     key = ref["key"] if ref else None
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["setting", "source", "jobs_done", "jobs", "seeds", *[f"{c}_{s}" for c in columns for s in ("mean", "std")]])
+        wall = bool(ref and ref.get("wall"))
+        w.writerow(["setting", "source", "jobs_done", "jobs", "seeds", *[f"{c}_{s}" for c in columns for s in ("mean", "std")],
+                    *(["min_per_run"] if wall else [])])
         for r in rows:
+            minutes = [r["wall_s"] / r["done"] / 60 if r["done"] else math.nan] if wall else []
             w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
-                        *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))]])
+                        *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))], *minutes])
         for label, values in reference_rows(table).items():
             w.writerow([label, "paper", "", "", "", *[x for k in columns.values() for x in (values.get(k, ""), "")]])

@@ -100,6 +100,13 @@ def test_the_levers_table_gives_each_row_its_minutes_per_run(tmp_path):
     lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
     assert lines["| none"].endswith(" | 4.2 |") and lines["| batch32"].endswith(" | 2.5 |")  # (240 + 260) / 2 s, 150 s
     assert "min / run" not in format_markdown(aggregate(load_jobs(str(tmp_path))), "loss")
+    import csv
+
+    from equipose.report.aggregate import write_csv
+
+    write_csv(aggregate(load_jobs(str(tmp_path))), str(tmp_path / "t.csv"), "levers")
+    table = {r["setting"]: r for r in csv.DictReader(open(tmp_path / "t.csv"))}
+    assert float(table["none"]["min_per_run"]) == pytest.approx(250.0 / 60) and float(table["batch32"]["min_per_run"]) == 2.5
 
 
 def _test(med, acc3=0.1, asym=None):
