@@ -69,15 +69,11 @@ def _lever_callbacks(cfg, base_keys: set) -> list:
 
 def _measure(cfg, base_keys: set, steps: int, warmup: int) -> dict:
     import lightning as L
-    from hydra.utils import instantiate
 
-    from equipose.platform.run import _class_names
+    from equipose.platform.run import build_training
 
     L.seed_everything(int(cfg.seed), verbose=False)
-    dm = instantiate(cfg.dataset.datamodule)
-    dm.prepare_data()  # renders a missing rendered set, as train.py does
-    module = instantiate(cfg.module, class_names=list(_class_names(cfg, dm)), _convert_="all",
-                         symmetric_classes=getattr(dm, "symmetric_classes", None))
+    dm, module = build_training(cfg)  # as train.py builds them (a missing rendered set is rendered)
     clock = _step_clock()
     trainer = L.Trainer(accelerator=cfg.trainer.accelerator, devices=1, precision=cfg.trainer.precision,
                         max_steps=warmup + steps, max_epochs=-1,

@@ -174,6 +174,20 @@ def _class_names(cfg: DictConfig, datamodule) -> tuple:
     return tuple(names)
 
 
+def build_training(cfg: DictConfig) -> tuple:
+    """The DataModule (its data prepared — a missing rendered set is rendered, and its record
+    names the symmetric classes — and its splits checked) and the ``PoseModule`` of a training
+    configuration, as ``train.py`` builds them."""
+    datamodule = instantiate(cfg.dataset.datamodule)
+    datamodule.prepare_data()
+    _check_splits(cfg, datamodule)
+    data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),
+            "image_mode": getattr(datamodule, "image_mode", "RGB")}
+    module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
+                         symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+    return datamodule, module
+
+
 def _loggers(cfg: DictConfig) -> list:
     return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
 
@@ -299,13 +313,7 @@ def train(cfg: DictConfig) -> dict | None:
             return done
         _check_values(cfg)
         L.seed_everything(cfg.seed, workers=True)
-        datamodule = instantiate(cfg.dataset.datamodule)
-        datamodule.prepare_data()  # renders a missing rendered set; its record names the symmetric classes
-        _check_splits(cfg, datamodule)
-        data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),
-                "image_mode": getattr(datamodule, "image_mode", "RGB")}
-        module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
-                             symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+        datamodule, module = build_training(cfg)
         resume = _resume_path(cfg, out, finished)
         if resume is not None:
             _check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)

@@ -114,6 +114,11 @@ def _present(rows, columns: dict) -> dict:
             if not k.startswith("asymmetric/") or any(not math.isnan(r.get(k, (math.nan,))[0]) for r in rows)}
 
 
+def _minutes_per_run(row: dict) -> float:
+    """Mean wall time of a row's finished jobs, in minutes (NaN without one)."""
+    return row["wall_s"] / row["done"] / 60 if row["done"] else math.nan
+
+
 def format_markdown(rows: list[dict], table: str | None = None) -> str:
     """Markdown table of ``rows`` in the columns of ``table`` (a paper table name, see
     :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours.
@@ -135,7 +140,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
                  for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         if wall:
-            cells.append(f"{r['wall_s'] / r['done'] / 60:.1f}" if r["done"] else "n/a")
+            cells.append(f"{_minutes_per_run(r):.1f}" if r["done"] else "n/a")
         lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():
         cells = [_number(k, values.get(k, math.nan)) for k in columns.values()]
@@ -155,7 +160,7 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
         w.writerow(["setting", "source", "jobs_done", "jobs", "seeds", *[f"{c}_{s}" for c in columns for s in ("mean", "std")],
                     *(["min_per_run"] if wall else [])])
         for r in rows:
-            minutes = [r["wall_s"] / r["done"] / 60 if r["done"] else math.nan] if wall else []
+            minutes = [_minutes_per_run(r)] if wall else []
             w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
                         *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))], *minutes])
         for label, values in reference_rows(table).items():
