@@ -21,7 +21,7 @@ defaults:
   - hydra: default
   - method: null         # method=ours|i2s|ipdf|fisher|laplace: head + loss of one method (the peers as baselines)
   - experiment: null
-  - lever: none          # lever=ema|compile|channels_last|batch32|batch8|activation4|activation8: one recipe change (sweep=levers)
+  - lever: none          # lever=ema|compile|nchw|batch32|batch8|activation4|activation8: one recipe change (sweep=levers)
   - sweep: null
   - debug: null
   - override hydra/sweeper: equipose   # the basic sweeper, refusing a folder of another sweep (hydra_plugins/equipose_sweeper)

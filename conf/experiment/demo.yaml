@@ -27,8 +27,6 @@ loss:
   weights: [1.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
 readout:
   level: 4
-module:
-  channels_last: true        # NHWC backbone: 1.12× the images/s on this CPU (python -m equipose.bench levers, README)
 trainer:
   max_epochs: 7
 dataset:

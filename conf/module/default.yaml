@@ -7,7 +7,7 @@ readout: ${readout}
 optimizer: ${optimizer}
 scheduler: ${scheduler}
 scheduler_interval: epoch
-channels_last: ${equipose.on_gpu:${trainer.accelerator}}   # NHWC backbone on a GPU (trainer=gpu); false elsewhere
+channels_last: true      # NHWC backbone: 1.12× the images/s of the demo, 1.14× at the paper's ResNet-50 224² on the CPU (README); a layout, the same numbers
 compile: false           # torch.compile the predictor when fitting starts (lever=compile; eager fallback per part)
 class_names: ${dataset.class_names}
 loglik_level: ${dataset.loglik_level}

@@ -1,6 +1,6 @@
 """Training-recipe levers: images/s of whole training steps, each lever against the recipe as it is.
 
-``python -m equipose.bench levers [--experiment cpu_bench] [--levers none,channels_last,...]
+``python -m equipose.bench levers [--experiment cpu_bench] [--levers none,nchw,...]
 [--steps 120] [--warmup 10] [--json]`` composes ``conf/train.yaml`` with ``experiment=<...>
 lever=<name>`` for each lever of ``conf/lever`` (as ``train.py`` would), builds its DataModule
 (the rendered set, rendered on first use as in training) and ``PoseModule``, and fits it with
@@ -27,7 +27,7 @@ import torch
 
 __all__ = ["add_arguments", "run", "format_report", "DEFAULT_LEVERS"]
 
-DEFAULT_LEVERS = ("none", "channels_last", "compile", "batch32", "batch8", "activation4", "activation8", "ema")
+DEFAULT_LEVERS = ("none", "nchw", "compile", "batch32", "batch8", "activation4", "activation8", "ema")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -141,8 +141,8 @@ def test_the_default_model_config_is_the_paper_predictor(tmp_path):
     assert all(sig[k] == v for k, v in mapper_options.items()), mapper_options
 
 
-@pytest.mark.parametrize("trainer,nhwc", [("cpu", False), ("gpu", True), ("ddp", False)])
-def test_trainer_gpu_turns_on_the_channels_last_backbone(trainer, nhwc, tmp_path):
+@pytest.mark.parametrize("trainer,nhwc", [("cpu", True), ("gpu", True), ("ddp", True)])
+def test_every_trainer_has_the_channels_last_backbone(trainer, nhwc, tmp_path):
     from hydra.utils import instantiate
 
     cfg = compose_cfg("train", [f"trainer={trainer}", "model/backbone=resnet18", "image_size=32", "model.channels=8", "lmax=2"],

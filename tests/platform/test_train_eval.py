@@ -24,7 +24,7 @@ GROUPS = {
     "model/backbone": ["resnet18", "resnet34", "resnet50", "resnet101", "vit_b_16", "efficientnet_lite0"], "model/mapper": ["spherical", "mlp"],
     "model/head": ["wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d", "ipdf", "fisher", "laplace"],
     "method": ["ours", "i2s", "ipdf", "fisher", "laplace"],
-    "lever": ["none", "ema", "compile", "channels_last", "batch32", "batch8", "activation4", "activation8"],
+    "lever": ["none", "ema", "compile", "nchw", "batch32", "batch8", "activation4", "activation8"],
 }
 
 
