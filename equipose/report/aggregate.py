@@ -90,10 +90,13 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[di
 
 
 def _label(setting: tuple, key: str | None) -> str:
+    """The row's name: the value of its ``key`` override (booleans spelled as in YAML — Hydra
+    records ``true`` as ``True`` — so that they meet the paper's rows), else all its overrides."""
     if key is not None:
         for o in setting:
             if o.split("=")[0] == key:
-                return o.split("=", 1)[1]
+                value = o.split("=", 1)[1]
+                return value.lower() if value in ("True", "False") else value
     return " ".join(setting) or "(defaults)"
 
 
