@@ -3,7 +3,8 @@
 Our bars are the mean over seeds with the sample standard deviation as error bar (one dot per
 seed on top); the paper's value of the same row, where the paper has one, is a hollow diamond.
 A paper row belongs to one of ours when its label is our row's label or starts with it and a
-space ("ours (ResNet-50)" → ``ours``).
+space ("ours (ResNet-50)" → ``ours``), or is the paper label a table's ``aliases`` give ours
+(``spherical_dense`` → ``spherical``: the recipe's variant of the paper's row).
 """
 
 from __future__ import annotations
@@ -19,15 +20,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 __all__ = ["bar_chart", "fewshot_curve", "matching_reference"]
 
 
-def matching_reference(label: str, references: dict) -> dict | None:
+def matching_reference(label: str, references: dict, aliases: dict | None = None) -> dict | None:
     """The paper row of one of our rows (see the module docstring), or None."""
+    label = (aliases or {}).get(label, label)
     for ref_label, values in references.items():
         if ref_label == label or ref_label.startswith(label + " "):
             return values
     return None
 
 
-def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]], references: dict, title: str, path: str):
+def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]], references: dict, title: str, path: str,
+              aliases: dict | None = None):
     """One panel per metric ``(header, metrics.json key)``: bars of mean ± std over seeds.
 
     Parameters
@@ -38,6 +41,8 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
         :func:`~equipose.report.aggregate.aggregate` rows, in the order of ``labels``.
     references : dict
         ``{label: {key: value}}`` paper rows (:func:`~equipose.report.paper_tables.reference_rows`).
+    aliases : dict, optional
+        ``{our label: paper label}`` where a row of ours is the paper's under another name.
 
     Returns
     -------
@@ -52,7 +57,7 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
         for i, r in enumerate(rows):
             seeds = r.get("values", {}).get(key, [])
             ax.plot([i] * len(seeds), seeds, "k.", markersize=4)
-        paper = [(i, (matching_reference(lab, references) or {}).get(key)) for i, lab in enumerate(labels)]
+        paper = [(i, (matching_reference(lab, references, aliases) or {}).get(key)) for i, lab in enumerate(labels)]
         paper = [(i, v) for i, v in paper if v is not None]
         if paper:
             ax.plot([i for i, _ in paper], [v for _, v in paper], "D", mfc="none", mec="#c44e52", markersize=8, label="paper")

@@ -1,7 +1,8 @@
 """Reference rows transcribed from the paper (Lee & Cho, NeurIPS 2024), for reports to print
 beside ours. Each table names the override that labels its rows (``key``), its columns as
 ``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
-in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"). The default
+in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
+(optional) names the paper's row of a row of ours labelled otherwise. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
 rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
@@ -71,6 +72,7 @@ PAPER_TABLES = {
         "caption": "Table A (spherical vs MLP mapper)",
         "key": "model/mapper",
         "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52)},
+        "aliases": {"spherical_dense": "spherical"},  # the CPU recipe's spherical mapper (every hemisphere point)
     },
     "methods": {
         "caption": "Table 1 and the finer-threshold table (ModelNet10-SO(3)): the peers on their own backbones",

@@ -102,7 +102,7 @@ def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> di
     if table == "fewshot":
         fig = fewshot_curve(_fewshot_series(rows, key), metrics, ref["caption"], paths["png"])
     else:
-        fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"])
+        fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
     if wandb:
         _log_wandb(table, paths, out_dir)
     import matplotlib.pyplot as plt

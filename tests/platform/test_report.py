@@ -170,6 +170,20 @@ def test_a_boolean_sweep_meets_the_paper_rows_in_the_table_and_the_figure(tmp_pa
     assert list(diamonds.get_ydata()) == [0.6807, 0.1056]  # the paper's equivariant and non-equivariant rows
 
 
+def test_the_recipes_spherical_mapper_meets_the_papers_spherical_row(tmp_path):
+    from equipose.report.figures import bar_chart
+    from equipose.report.paper_tables import PAPER_TABLES, reference_rows
+
+    for n, (mapper, med) in enumerate([("spherical_dense", 20.0), ("mlp", 40.0)]):
+        _job(tmp_path, n, [f"model/mapper={mapper}", "seed=0"], _test(med))
+    rows = aggregate(load_jobs(str(tmp_path)))
+    labels = [r["setting"][0].split("=")[1] for r in rows]
+    fig = bar_chart(labels, rows, [("median", "median_deg")], reference_rows("mapper"), "t", str(tmp_path / "f.png"),
+                    PAPER_TABLES["mapper"]["aliases"])
+    (diamonds,) = [line for line in fig.axes[0].lines if line.get_marker() == "D"]
+    assert list(diamonds.get_xdata()) == [0, 1] and list(diamonds.get_ydata()) == [22.27, 44.52]
+
+
 def test_the_seeds_table_has_one_row_per_seed(tmp_path):
     sweep = tmp_path / "s"
     _sweep(sweep, [("ours", 0, _test(20.0)), ("ours", 1, _test(30.0))])
