@@ -7,6 +7,7 @@
 defaults:
   - demo
 name: cpu_bench
+batch_size: 16               # the tables' recipe (every table in results/ was measured at batch 16; the demo moved to 8)
 trainer:
   max_epochs: 3
 hydra:

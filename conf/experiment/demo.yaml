@@ -5,11 +5,10 @@
 # 3 held-out models × 20 views per class for testing), trains EfficientNet-Lite0 (ImageNet
 # weights from its wheel, the first 6 MBConv blocks: an 80-channel 4 × 4 map at 64²) + the
 # equivariant head with the Wigner-D regression loss (degree 1, the rotation itself, weighted
-# up) and evaluates on the held-out models. Measured against the earlier recipe — ResNet-18 from
-# scratch, its first two stages (8 × 8) — on this machine: 7 epochs of each, Lite0 40.2° on the
-# classes without rotational symmetry in 10.1 min of training, ResNet-18 56.8°; and with equal
-# short budgets Lite0 66.2° after 2 epochs (2.9 min) against ResNet-18 75.4° after 3 (3.8 min).
-# README, "The main job, measured".
+# up), batch 8, and evaluates on the held-out models. Measured on this machine (2 cores, idle):
+# 7.5 min of training and test, 29.5° median on the classes without rotational symmetry,
+# Acc@30 0.645 there (batch 16: 37.4°, 0.540 in 6.1 min; ResNet-18 from scratch, the earlier
+# recipe: 56.8°). README, "The main job, measured".
 defaults:
   - override /dataset: modelnet10_synth
   - override /model/backbone: efficientnet_lite0
@@ -18,7 +17,7 @@ defaults:
   - override /scheduler: cosine
 name: demo
 image_size: 64
-batch_size: 16
+batch_size: 8              # twice the steps of batch 16 per epoch: better per minute here (README, "The main job, measured")
 model:
   backbone_stages: 6
   channels: 256

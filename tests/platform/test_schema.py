@@ -159,3 +159,20 @@ def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, 
     cfg = compose_cfg("eval", ["ckpt_path=x", f"trainer={trainer}", "readout=paper"], tmp_path, tmp_path)
     readout = so3.Readout(**OmegaConf.to_container(cfg.readout, resolve=True))
     assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
+
+
+def test_cpu_bench_is_the_demo_recipe_at_3_epochs_and_batch_16(tmp_path):
+    """The tables' recipe (results/) is the demo's data, backbone, head, loss and schedule; it
+    differs only in epochs and batch size (the demo moved to batch 8 after the tables were run)."""
+    demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
+    bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
+    assert (demo.batch_size, demo.trainer.max_epochs) == (8, 7)
+    assert (bench.batch_size, bench.trainer.max_epochs, bench.dataset.datamodule.batch_size) == (16, 3, 16)
+
+    def recipe(cfg):
+        out = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("dataset", "model", "loss", "optimizer", "scheduler", "readout")}
+        out["dataset"]["datamodule"].pop("batch_size"), out["scheduler"].pop("T_max")  # the batch, and the schedule's length in epochs
+        return {**out, "image_size": cfg.image_size, "module": OmegaConf.to_container(cfg.module, resolve=False)}
+
+    assert recipe(bench) == recipe(demo)
+    assert bench.hydra.sweeper.params.seed == "0,1,2"
