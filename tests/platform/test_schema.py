@@ -141,15 +141,15 @@ def test_the_default_model_config_is_the_paper_predictor(tmp_path):
     assert all(sig[k] == v for k, v in mapper_options.items()), mapper_options
 
 
-@pytest.mark.parametrize("trainer,nhwc", [("cpu", True), ("gpu", True), ("ddp", True)])
-def test_every_trainer_has_the_channels_last_backbone(trainer, nhwc, tmp_path):
+@pytest.mark.parametrize("trainer", ["cpu", "gpu", "ddp"])
+def test_every_trainer_has_the_channels_last_backbone(trainer, tmp_path):
     from hydra.utils import instantiate
 
     cfg = compose_cfg("train", [f"trainer={trainer}", "model/backbone=resnet18", "image_size=32", "model.channels=8", "lmax=2"],
                       tmp_path, tmp_path)
-    assert cfg.module.channels_last is nhwc
+    assert cfg.module.channels_last is True
     module = instantiate(cfg.module, class_names=["a"], _convert_="all")
-    assert module.channels_last is nhwc
+    assert module.channels_last is True
 
 
 @pytest.mark.parametrize("trainer,cached", [("cpu", False), ("gpu", True)])
