@@ -23,3 +23,4 @@ datamodule:
     test_views: 20
     image_size: ${image_size}
     seed: 0
+    models_version: 1      # the procedural models' version (equipose/render/shapes.py): 2 makes desk, monitor and sofa fronts tell apart

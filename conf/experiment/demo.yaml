@@ -1,14 +1,15 @@
 # @package _global_
 # The main job on the embedded default, CPU-sized (make demo):
 #   python train.py experiment=demo
-# Renders modelnet10_synth at 64² on first use (20 CAD models × 50 views per class for training,
-# 3 held-out models × 20 views per class for testing), trains EfficientNet-Lite0 (ImageNet
-# weights from its wheel, the first 6 MBConv blocks: an 80-channel 4 × 4 map at 64²) + the
-# equivariant head with the Wigner-D regression loss (degree 1, the rotation itself, weighted
-# up), batch 8, and evaluates on the held-out models. Measured on this machine (2 cores, idle):
-# 7.5 min of training and test, 29.5° median on the classes without rotational symmetry,
-# Acc@30 0.645 there (batch 16: 37.4°, 0.540 in 6.1 min; ResNet-18 from scratch, the earlier
-# recipe: 56.8°). README, "The main job, measured".
+# Renders modelnet10_synth at 64² on first use, version 2 of its models (desks, monitors and sofas
+# with the parts that tell their front from their back; equipose/render/shapes.py), 20 CAD models
+# × 50 views per class for training, 3 held-out models × 20 views per class for testing; trains
+# EfficientNet-Lite0 (ImageNet weights from its wheel, the first 6 MBConv blocks: an 80-channel
+# 4 × 4 map at 64²) + the equivariant head with the Wigner-D regression loss (degree 1, the
+# rotation itself, weighted up), batch 8, and evaluates on the held-out models. Measured on this machine (2 cores, idle):
+# 8.9 min of rendering, training and test, 16.5° median on the classes without rotational
+# symmetry, Acc@30 0.795 there (version 1 of the models, on which every table in results/ was
+# measured: 29.5°, 0.645). README, "The main job, measured".
 defaults:
   - override /dataset: modelnet10_synth
   - override /model/backbone: efficientnet_lite0
@@ -30,8 +31,10 @@ trainer:
   max_epochs: 7
 dataset:
   datamodule:
+    root: ${paths.data_dir}/modelnet10_synth_v2_${image_size}
     normalize: imagenet      # the pretrained backbone's input statistics (gray as three channels)
     render:
+      models_version: 2      # the models with a front (README, "The main job, measured"); 1 for the tables' data
       models_per_class: 20
       test_models_per_class: 3
       train_views: 50

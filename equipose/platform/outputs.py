@@ -32,7 +32,8 @@ NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_b
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)
 # keys added after runs were recorded: at their default they are left out of the comparison, so a
 # record without them (an older run) and one with the default value are the same settings
-NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None))
+NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
+                    ("dataset.datamodule.render.models_version", 1))
 
 
 def atomic_write_text(path: str, text: str) -> None:

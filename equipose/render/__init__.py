@@ -7,8 +7,8 @@ convention is in :mod:`equipose.render.camera`.
 from .camera import normalize_vertices, project
 from .jobs import render_meshes, render_modelnet10_synth, render_symsol
 from .renderer import BACKENDS, Renderer
-from .shapes import SYNTH_CLASSES, make_model
+from .shapes import MODEL_VERSIONS, SYNTH_CLASSES, make_model
 from .solids import SOLIDS, make_solid
 
 __all__ = ["Renderer", "BACKENDS", "render_modelnet10_synth", "render_meshes", "render_symsol",
-           "make_model", "SYNTH_CLASSES", "make_solid", "SOLIDS", "normalize_vertices", "project"]
+           "make_model", "SYNTH_CLASSES", "MODEL_VERSIONS", "make_solid", "SOLIDS", "normalize_vertices", "project"]

@@ -7,6 +7,7 @@ import sys
 
 from .jobs import render_meshes, render_modelnet10_synth, render_symsol
 from .renderer import BACKENDS
+from .shapes import MODEL_VERSIONS
 from .solids import SOLIDS
 
 
@@ -24,6 +25,8 @@ def main(argv=None) -> int:
     p.add_argument("--test-models-per-class", type=int, default=5)
     p.add_argument("--train-views", type=int, default=100)
     p.add_argument("--test-views", type=int, default=20)
+    p.add_argument("--models-version", type=int, default=1, choices=MODEL_VERSIONS,
+                   help="version of the procedural models (equipose.render.shapes)")
     p = sub.add_parser("meshes", parents=[common], help="a folder of .obj/.off/.stl meshes, ModelNet10-SO(3) layout")
     p.add_argument("folder")
     p.add_argument("--train-views", type=int, default=100)
@@ -36,7 +39,7 @@ def main(argv=None) -> int:
     common_kw = dict(image_size=a.image_size, seed=a.seed, backend=a.backend, progress=not a.no_progress)
     if a.job == "modelnet10-synth":
         result = render_modelnet10_synth(a.out, a.models_per_class, a.test_models_per_class, a.train_views,
-                                         a.test_views, **common_kw)
+                                         a.test_views, models_version=a.models_version, **common_kw)
     elif a.job == "meshes":
         result = render_meshes(a.folder, a.out, a.train_views, a.test_views, **common_kw)
     else:

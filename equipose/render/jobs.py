@@ -14,15 +14,17 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from .renderer import Renderer
-from .shapes import SYNTH_CLASSES, make_model
+from .shapes import MODEL_VERSIONS, SYNTH_CLASSES, make_model
 from .solids import make_solid
 from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
 __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings",
-           "read_manifest"]
+           "read_manifest", "MANIFEST_DEFAULTS"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
+# settings a render.json written before they existed lacks, with the value it was rendered with
+MANIFEST_DEFAULTS = {"models_version": 1}
 
 
 def read_manifest(root: str) -> dict | None:
@@ -31,7 +33,7 @@ def read_manifest(root: str) -> dict | None:
     if not os.path.isfile(path):
         return None
     with open(path) as f:
-        return json.load(f)
+        return {**MANIFEST_DEFAULTS, **json.load(f)}
 
 
 @contextlib.contextmanager
@@ -104,7 +106,8 @@ def _render_split(renderer, models, views, seed, writer, progress, task):
 
 def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_per_class: int = 5,
                             train_views: int = 100, test_views: int = 20, image_size: int = 224, seed: int = 0,
-                            classes=SYNTH_CLASSES, backend: str = "auto", progress: bool = True) -> dict:
+                            classes=SYNTH_CLASSES, models_version: int = 1, backend: str = "auto",
+                            progress: bool = True) -> dict:
     """Procedural ModelNet10 models rendered in the official ModelNet10-SO(3) layout.
 
     Writes ``train_100V.Rawjpg.lmdb`` (``train_views`` per training model; the name is kept
@@ -113,21 +116,25 @@ def render_modelnet10_synth(out: str, models_per_class: int = 20, test_models_pe
     ``test_20V.Rawjpg.lmdb`` (other models), every mesh as ``meshes/<class>/<cad>.off``, and
     the settings as ``render.json`` (:data:`MANIFEST`) with ``test_symmetries``: the number of
     rotations that map each test model onto itself (:func:`~equipose.render.symmetry.mesh_symmetries`;
-    1 = no rotational symmetry).
+    1 = no rotational symmetry). ``models_version`` picks the version of the procedural models
+    (:data:`~equipose.render.shapes.MODEL_VERSIONS`; :mod:`equipose.render.shapes` says what each is).
     """
+    if models_version not in MODEL_VERSIONS:
+        raise ValueError(f"models_version must be one of {MODEL_VERSIONS} (the versions of the modelnet10-synth models), "
+                         f"got {models_version!r}.")
     renderer = Renderer(image_size, backend)
     with staged_folder(out) as tmp:
         counts = _render_modelnet10_synth_into(tmp, renderer, models_per_class, test_models_per_class, train_views,
-                                               test_views, image_size, seed, classes, progress)
+                                               test_views, image_size, seed, classes, models_version, progress)
     return {"backend": renderer.backend, "counts": counts, "fallback_reason": renderer.fallback_reason}
 
 
 def _render_modelnet10_synth_into(out, renderer, models_per_class, test_models_per_class, train_views, test_views,
-                                  image_size, seed, classes, progress) -> dict:
+                                  image_size, seed, classes, models_version, progress) -> dict:
     splits = {"train": [], "test": []}
     for cls in classes:
         for i in range(models_per_class + test_models_per_class):
-            mesh = make_model(cls, seed * 100_003 + i)
+            mesh = make_model(cls, seed * 100_003 + i, models_version)
             cad = f"{cls}_{i + 1:04d}"
             folder = os.path.join(out, "meshes", cls)
             os.makedirs(folder, exist_ok=True)
@@ -146,7 +153,7 @@ def _render_modelnet10_synth_into(out, renderer, models_per_class, test_models_p
     counts["train_20V"] = len(splits["train"]) * min(20, train_views)
     settings = modelnet10_synth_settings(models_per_class=models_per_class, test_models_per_class=test_models_per_class,
                                          train_views=train_views, test_views=test_views, image_size=image_size,
-                                         seed=seed, classes=classes)
+                                         seed=seed, classes=classes, models_version=models_version)
     # rotational symmetries of each test model (mesh_symmetries; 1 = none but the identity)
     settings["test_symmetries"] = {cad: len(mesh_symmetries(mesh.vertices, mesh.faces)) for cad, mesh in splits["test"]}
     _write_manifest(out, settings)

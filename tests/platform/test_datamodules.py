@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -50,6 +52,16 @@ def test_modelnet_renders_when_missing(tmp_path):
     stale = ModelNet10DataModule(str(tmp_path / "synth"), render={**dm.render, "train_views": 5})
     with pytest.raises(ValueError, match=r"train_views: 2 on disk, 5 asked.*Delete .*synth"):
         stale.prepare_data()
+    other_models = ModelNet10DataModule(str(tmp_path / "synth"), render={**dm.render, "models_version": 2})
+    with pytest.raises(ValueError, match=r"models_version: 1 on disk, 2 asked"):
+        other_models.prepare_data()
+    # a render.json written before the models had versions holds version 1's models
+    record = json.loads((tmp_path / "synth" / "render.json").read_text())
+    assert record.pop("models_version") == 1
+    (tmp_path / "synth" / "render.json").write_text(json.dumps(record))
+    again.prepare_data()
+    with pytest.raises(ValueError, match=r"models_version: 1 on disk, 2 asked"):
+        other_models.prepare_data()
     (tmp_path / "synth" / "render.json").rename(tmp_path / "synth" / "settings.json")
     assert again.symmetric_classes is None  # no record: not known
 

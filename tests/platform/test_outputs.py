@@ -178,6 +178,11 @@ def test_a_key_added_later_at_its_default_keeps_older_runs_the_same_settings():
     assert config_fingerprint(nested) == config_fingerprint({**older, "dataset": {"datamodule": {"root": "x"}}})
     few = {**older, "dataset": {"datamodule": {"root": "x", "views_per_model": 3}}}
     assert config_fingerprint(few) != config_fingerprint(nested)
+    render = {"seed": 0, "train_views": 50}
+    v1 = {**older, "dataset": {"datamodule": {"root": "x", "render": {**render, "models_version": 1}}}}
+    v2 = {**older, "dataset": {"datamodule": {"root": "x", "render": {**render, "models_version": 2}}}}
+    assert config_fingerprint(v1) == config_fingerprint({**older, "dataset": {"datamodule": {"root": "x", "render": render}}})
+    assert config_differences(v1, v2) == {"dataset.datamodule.render.models_version": ("<absent>", 2)}
 
 
 def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(tmp_path):

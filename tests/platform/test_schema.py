@@ -161,17 +161,23 @@ def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, 
     assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
 
 
-def test_cpu_bench_is_the_demo_recipe_at_3_epochs_and_batch_16(tmp_path):
-    """The tables' recipe (results/) is the demo's data, backbone, head, loss and schedule; it
-    differs only in epochs and batch size (the demo moved to batch 8 after the tables were run)."""
+def test_cpu_bench_is_the_demo_recipe_at_3_epochs_batch_16_and_the_first_models(tmp_path):
+    """The tables' recipe (results/) is the demo's backbone, head, loss and schedule; it differs
+    only in epochs and batch size (the demo moved to batch 8 after the tables were run) and in
+    the data: version 1 of modelnet10-synth's models, in the folder every table was measured on
+    (the demo moved to version 2)."""
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
     assert (demo.batch_size, demo.trainer.max_epochs) == (8, 7)
     assert (bench.batch_size, bench.trainer.max_epochs, bench.dataset.datamodule.batch_size) == (16, 3, 16)
+    assert (demo.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
+    assert demo.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
+    assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the tables' runs read it
 
     def recipe(cfg):
         out = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("dataset", "model", "loss", "optimizer", "scheduler", "readout")}
         out["dataset"]["datamodule"].pop("batch_size"), out["scheduler"].pop("T_max")  # the batch, and the schedule's length in epochs
+        out["dataset"]["datamodule"].pop("root"), out["dataset"]["datamodule"]["render"].pop("models_version")  # the data's version
         return {**out, "image_size": cfg.image_size, "module": OmegaConf.to_container(cfg.module, resolve=False)}
 
     assert recipe(bench) == recipe(demo)

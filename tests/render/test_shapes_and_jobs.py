@@ -68,3 +68,85 @@ def test_symsol_in_the_raw_layout(tmp_path):
     rel = item["rot"].T @ item["rot_equiv"]
     assert torch.allclose(rel.abs().round(), rel.abs(), atol=1e-5)
     assert len(Symsol(str(tmp_path), "test", shapes=["cube"])) == 2
+
+
+# sha256 (16 hex digits) of the vertices (rounded to 1e-9) and faces of make_model(cls, 21), recorded
+# before the models had versions: version 1 must stay these meshes (every table was measured on them)
+_VERSION_1_MESHES = {
+    "bathtub": "51410a1da431fe62", "bed": "e0cfa24cb9bde083", "chair": "3150dbfbc554bf4a", "desk": "cbfd8cf899cfeb75",
+    "dresser": "d0dc73588347f2a0", "monitor": "3e9b8d49083107b3", "night_stand": "b330a99f2a73a185",
+    "sofa": "1a50286e80a9e5f0", "table": "bfc48da198ac0664", "toilet": "5bb8c777de06afb8",
+}
+
+
+def _mesh_hash(mesh):
+    import hashlib
+
+    data = np.ascontiguousarray(mesh.vertices.round(9)).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def test_version_1_models_are_the_meshes_recorded_before_versions_existed():
+    assert {cls: _mesh_hash(make_model(cls, 21)) for cls in SYNTH_CLASSES} == _VERSION_1_MESHES
+    assert _mesh_hash(make_model("desk", 21, version=1)) == _VERSION_1_MESHES["desk"]
+    with pytest.raises(ValueError, match="version"):
+        make_model("desk", 0, version=3)
+
+
+def _first_hit(mesh, origin, direction):
+    hits, _, _ = mesh.ray.intersects_location([origin], [direction])
+    if len(hits) == 0:
+        return None
+    return float(np.min((hits - np.asarray(origin)) @ np.asarray(direction, float)))
+
+
+def test_version_2_gives_desk_monitor_and_sofa_a_front_and_leaves_the_rest_unchanged():
+    from equipose.render.symmetry import mesh_symmetries
+
+    for cls in set(SYNTH_CLASSES) - {"desk", "monitor", "sofa"}:
+        assert _mesh_hash(make_model(cls, 21, version=2)) == _VERSION_1_MESHES[cls], cls
+    open_backs = 0
+    for seed in range(20, 26):
+        desk1, desk2 = make_model("desk", seed, 1), make_model("desk", seed, 2)
+        assert desk2.is_watertight and len(mesh_symmetries(desk2.vertices, desk2.faces)) == 1
+        # a ray through the knee space (x = 0, 70 % of the height up), front (−y) to back:
+        # version 2 meets the modesty panel, version 1's knee space is open to the back
+        z = desk2.bounds[0, 2] + 0.7 * desk2.extents[2]
+        assert _first_hit(desk2, (0.0, -5.0, z), (0, 1, 0)) is not None, seed
+        open_backs += _first_hit(desk1, (0.0, -5.0, desk1.bounds[0, 2] + 0.7 * desk1.extents[2]), (0, 1, 0)) is None
+        # monitors: always a rear housing behind the screen's centre
+        mon = make_model("monitor", seed, 2)
+        assert mon.is_watertight and len(mesh_symmetries(mon.vertices, mon.faces)) == 1
+        screen_z = mon.bounds[1, 2] - 0.25 * mon.extents[2]
+        back = 5.0 - _first_hit(mon, (0.0, 5.0, screen_z), (0, -1, 0))  # y of the rearmost surface there
+        front = _first_hit(mon, (0.0, -5.0, screen_z), (0, 1, 0)) - 5.0
+        assert back - front > 0.08, seed  # screen (≤ 0.07 thick) and housing, not a bare panel
+        # sofas stand on feet: vertical rays from below over the footprint meet the floor plane
+        # only at the feet, where version 1's seat block stands on it whole
+        for version, few in ((1, False), (2, True)):
+            sofa = make_model("sofa", seed, version)
+            assert sofa.is_watertight
+            (x0, y0, z0), (x1, y1, _) = sofa.bounds
+            xs, ys = np.meshgrid(np.linspace(x0, x1, 22)[1:-1], np.linspace(y0, y1, 22)[1:-1])
+            origins = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, z0 - 5.0)], 1)
+            hits, rays, _ = sofa.ray.intersects_location(origins, np.tile((0.0, 0.0, 1.0), (len(origins), 1)))
+            on_floor = len(set(rays[hits[:, 2] < z0 + 0.01].tolist())) / len(origins)
+            assert (on_floor < 0.1) == few, (seed, version, on_floor)
+    assert open_backs == 6  # every version-1 desk here is open at the back
+
+
+def test_the_render_cli_renders_the_asked_version_of_the_models(tmp_path, capsys):
+    from equipose.render.__main__ import main
+
+    out = tmp_path / "v2"
+    assert main(["modelnet10-synth", "--out", str(out), "--models-per-class", "1", "--test-models-per-class", "1",
+                 "--train-views", "2", "--test-views", "1", "--image-size", "16", "--models-version", "2",
+                 "--no-progress"]) == 0
+    assert json.loads((out / "render.json").read_text())["models_version"] == 2
+    written = trimesh.load(out / "meshes" / "desk" / "desk_0001.off", process=False)
+    assert np.allclose(written.vertices, make_model("desk", 0, version=2).vertices, atol=1e-6)
+    assert not np.allclose(written.extents, make_model("desk", 0, version=1).extents, atol=1e-6) or \
+        len(written.vertices) != len(make_model("desk", 0, version=1).vertices)
+    with pytest.raises(SystemExit):
+        main(["modelnet10-synth", "--out", str(tmp_path / "x"), "--models-version", "3"])
+    assert "invalid choice: 3" in capsys.readouterr().err
