@@ -42,6 +42,9 @@ class Table:
 # (4.3 GB) instead of recomputing it for every batch, and level 6 (18.9 M rotations, 34 GB as a
 # matrix) is left out
 _CACHE = ("readout.cache_wigner=true",)
+# the SYMSOL I set of the CPU tables, rendered at 64² (reused when already rendered so)
+_SYMSOL_64 = ("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
+              "--test-views", "60", "--no-progress", "--if-missing")
 TABLES = {
     "methods": Table("methods"),
     "parametrization": Table("parametrization"),
@@ -58,8 +61,9 @@ TABLES = {
     "grid_level": Table("grid_level", ("readout.level=range(0,6)", *_CACHE), (), evaluation=True),
     "readout": Table("readout", _CACHE, (), evaluation=True),
     "symsol1_methods": Table("methods", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1",
-                             prepare=("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64",
-                                      "--train-views", "1000", "--test-views", "60", "--no-progress")),
+                             prepare=_SYMSOL_64),
+    # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
+    "symsol1": Table("symsol_loss", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1", prepare=_SYMSOL_64),
 }
 
 

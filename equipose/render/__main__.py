@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
-from .jobs import render_meshes, render_modelnet10_synth, render_symsol
+from .jobs import (MANIFEST, modelnet10_synth_settings, read_manifest, render_meshes, render_modelnet10_synth, render_symsol,
+                   symsol_settings)
 from .renderer import BACKENDS
 from .shapes import MODEL_VERSIONS
 from .solids import SOLIDS
@@ -20,6 +22,9 @@ def main(argv=None) -> int:
     common.add_argument("--seed", type=int, default=0)
     common.add_argument("--backend", choices=BACKENDS, default="auto")
     common.add_argument("--no-progress", action="store_true")
+    common.add_argument("--if-missing", action="store_true",
+                        help="modelnet10-synth, symsol: reuse --out when it is already rendered with these settings "
+                             "(a folder rendered otherwise is still an error)")
     p = sub.add_parser("modelnet10-synth", parents=[common], help="procedural ModelNet10 models, ModelNet10-SO(3) layout")
     p.add_argument("--models-per-class", type=int, default=20)
     p.add_argument("--test-models-per-class", type=int, default=5)
@@ -37,6 +42,24 @@ def main(argv=None) -> int:
     p.add_argument("--test-views", type=int, default=100)
     a = parser.parse_args(argv)
     common_kw = dict(image_size=a.image_size, seed=a.seed, backend=a.backend, progress=not a.no_progress)
+    if a.if_missing and a.job != "meshes":
+        found = read_manifest(a.out)
+        if found is not None:
+            if a.job == "symsol":
+                wanted = symsol_settings(tuple(a.shapes), a.train_views, a.test_views, a.image_size, a.seed)
+            else:
+                wanted = modelnet10_synth_settings(models_per_class=a.models_per_class,
+                                                   test_models_per_class=a.test_models_per_class, train_views=a.train_views,
+                                                   test_views=a.test_views, image_size=a.image_size, seed=a.seed,
+                                                   models_version=a.models_version)
+            diff = {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
+            if diff:
+                details = ", ".join(f"{k}: {x!r} there, {y!r} asked" for k, (x, y) in diff.items())
+                print(f"{a.out} is already rendered with other settings ({details}; see {os.path.join(a.out, MANIFEST)}); "
+                      f"delete it to re-render, or choose another --out.", file=sys.stderr)
+                return 2
+            print(f"{a.out} is already rendered with these settings: reused")
+            return 0
     if a.job == "modelnet10-synth":
         result = render_modelnet10_synth(a.out, a.models_per_class, a.test_models_per_class, a.train_views,
                                          a.test_views, models_version=a.models_version, **common_kw)

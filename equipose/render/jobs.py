@@ -20,7 +20,7 @@ from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
 __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings",
-           "read_manifest", "MANIFEST_DEFAULTS"]
+           "read_manifest", "MANIFEST_DEFAULTS", "symsol_settings"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
 # settings a render.json written before they existed lacks, with the value it was rendered with
@@ -206,6 +206,13 @@ def render_meshes(folder: str, out: str, train_views: int = 100, test_views: int
     return {"backend": renderer.backend, "counts": counts, "classes": [m[0].rsplit("_", 1)[0] for m in models]}
 
 
+def symsol_settings(shapes=("tet", "cube", "icosa", "cone", "cyl"), train_views: int = 1000, test_views: int = 100,
+                    image_size: int = 224, seed: int = 0) -> dict:
+    """The ``render.json`` record of a SYMSOL folder rendered with these settings."""
+    return {"job": "symsol", "shapes": list(shapes), "train_views": train_views, "test_views": test_views,
+            "image_size": image_size, "seed": seed}
+
+
 def render_symsol(out: str, shapes=("tet", "cube", "icosa", "cone", "cyl"), train_views: int = 1000,
                   test_views: int = 100, image_size: int = 224, seed: int = 0, backend: str = "auto",
                   progress: bool = True) -> dict:
@@ -213,8 +220,7 @@ def render_symsol(out: str, shapes=("tet", "cube", "icosa", "cone", "cyl"), trai
     renderer = Renderer(image_size, backend, background=0.0)
     bar, task = _progress(len(shapes) * (train_views + test_views), f"symsol ({renderer.backend})", progress)
     with bar, staged_folder(out) as tmp:
-        _write_manifest(tmp, {"job": "symsol", "shapes": list(shapes), "train_views": train_views, "test_views": test_views,
-                              "image_size": image_size, "seed": seed})
+        _write_manifest(tmp, symsol_settings(shapes, train_views, test_views, image_size, seed))
         for split, views, s in (("train", train_views, seed), ("test", test_views, seed + 1)):
             images, rotations = {}, {}
             for k, name in enumerate(shapes):

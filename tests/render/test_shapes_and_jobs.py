@@ -150,3 +150,18 @@ def test_the_render_cli_renders_the_asked_version_of_the_models(tmp_path, capsys
     with pytest.raises(SystemExit):
         main(["modelnet10-synth", "--out", str(tmp_path / "x"), "--models-version", "3"])
     assert "invalid choice: 3" in capsys.readouterr().err
+    # --if-missing reuses a folder rendered with the same settings, and refuses one rendered otherwise
+    args = ["modelnet10-synth", "--out", str(out), "--models-per-class", "1", "--test-models-per-class", "1",
+            "--train-views", "2", "--test-views", "1", "--image-size", "16", "--no-progress", "--if-missing"]
+    stamp = (out / "render.json").stat().st_mtime_ns
+    assert main([*args, "--models-version", "2"]) == 0 and "reused" in capsys.readouterr().out
+    assert (out / "render.json").stat().st_mtime_ns == stamp
+    assert main([*args, "--models-version", "1"]) == 2
+    assert "models_version: 2 there, 1 asked" in capsys.readouterr().err
+    with pytest.raises(FileExistsError, match="already a rendered folder"):  # without the flag: refused
+        main(args[:-1] + ["--models-version", "2"])
+    sym = ["symsol", "--out", str(tmp_path / "sym"), "--shapes", "tet", "--train-views", "2", "--test-views", "1",
+           "--image-size", "16", "--no-progress", "--if-missing"]
+    assert main(sym) == 0 and "rendered with backend" in capsys.readouterr().out
+    assert main(sym) == 0 and "reused" in capsys.readouterr().out
+    assert main([*sym, "--seed", "1"]) == 2 and "seed: 0 there, 1 asked" in capsys.readouterr().err
