@@ -5,12 +5,13 @@ booleans (watertight); proportions, leg counts, backs, arms, drawers and so on a
 instance from a ``numpy.random.Generator``, so every (class, seed) gives a distinct model.
 Models are in the canonical ModelNet pose: **+z up** (the "height" axis), front towards −y.
 
-Two versions of the models (``version``; ``models_version`` of the render job): **1**, the first, and **2**, which gives the three
-classes whose models are near-symmetric under a half turn the parts that tell the two sides apart
-in real furniture, large enough to be seen at 64²: desks a modesty panel across the back, monitors
-always a rear housing and a base that reaches forward, sofas feet and seat cushions. Every other
-class, and every random draw of version 1, is unchanged (version 2 draws its parts after all of
-version 1's), so a version-1 model is the same mesh as before the versions existed.
+Two versions of the models (``version``; ``models_version`` of the render job): **1**, the
+first, and **2**, which gives the three classes whose version-1 models are near-symmetric under a
+half turn the parts that tell the two sides apart in real furniture, large enough to be seen at
+64²: desks a modesty panel across the back, monitors always a rear housing and a base that reaches
+forward, sofas feet and seat cushions. Every other class, and every random draw of version 1, is
+unchanged (version 2 draws its parts after all of version 1's), so a version-1 model is the same
+mesh as before the versions existed.
 """
 
 from __future__ import annotations
