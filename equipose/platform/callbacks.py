@@ -53,6 +53,11 @@ class MetricsJson(L.Callback):
         self.content.update(test=pl_module.test_results)
         self._write(trainer)
 
+    def record(self, trainer, **fields) -> None:
+        """Add ``fields`` (e.g. the entry point's ``timing``, known only after testing) and rewrite the file."""
+        self.content.update(fields)
+        self._write(trainer)
+
 
 def _dataset_key(dataset, i: int) -> str:
     """Item key of item i of a dataset, through ``Subset`` wrappers."""

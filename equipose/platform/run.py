@@ -6,6 +6,7 @@ import inspect
 import json
 import os
 import subprocess
+import time
 import traceback
 
 import lightning as L
@@ -301,7 +302,10 @@ def train(cfg: DictConfig) -> dict | None:
     -------
     dict
         ``{"val": ..., "test": ...}``: the last validation metrics and the test metrics (class
-        means, ``global/*``, ``per_class/<name>/*``), as written to ``metrics.json``.
+        means, ``global/*``, ``per_class/<name>/*``), as written to ``metrics.json``, which also
+        records this process's ``timing`` (seconds): ``data_s`` (preparing the data, rendering a
+        missing set included), ``fit_s`` (training and validation; of the resumed part only, for
+        a resumed run), ``test_s``.
     """
     out = HydraConfig.get().runtime.output_dir
     metrics_path = os.path.join(out, "metrics.json")
@@ -313,7 +317,9 @@ def train(cfg: DictConfig) -> dict | None:
             return done
         _check_values(cfg)
         L.seed_everything(cfg.seed, workers=True)
+        start = time.perf_counter()
         datamodule, module = build_training(cfg)
+        timing = {"data_s": time.perf_counter() - start}
         resume = _resume_path(cfg, out, finished)
         if resume is not None:
             _check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
@@ -325,15 +331,24 @@ def train(cfg: DictConfig) -> dict | None:
         info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config, "skipped": skipped}
         trainer = instantiate(cfg.trainer, logger=loggers or False, callbacks=_callbacks(cfg, loggers, info, out),
                               plugins=[AtomicCheckpointIO()])
+        start = time.perf_counter()
         trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
+        timing["fit_s"] = time.perf_counter() - start
         best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
         if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
             # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
             # puts the raw ones back (for resuming); test the average, as eval.py and predict load it
             module.load_state_dict(torch.load(best, map_location="cpu", weights_only=True)["state_dict"])
             best = None
+        start = time.perf_counter()
         trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
+        timing["test_s"] = time.perf_counter() - start
+        for callback in trainer.callbacks:
+            if isinstance(callback, MetricsJson):
+                callback.record(trainer, timing=timing)
     _print_summary(module.test_results, module.class_names, out)
+    print(f"[equipose] time: data {timing['data_s']:.0f} s, training {timing['fit_s'] / 60:.1f} min, "
+          f"test {timing['test_s']:.0f} s")
     return {"val": module.val_results, "test": module.test_results}
 
 

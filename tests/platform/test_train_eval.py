@@ -3,6 +3,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -71,9 +72,15 @@ def test_typos_and_wrong_types_fail_clearly(tmp_path):
 def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
     extra = ["loss.level=1"] if overrides[0] in ("loss=dist", "loss=joint") else []
     cfg = compose_cfg("train", [*TINY, *overrides, *extra], tmp_path, tiny_data)
+    start = time.perf_counter()
     result = train(cfg)
+    elapsed = time.perf_counter() - start
     metrics = json.load(open(tmp_path / "metrics.json"))
     assert metrics["test"] == result["test"] and metrics["val"] == result["val"]
+    # the phases' times: each positive, together within the call's own time
+    timing = metrics["timing"]
+    assert set(timing) == {"data_s", "fit_s", "test_s"} and min(timing.values()) > 0
+    assert sum(timing.values()) <= elapsed
     # predictions.csv holds one row per test item, and its errors give the metrics' median
     import csv
 
