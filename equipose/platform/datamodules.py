@@ -112,7 +112,8 @@ class ModelNet10DataModule(_Base):
     def prepare_data(self):
         if self.render is None:
             return
-        from equipose.render.jobs import MANIFEST, modelnet10_synth_settings, read_manifest, render_modelnet10_synth
+        from equipose.render.jobs import (MANIFEST, manifest_differences, modelnet10_synth_settings, read_manifest,
+                                          render_modelnet10_synth)
 
         if not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
             render_modelnet10_synth(self.root, **self.render)
@@ -120,8 +121,7 @@ class ModelNet10DataModule(_Base):
         found = read_manifest(self.root)
         if found is not None:  # a folder rendered here: it must hold what the config asks for
             manifest = os.path.join(self.root, MANIFEST)
-            wanted = modelnet10_synth_settings(**self.render)
-            diff = {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
+            diff = manifest_differences(found, modelnet10_synth_settings(**self.render))
             if diff:
                 details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
                 raise ValueError(f"{self.root} was rendered with other settings ({details}; see {manifest}). "

@@ -6,8 +6,8 @@ import argparse
 import os
 import sys
 
-from .jobs import (MANIFEST, modelnet10_synth_settings, read_manifest, render_meshes, render_modelnet10_synth, render_symsol,
-                   symsol_settings)
+from .jobs import (MANIFEST, manifest_differences, modelnet10_synth_settings, read_manifest, render_meshes,
+                   render_modelnet10_synth, render_symsol, symsol_settings)
 from .renderer import BACKENDS
 from .shapes import MODEL_VERSIONS
 from .solids import SOLIDS
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
                                                    test_models_per_class=a.test_models_per_class, train_views=a.train_views,
                                                    test_views=a.test_views, image_size=a.image_size, seed=a.seed,
                                                    models_version=a.models_version)
-            diff = {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
+            diff = manifest_differences(found, wanted)
             if diff:
                 details = ", ".join(f"{k}: {x!r} there, {y!r} asked" for k, (x, y) in diff.items())
                 print(f"{a.out} is already rendered with other settings ({details}; see {os.path.join(a.out, MANIFEST)}); "

@@ -20,7 +20,8 @@ from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
 __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings",
-           "read_manifest", "MANIFEST_DEFAULTS", "symsol_settings"]
+           "read_manifest", "MANIFEST_DEFAULTS", "symsol_settings",
+           "manifest_differences"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
 # settings a render.json written before they existed lacks, with the value it was rendered with
@@ -34,6 +35,12 @@ def read_manifest(root: str) -> dict | None:
         return None
     with open(path) as f:
         return {**MANIFEST_DEFAULTS, **json.load(f)}
+
+
+def manifest_differences(found: dict, wanted: dict) -> dict:
+    """``{setting: (on disk, asked)}`` for every setting of ``wanted`` that the ``render.json``
+    record ``found`` (:func:`read_manifest`) holds otherwise; empty when the folder has what is asked."""
+    return {k: (found.get(k), v) for k, v in wanted.items() if found.get(k) != v}
 
 
 @contextlib.contextmanager
