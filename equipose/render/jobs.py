@@ -24,7 +24,7 @@ __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFES
            "manifest_differences"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
-# settings a render.json written before they existed lacks, with the value it was rendered with
+# settings a modelnet10-synth render.json written before they existed lacks, with the value it was rendered with
 MANIFEST_DEFAULTS = {"models_version": 1}
 
 
@@ -34,7 +34,9 @@ def read_manifest(root: str) -> dict | None:
     if not os.path.isfile(path):
         return None
     with open(path) as f:
-        return {**MANIFEST_DEFAULTS, **json.load(f)}
+        record = json.load(f)
+    # a modelnet10-synth record (the other jobs name theirs) written before a setting existed
+    return record if "job" in record else {**MANIFEST_DEFAULTS, **record}
 
 
 def manifest_differences(found: dict, wanted: dict) -> dict:
