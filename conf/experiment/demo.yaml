@@ -6,9 +6,9 @@
 # × 50 views per class for training, 3 held-out models × 20 views per class for testing; trains
 # EfficientNet-Lite0 (ImageNet weights from its wheel, the first 6 MBConv blocks: an 80-channel
 # 4 × 4 map at 64²) + the equivariant head with the Wigner-D regression loss (degree 1, the
-# rotation itself, weighted up), batch 8, and evaluates on the held-out models. Measured on this machine (2 cores, idle):
-# 8.9 min of rendering, training and test, 16.5° median on the classes without rotational
-# symmetry, Acc@30 0.795 there (version 1 of the models, on which every table in results/ was
+# rotation itself, weighted up), batch 8, and evaluates on the held-out models. Measured on this
+# machine (2 cores, idle): 8.9 min of rendering, training and test (10.6 min for make demo on a
+# fresh clone), 16.5° median on the classes without rotational symmetry, Acc@30 0.795 there (version 1 of the models, on which every table in results/ was
 # measured: 29.5°, 0.645). README, "The main job, measured".
 defaults:
   - override /dataset: modelnet10_synth

@@ -13,6 +13,22 @@ from .shapes import MODEL_VERSIONS
 from .solids import SOLIDS
 
 
+def _reuse(out: str, wanted: dict) -> int | None:
+    """--if-missing: 0 when ``out`` is already rendered with ``wanted``, 2 (with a message naming
+    the differing settings) when it is rendered otherwise, ``None`` when it is not rendered."""
+    found = read_manifest(out)
+    if found is None:
+        return None
+    diff = manifest_differences(found, wanted)
+    if diff:
+        details = ", ".join(f"{k}: {x!r} there, {y!r} asked" for k, (x, y) in diff.items())
+        print(f"{out} is already rendered with other settings ({details}; see {os.path.join(out, MANIFEST)}); "
+              f"delete it to re-render, or choose another --out.", file=sys.stderr)
+        return 2
+    print(f"{out} is already rendered with these settings: reused")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m equipose.render", description=__doc__)
     sub = parser.add_subparsers(dest="job", required=True)
@@ -42,31 +58,22 @@ def main(argv=None) -> int:
     p.add_argument("--test-views", type=int, default=100)
     a = parser.parse_args(argv)
     common_kw = dict(image_size=a.image_size, seed=a.seed, backend=a.backend, progress=not a.no_progress)
-    if a.if_missing and a.job != "meshes":
-        found = read_manifest(a.out)
-        if found is not None:
-            if a.job == "symsol":
-                wanted = symsol_settings(tuple(a.shapes), a.train_views, a.test_views, a.image_size, a.seed)
-            else:
-                wanted = modelnet10_synth_settings(models_per_class=a.models_per_class,
-                                                   test_models_per_class=a.test_models_per_class, train_views=a.train_views,
-                                                   test_views=a.test_views, image_size=a.image_size, seed=a.seed,
-                                                   models_version=a.models_version)
-            diff = manifest_differences(found, wanted)
-            if diff:
-                details = ", ".join(f"{k}: {x!r} there, {y!r} asked" for k, (x, y) in diff.items())
-                print(f"{a.out} is already rendered with other settings ({details}; see {os.path.join(a.out, MANIFEST)}); "
-                      f"delete it to re-render, or choose another --out.", file=sys.stderr)
-                return 2
-            print(f"{a.out} is already rendered with these settings: reused")
-            return 0
+    # the job's own settings, given both to its render call and to the --if-missing check
     if a.job == "modelnet10-synth":
-        result = render_modelnet10_synth(a.out, a.models_per_class, a.test_models_per_class, a.train_views,
-                                         a.test_views, models_version=a.models_version, **common_kw)
-    elif a.job == "meshes":
+        job_kw = dict(models_per_class=a.models_per_class, test_models_per_class=a.test_models_per_class,
+                      train_views=a.train_views, test_views=a.test_views, models_version=a.models_version)
+        settings, render = modelnet10_synth_settings, render_modelnet10_synth
+    elif a.job == "symsol":
+        job_kw = dict(shapes=tuple(a.shapes), train_views=a.train_views, test_views=a.test_views)
+        settings, render = symsol_settings, render_symsol
+    if a.if_missing and a.job != "meshes":
+        code = _reuse(a.out, settings(image_size=a.image_size, seed=a.seed, **job_kw))
+        if code is not None:
+            return code
+    if a.job == "meshes":
         result = render_meshes(a.folder, a.out, a.train_views, a.test_views, **common_kw)
     else:
-        result = render_symsol(a.out, tuple(a.shapes), a.train_views, a.test_views, **common_kw)
+        result = render(a.out, **job_kw, **common_kw)
     print(f"rendered with backend {result['backend']} into {a.out}: {result.get('counts', result.get('shapes'))}")
     if result.get("fallback_reason"):
         print(f"(EGL unavailable: {result['fallback_reason']})")
