@@ -2,7 +2,8 @@
 nothing and rewrite ``results/<table>.{md,csv,png}`` (``make reproduce TABLE=...``).
 
 Every CPU table uses one recipe, ``experiment=cpu_bench`` (README, "The CPU benchmark
-setting"; SYMSOL: ``experiment=cpu_bench_symsol1``), with three seeds per row; ``--gpu`` runs
+setting"; SYMSOL: ``experiment=cpu_bench_symsol1``), with three seeds per row, five for the
+rows whose gap was within their spread over three (a second sweep, pooled by the report); ``--gpu`` runs
 the same sweep with the paper's recipe instead (``experiment=modelnet10_ablation``: ResNet-50 at
 224², 50 epochs, on ModelNet10-SO(3) or the rendered set when the release is absent;
 ``trainer=gpu``). The evaluation tables (grid type, grid level, readout) train one reference
@@ -36,6 +37,9 @@ class Table:
     gpu_experiment: str = "modelnet10_ablation"
     evaluation: bool = False
     prepare: tuple = ()  # a command run first (CPU recipe), e.g. rendering a dataset
+    # CPU sweeps that add seeds to some rows (complete overrides after experiment= and sweep=),
+    # where two rows' gap was within their spread over three seeds; the report pools their folders
+    more_seeds: tuple = ()
 
 
 # the evaluation tables on the CPU: the flat readout keeps the level-5 grid's Wigner matrix
@@ -46,24 +50,30 @@ _CACHE = ("readout.cache_wigner=true",)
 _SYMSOL_64 = ("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
               "--test-views", "60", "--no-progress", "--if-missing")
 TABLES = {
-    "methods": Table("methods"),
-    "parametrization": Table("parametrization"),
+    "methods": Table("methods", more_seeds=(("method=ours,fisher", "seed=3,4"),)),
+    "parametrization": Table("parametrization", more_seeds=(("model/head=wigner,rotmat", "seed=3,4"),)),
     "loss": Table("loss"),
     "equivariant": Table("equivariant"),
     # the recipe's per-degree loss weights have L + 1 = 7 entries: every L of this table uses uniform weights
     "lmax": Table("lmax", ("lmax=1,2,4,6,8", "loss.weights=uniform"), ("lmax=1,2,3,4,5,6,7,8", "seed=0,1,2")),
-    "mapper": Table("mapper", ("model/mapper=spherical_dense,mlp",)),  # the recipe's spherical mapper against the MLP
+    "mapper": Table("mapper", ("model/mapper=spherical_dense,mlp",),  # the recipe's spherical mapper against the MLP
+                    more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),)),
     "seeds": Table("seeds", gpu_extra=()),  # its own five seeds
     "levers": Table("levers"),  # the training-recipe levers (conf/lever), not a paper table
     "fewshot": Table("fewshot", ("dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"),
                      ("method=ours,i2s", "seed=0,1,2"), gpu_experiment="modelnet10_fewshot"),
+    # the same at equal optimizer steps: every row trains the 50-view recipe's steps (not a paper table)
+    "fewshot_steps": Table("fewshot", ("dataset.datamodule.views_per_model=3,10,50", "method=ours,i2s"),
+                           ("method=ours,i2s", "seed=0,1,2"), cpu_experiment="cpu_bench_fewshot_steps",
+                           gpu_experiment="modelnet10_fewshot"),
     "grid_type": Table("grid_type", _CACHE, (), evaluation=True),
     "grid_level": Table("grid_level", ("readout.level=range(0,6)", *_CACHE), (), evaluation=True),
     "readout": Table("readout", _CACHE, (), evaluation=True),
     "symsol1_methods": Table("methods", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1",
                              prepare=_SYMSOL_64),
     # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
-    "symsol1": Table("symsol_loss", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1", prepare=_SYMSOL_64),
+    "symsol1": Table("symsol_loss", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1", prepare=_SYMSOL_64,
+                     more_seeds=(("loss=dist,joint", "seed=3,4"),)),
 }
 
 
@@ -90,11 +100,14 @@ def commands(table: str, gpu: bool = False) -> list[list[str]]:
         out.append(["train.py", f"experiment={experiment}", *device, f"hydra.run.dir={reference}"])
         evals = [f"ckpt_path={os.path.join(reference, 'checkpoints', 'last.ckpt')}", f"sweep={t.sweep}", *extra]
         out.append(["eval.py", "-m", *evals])
-        folder = _sweep_folder("eval", None, t.sweep, evals)
+        folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
         out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *extra])
-        folder = _sweep_folder("train", experiment, t.sweep, extra)
-    out.append(["-m", "equipose.report", folder, "--table", table, "--out", "results/gpu" if gpu else "results"])
+        folders = [_sweep_folder("train", experiment, t.sweep, extra)]
+        for more in () if gpu else t.more_seeds:
+            out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *more])
+            folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
+    out.append(["-m", "equipose.report", *folders, "--table", table, "--out", "results/gpu" if gpu else "results"])
     return out
 
 

@@ -10,7 +10,7 @@ from collections import defaultdict
 
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
-__all__ = ["load_jobs", "aggregate", "format_markdown", "write_csv", "job_wall_seconds"]
+__all__ = ["load_jobs", "load_folders", "aggregate", "format_markdown", "write_csv", "job_wall_seconds"]
 
 _IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=")
 
@@ -41,12 +41,37 @@ def load_jobs(folder: str) -> list[dict]:
                     data = json.load(fh)
                 if status == "done" and "test" not in data:
                     status = "unfinished"
-                jobs.append({"job": name, "status": status, "wall_s": job_wall_seconds(path) if status == "done" else None,
-                             **data})
+                jobs.append({"job": name, "dir": path, "status": status,
+                             "wall_s": job_wall_seconds(path) if status == "done" else None, **data})
                 break
     if not jobs:
         raise FileNotFoundError(f"no job folder with metrics.json or failed.json under {folder}.")
     return jobs
+
+
+def load_folders(folders: list[str], per_seed: bool = False) -> list[dict]:
+    """The jobs of several multirun folders of one table (:func:`load_jobs` of each): a sweep and
+    the sweeps that added seeds to some of its rows. A finished (setting, seed) may come from one
+    folder only: two runs of it would be averaged as two seeds."""
+    jobs, seen = [], {}
+    for folder in folders:
+        for job in load_jobs(folder):
+            if job["status"] == "done":
+                key = (_setting(job, per_seed), _seed(job))
+                if key in seen and not seen[key].startswith(os.path.join(folder, "")):
+                    raise ValueError(f"seed {key[1]} of the setting {' '.join(key[0]) or '(defaults)'} is in both "
+                                     f"{seen[key]} and {job['dir']}: report each (setting, seed) from one folder.")
+                seen[key] = job["dir"]
+            jobs.append(job)
+    return jobs
+
+
+def _seed(job: dict):
+    """The job's seed: its ``seed=`` override, else the ``seed`` its metrics.json records."""
+    for o in job.get("overrides", []):
+        if o.startswith("seed="):
+            return o.split("=", 1)[1]
+    return str(job.get("seed", 0))
 
 
 def _setting(job: dict, per_seed: bool = False) -> tuple:

@@ -2,7 +2,9 @@
 beside ours. Each table names the override that labels its rows (``key``), its columns as
 ``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
 in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
-(optional) names the paper's row of a row of ours labelled otherwise. The default
+(optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
+row per seed, ``curve`` draws the figure as lines over the row key (the few-shot views) instead
+of bars, ``wall`` adds a column of minutes per run. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
 rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
@@ -11,7 +13,8 @@ views per CAD model, ResNet-50.
 
 Not transcribed: the few-shot experiment (paper Fig. 4 and its finer-threshold twin in the
 appendix) is published as a plot only, without numbers; ``fewshot`` lays our sweep out by
-views per CAD model with no reference rows.
+views per CAD model with no reference rows, and ``fewshot_steps`` the same sweep at equal
+optimizer steps (``experiment=cpu_bench_fewshot_steps``).
 """
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
@@ -114,6 +117,13 @@ PAPER_TABLES = {
     "fewshot": {
         "caption": "Fig. 4: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
+        "curve": True,
+        "rows": {},
+    },
+    "fewshot_steps": {
+        "caption": "Fig. 4's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
+        "key": "dataset.datamodule.views_per_model",
+        "curve": True,
         "rows": {},
     },
     "levers": {

@@ -1,6 +1,7 @@
-"""Publish one table: ``<out>/<table>.md``, ``.csv`` and ``.png`` from a multirun folder.
+"""Publish one table: ``<out>/<table>.md``, ``.csv`` and ``.png`` from its multirun folder (or
+folders: a sweep and the sweeps that added seeds to some of its rows).
 
-The markdown states what produced it — the exact command (from the folder's
+The markdown states what produced it — the exact command of each folder (from its
 ``multirun.yaml``), the git commit(s) of the jobs, the number of seeds, the wall time (the sum
 over jobs of their run time, from each job folder's files, and the span from the first job's
 start to the last job's end) and the machine's CPU count — then the table with the paper's
@@ -15,7 +16,7 @@ import os
 
 from omegaconf import OmegaConf
 
-from .aggregate import _label, aggregate, format_markdown, load_jobs, write_csv
+from .aggregate import _label, aggregate, format_markdown, load_folders, write_csv
 from .figures import bar_chart, fewshot_curve
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
@@ -40,11 +41,11 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.2f} h ({seconds / 60:.0f} min)"
 
 
-def _span(folder: str, jobs: list[dict]) -> float | None:
+def _span(jobs: list[dict]) -> float | None:
     starts, ends = [], []
     for j in jobs:
-        start = os.path.join(folder, j["job"], ".hydra", "config.yaml")
-        end = os.path.join(folder, j["job"], "metrics.json")
+        start = os.path.join(j["dir"], ".hydra", "config.yaml")
+        end = os.path.join(j["dir"], "metrics.json")
         if j["status"] == "done" and os.path.isfile(start) and os.path.isfile(end):
             starts.append(os.path.getmtime(start))
             ends.append(os.path.getmtime(end))
@@ -62,8 +63,9 @@ def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
     return [("median error (°)", "median_deg"), ("Acc@30°", "acc30"), ("Acc@15°", "acc15")]
 
 
-def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> dict:
-    """Write ``<out_dir>/<table>.{md,csv,png}`` from a multirun folder; return their paths.
+def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False) -> dict:
+    """Write ``<out_dir>/<table>.{md,csv,png}`` from a multirun folder, or from several (their
+    jobs pooled: :func:`~equipose.report.aggregate.load_folders`); return their paths.
 
     With ``wandb`` the table and the figure are also logged to an offline wandb run
     (``<out_dir>/wandb``, job type ``report``).
@@ -71,7 +73,8 @@ def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> di
     if table not in PAPER_TABLES:
         raise ValueError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     ref = PAPER_TABLES[table]
-    jobs = load_jobs(folder)
+    folders = [folders] if isinstance(folders, str) else list(folders)
+    jobs = load_folders(folders, per_seed=ref.get("per_seed", False))
     rows = aggregate(jobs, per_seed=ref.get("per_seed", False))
     key = ref["key"]
     rows.sort(key=lambda r: _order(_label(r["setting"], key)))
@@ -81,16 +84,16 @@ def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> di
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
-    span = _span(folder, jobs)
+    span = _span(jobs)
     seeds = sorted({s for r in rows for s in r["seeds"]})
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
-             f"- command: `{sweep_command(folder)}`",
+             *(f"- command: `{sweep_command(folder)}`" for folder in folders),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
              f"- wall time: {_hours(wall)} summed over the jobs" + (f"; {_hours(span)} from the first start to the last end" if span else "")
              + f"; {os.cpu_count()} CPU cores",
              f"- written {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by "
-             f"`python -m equipose.report {os.path.relpath(folder)} --table {table} --out {os.path.relpath(out_dir)}`",
+             f"`python -m equipose.report {' '.join(os.path.relpath(f) for f in folders)} --table {table} --out {os.path.relpath(out_dir)}`",
              "", format_markdown(rows, table), "", "Per-seed values (the metric the figure shows first):", ""]
     first = _plot_metrics(table, rows)[0][1]
     for lab, r in zip(labels, rows):
@@ -99,7 +102,7 @@ def publish(folder: str, table: str, out_dir: str, *, wandb: bool = False) -> di
         f.write("\n".join(lines) + "\n")
     write_csv(rows, paths["csv"], table)
     metrics = _plot_metrics(table, rows)
-    if table == "fewshot":
+    if ref.get("curve"):
         fig = fewshot_curve(_fewshot_series(rows, key), metrics, ref["caption"], paths["png"])
     else:
         fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))

@@ -190,3 +190,34 @@ def test_the_seeds_table_has_one_row_per_seed(tmp_path):
     assert report([str(sweep), "--table", "seeds"]) == 0
     text = (sweep / "report.md").read_text()
     assert "| 0 | ours | 1/1 |" in text and "| 1 | ours | 1/1 |" in text and "| μ | paper |" in text
+
+
+def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_path):
+    from equipose.report.aggregate import load_folders
+    from equipose.report.publish import publish
+
+    base, more = tmp_path / "cpu_bench-methods", tmp_path / "cpu_bench-methods-1a2b3c4d"
+    _sweep(base, [("ours", 0, _test(20.0)), ("fisher", 0, _test(40.0)), ("ours", 1, _test(24.0)), ("fisher", 1, _test(44.0))])
+    _sweep(more, [("ours", 2, _test(28.0))])
+    (more / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n"
+                                        "    - sweep=methods\n    - method=ours\n    - seed=2\n    - paths.log_dir=/somewhere\n")
+    rows = {r["setting"]: r for r in aggregate(load_folders([str(base), str(more)]))}
+    assert rows[("method=ours",)]["seeds"] == [0, 1, 2] and rows[("method=ours",)]["median_deg"][0] == 24.0
+    assert rows[("method=fisher",)]["seeds"] == [0, 1]
+    md = open(publish([str(base), str(more)], "methods", str(tmp_path / "results"))["md"]).read()
+    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
+    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods method=ours seed=2`" in md
+    assert "5 finished of 5, seeds [0, 1, 2]" in md and "| ours | ours | 3/3 |" in md
+    assert "- ours: seed 0: 20.000, seed 1: 24.000, seed 2: 28.000" in md  # the figure's metric: median (no non-sym here)
+    assert report([str(base), str(more), "--table", "methods"]) == 0
+    assert "| ours | ours | 3/3 |" in (base / "report.md").read_text()
+
+
+def test_one_seed_of_one_setting_in_two_folders_is_refused_by_name(tmp_path):
+    from equipose.report.aggregate import load_folders
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    _sweep(a, [("ours", 0, _test(20.0))])
+    _sweep(b, [("ours", 0, _test(21.0))])
+    with pytest.raises(ValueError, match=r"seed 0 of the setting method=ours is in both .*a/0 and .*b/0"):
+        load_folders([str(a), str(b)])

@@ -58,8 +58,26 @@ def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
 
 
 def test_cpu_tables_use_one_recipe():
+    """cpu_bench for ModelNet, its SYMSOL twin, and cpu_bench at the recipe's optimizer steps for
+    the equal-steps few-shot table (tests/platform/test_schema.py: it is cpu_bench otherwise)."""
     experiments = {next(a for a in c if a.startswith("experiment=")) for t in TABLES for c in commands(t) if c[0] == "train.py"}
-    assert experiments == {"experiment=cpu_bench", "experiment=cpu_bench_symsol1"}
+    assert experiments == {"experiment=cpu_bench", "experiment=cpu_bench_symsol1", "experiment=cpu_bench_fewshot_steps"}
+
+
+@pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].more_seeds])
+def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, tmp_path):
+    cmds = commands(table)
+    base, *more = [c for c in cmds if c[0] == "train.py"]
+    assert len(more) == len(TABLES[table].more_seeds)
+    rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
+    seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
+    folders = cmds[-1][2:-4]
+    assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
+    for cmd in more:
+        jobs = _jobs(cmd, tmp_path)[1]
+        assert jobs and {tuple(o for o in job if not o.startswith("seed=")) for job in jobs} <= rows
+        assert not {o for job in jobs for o in job if o.startswith("seed=")} & seeds  # only new seeds
+    assert not commands(table, gpu=True)[-1][2:-4][1:]  # the GPU recipe: one sweep, its own seeds
 
 
 def test_unknown_table_lists_the_choices():

@@ -182,3 +182,34 @@ def test_cpu_bench_is_the_demo_recipe_at_3_epochs_batch_16_and_the_first_models(
 
     assert recipe(bench) == recipe(demo)
     assert bench.hydra.sweeper.params.seed == "0,1,2"
+
+
+def test_cpu_bench_fewshot_steps_is_cpu_bench_at_the_recipes_optimizer_steps(tmp_path):
+    """The equal-steps few-shot setting (results/fewshot_steps.md) trains every views-per-model
+    for as many optimizer steps as cpu_bench trains on the full 50-view set — 3 epochs of its
+    training split (the images less the validation fraction) at batch 16 — with the cosine
+    schedule over those steps and validation after every epoch's worth of the full set's steps;
+    everything else is cpu_bench."""
+    import math
+
+    bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
+    steps = compose_cfg("train", ["experiment=cpu_bench_fewshot_steps", "dataset.datamodule.views_per_model=3"], tmp_path, tmp_path)
+    dm, render = bench.dataset.datamodule, bench.dataset.datamodule.render
+    images = len(bench.dataset.class_names) * render.models_per_class * render.train_views
+    per_epoch = math.ceil(round(images * (1 - dm.val_fraction)) / bench.batch_size)
+    assert steps.trainer.max_steps == bench.trainer.max_epochs * per_epoch == 1689  # the recipe's runs end at global step 1689
+    assert (steps.trainer.max_epochs, steps.trainer.check_val_every_n_epoch, steps.trainer.val_check_interval) == (-1, None, per_epoch)
+    assert (steps.module.scheduler.T_max, steps.module.scheduler_interval) == (1689, "step")
+    assert (bench.module.scheduler.T_max, bench.module.scheduler_interval) == (3, "epoch")
+
+    def rest(cfg):
+        out = OmegaConf.to_container(cfg, resolve=True)
+        for k in ("max_epochs", "max_steps", "check_val_every_n_epoch", "val_check_interval"):
+            out["trainer"].pop(k)
+        out["module"].pop("scheduler_interval"), out["module"]["scheduler"].pop("T_max"), out["scheduler"].pop("T_max")
+        out["dataset"]["datamodule"].pop("views_per_model")
+        for k in ("name", "hydra", "logger"):
+            out.pop(k)
+        return out
+
+    assert rest(steps) == rest(bench)
