@@ -114,15 +114,24 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[di
     return rows
 
 
-def _label(setting: tuple, key: str | None) -> str:
+def _value(setting: tuple, key: str) -> str | None:
+    for o in setting:
+        if o.split("=")[0] == key:
+            value = o.split("=", 1)[1]
+            return value.lower() if value in ("True", "False") else value
+    return None
+
+
+def _label(setting: tuple, key: str | None, series: str | None = None) -> str:
     """The row's name: the value of its ``key`` override (booleans spelled as in YAML — Hydra
-    records ``true`` as ``True`` — so that they meet the paper's rows), else all its overrides."""
-    if key is not None:
-        for o in setting:
-            if o.split("=")[0] == key:
-                value = o.split("=", 1)[1]
-                return value.lower() if value in ("True", "False") else value
-    return " ".join(setting) or "(defaults)"
+    records ``true`` as ``True`` — so that they meet the paper's rows), else all its overrides;
+    with ``series`` (a table whose rows are points of several curves, e.g. the few-shot views of
+    each method) the curve's value follows in parentheses: ``3 (i2s)``."""
+    value = _value(setting, key) if key is not None else None
+    if value is None:
+        return " ".join(setting) or "(defaults)"
+    curve = _value(setting, series) if series is not None else None
+    return value if curve is None else f"{value} ({curve})"
 
 
 def _number(key: str, value: float, std: float | None = None) -> str:
@@ -154,7 +163,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
     records) are left out."""
     columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
-    key = ref["key"] if ref else None
+    key, series = (ref["key"], ref.get("series")) if ref else (None, None)
     lines = []
     if ref:
         lines.append(f"**{ref['caption']}** — ours (mean ± std over seeds) and the paper's numbers")
@@ -169,7 +178,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
         if wall:
             cells.append(f"{_minutes_per_run(r):.1f}" if r["done"] else "n/a")
-        lines.append(f"| {_label(r['setting'], key)} | ours | {status} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_label(r['setting'], key, series)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():
         cells = [_number(k, values.get(k, math.nan)) for k in columns.values()]
         lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
@@ -181,7 +190,7 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
     seeds each row averages."""
     columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
-    key = ref["key"] if ref else None
+    key, series = (ref["key"], ref.get("series")) if ref else (None, None)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         wall = bool(ref and ref.get("wall"))
@@ -189,7 +198,7 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
                     *(["min_per_run"] if wall else [])])
         for r in rows:
             minutes = [_minutes_per_run(r)] if wall else []
-            w.writerow([_label(r["setting"], key), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
+            w.writerow([_label(r["setting"], key, series), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
                         *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))], *minutes])
         for label, values in reference_rows(table).items():
             w.writerow([label, "paper", "", "", "", *[x for k in columns.values() for x in (values.get(k, ""), "")]])

@@ -4,7 +4,7 @@ beside ours. Each table names the override that labels its rows (``key``), its c
 in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
 (optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
 row per seed, ``curve`` draws the figure as lines over the row key (the few-shot views) instead
-of bars, ``wall`` adds a column of minutes per run. The default
+of bars, one per value of the ``series`` override (the method), which labels the rows too, ``wall`` adds a column of minutes per run. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
 rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
@@ -117,12 +117,14 @@ PAPER_TABLES = {
     "fewshot": {
         "caption": "Fig. 4: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
+        "series": "method",
         "curve": True,
         "rows": {},
     },
     "fewshot_steps": {
         "caption": "Fig. 4's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
         "key": "dataset.datamodule.views_per_model",
+        "series": "method",
         "curve": True,
         "rows": {},
     },

@@ -16,7 +16,7 @@ import os
 
 from omegaconf import OmegaConf
 
-from .aggregate import _label, aggregate, format_markdown, load_folders, write_csv
+from .aggregate import _label, _value, aggregate, format_markdown, load_folders, write_csv
 from .figures import bar_chart, fewshot_curve
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
@@ -76,9 +76,9 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     folders = [folders] if isinstance(folders, str) else list(folders)
     jobs = load_folders(folders, per_seed=ref.get("per_seed", False))
     rows = aggregate(jobs, per_seed=ref.get("per_seed", False))
-    key = ref["key"]
-    rows.sort(key=lambda r: _order(_label(r["setting"], key)))
-    labels = [_label(r["setting"], key) for r in rows]
+    key, series = ref["key"], ref.get("series")
+    rows.sort(key=lambda r: _order(_label(r["setting"], key, series)))
+    labels = [_label(r["setting"], key, series) for r in rows]
     os.makedirs(out_dir, exist_ok=True)
     paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "png")}
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
@@ -103,7 +103,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     write_csv(rows, paths["csv"], table)
     metrics = _plot_metrics(table, rows)
     if ref.get("curve"):
-        fig = fewshot_curve(_fewshot_series(rows, key), metrics, ref["caption"], paths["png"])
+        fig = fewshot_curve(_curves(rows, key, series), metrics, ref["caption"], paths["png"])
     else:
         fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
     if wandb:
@@ -115,20 +115,23 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
 
 
 def _order(label: str):
-    """Numbers in numeric order (L, levels, views), other labels as the sweep lists them."""
+    """Numbers in numeric order (L, levels, views; ``3 (i2s)`` by its number, then its curve's
+    name), other labels as the sweep lists them."""
+    number, _, curve = label.partition(" (")
     try:
-        return (0, float(label), "")
+        return (0, float(number), curve)
     except ValueError:
         return (1, 0.0, "")
 
 
-def _fewshot_series(rows: list[dict], key: str) -> dict:
-    series: dict = {}
+def _curves(rows: list[dict], key: str, series: str | None) -> dict:
+    """``{curve name: [(x, row), ...]}``: x the value of ``key``, the curve the value of
+    ``series`` (``ours`` where a row does not set it: the recipe's method)."""
+    curves: dict = {}
     for r in rows:
-        views = float(_label(r["setting"], key))
-        rest = " ".join(o for o in r["setting"] if not o.startswith(key + "=")) or "ours"
-        series.setdefault(rest, []).append((views, r))
-    return series
+        name = (_value(r["setting"], series) if series else None) or "ours"
+        curves.setdefault(name, []).append((float(_value(r["setting"], key)), r))
+    return curves
 
 
 def _log_wandb(table: str, paths: dict, out_dir: str) -> None:

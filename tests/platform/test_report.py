@@ -221,3 +221,24 @@ def test_one_seed_of_one_setting_in_two_folders_is_refused_by_name(tmp_path):
     _sweep(b, [("ours", 0, _test(21.0))])
     with pytest.raises(ValueError, match=r"seed 0 of the setting method=ours is in both .*a/0 and .*b/0"):
         load_folders([str(a), str(b)])
+
+
+def test_fewshot_rows_name_their_method_and_the_curves_are_the_means_per_method(tmp_path):
+    from equipose.report.figures import fewshot_curve
+    from equipose.report.paper_tables import PAPER_TABLES
+    from equipose.report.publish import _curves, publish
+
+    key = "dataset.datamodule.views_per_model"
+    jobs = [(10, "ours", 0, 60.0), (10, "i2s", 0, 50.0), (3, "ours", 0, 120.0), (3, "i2s", 0, 125.0), (3, "ours", 1, 110.0)]
+    for n, (views, method, seed, med) in enumerate(jobs):
+        _job(tmp_path / "s", n, [f"seed={seed}", f"{key}={views}", "experiment=cpu_bench", "sweep=fewshot", f"method={method}"],
+             _test(med))
+    md = open(publish(str(tmp_path / "s"), "fewshot", str(tmp_path / "results"))["md"]).read()
+    order = [line.split(" | ")[0][2:] for line in md.splitlines() if line.startswith("| ") and " | ours | " in line]
+    assert order == ["3 (i2s)", "3 (ours)", "10 (i2s)", "10 (ours)"]  # by views (3 before 10), then method
+    assert "| 3 (ours) | ours | 2/2 | " in md and "115.00° ± 7.07 |" in md
+    rows = aggregate(load_jobs(str(tmp_path / "s")))
+    curves = _curves(rows, key, PAPER_TABLES["fewshot"]["series"])
+    fig = fewshot_curve(curves, [("median", "median_deg")], "t", str(tmp_path / "f.png"))
+    lines = {c.get_label(): (list(c.lines[0].get_xdata()), list(c.lines[0].get_ydata())) for c in fig.axes[0].containers}
+    assert lines == {"ours": ([3.0, 10.0], [115.0, 60.0]), "i2s": ([3.0, 10.0], [125.0, 50.0])}
