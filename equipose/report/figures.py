@@ -13,6 +13,7 @@ import math
 import textwrap
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -89,6 +90,9 @@ def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path
             stds = [p[1].get(key, (math.nan, math.nan))[1] for p in points]
             ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=name)
         ax.set_xscale("log")
+        views = sorted({p[0] for points in series.values() for p in points})
+        ax.set_xticks(views, [f"{v:g}" for v in views])  # the swept views, not log-scale decades
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("training views per CAD model")
         ax.set_title(header)
         ax.grid(alpha=0.3)

@@ -242,3 +242,4 @@ def test_fewshot_rows_name_their_method_and_the_curves_are_the_means_per_method(
     fig = fewshot_curve(curves, [("median", "median_deg")], "t", str(tmp_path / "f.png"))
     lines = {c.get_label(): (list(c.lines[0].get_xdata()), list(c.lines[0].get_ydata())) for c in fig.axes[0].containers}
     assert lines == {"ours": ([3.0, 10.0], [115.0, 60.0]), "i2s": ([3.0, 10.0], [125.0, 50.0])}
+    assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["3", "10"]  # the swept views label the axis
