@@ -115,6 +115,7 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[di
 
 
 def _value(setting: tuple, key: str) -> str | None:
+    """The value of the setting's ``key=`` override (``True``/``False`` as YAML spells them), or None."""
     for o in setting:
         if o.split("=")[0] == key:
             value = o.split("=", 1)[1]

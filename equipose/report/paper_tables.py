@@ -3,8 +3,9 @@ beside ours. Each table names the override that labels its rows (``key``), its c
 ``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
 in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
 (optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
-row per seed, ``curve`` draws the figure as lines over the row key (the few-shot views) instead
-of bars, one per value of the ``series`` override (the method), which labels the rows too, ``wall`` adds a column of minutes per run. The default
+row per seed; ``curve`` draws the figure as lines over the row key (the few-shot views) instead
+of bars, one line per value of the ``series`` override (the method), which names the rows too;
+``wall`` adds a column of minutes per run. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
 rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
