@@ -157,6 +157,20 @@ def _minutes_per_run(row: dict) -> float:
     return row["wall_s"] / row["done"] / 60 if row["done"] else math.nan
 
 
+def _with_trial_summary(rows: list[dict], ref: dict | None) -> list[dict]:
+    """A per-seed table's rows (the 5-trial table) and, after them, one ``μ ± σ`` row: the mean
+    and sample standard deviation over those rows of each metric, as the paper's μ and σ rows."""
+    if not (ref and ref.get("per_seed")) or len(rows) < 2:
+        return rows
+    summary = {"setting": ("μ ± σ",), "jobs": sum(r["jobs"] for r in rows), "done": sum(r["done"] for r in rows),
+               "failed": sum(r["failed"] for r in rows), "seeds": sorted(s for r in rows for s in r["seeds"]), "values": {},
+               "wall_s": sum(r["wall_s"] for r in rows)}
+    for k in {k for r in rows for k in r["values"]}:
+        values = [v for r in rows for v in r["values"][k]]
+        summary[k], summary["values"][k] = _mean_std(values), values
+    return [*rows, summary]
+
+
 def format_markdown(rows: list[dict], table: str | None = None) -> str:
     """Markdown table of ``rows`` in the columns of ``table`` (a paper table name, see
     :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours.
@@ -165,6 +179,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
     columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key, series = (ref["key"], ref.get("series")) if ref else (None, None)
+    rows = _with_trial_summary(rows, ref)
     lines = []
     if ref:
         lines.append(f"**{ref['caption']}** — ours (mean ± std over seeds) and the paper's numbers")
@@ -192,6 +207,7 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
     columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key, series = (ref["key"], ref.get("series")) if ref else (None, None)
+    rows = _with_trial_summary(rows, ref)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         wall = bool(ref and ref.get("wall"))

@@ -190,6 +190,12 @@ def test_the_seeds_table_has_one_row_per_seed(tmp_path):
     assert report([str(sweep), "--table", "seeds"]) == 0
     text = (sweep / "report.md").read_text()
     assert "| 0 | ours | 1/1 |" in text and "| 1 | ours | 1/1 |" in text and "| μ | paper |" in text
+    # ours summarised as the paper's μ and σ rows: mean and sample std over the trials (20°, 30°)
+    assert "| μ ± σ | ours | 2/2 | 0.1000 ± 0.0000 |" in text and "| 25.00° ± 7.07 |" in text
+    import csv
+
+    summary = next(r for r in csv.DictReader(open(sweep / "report.csv")) if r["setting"] == "μ ± σ")
+    assert (float(summary["median_mean"]), round(float(summary["median_std"]), 4), summary["seeds"]) == (25.0, 7.0711, "0 1")
 
 
 def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_path):
