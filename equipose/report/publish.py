@@ -4,7 +4,7 @@ folders: a sweep and the sweeps that added seeds to some of its rows).
 The markdown states what produced it — the exact command of each folder (from its
 ``multirun.yaml``), the git commit(s) of the jobs, the number of seeds, the wall time (the sum
 over jobs of their run time, from each job folder's files, and the span from the first job's
-start to the last job's end) and the machine's CPU count — then the table with the paper's
+start to the last job's end, per folder) and the machine's CPU count — then the table with the paper's
 rows, and the per-seed values.
 """
 
@@ -84,13 +84,16 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
-    span = _span(jobs)
+    # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
+    spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]
     seeds = sorted({s for r in rows for s in r["seeds"]})
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
              *(f"- command: `{sweep_command(folder)}`" for folder in folders),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
-             f"- wall time: {_hours(wall)} summed over the jobs" + (f"; {_hours(span)} from the first start to the last end" if span else "")
+             f"- wall time: {_hours(wall)} summed over the jobs"
+             + "".join(f"; {_hours(span)} from the first start to the last end" + (f" of {os.path.basename(os.path.normpath(f))}" if len(folders) > 1 else "")
+                       for f, span in zip(folders, spans) if span)
              + f"; {os.cpu_count()} CPU cores",
              f"- written {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by "
              f"`python -m equipose.report {' '.join(os.path.relpath(f) for f in folders)} --table {table} --out {os.path.relpath(out_dir)}`",

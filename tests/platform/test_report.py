@@ -214,6 +214,9 @@ def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_p
     assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
     assert "- command: `python train.py -m experiment=cpu_bench sweep=methods method=ours seed=2`" in md
     assert "5 finished of 5, seeds [0, 1, 2]" in md and "| ours | ours | 3/3 |" in md
+    # each sweep's own span (job n runs from 1000 + 300 n to 1240 + 300 n): 1140 s and 240 s
+    assert "0.32 h (19 min) from the first start to the last end of cpu_bench-methods; " \
+           "0.07 h (4 min) from the first start to the last end of cpu_bench-methods-1a2b3c4d" in md
     assert "- ours: seed 0: 20.000, seed 1: 24.000, seed 2: 28.000" in md  # the figure's metric: median (no non-sym here)
     assert report([str(base), str(more), "--table", "methods"]) == 0
     assert "| ours | ours | 3/3 |" in (base / "report.md").read_text()
