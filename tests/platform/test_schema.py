@@ -115,6 +115,17 @@ def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
     OmegaConf.to_container(composed.readout, resolve=True)
 
 
+@pytest.mark.parametrize("experiment", ["symsol1", "symsol2", "cpu_bench_symsol1"])
+def test_symsol_loss_sweep_runs_each_loss_on_each_symsol_experiment(experiment, tmp_path):
+    cfg = compose_cfg("train", [f"experiment={experiment}", "sweep=symsol_loss"], tmp_path, tmp_path)
+    losses = _sweep_values(cfg.hydra.sweeper.params["loss"])
+    for loss in losses:
+        job = compose_cfg("train", [f"experiment={experiment}", f"loss={loss}"], tmp_path, tmp_path)
+        assert job.hydra.runtime.choices.loss == loss
+        assert job.dataset.name.startswith("symsol"), job.dataset.name
+    assert {"mse", "dist", "joint"} <= set(losses)
+
+
 def test_sweep_folder_is_the_same_for_the_same_command(monkeypatch):
     monkeypatch.delenv("EQUIPOSE_SWEEP_ID", raising=False)
     a = sweep_id("demo", "loss", ["loss=mse,l1", "seed=0,1", "paths.data_dir=/a"])
