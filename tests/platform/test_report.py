@@ -1,3 +1,4 @@
+import csv
 import json
 
 import pytest
@@ -100,8 +101,6 @@ def test_the_levers_table_gives_each_row_its_minutes_per_run(tmp_path):
     lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
     assert lines["| none"].endswith(" | 4.2 |") and lines["| batch32"].endswith(" | 2.5 |")  # (240 + 260) / 2 s, 150 s
     assert "min / run" not in format_markdown(aggregate(load_jobs(str(tmp_path))), "loss")
-    import csv
-
     from equipose.report.aggregate import write_csv
 
     write_csv(aggregate(load_jobs(str(tmp_path))), str(tmp_path / "t.csv"), "levers")
@@ -130,8 +129,6 @@ def test_publish_writes_the_table_its_provenance_and_a_figure_of_the_same_number
     assert "| ours | ours | 2/2 | 0.3500 ± 0.0707 |" in md and "| non-sym Acc@30 | non-sym median |" in md
     assert "| ours (ResNet-50) | paper | | 0.4220 | 0.6400 | 0.7440 | 0.7590 | 0.7670 | 15.10° | n/a | n/a |" in md
     assert "- ours: seed 0: 18.000, seed 1: 22.000" in md
-    import csv
-
     table = {r["setting"] + "/" + r["source"]: r for r in csv.DictReader(open(paths["csv"]))}
     assert float(table["fisher/ours"]["non-sym median_mean"]) == 37.0 and table["fisher/ours"]["seeds"] == "0 1"
 
@@ -192,8 +189,6 @@ def test_the_seeds_table_has_one_row_per_seed(tmp_path):
     assert "| 0 | ours | 1/1 |" in text and "| 1 | ours | 1/1 |" in text and "| μ | paper |" in text
     # ours summarised as the paper's μ and σ rows: mean and sample std over the trials (20°, 30°)
     assert "| μ ± σ | ours | 2/2 | 0.1000 ± 0.0000 |" in text and "| 25.00° ± 7.07 |" in text
-    import csv
-
     summary = next(r for r in csv.DictReader(open(sweep / "report.csv")) if r["setting"] == "μ ± σ")
     assert (float(summary["median_mean"]), round(float(summary["median_std"]), 4), summary["seeds"]) == (25.0, 7.0711, "0 1")
 
