@@ -6,19 +6,29 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test test-full bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
+.PHONY: help setup lock test test-full bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
 		awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-10s\033[0m %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+LOCK := requirements.lock
+
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet --upgrade -c $(LOCK) pip
+	$(PY) -m pip install --quiet -c $(LOCK) -e '.[dev]'
 	touch $(STAMP)
 
-setup: $(STAMP) ## Create .venv and install equipose editable with its dev extra (re-runs only when pyproject.toml changes)
+setup: $(STAMP) ## Create .venv and install equipose editable with its dev extra, at the versions of requirements.lock
+
+lock: ## Re-resolve every dependency (all extras) into a scratch venv and rewrite requirements.lock (a deliberate update: then make test-full and make demo)
+	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e '.[dev,lite,cluster]'
+	{ sed -n '/^#/p' $(LOCK); .venv-lock/bin/python -m pip freeze --exclude-editable | sort -f; \
+	  .venv-lock/bin/python -m pip --version | awk '{print "pip==" $$2}'; } > $(LOCK).new
+	mv $(LOCK).new $(LOCK) && rm -rf .venv-lock
 
 test: setup ## Run the default (fast) test suite
 	$(PY) -m pytest -q

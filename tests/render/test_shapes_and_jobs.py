@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -72,25 +73,57 @@ def test_symsol_in_the_raw_layout(tmp_path):
 
 # sha256 (16 hex digits) of the vertices (rounded to 1e-9) and faces of make_model(cls, 21), recorded
 # before the models had versions: version 1 must stay these meshes (every table was measured on them)
-_VERSION_1_MESHES = {
+# The meshes every published table (version 1) and the demo (version 2) were measured on, seed 21,
+# as written by make_model under requirements.lock (manifold3d 3.5.5): vertices (float64) and faces.
+# Their sha256 over (vertices rounded to 1e-9, faces) are the hashes recorded before models had
+# versions, pinned below, so the stored arrays are those meshes and not merely today's output.
+_MESHES = np.load(Path(__file__).parent / "data" / "synth_meshes_seed21.npz")
+_VERSION_1_HASHES = {
     "bathtub": "51410a1da431fe62", "bed": "e0cfa24cb9bde083", "chair": "3150dbfbc554bf4a", "desk": "cbfd8cf899cfeb75",
     "dresser": "d0dc73588347f2a0", "monitor": "3e9b8d49083107b3", "night_stand": "b330a99f2a73a185",
     "sofa": "1a50286e80a9e5f0", "table": "bfc48da198ac0664", "toilet": "5bb8c777de06afb8",
 }
+_VERTEX_ATOL = 1e-6  # last-bit differences of another CPU or numpy dispatch; a changed model moves by ≫ 1e-3
 
 
-def _mesh_hash(mesh):
+def _stored(cls, version):
+    key = f"{cls}_v{version}" if f"{cls}_v{version}_faces" in _MESHES else f"{cls}_v1"
+    return _MESHES[f"{key}_vertices"], _MESHES[f"{key}_faces"]
+
+
+def _assert_same_mesh(mesh, cls, version):
+    vertices, faces = _stored(cls, version)
+    assert mesh.faces.shape == faces.shape and np.array_equal(mesh.faces, faces), (cls, version, "faces")
+    np.testing.assert_allclose(mesh.vertices, vertices, rtol=0, atol=_VERTEX_ATOL, err_msg=f"{cls} version {version}")
+
+
+def test_the_stored_version_1_meshes_are_the_ones_recorded_before_versions_existed():
     import hashlib
 
-    data = np.ascontiguousarray(mesh.vertices.round(9)).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
-    return hashlib.sha256(data).hexdigest()[:16]
+    for cls, recorded in _VERSION_1_HASHES.items():
+        vertices, faces = _stored(cls, 1)
+        data = np.ascontiguousarray(vertices.round(9)).tobytes() + np.ascontiguousarray(faces).tobytes()
+        assert hashlib.sha256(data).hexdigest()[:16] == recorded, cls
 
 
 def test_version_1_models_are_the_meshes_recorded_before_versions_existed():
-    assert {cls: _mesh_hash(make_model(cls, 21)) for cls in SYNTH_CLASSES} == _VERSION_1_MESHES
-    assert _mesh_hash(make_model("desk", 21, version=1)) == _VERSION_1_MESHES["desk"]
+    for cls in SYNTH_CLASSES:
+        _assert_same_mesh(make_model(cls, 21), cls, 1)
+    _assert_same_mesh(make_model("desk", 21, version=1), "desk", 1)
     with pytest.raises(ValueError, match="version"):
         make_model("desk", 0, version=3)
+
+
+def test_a_moved_vertex_or_a_flipped_face_is_a_different_mesh():
+    mesh = make_model("chair", 21)
+    moved = mesh.copy()
+    moved.vertices[3] += 1e-4
+    with pytest.raises(AssertionError):
+        _assert_same_mesh(moved, "chair", 1)
+    flipped = mesh.copy()
+    flipped.faces[0] = flipped.faces[0, ::-1]
+    with pytest.raises(AssertionError, match="faces"):
+        _assert_same_mesh(flipped, "chair", 1)
 
 
 def _first_hit(mesh, origin, direction):
@@ -103,8 +136,8 @@ def _first_hit(mesh, origin, direction):
 def test_version_2_gives_desk_monitor_and_sofa_a_front_and_leaves_the_rest_unchanged():
     from equipose.render.symmetry import mesh_symmetries
 
-    for cls in set(SYNTH_CLASSES) - {"desk", "monitor", "sofa"}:
-        assert _mesh_hash(make_model(cls, 21, version=2)) == _VERSION_1_MESHES[cls], cls
+    for cls in SYNTH_CLASSES:  # the stored version-2 meshes of desk, monitor and sofa; the others as version 1
+        _assert_same_mesh(make_model(cls, 21, version=2), cls, 2)
     open_backs = 0
     for seed in range(20, 26):
         desk1, desk2 = make_model("desk", seed, 1), make_model("desk", seed, 2)
