@@ -1,21 +1,41 @@
 # @package _global_
-# The CPU benchmark setting of the ablation tables and the methods comparison (README, "The CPU
-# benchmark setting"): the demo's backbone and recipe on version 1 of modelnet10-synth's models
-# (the data every table was measured on), 3 epochs (≈ 3 min a run on 2 cores),
-# and three seeds for every row of a sweep, seeds outermost (seed 0 of every row first):
+# The early-training setting of results/early/ (every table before the CPU tier): 3 epochs on
+# version 1 of modelnet10-synth's models, with the two departures from the paper those tables
+# were measured with — the degree weights [1, 8, 4, 2, 1, 0.5, 0.25] on the per-degree mean errors
+# (loss.weights=degree1_heavy) and symmetric targets as the minimum over the set
+# (loss.symmetric=set) — and the spherical mapper on every hemisphere point in training. Kept to
+# re-run those tables; the findings are on experiment=cpu_tier (docs/fidelity.md).
 #   python train.py -m experiment=cpu_bench sweep=parametrization|loss|methods|...
-#   python train.py experiment=cpu_bench            # one run, seed 0
 defaults:
-  - demo
+  - override /dataset: modelnet10_synth
+  - override /model/backbone: efficientnet_lite0
+  - override /model/mapper: spherical_dense
+  - override /optimizer: adamw
+  - override /scheduler: cosine
 name: cpu_bench
-batch_size: 16               # the tables' recipe (every table in results/ was measured at batch 16; the demo moved to 8)
+image_size: 64
+batch_size: 16
+model:
+  backbone_stages: 6
+  channels: 256
+  activation_resolution: 6
+loss:
+  weights: degree1_heavy
+  symmetric: set
+readout:
+  level: 4
 trainer:
   max_epochs: 3
 dataset:
   datamodule:
-    root: ${paths.data_dir}/modelnet10_synth_${image_size}   # the tables' folder
+    root: ${paths.data_dir}/modelnet10_synth_${image_size}
+    normalize: imagenet
     render:
-      models_version: 1        # the tables' models (the demo moved to version 2)
+      models_version: 1
+      models_per_class: 20
+      test_models_per_class: 3
+      train_views: 50
+      test_views: 20
 hydra:
   sweeper:
     params:

@@ -1,5 +1,5 @@
 # @package _global_
-# SYMSOL I at CPU scale, the methods' log-likelihoods (python -m equipose.reproduce symsol1_methods):
+# SYMSOL I at CPU scale in the early-training setting of results/early (python -m equipose.reproduce symsol1_methods):
 #   python -m equipose.render symsol --out data/symsol_64 --image-size 64 --train-views 1000 --test-views 60
 #   python train.py -m experiment=cpu_bench_symsol1 sweep=methods
 # The cpu_bench recipe (EfficientNet-Lite0 ImageNet weights cut after block 6, 64², batch 16,
@@ -19,6 +19,9 @@ model:
   backbone_stages: 6
   channels: 256
   activation_resolution: 6
+loss:
+  weights: mean      # the early tables' Wigner loss: the mean over the M coefficients (eq. 1 sums)
+  symmetric: set     # ... and the whole set of equivalent rotations (the paper draws one): results/early
 readout:
   level: 4
 trainer:

@@ -1,2 +1,2 @@
 name: cosine
-weights: uniform
+weights: paper

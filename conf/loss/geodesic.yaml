@@ -1,2 +1,2 @@
 name: geodesic
-weights: uniform
+weights: paper

@@ -1,3 +1,3 @@
 name: huber
-weights: uniform
+weights: paper
 delta: 1.0

@@ -1,5 +1,5 @@
 name: joint
-weights: uniform
+weights: paper
 level: 3
 subset: null
 dist_weight: 1.0

@@ -1,2 +1,2 @@
 name: l1
-weights: uniform
+weights: paper

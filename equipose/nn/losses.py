@@ -3,22 +3,38 @@
 Every loss returns a :class:`LossOutput`: the scalar ``loss`` (mean over the batch), the
 ``per_sample`` values (B,), and named ``terms`` for logging.
 
-Wigner regression (:class:`WignerLoss`) — per degree l an error ``e_l`` between the blocks
-Ψ̂_l and Ψ_l = √(2l+1)·D^l(R), combined as ``Σ_l w_l e_l``:
+Wigner regression (:class:`WignerLoss`) — the paper's eq. 1,
+``L = Σ_l Σ_m w_l · err(Ψ̂_lm, Ψ_lm)``, a **sum** over the M coefficients of the flat vector
+Ψ = concat_l √(2l+1)·D^l(R) (image2sphere's layout) and a mean over the batch:
 
-- ``kind``: ``mse`` (mean squared error over the block), ``l1`` (mean absolute), ``huber``
-  (mean Huber, ``delta``), ``cosine`` (``1 − cos∠(Ψ̂_l, Ψ_l)`` of the flattened blocks), or
-  ``geodesic`` — the angle ``∠(Ψ̂_l, Ψ_l) = 2 atan2(|â − b̂|, |â + b̂|)`` between the
-  flattened blocks (â, b̂ their unit vectors), i.e. the geodesic distance on the unit sphere
-  of (2l+1)²-vectors. The paper
-  names a per-degree "geodesic" loss without defining it; this is the definition used here.
-- ``weights``: ``uniform`` — ``w_l = (2l+1)² / M``, so that mse is the plain MSE over all M
-  numbers (the paper's Σ(Ψ̂ − Ψ)² up to the constant M); ``per_degree`` — ``w_l = 1/(L+1)``,
-  each degree's mean error counts equally; or an explicit list of L+1 weights.
+- ``kind``: ``mse`` (err = squared difference, eq. 1 itself), ``l1`` (absolute difference),
+  ``huber`` (Huber with ``delta``); or the per-degree kinds, where one error ``e_l`` per block
+  counts with the block's total weight ``(2l+1)² w_l``: ``cosine`` (``1 − cos∠(Ψ̂_l, Ψ_l)``)
+  and ``geodesic`` — the angle ``∠(Ψ̂_l, Ψ_l) = 2 atan2(|â − b̂|, |â + b̂|)`` between the
+  flattened blocks (â, b̂ their unit vectors). The paper names a per-degree "geodesic" loss
+  without defining it; this is the definition used here.
+- ``weights`` (the paper's w_l, per coefficient): the paper gives no values, only their purpose,
+  "normalizing the output Wigner-D matrices". ``paper`` (the default) reads it as normalising
+  each degree's target block: ‖√(2l+1)·D^l‖²_F = (2l+1)·(2l+1), so ``w_l = 1/(2l+1)²`` and
+  every degree's block weighs the same — the loss is Σ_l of each degree's mean squared error.
+  The other readings, for the weights table (``experiment=cpu_tier sweep=weights``):
+  ``wigner_d`` — ``w_l = 1/(2l+1)``, undoing the √(2l+1) scale, so that the loss is
+  Σ_l ‖D̂^l − D^l‖²_F on the orthogonal matrices themselves; ``uniform`` — ``w_l = 1``, the
+  plain sum over the M numbers of the flat vector; ``mean`` — ``w_l = 1/M``, their mean (the
+  earlier recipes' ``uniform``, which averaged where eq. 1 sums); ``per_degree`` — ``paper / (L+1)``, the
+  degrees' mean errors averaged (the same direction as ``paper``, 1/(L+1) of its gradient);
+  ``degree1_heavy`` (L = 6 only) — ``[1, 8, 4, 2, 1, 0.5, 0.25]_l / (2l+1)²``, the degree
+  weights of the earlier CPU recipe, which weight one degree-1 coefficient ≈ 600× one degree-6
+  coefficient (docs/fidelity.md); or an explicit list of L+1 per-coefficient weights.
 
-Symmetric objects: with a set of K equivalent ground truths (B, K, 3, 3), regression losses take
-the **minimum over the set** per sample; the distribution loss puts the target mass on the grid
-points nearest to all of them.
+Symmetric objects (``symmetric``): with a set of K equivalent ground truths (B, K, 3, 3) and its
+sizes ``n_equiv`` (B,) (sets padded to one K per batch), ``sample`` (the default; the paper's and
+image2sphere's protocol, "randomly sample one of the valid rotation labels") trains every loss on
+one member of each sample's set drawn uniformly afresh at every step — the regression optimum is
+then the mean of flat_wigner over the set, and the distribution spreads over it. ``set`` keeps
+each loss's use of the whole set: regression and parametrization take the minimum over the set
+(optimal with all mass on one equivalent), the distribution loss ``−log Σ_set p``, the NLL the
+mean over the set; the padding is masked in every case.
 
 Distribution (:class:`DistributionLoss`, image2sphere / IPDF): logits ``Ψ̂ · flat_wigner(g)``
 over an SO(3) HEALPix training grid (level 3 by default, 36 864 rotations, or a random subset of
@@ -35,9 +51,13 @@ Negative log-likelihood (``nll``, :class:`DensityNLLLoss`) of the peers' density
 (:mod:`equipose.nn.density_heads`): matrix Fisher and rotation Laplace with their exact
 normalisers; IPDF with its training estimate — the softmax of the scores over the ground truth
 and ``samples`` uniformly random rotations, drawn afresh each step, as density
-``softmax · (samples + 1) / π²``. With a set of equivalent ground truths: the mean over the set
-(the SYMSOL training target of IPDF and of both matrix densities' papers is one rotation; the
-mean keeps every equivalent one likely).
+``softmax · (samples + 1) / π²``. With a set of equivalent ground truths and ``symmetric="set"``:
+the mean over the set's members (the SYMSOL training target of IPDF and of both matrix
+densities' papers is one rotation: ``symmetric="sample"``).
+
+Every target (flat_wigner of the labels, grid lookups, rotation checks) is computed in float32
+or better outside autocast: under ``trainer.precision=bf16-mixed`` a bf16 rotation is not a
+rotation to 1e-3, and a bf16 target is not the paper's.
 """
 
 from __future__ import annotations
@@ -54,10 +74,117 @@ from .density_heads import DENSITY_HEADS
 from .heads import PoseHead
 
 __all__ = ["LossOutput", "WignerLoss", "DistributionLoss", "JointLoss", "ParametrizationLoss", "DensityNLLLoss",
-           "LOSSES", "build_loss"]
+           "LOSSES", "WEIGHT_PRESETS", "SYMMETRIC_TARGETS", "degree_weights", "sample_equivalent", "build_loss"]
 
 WIGNER_KINDS = ("mse", "l1", "huber", "cosine", "geodesic")
 LOSSES = WIGNER_KINDS + ("dist", "joint", "nll")
+WEIGHT_PRESETS = ("paper", "wigner_d", "uniform", "mean", "per_degree", "degree1_heavy")
+SYMMETRIC_TARGETS = ("sample", "set")
+DEGREE1_HEAVY = (1.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25)
+"""The earlier CPU recipe's weights of the per-degree *mean* errors, L = 6 (docs/fidelity.md)."""
+
+
+def degree_weights(lmax: int, weights="paper") -> list[float]:
+    """The per-coefficient weights w_l (l = 0..lmax) of eq. 1 for a preset name or a list.
+
+    Parameters
+    ----------
+    lmax : int
+    weights : str or sequence of float
+        One of :data:`WEIGHT_PRESETS` (see the module docstring for each reading) or lmax+1
+        per-coefficient weights.
+
+    Returns
+    -------
+    list of float, length lmax + 1
+    """
+    if isinstance(weights, str):
+        if weights == "paper":
+            return [1.0 / (2 * l + 1) ** 2 for l in range(lmax + 1)]
+        if weights == "wigner_d":
+            return [1.0 / (2 * l + 1) for l in range(lmax + 1)]
+        if weights == "uniform":
+            return [1.0] * (lmax + 1)
+        if weights == "mean":
+            return [1.0 / so3.wigner_dim(lmax)] * (lmax + 1)
+        if weights == "per_degree":
+            return [1.0 / ((lmax + 1) * (2 * l + 1) ** 2) for l in range(lmax + 1)]
+        if weights == "degree1_heavy":
+            if lmax != len(DEGREE1_HEAVY) - 1:
+                raise ValueError(f"loss.weights=degree1_heavy is defined for lmax = {len(DEGREE1_HEAVY) - 1} only, "
+                                 f"got lmax = {lmax}: give lmax + 1 = {lmax + 1} weights as a list instead.")
+            return [w / (2 * l + 1) ** 2 for l, w in enumerate(DEGREE1_HEAVY)]
+        raise ValueError(f"loss.weights must be one of {WEIGHT_PRESETS} or a list of lmax + 1 = {lmax + 1} "
+                         f"per-coefficient weights, got {weights!r}.")
+    w = [float(x) for x in weights]
+    if len(w) != lmax + 1:
+        raise ValueError(f"loss.weights must have lmax + 1 = {lmax + 1} entries (one per degree l = 0..{lmax}), "
+                         f"got {len(w)}.")
+    return w
+
+
+def _check_symmetric(symmetric: str) -> str:
+    if symmetric not in SYMMETRIC_TARGETS:
+        raise ValueError(f"loss.symmetric must be one of {SYMMETRIC_TARGETS} ('sample': one equivalent rotation drawn "
+                         f"per sample and step, the paper's; 'set': the whole set), got {symmetric!r}.")
+    return symmetric
+
+
+def sample_equivalent(rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> torch.Tensor:
+    """One member of each sample's set of equivalent rotations, drawn uniformly.
+
+    Parameters
+    ----------
+    rotations : torch.Tensor
+        (B, 3, 3) single labels (returned as they are) or (B, K, 3, 3) sets.
+    n_equiv : torch.Tensor, optional
+        (B,) sizes of sets padded to K: row b draws among its first ``n_equiv[b]`` members.
+
+    Returns
+    -------
+    torch.Tensor
+        (B, 3, 3). Draws from the global torch generator of the rotations' device, so a seeded
+        run draws the same members.
+    """
+    if rotations.dim() == 3:
+        return rotations
+    b, k = rotations.shape[:2]
+    if k == 1:
+        return rotations[:, 0]
+    n = torch.full((b,), k, device=rotations.device) if n_equiv is None else n_equiv.to(rotations.device)
+    idx = (torch.rand(b, device=rotations.device) * n).long().clamp_max(n - 1)
+    return rotations[torch.arange(b, device=rotations.device), idx]
+
+
+def _valid(rots: torch.Tensor, n_equiv: torch.Tensor | None) -> torch.Tensor | None:
+    """(B, K) mask of a padded set's real members, or None when every member is real."""
+    if n_equiv is None or rots.shape[1] == 1:
+        return None
+    return torch.arange(rots.shape[1], device=rots.device)[None] < n_equiv.to(rots.device)[:, None]
+
+
+def _full_precision(device: torch.device):
+    """A context that turns autocast off on ``device`` (targets and rotation checks in float32+)."""
+    return torch.autocast(device_type=device.type, enabled=False)
+
+
+class _SymmetricTargets(nn.Module):
+    """The choice of target among equivalent rotations, shared by every loss (``symmetric``)."""
+
+    def __init__(self, symmetric: str = "sample"):
+        super().__init__()
+        self.symmetric = _check_symmetric(symmetric)
+
+    def targets(self, rotations: torch.Tensor, n_equiv: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(B, K', 3, 3) float32+ targets and their (B, K') validity mask (None: all valid);
+        K' = 1 under ``sample``."""
+        rots = rotations.detach()
+        if rots.dtype not in (torch.float32, torch.float64):
+            rots = rots.float()
+        if self.symmetric == "sample":
+            return sample_equivalent(rots, n_equiv)[:, None], None
+        rots = _with_set(rots)
+        return rots, _valid(rots, n_equiv)
 
 
 @dataclass
@@ -85,70 +212,71 @@ def _check_batch(pred: torch.Tensor, rotations: torch.Tensor, width: int, name: 
         raise ValueError(f"`rotations` has batch {rotations.shape[0]} but `{name}` has {pred.shape[0]}.")
 
 
-class WignerLoss(nn.Module):
-    """Per-degree regression of Ψ̂ (B, M) against ``flat_wigner(R)``; see the module docstring.
+class WignerLoss(_SymmetricTargets):
+    """Eq. 1: ``Σ_l Σ_m w_l err(Ψ̂_lm, Ψ_lm)`` of Ψ̂ (B, M) against ``flat_wigner(R)`` (B, M),
+    summed over the coefficients, averaged over the batch; see the module docstring.
 
     Parameters
     ----------
     lmax : int
     kind : {"mse", "l1", "huber", "cosine", "geodesic"}
-    weights : "uniform", "per_degree" or a sequence of lmax+1 floats
+    weights : str or sequence of float
+        A preset of :data:`WEIGHT_PRESETS` (default ``paper``: ``w_l = 1/(2l+1)²``) or lmax+1
+        per-coefficient weights (:func:`degree_weights`).
     delta : float
         Huber threshold.
+    symmetric : {"sample", "set"}
+        Target among equivalent rotations: one drawn per sample and step (the paper), or the
+        minimum over the set.
     """
 
-    def __init__(self, lmax: int, kind: str = "mse", weights="uniform", delta: float = 1.0):
-        super().__init__()
+    def __init__(self, lmax: int, kind: str = "mse", weights="paper", delta: float = 1.0, symmetric: str = "sample"):
+        super().__init__(symmetric)
         if kind not in WIGNER_KINDS:
-            raise ValueError(f"`kind` must be one of {WIGNER_KINDS}, got {kind!r}.")
-        m = so3.wigner_dim(lmax)
-        if isinstance(weights, str):
-            if weights == "uniform":
-                w = [(2 * l + 1) ** 2 / m for l in range(lmax + 1)]
-            elif weights == "per_degree":
-                w = [1.0 / (lmax + 1)] * (lmax + 1)
-            else:
-                raise ValueError(f"`weights` must be 'uniform', 'per_degree' or a list of {lmax + 1} floats, got {weights!r}.")
-        else:
-            w = [float(x) for x in weights]
-            if len(w) != lmax + 1:
-                raise ValueError(f"`weights` must have lmax+1 = {lmax + 1} entries, got {len(w)}.")
-        self.register_buffer("weights", torch.tensor(w))
+            raise ValueError(f"loss.name must be one of {LOSSES}, got {kind!r}.")
+        self.register_buffer("weights", torch.tensor(degree_weights(lmax, weights), dtype=torch.float64))
         self.lmax, self.kind, self.delta = lmax, kind, delta
         self.sizes = [(2 * l + 1) ** 2 for l in range(lmax + 1)]
 
     def per_degree(self, pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """Errors e_l, shape (..., L+1), between flat vectors of shape (..., M)."""
+        """Unweighted errors per degree, shape (..., L+1), between flat vectors (..., M): the sum
+        of the coefficient errors over each block (mse, l1, huber), or the block's error times its
+        size (2l+1)² (cosine, geodesic), so that ``per_degree · w`` summed over l is the loss."""
         out = []
-        for p, t in zip(torch.split(pred, self.sizes, -1), torch.split(target, self.sizes, -1)):
+        for size, p, t in zip(self.sizes, torch.split(pred, self.sizes, -1), torch.split(target, self.sizes, -1)):
             if self.kind == "mse":
-                out.append((p - t).pow(2).mean(-1))
+                out.append((p - t).pow(2).sum(-1))
             elif self.kind == "l1":
-                out.append((p - t).abs().mean(-1))
+                out.append((p - t).abs().sum(-1))
             elif self.kind == "huber":
-                out.append(nn.functional.huber_loss(p, t, reduction="none", delta=self.delta).mean(-1))
+                out.append(nn.functional.huber_loss(p, t, reduction="none", delta=self.delta).sum(-1))
             else:
                 pu = p / p.norm(dim=-1, keepdim=True).clamp_min(1e-12)
                 tu = t / t.norm(dim=-1, keepdim=True).clamp_min(1e-12)
                 if self.kind == "cosine":
-                    out.append(1 - (pu * tu).sum(-1))
+                    out.append(size * (1 - (pu * tu).sum(-1)))
                 else:  # angle between the blocks, 2·atan2(|â − b̂|, |â + b̂|): accurate at 0 and π
-                    out.append(2 * torch.atan2((pu - tu).norm(dim=-1), (pu + tu).norm(dim=-1)))
+                    out.append(size * 2 * torch.atan2((pu - tu).norm(dim=-1), (pu + tu).norm(dim=-1)))
         return torch.stack(out, -1)
 
-    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, so3.wigner_dim(self.lmax), "pred")
-        rots = _with_set(rotations)
-        target = so3.flat_wigner(rots, self.lmax).to(pred.dtype)  # (B, K, M)
-        e = self.per_degree(pred[:, None], target)  # (B, K, L+1)
-        per_set = (e * self.weights.to(e.dtype)).sum(-1)  # (B, K)
-        per_sample, best = per_set.min(dim=1)
+        with _full_precision(pred.device):
+            rots, valid = self.targets(rotations, n_equiv)
+            target = so3.flat_wigner(rots, self.lmax)  # (B, K, M)
+            pred = pred.float() if pred.dtype != torch.float64 else pred
+            e = self.per_degree(pred[:, None], target.to(pred.dtype))  # (B, K, L+1)
+            per_set = (e * self.weights.to(e.dtype)).sum(-1)  # (B, K)
+            if valid is not None:
+                per_set = per_set.masked_fill(~valid, torch.inf)
+            per_sample, best = per_set.min(dim=1)
         e_best = e.gather(1, best[:, None, None].expand(-1, 1, e.shape[-1]))[:, 0]
-        terms = {f"{self.kind}_l{l}": e_best[:, l].mean().detach() for l in range(self.lmax + 1)}
+        # logged per degree as the block's mean error (comparable across degrees), unweighted
+        terms = {f"{self.kind}_l{l}": (e_best[:, l] / self.sizes[l]).mean().detach() for l in range(self.lmax + 1)}
         return LossOutput(per_sample.mean(), per_sample, terms)
 
 
-class DistributionLoss(nn.Module):
+class DistributionLoss(_SymmetricTargets):
     """Cross-entropy over an SO(3) HEALPix grid against the grid point(s) nearest the truth.
 
     Parameters
@@ -158,18 +286,27 @@ class DistributionLoss(nn.Module):
         Training grid level (default 3: 36 864 rotations).
     subset : int, optional
         Score a random subset of this many grid points (plus the targets) per step.
+    symmetric : {"sample", "set"}
+        Target among equivalent rotations: the grid point nearest one member drawn per sample
+        and step (image2sphere), or ``−log Σ p`` over the points nearest every member.
     """
 
-    def __init__(self, lmax: int, level: int = 3, subset: int | None = None):
-        super().__init__()
+    def __init__(self, lmax: int, level: int = 3, subset: int | None = None, symmetric: str = "sample"):
+        super().__init__(symmetric)
         a, b, g = so3.so3_healpix_angles(level, dtype=torch.float64)
         self.register_buffer("grid_wigner", so3.flat_wigner_from_angles(a, b, g, lmax).float().contiguous(), persistent=False)
         self.lmax, self.level, self.subset = lmax, level, subset
 
-    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, so3.wigner_dim(self.lmax), "pred")
-        rots = _with_set(rotations)
-        target = so3.so3_healpix_nearest(rots.detach(), self.level).to(pred.device)  # (B, K)
+        with _full_precision(pred.device):
+            return self._forward(pred.float() if pred.dtype != torch.float64 else pred, rotations, n_equiv)
+
+    def _forward(self, pred, rotations, n_equiv) -> LossOutput:
+        rots, valid = self.targets(rotations, n_equiv)
+        if valid is not None:  # padding repeats a real member: point it at that member's grid point
+            rots = torch.where(valid[..., None, None], rots, rots[:, :1])
+        target = so3.so3_healpix_nearest(rots, self.level).to(pred.device)  # (B, K)
         n = self.grid_wigner.shape[0]
         if self.subset is not None and self.subset < n:
             cand = torch.randperm(n, device=pred.device)[: self.subset]
@@ -194,42 +331,52 @@ class DistributionLoss(nn.Module):
         return LossOutput(per_sample.mean(), per_sample, {"dist": per_sample.mean().detach()})
 
 
-class JointLoss(nn.Module):
-    """``WignerLoss + weight · DistributionLoss``."""
+class JointLoss(_SymmetricTargets):
+    """``WignerLoss + weight · DistributionLoss``, both on the same target: under
+    ``symmetric="sample"`` one equivalent rotation is drawn per sample and step and both terms see
+    it (the paper's joint loss has one label per image)."""
 
-    def __init__(self, wigner: WignerLoss, dist: DistributionLoss, weight: float = 1.0):
-        super().__init__()
+    def __init__(self, wigner: WignerLoss, dist: DistributionLoss, weight: float = 1.0, symmetric: str = "sample"):
+        super().__init__(symmetric)
         self.wigner, self.dist, self.weight = wigner, dist, weight
 
-    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
-        w, d = self.wigner(pred, rotations), self.dist(pred, rotations)
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
+        if self.symmetric == "sample":
+            rotations, n_equiv = sample_equivalent(rotations.detach(), n_equiv), None
+        w, d = self.wigner(pred, rotations, n_equiv), self.dist(pred, rotations, n_equiv)
         per_sample = w.per_sample + self.weight * d.per_sample
         return LossOutput(per_sample.mean(), per_sample, {**w.terms, **d.terms, "wigner": w.loss.detach()})
 
 
-class ParametrizationLoss(nn.Module):
-    """Loss of a non-Wigner head: ``mse`` on its target or ``geodesic`` on its decoding."""
+class ParametrizationLoss(_SymmetricTargets):
+    """Loss of a non-Wigner head: ``mse`` on its target or ``geodesic`` on its decoding; with a
+    set of equivalent rotations one member drawn per sample and step (``symmetric="sample"``) or
+    the minimum over the set (``"set"``)."""
 
-    def __init__(self, head: PoseHead, kind: str = "mse"):
-        super().__init__()
+    def __init__(self, head: PoseHead, kind: str = "mse", symmetric: str = "sample"):
+        super().__init__(symmetric)
         if head.name == "wigner":
             raise ValueError("ParametrizationLoss is for the non-Wigner heads; use WignerLoss for head='wigner'.")
         if kind not in ("mse", "geodesic"):
             raise ValueError(f"`kind` must be 'mse' or 'geodesic' for head {head.name!r}, got {kind!r}.")
         self.head, self.kind = head, kind
 
-    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, self.head.out_dim, "pred")
-        rots = _with_set(rotations)
-        if self.kind == "mse":
-            per_set = (pred[:, None] - self.head.target(rots).to(pred.dtype)).pow(2).mean(-1)
-        else:
-            per_set = so3.geodesic_distance(self.head.to_rotation(pred)[:, None], rots.to(pred.dtype), check=False)
-        per_sample = per_set.min(dim=1).values
+        with _full_precision(pred.device):
+            pred = pred.float() if pred.dtype != torch.float64 else pred
+            rots, valid = self.targets(rotations, n_equiv)
+            if self.kind == "mse":
+                per_set = (pred[:, None] - self.head.target(rots).to(pred.dtype)).pow(2).mean(-1)
+            else:
+                per_set = so3.geodesic_distance(self.head.to_rotation(pred)[:, None], rots.to(pred.dtype), check=False)
+            if valid is not None:
+                per_set = per_set.masked_fill(~valid, torch.inf)
+            per_sample = per_set.min(dim=1).values
         return LossOutput(per_sample.mean(), per_sample, {self.kind: per_sample.mean().detach()})
 
 
-class DensityNLLLoss(nn.Module):
+class DensityNLLLoss(_SymmetricTargets):
     """``−log p(R)`` of a density head (IPDF, matrix Fisher, rotation Laplace); see the module
     docstring.
 
@@ -240,10 +387,13 @@ class DensityNLLLoss(nn.Module):
         :class:`~equipose.nn.density_heads.MatrixDensityHead`.
     samples : int
         IPDF: random rotations per image and step beside the ground truth.
+    symmetric : {"sample", "set"}
+        Target among equivalent rotations: one member drawn per sample and step (the peers'
+        papers), or the mean NLL over the set's real members (padding masked).
     """
 
-    def __init__(self, head: nn.Module, samples: int = 4096):
-        super().__init__()
+    def __init__(self, head: nn.Module, samples: int = 4096, symmetric: str = "sample"):
+        super().__init__(symmetric)
         if getattr(head, "name", None) not in DENSITY_HEADS:
             raise ValueError(f"loss=nll is the loss of the density heads {DENSITY_HEADS}; head "
                              f"{getattr(head, 'name', head)!r} needs its own loss.")
@@ -251,12 +401,17 @@ class DensityNLLLoss(nn.Module):
             raise ValueError(f"`samples` must be ≥ 1, got {samples}.")
         self.head, self.samples = head, int(samples)
 
-    def forward(self, pred: torch.Tensor, rotations: torch.Tensor) -> LossOutput:
+    def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, self.head.out_dim, "pred")
+        with _full_precision(pred.device):
+            return self._forward(pred.float() if pred.dtype != torch.float64 else pred, rotations, n_equiv)
+
+    def _forward(self, pred, rotations, n_equiv) -> LossOutput:
         if not torch.isfinite(pred).all():
             raise ValueError(f"the {self.head.name!r} head's output is non-finite: training diverged (lower "
                              f"optimizer.lr or set trainer.gradient_clip_val).")
-        rots = _with_set(rotations).to(pred.dtype)  # (B, K, 3, 3)
+        rots, valid = self.targets(rotations, n_equiv)
+        rots = rots.to(pred.dtype)  # (B, K, 3, 3)
         if self.head.name == "ipdf":
             b, k = rots.shape[:2]
             noise = so3.random_rotations(b * self.samples, dtype=pred.dtype, device=pred.device).reshape(b, self.samples, 3, 3)
@@ -266,29 +421,36 @@ class DensityNLLLoss(nn.Module):
             log_p = truth - log_z + math.log((self.samples + 1) / math.pi**2)
         else:
             log_p = self.head.log_density(pred, rots)  # (B, K)
-        per_sample = -log_p.mean(dim=1)
+        if valid is None:
+            per_sample = -log_p.mean(dim=1)
+        else:
+            per_sample = -(log_p * valid).sum(dim=1) / valid.sum(dim=1)
         return LossOutput(per_sample.mean(), per_sample, {"nll": per_sample.mean().detach()})
 
 
-def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 1.0, level: int = 3,
-               subset: int | None = None, dist_weight: float = 1.0, samples: int = 4096) -> nn.Module:
+def build_loss(name: str, head: nn.Module, *, weights="paper", delta: float = 1.0, level: int = 3,
+               subset: int | None = None, dist_weight: float = 1.0, samples: int = 4096,
+               symmetric: str = "sample") -> nn.Module:
     """A loss by name for a head (configs): Wigner kinds, ``dist``, ``joint``; for the other
     heads ``mse`` or ``geodesic`` (:class:`ParametrizationLoss`); ``nll`` for the density heads
-    (:class:`DensityNLLLoss`)."""
+    (:class:`DensityNLLLoss`). ``symmetric`` (``sample`` | ``set``) is every loss's target among
+    equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`)."""
+    _check_symmetric(symmetric)
     if head.name in DENSITY_HEADS:
         if name != "nll":
             raise ValueError(f"the {head.name!r} head is trained by its negative log-likelihood: use loss=nll "
                              f"(or method={head.name}), not loss={name!r}.")
-        return DensityNLLLoss(head, samples)
+        return DensityNLLLoss(head, samples, symmetric)
     if name == "nll":
         raise ValueError(f"loss=nll is for the density heads {DENSITY_HEADS}; head {head.name!r} has no density "
                          f"(the Wigner head's distribution loss is loss=dist).")
     if head.name != "wigner":
-        return ParametrizationLoss(head, name)
+        return ParametrizationLoss(head, name, symmetric)
     if name in WIGNER_KINDS:
-        return WignerLoss(head.lmax, name, weights, delta)
+        return WignerLoss(head.lmax, name, weights, delta, symmetric)
     if name == "dist":
-        return DistributionLoss(head.lmax, level, subset)
+        return DistributionLoss(head.lmax, level, subset, symmetric)
     if name == "joint":
-        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta), DistributionLoss(head.lmax, level, subset), dist_weight)
+        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta, symmetric),
+                         DistributionLoss(head.lmax, level, subset, symmetric), dist_weight, symmetric)
     raise ValueError(f"`loss` must be one of {LOSSES}, got {name!r}.")

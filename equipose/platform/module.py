@@ -1,8 +1,12 @@
 """The LightningModule around :class:`equipose.nn.PosePredictor`.
 
 Batches are dicts with ``img``, ``rot``, ``cls`` and, for symmetric objects, ``rot_equiv``
-(B, K, 3, 3) with ``n_equiv`` (B,) — losses take the minimum over the set (padding repeats a
-member, which changes no minimum), metrics mask the padding.
+(B, K, 3, 3) with ``n_equiv`` (B,) — losses train on one member drawn per sample and step
+(``loss.symmetric=sample``, the paper's) or on the whole set (``set``), metrics take the
+minimum error over the set; both mask the padding.
+
+Labels, targets, readouts and metrics are computed in float32 outside autocast
+(``trainer.precision=bf16-mixed`` autocasts the network only).
 
 Validation and test read out rotations with the module's one :class:`equipose.so3.Readout`
 (``flat`` on a grid, ``hierarchical`` or ``refine`` at a HEALPix level) and update
@@ -155,9 +159,16 @@ class PoseModule(L.LightningModule):
         """Ground truth (B, 3, 3) or equivalent sets (B, K, 3, 3), object-to-camera."""
         return batch.get("rot_equiv", batch["rot"])
 
+    def _loss(self, raw: torch.Tensor, batch):
+        """The loss of the raw output against the batch's labels (sets with their ``n_equiv``),
+        the labels taken to the network frame in float32 outside autocast."""
+        with torch.autocast(device_type=raw.device.type, enabled=False):
+            labels = label_to_network(self._labels(batch).float())
+        return self.loss(raw, labels, batch.get("n_equiv"))
+
     def training_step(self, batch, batch_idx):
         raw = self(batch["img"], batch["cls"])
-        out = self.loss(raw, label_to_network(self._labels(batch)))
+        out = self._loss(raw, batch)
         if not torch.isfinite(out.loss):
             terms = {k: float(v) for k, v in out.terms.items()}
             bad = torch.nonzero(~torch.isfinite(out.per_sample)).flatten().tolist()
@@ -246,6 +257,10 @@ class PoseModule(L.LightningModule):
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])
+        with torch.autocast(device_type=raw.device.type, enabled=False):
+            return self._read_out(batch, raw.float(), metric, loglik)
+
+    def _read_out(self, batch, raw, metric, loglik):
         if not torch.isfinite(raw).all():
             raise NonFiniteLossError(f"the model's output is non-finite in evaluation (global step {self.global_step}, epoch "
                                      f"{self.current_epoch}): training diverged — lower optimizer.lr or set "
@@ -258,7 +273,11 @@ class PoseModule(L.LightningModule):
 
     def validation_step(self, batch, batch_idx):
         raw, _ = self._evaluate(batch, self.val_metric, self.val_loglik)
-        self.log("val/loss", self.loss(raw, label_to_network(self._labels(batch))).loss, batch_size=raw.shape[0])
+        # the loss's draws (an equivalent rotation per sample, IPDF's samples) leave the training
+        # stream of random numbers as it was: validating does not change what training draws
+        devices = [raw.device] if raw.device.type == "cuda" else []
+        with torch.random.fork_rng(devices=devices):
+            self.log("val/loss", self._loss(raw, batch).loss, batch_size=raw.shape[0])
 
     def test_step(self, batch, batch_idx):
         _, rot = self._evaluate(batch, self.test_metric, self.test_loglik)
@@ -266,7 +285,8 @@ class PoseModule(L.LightningModule):
 
     def predict_step(self, batch, batch_idx, dataloader_idx=0):
         raw = self(batch["img"], batch.get("cls"))
-        return {"rot": self.predict_rotations(raw), "raw": raw}
+        with torch.autocast(device_type=raw.device.type, enabled=False):
+            return {"rot": self.predict_rotations(raw.float()), "raw": raw}
 
     def _log_metrics(self, prefix, metric, loglik):
         values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}

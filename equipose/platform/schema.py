@@ -26,7 +26,7 @@ from omegaconf import MISSING, OmegaConf
 from equipose.data.label_frame import LabelFrame
 
 __all__ = ["register_configs", "sweep_id", "TrainSchema", "EvalSchema", "ModelSchema", "ReadoutSchema", "DatasetSchema",
-           "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName"]
+           "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName", "SymmetricTarget"]
 
 
 class _Choice(str, Enum):
@@ -59,6 +59,11 @@ class LossName(_Choice):
     nll = "nll"  # the density heads (method=ipdf|fisher|laplace)
 
 
+class SymmetricTarget(_Choice):
+    sample = "sample"  # one equivalent rotation drawn per sample and step (the paper, image2sphere)
+    set = "set"        # the whole set: min over it (regression), −log Σ p (dist), mean (nll)
+
+
 @dataclass
 class ReadoutSchema:
     """:class:`equipose.so3.Readout` — ``readout/default`` (hierarchical to level 5) or
@@ -81,7 +86,8 @@ class LossSchema:
     """:func:`equipose.nn.losses.build_loss` (``name`` and its keyword arguments)."""
 
     name: LossName = LossName.mse
-    weights: Any = "uniform"  # uniform | per_degree | [w_0, ..., w_L]
+    weights: Any = "paper"  # paper | wigner_d | uniform | per_degree | degree1_heavy | [w_0, ..., w_L] (equipose/nn/losses.py)
+    symmetric: SymmetricTarget = SymmetricTarget.sample
     delta: float = 1.0
     level: int = 3
     subset: Optional[int] = None

@@ -5,7 +5,7 @@ import torch
 
 from equipose import so3
 from equipose.nn import PoseHead
-from equipose.nn.losses import DistributionLoss, JointLoss, ParametrizationLoss, WignerLoss, build_loss
+from equipose.nn.losses import DistributionLoss, JointLoss, ParametrizationLoss, WignerLoss, build_loss, sample_equivalent
 
 
 @pytest.fixture
@@ -23,28 +23,49 @@ def test_perfect_prediction_is_zero(rot, kind):
 def test_known_values(rot):
     psi = so3.flat_wigner(rot, 6)
     zero = torch.zeros_like(psi)
-    # flat vectors have squared norm M, every degree's block mean square is 1
-    assert torch.allclose(WignerLoss(6, "mse")(zero, rot).per_sample, torch.ones(6))
+    # block l of the flat vector has squared norm (2l+1)²: the paper reading normalises each to 1,
+    # so a zero prediction costs 1 per degree, L+1 = 7 in all; uniform sums the M = 455 squares
+    assert torch.allclose(WignerLoss(6, "mse")(zero, rot).per_sample, torch.full((6,), 7.0))
+    assert torch.allclose(WignerLoss(6, "mse", "uniform")(zero, rot).per_sample, torch.full((6,), 455.0))
+    assert torch.allclose(WignerLoss(6, "mse", "wigner_d")(zero, rot).per_sample, torch.full((6,), 49.0))  # Σ (2l+1)
     assert torch.allclose(WignerLoss(6, "mse", "per_degree")(zero, rot).per_sample, torch.ones(6))
-    assert torch.allclose(WignerLoss(6, "huber", delta=10.0)(zero, rot).per_sample, torch.full((6,), 0.5))
-    assert torch.allclose(WignerLoss(6, "cosine")(-psi, rot).per_sample, torch.full((6,), 2.0))
+    assert torch.allclose(WignerLoss(6, "mse", "mean")(zero, rot).per_sample, torch.ones(6))
+    assert torch.allclose(WignerLoss(6, "huber", delta=10.0)(zero, rot).per_sample, torch.full((6,), 3.5))
+    assert torch.allclose(WignerLoss(6, "cosine")(-psi, rot).per_sample, torch.full((6,), 14.0))
     assert torch.allclose(WignerLoss(6, "geodesic", "per_degree")(-psi, rot).per_sample, torch.full((6,), math.pi), atol=1e-4)
-    # an explicit weight list selects degrees: only l = 1, on a prediction wrong only there
+    # an explicit per-coefficient weight list selects degrees: only l = 1, on a prediction wrong only there
     pred = psi.clone()
     pred[:, 1:10] = 0
     w = [0, 1, 0, 0, 0, 0, 0]
-    assert torch.allclose(WignerLoss(6, "mse", w)(pred, rot).per_sample, torch.ones(6))
-    assert torch.allclose(WignerLoss(6, "mse")(pred, rot).per_sample, torch.full((6,), 9 / 455))
-    assert torch.allclose(WignerLoss(6, "l1", w)(pred, rot).per_sample, psi[:, 1:10].abs().mean(-1))
+    assert torch.allclose(WignerLoss(6, "mse", w)(pred, rot).per_sample, torch.full((6,), 9.0))
+    assert torch.allclose(WignerLoss(6, "mse")(pred, rot).per_sample, torch.ones(6))
+    assert torch.allclose(WignerLoss(6, "l1", w)(pred, rot).per_sample, psi[:, 1:10].abs().sum(-1))
+    # the earlier recipe's list weighted per-degree means: 8 on degree 1's mean square
+    assert torch.allclose(WignerLoss(6, "mse", "degree1_heavy")(pred, rot).per_sample, torch.full((6,), 8.0))
+
+
+def test_eq1_gradient_per_coefficient(rot):
+    """dL/dΨ̂_lm = 2 w_l (Ψ̂_lm − Ψ_lm) / B: eq. 1 summed over the coefficients, averaged over the batch."""
+    from equipose.nn.losses import degree_weights
+
+    psi = so3.flat_wigner(rot.double(), 6)
+    pred = (psi + 0.3 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(1), dtype=torch.float64)).requires_grad_()
+    WignerLoss(6, "mse")(pred, rot.double()).loss.backward()
+    w = torch.cat([torch.full(((2 * l + 1) ** 2,), wl, dtype=torch.float64) for l, wl in enumerate(degree_weights(6))])
+    expected = 2 * w * (pred.detach() - psi) / psi.shape[0]
+    assert torch.allclose(pred.grad, expected, rtol=1e-10, atol=1e-12)
+    assert math.isclose(w[0].item(), 1.0) and math.isclose(w[-1].item(), 1 / 169)
 
 
 def test_equivalent_sets_take_the_minimum(rot):
     other = so3.random_rotations(6, generator=torch.Generator().manual_seed(7))
     pred = so3.flat_wigner(rot, 6)
     both = torch.stack([other, rot], 1)
-    assert WignerLoss(6, "mse")(pred, both).loss.item() < 1e-6
+    assert WignerLoss(6, "mse", symmetric="set")(pred, both).loss.item() < 1e-6
     head = PoseHead("quaternion", 6)
-    assert ParametrizationLoss(head, "mse")(head.target(rot), both).loss.item() < 1e-10
+    assert ParametrizationLoss(head, "mse", symmetric="set")(head.target(rot), both).loss.item() < 1e-10
+    # the padding of a set (n_equiv) is not a member: a prediction of it is not free
+    assert WignerLoss(6, "mse", symmetric="set")(pred, torch.stack([other, rot], 1), torch.full((6,), 1)).loss.item() > 1.0
 
 
 def test_distribution_loss(rot):
@@ -55,6 +76,7 @@ def test_distribution_loss(rot):
     wrong = loss(3 * so3.flat_wigner(so3.random_rotations(6, generator=torch.Generator().manual_seed(9)), 6), rot)
     assert (sharp.per_sample < 0.5 * uniform.per_sample).all() and (wrong.per_sample > sharp.per_sample).all()
     # a set whose members share grid points counts each point once
+    loss = DistributionLoss(6, level=2, symmetric="set")
     same = loss(3 * so3.flat_wigner(rot, 6), torch.stack([rot, rot], 1))
     assert torch.allclose(same.per_sample, sharp.per_sample, atol=1e-5)
     # two equivalent truths: the probability of the set is higher than of either one
@@ -96,12 +118,16 @@ def test_gradients_flow(rot, name):
 
 
 def test_bad_input(rot):
-    with pytest.raises(ValueError, match="kind"):
+    with pytest.raises(ValueError, match="loss.name"):
         WignerLoss(6, "mae")
-    with pytest.raises(ValueError, match="weights"):
+    with pytest.raises(ValueError, match=r"lmax \+ 1 = 7 entries"):
         WignerLoss(6, "mse", [1.0, 2.0])
-    with pytest.raises(ValueError, match="weights"):
+    with pytest.raises(ValueError, match=r"loss.weights must be one of \('paper'"):
         WignerLoss(6, "mse", "sqrt")
+    with pytest.raises(ValueError, match="lmax = 6 only"):
+        WignerLoss(4, "mse", "degree1_heavy")
+    with pytest.raises(ValueError, match=r"loss.symmetric must be one of \('sample', 'set'\)"):
+        build_loss("mse", PoseHead("wigner", 6), symmetric="min")
     with pytest.raises(ValueError, match="pred"):
         WignerLoss(6)(torch.zeros(6, 84), rot)
     with pytest.raises(ValueError, match="rotations"):
@@ -110,3 +136,74 @@ def test_bad_input(rot):
         build_loss("focal", PoseHead("wigner", 6))
     with pytest.raises(ValueError, match="kind"):
         build_loss("cosine", PoseHead("rot6d", 6))
+
+
+def test_sampling_draws_each_member_uniformly_and_never_the_padding():
+    sets = so3.random_rotations(4 * 5, generator=torch.Generator().manual_seed(3)).reshape(4, 5, 3, 3)
+    n = torch.tensor([5, 3, 1, 2])
+    torch.manual_seed(0)
+    counts = torch.zeros(4, 5)
+    for _ in range(2000):
+        drawn = sample_equivalent(sets, n)
+        hit = (drawn[:, None] - sets).abs().amax((-1, -2)) < 1e-7  # (4, 5)
+        assert (hit.sum(1) >= 1).all()
+        counts += hit.float()
+    assert (counts[torch.arange(5)[None] >= n[:, None]] == 0).all()  # padding never drawn
+    for b, k in enumerate(n.tolist()):
+        share = counts[b, :k] / 2000
+        assert torch.allclose(share, torch.full((k,), 1 / k), atol=0.04), (b, share)
+
+
+def _symsol1_group(name):
+    import numpy as np
+
+    from equipose.render.solids import make_solid
+
+    return torch.from_numpy(np.ascontiguousarray(make_solid(name)[3])).float()
+
+
+def _descend(loss, target_sets, steps, lr, decay=False):
+    """SGD on a free Ψ̂ (B, 455); ``decay``: lr/(t+1), the Robbins–Monro steps under which SGD on
+    a sampled target converges (for eq. 1 with unit weights and B = 2, the running mean of the draws)."""
+    psi = torch.zeros(target_sets.shape[0], 455, requires_grad=True)
+    opt = torch.optim.SGD([psi], lr=lr)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, (lambda t: 1 / (t + 1)) if decay else (lambda t: 1.0))
+    for _ in range(steps):
+        opt.zero_grad()
+        loss(psi, target_sets).loss.backward()
+        opt.step()
+        sched.step()
+    return psi.detach()
+
+
+@pytest.mark.parametrize("name", ["cube", "cone"])
+def test_sampled_targets_lead_a_free_prediction_to_the_set_mean(name):
+    """Under the paper's protocol the regression optimum of a free Ψ̂ (no network) is the mean of
+    flat_wigner over the set of equivalent rotations; the min-over-set loss collapses onto one."""
+    torch.manual_seed(0)
+    group = _symsol1_group(name)  # (G, 3, 3)
+    base = so3.random_rotations(2, generator=torch.Generator().manual_seed(5))
+    sets = base[:, None] @ group[None]  # (2, G, 3, 3): R S, SYMSOL's sets
+    mean = so3.flat_wigner(sets, 6).mean(1)  # (2, 455)
+    sampled = _descend(WignerLoss(6, "mse", "uniform"), sets, steps=1000, lr=1.0, decay=True)
+    members = so3.flat_wigner(sets, 6)  # (2, G, 455), each of norm √455
+    # the mean of 1000 draws is ≈ √(455 − |mean|²) / √1000 ≤ 0.7 from the set mean; a member is ≥ 10 away
+    assert (sampled - mean).norm(dim=1).max() < 1.2
+    assert (members - mean[:, None]).norm(dim=-1).min() > 10
+    collapsed = _descend(WignerLoss(6, "mse", "uniform", symmetric="set"), sets, steps=100, lr=0.5)
+    assert (collapsed[:, None] - members).norm(dim=-1).min(1).values.max() < 0.1
+    assert (collapsed - mean).norm(dim=1).min() > 10
+
+
+@pytest.mark.parametrize("name", ["tet", "cube", "icosa", "cone", "cyl"])
+def test_the_set_mean_scores_the_papers_magnitude_and_one_member_about_minus_400(name):
+    """IPDF log-likelihood at level 3 (36 864 cells) of the set-mean Ψ̂ against the set: positive
+    on every SYMSOL I group (the paper's Wigner-D row averages 2.54); Ψ̂ on one member ≈ −400."""
+    group = _symsol1_group(name)
+    base = so3.random_rotations(2, generator=torch.Generator().manual_seed(11))
+    sets = base[:, None] @ group[None]
+    mean = so3.flat_wigner(sets, 6).mean(1)
+    spread = so3.log_likelihood(mean, sets, 3).mean().item()
+    one = so3.log_likelihood(so3.flat_wigner(sets[:, 0], 6), sets, 3).mean().item()
+    assert spread > 0.5, spread
+    assert -500 < one < -300, one
