@@ -29,7 +29,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from e3nn.nn import S2Activation
+
 from equipose import so3
+
+from .irreps import s2_irreps
 
 __all__ = ["SphericalMapper", "MLPMapper", "MAPPERS", "INTERPOLATIONS"]
 
@@ -137,17 +141,36 @@ class SphericalMapper(nn.Module):
 
 
 class MLPMapper(nn.Module):
-    """Pooled features → MLP → S² harmonic coefficients (paper: "Fourier projection").
+    """Pooled features → MLP → S² harmonic coefficients → S² activation (paper: "Fourier
+    projection"; image2sphere's ``HarmonicS2Projector``, the baseline of the mapper ablation).
+
+    Global average pooling, ``Linear(C′, hidden)``, ReLU, ``Linear(hidden, C′·(L+1)²)``, then a
+    pointwise ReLU on the sphere (:class:`e3nn.nn.S2Activation`: to a Kostelec–Rockmore grid of
+    ``s2_resolution`` points per side, ReLU, back to degree L; image2sphere: 20), so that the
+    mapper's output is a non-linear spherical signal as the spherical mapper's is.
+
+    Parameters
+    ----------
+    channels : int
+        Feature channels C′ (kept).
+    lmax : int
+    hidden : int
+        Width of the MLP's hidden layer (image2sphere: 512).
+    s2_activation : bool
+        Apply the S² activation (image2sphere); ``False`` is the bare MLP.
+    s2_resolution : int
 
     Shapes
     ------
-    (B, C′, h, w) → (B, C′, (L+1)²).
+    (B, C′, h, w) → (B, C′, (L+1)²), coefficients in e3nn's order (l, m), component normalised.
     """
 
-    def __init__(self, channels: int, lmax: int, hidden: int = 512):
+    def __init__(self, channels: int, lmax: int, hidden: int = 512, s2_activation: bool = True, s2_resolution: int = 20):
         super().__init__()
         self.mlp = nn.Sequential(nn.Linear(channels, hidden), nn.ReLU(), nn.Linear(hidden, channels * (lmax + 1) ** 2))
+        self.act = S2Activation(s2_irreps(lmax), torch.relu, s2_resolution) if s2_activation else nn.Identity()
         self.channels, self.lmax = channels, lmax
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.mlp(x.mean(dim=(2, 3))).reshape(x.shape[0], self.channels, (self.lmax + 1) ** 2)
+        coeffs = self.mlp(x.mean(dim=(2, 3))).reshape(x.shape[0], self.channels, (self.lmax + 1) ** 2)
+        return self.act(coeffs)
