@@ -1,7 +1,8 @@
 """Functional helpers behind the metrics: errors against (sets of) ground truths and summaries.
 
 Conventions: errors are geodesic angles in **degrees**; ``Acc@k`` is the fraction of errors
-``θ ≤ k`` (IPDF's comparison); class-level figures are the **mean over classes** of per-class
+``θ ≤ k`` (IPDF's comparison); ``flip150`` the fraction ``θ ≥ 150°`` (near half-turn flips,
+the error a median hides: it tells "more predictions near the truth and more flips" apart); class-level figures are the **mean over classes** of per-class
 statistics (the paper's and every peer's convention), global ones pool all samples.
 """
 
@@ -14,6 +15,7 @@ from equipose import so3
 __all__ = ["rotation_error_deg", "summarize_errors", "asymmetric_class_mean", "THRESHOLDS"]
 
 THRESHOLDS = (3, 5, 10, 15, 30)
+FLIP_DEG = 150.0
 
 
 def rotation_error_deg(pred: torch.Tensor, target: torch.Tensor, n_equiv: torch.Tensor | None = None) -> torch.Tensor:
@@ -31,6 +33,7 @@ def rotation_error_deg(pred: torch.Tensor, target: torch.Tensor, n_equiv: torch.
 def _stats(err: torch.Tensor, thresholds) -> dict[str, float]:
     out = {"median_deg": float(err.median()), "mean_deg": float(err.mean())}
     out.update({f"acc{k}": float((err <= k).float().mean()) for k in thresholds})
+    out["flip150"] = float((err >= FLIP_DEG).float().mean())
     return out
 
 
@@ -38,7 +41,7 @@ def summarize_errors(errors: torch.Tensor, classes: torch.Tensor, class_names, t
     """Per-class, class-mean and global statistics of errors (N,) with class ids (N,).
 
     Returns ``{"<stat>": class mean, "global/<stat>": pooled, "per_class/<name>/<stat>": ...,
-    "count": N}`` for stat in median_deg, mean_deg, acc<k>; classes without samples are left out
+    "count": N}`` for stat in median_deg, mean_deg, acc<k>, flip150; classes without samples are left out
     of the class mean.
     """
     out: dict[str, float] = {"count": int(errors.numel())}

@@ -30,6 +30,9 @@ def test_summary_is_the_mean_over_classes_of_per_class_statistics():
     assert s["median_deg"] == 11.0 and s["global/median_deg"] == 4.0  # torch's lower median of 6 values
     assert s["acc3"] == pytest.approx((2 / 3 + 0) / 2) and s["acc30"] == pytest.approx((2 / 3 + 2 / 3) / 2)
     assert "per_class/c/median_deg" not in s and s["count"] == 6
+    flips = summarize_errors(torch.tensor([149.0, 150.0, 179.0, 10.0]), torch.tensor([0, 0, 0, 1]), ("a", "b"))
+    assert flips["per_class/a/flip150"] == pytest.approx(2 / 3) and flips["per_class/b/flip150"] == 0.0
+    assert flips["flip150"] == pytest.approx(1 / 3) and flips["global/flip150"] == pytest.approx(0.5)
 
 
 def test_metric_classes_accumulate_and_reset():
