@@ -129,7 +129,8 @@ class SphericalMapper(nn.Module):
         else:
             grid = self.sample_grid if idx is None else self.sample_grid[:, :, idx]
             taper = self.taper if idx is None else self.taper[idx]
-            values = F.grid_sample(x, grid.to(x.dtype), mode="bilinear", align_corners=True)[:, :, 0] * taper.to(x.dtype)
+            grid = grid.to(x.dtype).expand(x.shape[0], -1, -1, -1)  # one sampling grid per batch item
+            values = F.grid_sample(x, grid, mode="bilinear", align_corners=True)[:, :, 0] * taper.to(x.dtype)
         return torch.relu(values)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
