@@ -14,4 +14,5 @@ datamodule:
   batch_size: ${batch_size}
   num_workers: 2
   val_fraction: 0.1
+  val_by: view             # one model per class (a file each): hold out views, not whole classes
   seed: ${seed}

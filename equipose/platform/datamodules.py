@@ -94,7 +94,11 @@ class ModelNet10DataModule(_Base):
         arguments of :func:`equipose.render.render_modelnet10_synth` (in ``prepare_data``); a
         folder whose ``render.json`` records other settings is refused.
     batch_size, num_workers, val_fraction, seed :
-        Validation = ``val_fraction`` of the training CAD models.
+        Validation = ``val_fraction`` of the training CAD models (``val_by="model"``, so that
+        validation is on unseen models as the test is) or of the training views
+        (``val_by="view"``: a set with one model per class, ``dataset=meshes``, where holding
+        out models would hold out whole classes).
+    val_by : {"model", "view"}
     """
 
     image_mode = "L"  # ModelNet10-SO(3) is grayscale (the release stores gray as 3 equal channels)
@@ -102,8 +106,12 @@ class ModelNet10DataModule(_Base):
     def __init__(self, root: str, image_size: int | None = None, views_per_model: int | None = None,
                  train_split: str = "train", normalize: str = "none", channels: int | None = None, source: str = "auto",
                  class_names=None, render: dict | None = None, batch_size: int = 64, num_workers: int = 0,
-                 val_fraction: float = 0.1, seed: int = 0, label_frame: str = "object_to_camera"):
+                 val_fraction: float = 0.1, seed: int = 0, label_frame: str = "object_to_camera", val_by: str = "model"):
         super().__init__(batch_size, num_workers, val_fraction, seed)
+        if val_by not in ("model", "view"):
+            raise ValueError(f"dataset.datamodule.val_by must be 'model' (hold out CAD models) or 'view' (hold out "
+                             f"views), got {val_by!r}.")
+        self.val_by = val_by
         self.root, self.train_split, self.render = root, train_split, render
         self.options = dict(image_size=image_size, normalize=normalize, channels=channels, source=source,
                             class_names=class_names, label_frame=check_label_frame(label_frame, "dataset.label_frame"))
@@ -130,7 +138,8 @@ class ModelNet10DataModule(_Base):
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):
             full = ModelNet10SO3(self.root, self.train_split, views_per_model=self.views_per_model, **self.options)
-            self.train_set, self.val_set = self._split(full, [full.cad_ids[int(j)] for j in full.indices])
+            groups = [full.cad_ids[int(j)] for j in full.indices] if self.val_by == "model" else list(range(len(full)))
+            self.train_set, self.val_set = self._split(full, groups)
         if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
             self.test_set = ModelNet10SO3(self.root, "test", **self.options)
 

@@ -38,6 +38,22 @@ def test_modelnet_validation_by_cad_model(tmp_path):
     assert len(few.train_set) + len(few.val_set) == 20
 
 
+def test_modelnet_validation_by_view_keeps_every_model_in_training(tmp_path):
+    """dataset=meshes (one model per class): holding out views, not models, keeps every class."""
+    _release(tmp_path, cads=3, views=10)
+    dm = ModelNet10DataModule(str(tmp_path), image_size=8, val_fraction=0.2, seed=1, val_by="view")
+    dm.setup("fit")
+    base = dm.train_set.dataset
+    train_cads = {base.cad_ids[int(base.indices[i])] for i in dm.train_set.indices}
+    assert len(dm.val_set) == 6 and len(dm.train_set) == 24 and train_cads == {"chair_0001", "chair_0002", "chair_0003"}
+    assert not set(dm.train_set.indices) & set(dm.val_set.indices)
+    by_model = ModelNet10DataModule(str(tmp_path), image_size=8, val_fraction=0.34, seed=1)
+    by_model.setup("fit")
+    assert len(by_model.train_set) == 20  # one of the three models held out whole
+    with pytest.raises(ValueError, match="val_by must be 'model'"):
+        ModelNet10DataModule(str(tmp_path), val_by="item")
+
+
 def test_modelnet_renders_when_missing(tmp_path):
     dm = ModelNet10DataModule(str(tmp_path / "synth"), batch_size=4,
                               render=dict(models_per_class=1, test_models_per_class=1, train_views=2, test_views=1,
