@@ -5,51 +5,70 @@ in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"
 (optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
 row per seed; ``curve`` draws the figure as lines over the row key (the few-shot views) instead
 of bars, one line per value of the ``series`` override (the method), which names the rows too;
-``wall`` adds a column of minutes per run. The default
+``wall`` adds a column of minutes per run; ``claims`` are the table's claims
+(:mod:`equipose.report.claims`: what the verdicts of ``results/README.md`` are computed from);
+``yardstick`` (the evaluation tables, one checkpoint and no seed spread) names the row
+``(table, label)`` whose standard deviation over seeds stands in for the spread of a row of one
+seed. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
 rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
 caption says otherwise the setting is the paper's ablation one: ModelNet10-SO(3), 20 training
 views per CAD model, ResNet-50.
 
-Not transcribed: the few-shot experiment (paper Fig. 4 and its finer-threshold twin in the
-appendix) is published as a plot only, without numbers; ``fewshot`` lays our sweep out by
+Table and figure numbers are the paper's: Tables 1–6 and Figs. 1–5 of the main text; the
+appendix tables are named by their subject ("appendix table"). Not transcribed: the few-shot
+experiment (the main text's Fig. 5 and its finer-threshold twin in the appendix) is published as a
+plot only, without numbers; ``fewshot`` lays our sweep out by
 views per CAD model with no reference rows, and ``fewshot_steps`` the same sweep at equal
 optimizer steps (``experiment=cpu_bench_fewshot_steps``).
 """
+
+from .claims import best, better, level, worst
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
            "median": "median_deg", "non-sym Acc@30": "asymmetric/acc30", "non-sym median": "asymmetric/median_deg"}
 SHORT = ("acc15", "acc30", "median_deg")  # the columns of most of the paper's tables
 SYMSOL1_COLUMNS = {"avg": "loglik", **{shape: f"per_class/{shape}/loglik" for shape in ("cone", "cyl", "tet", "cube", "icosa")}}
 FINE = ("acc3", "acc5", "acc10", "acc15", "acc30", "median_deg")  # its finer-threshold tables
+NONSYM = "asymmetric/median_deg"  # the headline metric of ours: the median over the classes without rotational symmetry
+YARDSTICK = ("seeds", "μ ± σ")  # the recipe's seed spread: the yardstick of the evaluation tables' one checkpoint
 
 PAPER_TABLES = {
     "parametrization": {
         "caption": "Table 3: output parametrizations",
         "key": "model/head",
+        "claims": [best("wigner", NONSYM), best("wigner", "acc15"), best("wigner", "acc30"), worst("euler", NONSYM)],
         "rows": {"wigner": (0.6807, 0.6956, 22.27), "euler": (0.0010, 0.0072, 132.56), "quaternion": (0.0510, 0.1629, 75.95),
                  "axis_angle": (0.0124, 0.0815, 88.66), "rotmat": (0.3909, 0.5682, 37.54)},
     },
     "loss": {
         "caption": "Table 4: loss functions",
         "key": "loss",
+        # the paper's text: "While Huber and L1 losses are alternatives, they do not perform as well as MSE" (on
+        # Acc@15/30; Huber has the lower median, 19.26° against 22.27°); cosine and geodesic far behind
+        "claims": [better("mse", "l1", "acc15"), better("mse", "huber", "acc15"), level("mse", "l1", NONSYM),
+                   better("mse", "cosine", NONSYM), better("mse", "geodesic", NONSYM)],
         "rows": {"mse": (0.6807, 0.6956, 22.27), "l1": (0.6796, 0.6933, 22.12), "huber": (0.6710, 0.6873, 19.26),
                  "cosine": (0.4414, 0.4978, 64.29), "geodesic": (0.0009, 0.0071, 132.65)},
     },
     "equivariant": {
         "caption": "Table 5 (first group): without the SO(3)-equivariant layers",
         "key": "model.equivariant",
+        "claims": [better("true", "false", NONSYM), better("true", "false", "acc15")],
         "rows": {"true": (0.6807, 0.6956, 22.27), "false": (0.1056, 0.1308, 149.25)},
     },
     "grid_type": {
         "caption": "Table 5 (second group): SO(3) grid at inference",
         "key": "readout.grid",
+        "yardstick": YARDSTICK,
+        "claims": [level("healpix", "random", NONSYM), level("healpix", "fibonacci", NONSYM)],
         "rows": {"healpix": (0.6807, 0.6956, 22.27), "random": (0.6797, 0.6946, 22.16), "fibonacci": (0.6785, 0.6932, 22.15)},
     },
     "lmax": {
-        "caption": "Table A (maximum frequency L)",
+        "caption": "Appendix table: maximum frequency L",
         "key": "lmax",
+        "claims": [better("2", "1", "acc15"), better("4", "2", "acc15"), level("6", "8", "acc15")],
         "rows": {"1": (0.3637, 0.5598, 38.76), "2": (0.5850, 0.6839, 29.00), "3": (0.6302, 0.6972, 26.34),
                  "4": (0.6670, 0.6998, 23.63), "5": (0.6816, 0.7014, 22.23), "6": (0.6807, 0.6956, 22.27),
                  "7": (0.6731, 0.6870, 21.69), "8": (0.6724, 0.6848, 21.46), "9": (0.6761, 0.6884, 25.34),
@@ -57,31 +76,48 @@ PAPER_TABLES = {
                  "13": (0.5390, 0.5586, 55.53), "14": (0.5228, 0.5427, 58.38)},
     },
     "grid_level": {
-        "caption": "Table A (SO(3) HEALPix grid level at inference; full ModelNet10-SO(3), ResNet-50)",
+        "caption": "Appendix table: SO(3) HEALPix grid level at inference (full ModelNet10-SO(3), ResNet-50)",
         "key": "readout.level",
-        "rows": {"0": (0.055, 0.415, 45.9), "1": (0.396, 0.765, 27.1), "2": (0.750, 0.767, 19.7), "3": (0.757, 0.766, 17.1),
-                 "4": (0.758, 0.766, 15.8), "5": (0.760, 0.767, 14.7), "6": (0.759, 0.768, 15.0)},
+        "yardstick": YARDSTICK,
+        "claims": [better("1", "0", NONSYM), better("2", "1", NONSYM), better("5", "2", NONSYM)],
+        "ref_columns": FINE,
+        "rows": {"0": (0.000, 0.002, 0.016, 0.055, 0.415, 45.9), "1": (0.002, 0.014, 0.122, 0.396, 0.765, 27.1),
+                 "2": (0.026, 0.116, 0.615, 0.750, 0.767, 19.7), "3": (0.150, 0.464, 0.734, 0.757, 0.766, 17.1),
+                 "4": (0.343, 0.611, 0.742, 0.758, 0.766, 15.8), "5": (0.424, 0.641, 0.746, 0.760, 0.767, 14.7),
+                 "6": (0.443, 0.646, 0.746, 0.759, 0.768, 15.0)},
     },
     "readout": {
-        "caption": "Table A (argmax vs gradient ascent at inference)",
+        "caption": "Appendix table: argmax against gradient ascent at inference (full ModelNet10-SO(3))",
         "key": "readout.method",
+        "yardstick": YARDSTICK,
+        "claims": [better("refine", "flat", NONSYM)],
         "rows": {"flat": (0.7576, 0.7651, 12.79), "refine": (0.7591, 0.7660, 12.43)},
     },
     "backbone": {
-        "caption": "Table A (ResNet-50 vs ViT backbone)",
+        "caption": "Appendix table: ResNet-50 against a ViT backbone",
         "key": "model/backbone",
         "rows": {"resnet50": (0.6807, 0.6956, 22.27), "vit_b_16": (0.6384, 0.6525, 40.66)},
     },
     "mapper": {
-        "caption": "Table A (spherical vs MLP mapper)",
+        "caption": "Appendix table: spherical against MLP mapper (paper rows: its 20-shot group, then its full-set group)",
         "key": "model/mapper",
-        "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52)},
+        "claims": [better("spherical_dense", "mlp", NONSYM, paper=("spherical", "mlp")),
+                   better("spherical_dense", "mlp", "acc15", paper=("spherical", "mlp"))],
+        # the 20-shot group (the ablations' setting) first: a row of ours meets its first match
+        "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52),
+                 "spherical (full set)": (0.7590, 0.7800, 15.11), "mlp (full set)": (0.7396, 0.7457, 14.98)},
         "aliases": {"spherical_dense": "spherical"},  # the CPU recipe's spherical mapper (every hemisphere point)
     },
     "methods": {
         "caption": "Table 1 and the finer-threshold table (ModelNet10-SO(3)): the peers on their own backbones",
         "key": "method",
         "ref_columns": FINE,
+        # fisher and laplace report ResNet-101 only: ours against them is the paper's ResNet-101 row
+        "claims": [better("ours", "i2s", NONSYM), better("ours", "ipdf", NONSYM),
+                   better("ours", "fisher", NONSYM, paper=("ours (ResNet-101)", "fisher — Mohlin et al. (ResNet-101)")),
+                   better("ours", "laplace", NONSYM, paper=("ours (ResNet-101)", "laplace — Yin et al. (ResNet-101)")),
+                   better("ours", "fisher", "acc15", paper=("ours (ResNet-101)", "fisher — Mohlin et al. (ResNet-101)")),
+                   better("ours", "i2s", "acc3")],
         "rows": {"ours (ResNet-50)": (0.422, 0.640, 0.744, 0.759, 0.767, 15.1),
                  "i2s — Klee et al. (ResNet-50)": (0.310, 0.561, 0.705, 0.728, 0.736, 15.7),
                  "ipdf — Murphy et al. (ResNet-50)": (0.294, 0.534, 0.680, 0.719, 0.735, 21.5),
@@ -116,15 +152,18 @@ PAPER_TABLES = {
                  "PASCAL3D+ → ModelNet": (0.0015, 0.0086, 130.44), "PASCAL3D+ → PASCAL3D+": (0.7495, 0.8965, 8.92)},
     },
     "fewshot": {
-        "caption": "Fig. 4: few-shot training views per CAD model (the paper gives a plot, no numbers)",
+        "caption": "Fig. 5: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
+        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="Fig. 5: ours ahead at every number of views (plot only)")
+                   for v in (3, 10, 20, 50)],
         "series": "method",
         "curve": True,
         "rows": {},
     },
     "fewshot_steps": {
-        "caption": "Fig. 4's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
+        "caption": "Fig. 5's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
         "key": "dataset.datamodule.views_per_model",
+        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="not a paper claim") for v in (3, 10, 50)],
         "series": "method",
         "curve": True,
         "rows": {},
@@ -132,25 +171,29 @@ PAPER_TABLES = {
     "levers": {
         "caption": "Training-recipe levers (conf/lever) at the CPU benchmark setting, equal epochs, with each run's wall time (not a paper table)",
         "key": "lever",
+        "claims": [better("batch8", "none", "acc15", paper=None, note="not a paper claim"),
+                   better("ema", "none", NONSYM, paper=None, note="not a paper claim")],
         "rows": {},
         "wall": True,
     },
     "symsol1": {
-        "caption": "SYMSOL I: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
+        "caption": "Table 6 (SYMSOL I): average log-likelihood per loss (mse = the Wigner-D loss)",
         "key": "loss",
+        "claims": [better("joint", "dist", "loglik"), better("dist", "mse", "loglik")],
         "columns": SYMSOL1_COLUMNS,
         "rows": {"mse": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "dist": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
                  "joint": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },
     "symsol1_methods": {
-        "caption": "SYMSOL I: average log-likelihood per method (paper rows: its appendix table; the peers' own SYMSOL numbers are not in it)",
+        "caption": "SYMSOL I: average log-likelihood per method (paper rows: its Table 6; the peers' own SYMSOL numbers are not in it)",
         "key": "method",
+        "claims": [better("i2s", "ours", "loglik"), best("ipdf", "loglik", paper=None, note="not a paper claim")],
         "columns": SYMSOL1_COLUMNS,
         "rows": {"ours (Wigner-D loss)": (2.54, 2.42, 2.68, 2.93, 2.67, 1.99), "i2s (distribution loss)": (3.41, 3.75, 3.10, 4.78, 3.27, 2.15),
                  "ours + distribution loss (joint)": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },
     "symsol2": {
-        "caption": "SYMSOL II: average log-likelihood (paper appendix table; mse = the Wigner-D loss)",
+        "caption": "Table 6 (SYMSOL II): average log-likelihood per loss (mse = the Wigner-D loss)",
         "key": "loss",
         "columns": {"avg": "loglik", "sphereX": "per_class/sphereX/loglik", "cylO": "per_class/cylO/loglik",
                     "tetX": "per_class/tetX/loglik"},
@@ -175,3 +218,31 @@ def reference_rows(table: str | None) -> dict:
     ref = PAPER_TABLES[table]
     keys = ref.get("ref_columns") or (tuple(ref["columns"].values()) if "columns" in ref else SHORT)
     return {label: dict(zip(keys, values)) for label, values in ref["rows"].items()}
+
+
+def paper_label(table: str, label: str) -> str | None:
+    """The paper row of one of our rows: the row of the same label, or whose label starts with it
+    and a space (``ours`` → ``ours (ResNet-50)``), after the table's ``aliases``; None without one."""
+    ref = PAPER_TABLES[table]
+    label = ref.get("aliases", {}).get(label, label)
+    for ref_label in ref["rows"]:
+        if ref_label == label or ref_label.startswith(label + " "):
+            return ref_label
+    return None
+
+
+def table_claims(table: str) -> list:
+    """The table's claims (:class:`~equipose.report.claims.Claim`), their paper rows resolved:
+    a claim that leaves ``paper`` empty gets the paper rows matching its rows (:func:`paper_label`;
+    "best of" every row: the paper's every other row), or ``None`` where the paper has no such row."""
+    import dataclasses
+
+    out = []
+    for claim in PAPER_TABLES[table].get("claims", []):
+        if claim.paper == ():
+            labels = tuple(paper_label(table, r) for r in claim.rows)
+            if claim.kind in ("best", "worst") and len(claim.rows) == 1 and labels[0]:  # among every other row
+                labels = (labels[0], *(r for r in PAPER_TABLES[table]["rows"] if r != labels[0]))
+            claim = dataclasses.replace(claim, paper=labels if all(labels) and len(labels) > 1 else None)
+        out.append(claim)
+    return out

@@ -1,0 +1,210 @@
+"""A table's claims and the rule that turns its numbers into verdicts.
+
+Each table of :data:`~equipose.report.paper_tables.PAPER_TABLES` declares its claims once, beside
+its paper rows (``"claims": [...]``), with the constructors below:
+
+- :func:`better` ``(a, b, metric)`` — row ``a`` is better than row ``b`` on ``metric``
+  (lower is better for errors, ``*_deg``; higher for accuracies and log-likelihoods);
+- :func:`level` ``(a, b, metric)`` — the two rows are level (an equality);
+- :func:`best` / :func:`worst` ``(a, metric)`` — row ``a`` is the best (worst) of the table's
+  rows, or of ``among``.
+
+**The rule.** Each row of ours is its mean ± sample standard deviation over seeds (``n`` seeds).
+The *gap* of an ordering is how much better ``a`` is than ``b`` (positive: the claim's
+direction), in the metric's units; its *noise* is the larger of the two rows' standard
+deviations. Then:
+
+- an ordering **holds** when gap > noise, **does not hold** when −gap > noise, and is
+  **inconclusive** otherwise;
+- an equality is **inconclusive** when |gap| ≤ noise (level within noise is what noise allows,
+  not a proof) and **does not hold** when |gap| > noise — it never "holds";
+- "best of" (or "worst of") holds when it holds as an ordering against every other row, does not
+  hold when it does not hold against one of them, and is inconclusive otherwise; its gap is the
+  one against the closest row;
+- a row with fewer than 2 seeds has no spread: the verdict is **insufficient** — unless the table
+  declares a ``yardstick`` (the evaluation tables: one checkpoint read out several ways), a row
+  ``(table, label)`` of the same regime whose standard deviation over seeds stands in for the
+  spread of every row of one seed;
+- a row whose mean is not a number (a NaN median) makes the verdict **insufficient**.
+
+The paper's gap is the same difference on the paper's rows (``paper``: their labels; by default
+the paper rows that match ours, :func:`~equipose.report.figures.matching_reference`) on
+``paper_metric`` (by default ``metric`` over all classes: the paper has no "non-sym" columns).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .errors import ReportError
+
+__all__ = ["Claim", "Stat", "Outcome", "better", "level", "best", "worst", "evaluate", "lower_is_better",
+           "VERDICTS"]
+
+VERDICTS = ("holds", "does not hold", "inconclusive", "insufficient")
+
+
+def lower_is_better(metric: str) -> bool:
+    """Errors (``*_deg``) are better low; accuracies and log-likelihoods high."""
+    return metric.endswith("_deg")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of a table.
+
+    Parameters
+    ----------
+    kind : {"order", "equal", "best", "worst"}
+    metric : str
+        metrics.json test key (``asymmetric/median_deg``, ``acc15``, ``loglik``...).
+    rows : tuple of str
+        Row labels of ours: ``(a, b)`` for an ordering or an equality (``a`` the better one);
+        ``(a, *among)`` for best / worst (``among`` empty: every other row of the table).
+    paper : tuple of str or None
+        The paper's row labels, in the order of ``rows``; ``()``: the rows matching ours; ``None``:
+        not a paper claim (a finding of this repository, or a figure without numbers).
+    paper_metric : str, optional
+        The paper's column (default: ``metric`` without ``asymmetric/``).
+    note : str
+        Why the paper's side is what it is, where it is not plain (e.g. "plot only").
+    """
+
+    kind: str
+    metric: str
+    rows: tuple
+    paper: tuple | None = ()
+    paper_metric: str | None = None
+    note: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("order", "equal", "best", "worst"):
+            raise ValueError(f"claim kind {self.kind!r}: choose order, equal, best or worst.")
+
+    @property
+    def lower(self) -> bool:
+        return lower_is_better(self.metric)
+
+    def name(self, header: str | None = None) -> str:
+        """``ours < i2s, non-sym median`` (``<`` where lower is better, ``>`` where higher),
+        ``mse ≈ l1, Acc@15``, ``wigner best, non-sym median``."""
+        head = header or self.metric
+        a = self.rows[0]
+        if self.kind == "order":
+            return f"{a} {'<' if self.lower else '>'} {self.rows[1]}, {head}"
+        if self.kind == "equal":
+            return f"{a} ≈ {self.rows[1]}, {head}"
+        among = f" of {', '.join(self.rows[1:])}" if len(self.rows) > 1 else ""
+        return f"{a} {self.kind}{among}, {head}"
+
+    def others(self, labels) -> list[str]:
+        """The rows ``rows[0]`` is compared with (best / worst: ``among``, else every other row)."""
+        if self.kind in ("order", "equal"):
+            return [self.rows[1]]
+        return list(self.rows[1:]) or [lab for lab in labels if lab != self.rows[0]]
+
+
+def better(a: str, b: str, metric: str, **kw) -> Claim:
+    """Row ``a`` beats row ``b`` on ``metric``."""
+    return Claim("order", metric, (a, b), **kw)
+
+
+def level(a: str, b: str, metric: str, **kw) -> Claim:
+    """Rows ``a`` and ``b`` are level on ``metric``."""
+    return Claim("equal", metric, (a, b), **kw)
+
+
+def best(a: str, metric: str, among: tuple = (), **kw) -> Claim:
+    """Row ``a`` is the best of ``among`` (default: every other row)."""
+    return Claim("best", metric, (a, *among), **kw)
+
+
+def worst(a: str, metric: str, among: tuple = (), **kw) -> Claim:
+    """Row ``a`` is the worst of ``among`` (default: every other row)."""
+    return Claim("worst", metric, (a, *among), **kw)
+
+
+@dataclass(frozen=True)
+class Stat:
+    """A row of ours: mean and sample standard deviation over ``n`` seeds."""
+
+    mean: float
+    std: float
+    n: int
+
+
+@dataclass
+class Outcome:
+    """A claim's verdict: one of :data:`VERDICTS`, the gap (positive: the claim's direction; an
+    equality: ``a − b``), the noise it was compared with, the row it was decided against, and
+    ``why`` (for "insufficient")."""
+
+    verdict: str
+    gap: float = math.nan
+    noise: float = math.nan
+    against: str | None = None
+    why: str = ""
+    pairs: dict = field(default_factory=dict)
+
+
+def _signed_gap(claim: Claim, a: float, b: float) -> float:
+    """How much better ``a`` is than ``b`` on the claim's metric (its direction positive)."""
+    return b - a if claim.lower else a - b
+
+
+def paper_gap(claim: Claim, values: dict) -> tuple[float, str | None]:
+    """The same gap on the paper's values ``{label: value}`` of ``claim.paper`` (NaN when the
+    claim is not a paper claim or a value is missing), and the row it is against."""
+    if claim.paper is None or not claim.paper:
+        return math.nan, None
+    a, *others = [values.get(p, math.nan) for p in claim.paper]
+    if claim.kind == "equal":
+        return a - others[0], claim.paper[1]
+    gaps = [(_signed_gap(claim, a, o) * (-1 if claim.kind == "worst" else 1), p) for o, p in zip(others, claim.paper[1:])]
+    gaps = [g for g in gaps if not math.isnan(g[0])]
+    return min(gaps) if gaps else (math.nan, None)
+
+
+def evaluate(claim: Claim, stats: dict, yardstick: float | None = None) -> Outcome:
+    """The verdict of ``claim`` over ``stats`` (``{label: Stat}`` of the metric) by the rule of
+    the module docstring. ``yardstick``: the spread that stands in for a row of one seed.
+
+    Raises
+    ------
+    ReportError
+        A row the claim names is not in ``stats``.
+    """
+    a = claim.rows[0]
+    others = claim.others(stats)
+    for label in (a, *others):
+        if label not in stats:
+            raise ReportError(f"the claim '{claim.name()}' names the row '{label}', which is not a row of ours "
+                              f"(rows: {', '.join(stats) or 'none'}): fix the claim's rows in equipose/report/paper_tables.py.")
+
+    def spread(label):
+        s = stats[label]
+        if s.n >= 2:
+            return s.std
+        return yardstick if yardstick is not None and not math.isnan(yardstick) else None
+
+    for label in (a, *others):
+        if math.isnan(stats[label].mean):
+            return Outcome("insufficient", why=f"{label} has no value")
+        if spread(label) is None:
+            return Outcome("insufficient", why=f"{label} has {stats[label].n} seed" + ("s" if stats[label].n != 1 else ""))
+    sa = stats[a]
+    if claim.kind == "equal":
+        b = others[0]
+        gap, noise = sa.mean - stats[b].mean, max(spread(a), spread(b))
+        return Outcome("inconclusive" if abs(gap) <= noise else "does not hold", gap, noise, b)
+    sign = -1 if claim.kind == "worst" else 1
+    pairs = {}
+    for b in others:
+        gap = sign * _signed_gap(claim, sa.mean, stats[b].mean)
+        noise = max(spread(a), spread(b))
+        pairs[b] = (gap, noise, "holds" if gap > noise else "does not hold" if -gap > noise else "inconclusive")
+    verdicts = {p[2] for p in pairs.values()}
+    verdict = "does not hold" if "does not hold" in verdicts else "inconclusive" if "inconclusive" in verdicts else "holds"
+    against = min(pairs, key=lambda b: pairs[b][0] - pairs[b][1])  # the closest row: smallest margin over its noise
+    return Outcome(verdict, pairs[against][0], pairs[against][1], against, pairs=pairs)

@@ -1,0 +1,143 @@
+"""The verdicts of a folder of published tables: each table's claims
+(:func:`~equipose.report.paper_tables.table_claims`) decided from its ``<table>.csv`` by the rule
+of :mod:`equipose.report.claims`.
+
+A published CSV has, per metric, ``<header>_mean`` and ``<header>_std`` columns and the number of
+seeds of each row (``jobs_done``); the paper's values come from
+:data:`~equipose.report.paper_tables.PAPER_TABLES` (the transcription, not the copy in an older
+CSV).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+
+from .claims import Claim, Outcome, Stat, evaluate, paper_gap
+from .errors import ReportError
+from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
+
+__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder"]
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text) if text not in ("", None) else math.nan
+    except ValueError:
+        return math.nan
+
+
+@dataclass
+class Table:
+    """A published table as read back: ``ours[label][header] = Stat``, the CSV's path, and its
+    per-seed values ``seeds[label][header] = {seed: value}`` (from ``<table>.seeds.csv``; empty
+    without one)."""
+
+    name: str
+    path: str
+    ours: dict
+    headers: list
+    seeds: dict
+
+
+def read_table(folder: str, table: str) -> Table | None:
+    """``<folder>/<table>.csv`` (and ``.seeds.csv`` beside it) read back; None when absent."""
+    path = os.path.join(folder, f"{table}.csv")
+    if not os.path.isfile(path):
+        return None
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except (OSError, csv.Error) as e:
+        raise ReportError(f"{path} cannot be read as a CSV ({e}): re-publish the table with python -m equipose.report.") from None
+    if not rows or "setting" not in rows[0]:
+        raise ReportError(f"{path} has no 'setting' column or no rows: re-publish the table with python -m equipose.report.")
+    headers = [c[: -len("_mean")] for c in rows[0] if c.endswith("_mean")]
+    ours = {}
+    for r in rows:
+        if r.get("source") != "ours":
+            continue
+        n = int(_float(r.get("jobs_done", "")) if not math.isnan(_float(r.get("jobs_done", ""))) else 0)
+        ours[r["setting"]] = {h: Stat(_float(r[f"{h}_mean"]), _float(r.get(f"{h}_std", "")), n) for h in headers}
+    seeds: dict = {}
+    seeds_path = os.path.join(folder, f"{table}.seeds.csv")
+    if os.path.isfile(seeds_path):
+        with open(seeds_path, newline="") as f:
+            for r in csv.DictReader(f):
+                for h, v in r.items():
+                    if h not in ("setting", "seed", "job", "status") and v not in ("", None):
+                        seeds.setdefault(r["setting"], {}).setdefault(h, {})[r["seed"]] = _float(v)
+    return Table(table, path, ours, headers, seeds)
+
+
+@dataclass
+class Decided:
+    """One claim decided: the claim, its column header, our outcome and the paper's gap (NaN
+    where the claim is not a paper claim) against its row."""
+
+    table: str
+    claim: Claim
+    header: str
+    outcome: Outcome | None  # None: the table is not published in this folder
+    paper_gap: float
+    paper_against: str | None
+
+
+def _header(table: str, claim: Claim) -> str:
+    columns = table_columns(table)
+    for header, key in columns.items():
+        if key == claim.metric:
+            return header
+    raise ReportError(f"the claim '{claim.name()}' of the table {table} names the metric {claim.metric}, which the table "
+                      f"{table} does not have (its columns: {', '.join(columns.values())}): fix the claim in "
+                      f"equipose/report/paper_tables.py.")
+
+
+def _yardstick(table: str, folder: str, header: str) -> float | None:
+    spec = PAPER_TABLES[table].get("yardstick")
+    if not spec:
+        return None
+    other = read_table(folder, spec[0])
+    if other is None or spec[1] not in other.ours or header not in other.ours[spec[1]]:
+        return None
+    stat = other.ours[spec[1]][header]
+    return stat.std if stat.n >= 2 else None
+
+
+def decide(table: str, folder: str) -> list[Decided]:
+    """Every claim of ``table`` decided from ``<folder>/<table>.csv`` (outcome None where the
+    folder does not hold the table).
+
+    Raises
+    ------
+    ReportError
+        A claim names a metric the table has no column for, or a row the table does not have
+        (naming both).
+    """
+    published = read_table(folder, table)
+    refs = reference_rows(table)
+    out = []
+    for claim in table_claims(table):
+        header = _header(table, claim)
+        metric_paper = claim.paper_metric or claim.metric.removeprefix("asymmetric/")
+        gap, against = paper_gap(claim, {label: v.get(metric_paper, math.nan) for label, v in refs.items()})
+        outcome = None
+        if published is not None:
+            if header not in published.headers:
+                raise ReportError(f"the claim '{claim.name(header)}' names the metric '{header}' ({claim.metric}), which "
+                                  f"{published.path} has no column for: re-publish the table, or fix the claim in "
+                                  f"equipose/report/paper_tables.py.")
+            stats = {label: cols[header] for label, cols in published.ours.items()}
+            try:
+                outcome = evaluate(claim, stats, _yardstick(table, folder, header))
+            except ReportError as e:
+                raise ReportError(f"{published.path}: {e}") from None
+        out.append(Decided(table, claim, header, outcome, gap, against))
+    return out
+
+
+def decide_folder(folder: str, tables=None) -> list[Decided]:
+    """:func:`decide` for every table with claims (or ``tables``), in the order of PAPER_TABLES."""
+    return [d for t in (tables or PAPER_TABLES) if PAPER_TABLES[t].get("claims") for d in decide(t, folder)]
