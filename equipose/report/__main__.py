@@ -1,10 +1,29 @@
-"""``python -m equipose.report <multirun dir> [<more dirs>] [--table NAME] [--csv PATH] [--out DIR] [--wandb]``.
+"""``python -m equipose.report`` — aggregate sweeps into the paper's tables, publish them, and
+write ``results/README.md``.
 
-Several folders pool their jobs into one table (a sweep and the sweeps that added seeds to some
-of its rows). Without ``--out``: prints the table and writes ``report.md`` / ``report.csv`` into
-the first folder.
-With ``--out DIR`` (and ``--table``): publishes ``DIR/<table>.md``, ``.csv`` and ``.png``
-(:func:`equipose.report.publish.publish`), e.g. ``--out results``.
+Publish a table from its sweep folder(s) (several are pooled: a sweep and the sweeps that added
+seeds to some of its rows)::
+
+    python -m equipose.report runs/train/multirun/<sweep> [<more>] --table methods --out results
+
+writes ``results/methods.{md,csv,seeds.csv,png}`` and copies the jobs' records (metrics.json,
+resolved config, run times) to ``results/records/methods/``. Rebuild a table — or, without
+``--table``, every table that has records — from the records alone (another machine, no
+``runs/``)::
+
+    python -m equipose.report --from-records --table methods --out results
+
+(also what a publish command does when none of its folders exists but the records do). Write
+``results/README.md`` from ``results/README.template.md`` and the CSVs of ``results/`` (the tier)
+and ``results/early/`` (the early-training regime), verdicts computed by the rule of
+:mod:`equipose.report.claims`::
+
+    python -m equipose.report --readme results
+
+Without ``--out``: prints the table and writes ``report.md`` / ``report.csv`` into the first
+folder. Bad input (a missing or empty folder, a truncated metrics.json, one (setting, seed) in
+two folders, two recipes or data sets in one table, an unwritable output) is one line on stderr
+and exit status 2.
 """
 
 from __future__ import annotations
@@ -14,24 +33,49 @@ import os
 import sys
 
 from .aggregate import aggregate, format_markdown, load_folders, write_csv
+from .errors import ReportError
 from .paper_tables import PAPER_TABLES
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m equipose.report", description=__doc__)
-    p.add_argument("folders", nargs="+", metavar="folder",
-                   help="a multirun folder: runs/<task>/multirun/<experiment>-<sweep>; several are pooled")
-    p.add_argument("--table", choices=sorted(PAPER_TABLES), help="lay out as this paper table, with its reference rows")
-    p.add_argument("--csv", help="also write a CSV here (default: <folder>/report.csv)")
-    p.add_argument("--out", help="publish <out>/<table>.md, .csv and .png (needs --table)")
-    p.add_argument("--wandb", action="store_true", help="with --out: log the table and figure to an offline wandb run")
-    a = p.parse_args(argv)
+def _tables_with_records(out: str) -> list[str]:
+    from .records import record_folders
+
+    return [t for t in PAPER_TABLES if record_folders(out, t)]
+
+
+def _run(a, p) -> int:
+    if a.readme:
+        from .readme import write_readme
+
+        print(f"[equipose] wrote {write_readme(a.readme)}")
+        return 0
+    from .publish import publish, publish_from_records
+    from .records import record_folders
+
+    from_records = a.from_records
+    if not from_records and a.out and a.table:
+        if not a.folders:
+            from_records = True
+        elif not any(os.path.isdir(f) for f in a.folders) and record_folders(a.out, a.table):
+            from_records = True
+            print(f"[equipose] {', '.join(a.folders)}: not on this machine; rebuilding {a.table} from "
+                  f"{os.path.join(a.out, 'records', a.table)}")
+    if from_records:
+        if not a.out:
+            p.error("--from-records needs --out (the folder that holds records/)")
+        tables = [a.table] if a.table else _tables_with_records(a.out)
+        if not tables:
+            raise ReportError(f"no records under {os.path.join(a.out, 'records')}: publish a table from its run folders first.")
+        for table in tables:
+            paths = publish_from_records(table, a.out, allow_mixed_data=a.allow_mixed_data)
+            print(f"[equipose] rebuilt {', '.join(paths.values())}")
+        return 0
+    if not a.folders:
+        p.error("give the multirun folder(s), or --from-records / --readme")
     if a.out:
         if not a.table:
             p.error("--out needs --table")
-        from .publish import publish
-
-        paths = publish(a.folders, a.table, a.out, wandb=a.wandb)
+        paths = publish(a.folders, a.table, a.out, wandb=a.wandb, allow_mixed_data=a.allow_mixed_data)
         print(open(paths["md"]).read())
         print(f"[equipose] wrote {', '.join(paths.values())}")
         return 0
@@ -39,10 +83,37 @@ def main(argv=None) -> int:
     rows = aggregate(load_folders(a.folders, per_seed=per_seed), per_seed=per_seed)
     text = format_markdown(rows, a.table)
     print(text)
-    with open(os.path.join(a.folders[0], "report.md"), "w") as f:
-        f.write(text + "\n")
-    write_csv(rows, a.csv or os.path.join(a.folders[0], "report.csv"), a.table)
+    target = os.path.join(a.folders[0], "report.md")
+    try:
+        with open(target, "w") as f:
+            f.write(text + "\n")
+        target = a.csv or os.path.join(a.folders[0], "report.csv")
+        write_csv(rows, target, a.table)
+    except OSError as e:
+        raise ReportError(f"cannot write {target} ({e.strerror}): pass --out DIR (with --table) or --csv PATH somewhere writable.") from None
     return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m equipose.report", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folders", nargs="*", metavar="folder",
+                   help="a multirun folder: runs/<task>/multirun/<experiment>-<sweep>; several are pooled")
+    p.add_argument("--table", choices=sorted(PAPER_TABLES), help="lay out as this paper table, with its reference rows")
+    p.add_argument("--csv", help="also write a CSV here (default: <folder>/report.csv)")
+    p.add_argument("--out", help="publish <out>/<table>.md, .csv, .seeds.csv and .png and <out>/records/<table>/ (needs --table)")
+    p.add_argument("--from-records", action="store_true",
+                   help="rebuild the table (every table without --table) from <out>/records/ alone")
+    p.add_argument("--allow-mixed-data", action="store_true",
+                   help="pool jobs whose metrics.json data_fingerprint differ (refused otherwise)")
+    p.add_argument("--readme", metavar="RESULTS", help="write RESULTS/README.md from RESULTS/README.template.md and the CSVs")
+    p.add_argument("--wandb", action="store_true", help="with --out: log the table and figure to an offline wandb run")
+    a = p.parse_args(argv)
+    try:
+        return _run(a, p)
+    except ReportError as e:
+        print(f"[equipose] error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -8,27 +8,61 @@ import math
 import os
 from collections import defaultdict
 
+from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
-__all__ = ["load_jobs", "load_folders", "aggregate", "format_markdown", "write_csv", "job_wall_seconds"]
+__all__ = ["load_jobs", "load_folders", "aggregate", "format_markdown", "write_csv", "write_seeds_csv",
+           "job_wall_seconds", "read_json", "nan_notes"]
 
 _IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=")
 
 
-def job_wall_seconds(folder: str) -> float | None:
-    """Wall time of a finished job from its folder: ``.hydra/config.yaml`` (written when the run
-    starts, after its checks) to ``metrics.json`` (written when its test ends)."""
+def _times(folder: str) -> tuple[float | None, float | None]:
+    """(start, end) of a job in seconds since the epoch: ``times.json`` of a record
+    (:mod:`equipose.report.records`), else the modification times of ``.hydra/config.yaml``
+    (written when the run starts, after its checks) and ``metrics.json`` (written when its test
+    ends)."""
+    recorded = os.path.join(folder, "times.json")
+    if os.path.isfile(recorded):
+        data = read_json(recorded)
+        return data.get("start"), data.get("end")
     start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, "metrics.json")
     if not (os.path.isfile(start) and os.path.isfile(end)):
-        return None
-    return max(0.0, os.path.getmtime(end) - os.path.getmtime(start))
+        return None, None
+    return os.path.getmtime(start), os.path.getmtime(end)
+
+
+def job_wall_seconds(folder: str) -> float | None:
+    """Wall time of a finished job from its folder (:func:`_times`: end − start)."""
+    start, end = _times(folder)
+    return None if start is None or end is None else max(0.0, end - start)
+
+
+def read_json(path: str):
+    """A JSON file, or a :class:`ReportError` naming it (a truncated ``metrics.json``: a job cut
+    while writing it)."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except json.JSONDecodeError as e:
+        raise ReportError(f"{path} is not valid JSON ({e.msg}, line {e.lineno} column {e.colno}): the file was cut "
+                          f"(a job stopped while writing it?); re-run that job, or move its folder out of the sweep.") from None
+    except OSError as e:
+        raise ReportError(f"{path} cannot be read ({e.strerror}).") from None
 
 
 def load_jobs(folder: str) -> list[dict]:
     """Every ``<folder>/<n>/metrics.json`` (finished or not) and ``failed.json``, with its
-    ``wall_s`` (:func:`job_wall_seconds`)."""
+    ``wall_s``, ``start`` and ``end`` (:func:`_times`).
+
+    Raises
+    ------
+    ReportError
+        The folder does not exist, holds no job, or a job's file is not valid JSON.
+    """
     if not os.path.isdir(folder):
-        raise FileNotFoundError(f"multirun folder {folder} does not exist.")
+        raise ReportError(f"multirun folder {folder} does not exist: pass a folder runs/<task>/multirun/<name> "
+                          f"(or --from-records to rebuild from the committed records).")
     jobs = []
     for name in sorted(os.listdir(folder), key=lambda s: (len(s), s)):
         path = os.path.join(folder, name)
@@ -37,15 +71,18 @@ def load_jobs(folder: str) -> list[dict]:
         for fname, status in (("metrics.json", "done"), ("failed.json", "failed")):
             f = os.path.join(path, fname)
             if os.path.isfile(f):
-                with open(f) as fh:
-                    data = json.load(fh)
+                data = read_json(f)
+                if not isinstance(data, dict):
+                    raise ReportError(f"{f} holds no JSON object: re-run that job, or move its folder out of the sweep.")
                 if status == "done" and "test" not in data:
                     status = "unfinished"
-                jobs.append({"job": name, "dir": path, "status": status,
-                             "wall_s": job_wall_seconds(path) if status == "done" else None, **data})
+                start, end = _times(path) if status == "done" else (None, None)
+                wall = None if start is None or end is None else max(0.0, end - start)
+                jobs.append({**data, "job": name, "dir": path, "status": status, "wall_s": wall, "start": start, "end": end})
                 break
     if not jobs:
-        raise FileNotFoundError(f"no job folder with metrics.json or failed.json under {folder}.")
+        raise ReportError(f"no job folder with metrics.json or failed.json under {folder}: is it a multirun folder "
+                          f"(runs/<task>/multirun/<name>) whose jobs have started?")
     return jobs
 
 
@@ -59,7 +96,7 @@ def load_folders(folders: list[str], per_seed: bool = False) -> list[dict]:
             if job["status"] == "done":
                 key = (_setting(job, per_seed), _seed(job))
                 if key in seen and not seen[key].startswith(os.path.join(folder, "")):
-                    raise ValueError(f"seed {key[1]} of the setting {' '.join(key[0]) or '(defaults)'} is in both "
+                    raise ReportError(f"seed {key[1]} of the setting {' '.join(key[0]) or '(defaults)'} is in both "
                                      f"{seen[key]} and {job['dir']}: report each (setting, seed) from one folder.")
                 seen[key] = job["dir"]
             jobs.append(job)
@@ -74,12 +111,38 @@ def _seed(job: dict):
     return str(job.get("seed", 0))
 
 
+def _seed_order(job: dict):
+    seed = _seed(job)
+    return (0, int(seed), "") if seed.lstrip("-").isdigit() else (1, 0, seed)
+
+
 def _setting(job: dict, per_seed: bool = False) -> tuple:
     ignored = _IGNORED if per_seed else (*_IGNORED, "seed=")
     overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
     if per_seed and not any(o.startswith("seed=") for o in overrides):
         overrides.append(f"seed={job.get('seed', 0)}")
     return tuple(sorted(overrides))
+
+
+def _as_float(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def nan_notes(rows: list[dict], columns: dict, label) -> list[str]:
+    """One line per job whose value of a column is not a number (a NaN median: the column's
+    mean reads "n/a"), naming the row, the job folder, its seed and the metric."""
+    notes = []
+    for r in rows:
+        for header, key in columns.items():
+            for j in r.get("members", []):
+                v = j["test"].get(key)
+                if v is not None and math.isnan(_as_float(v)):
+                    notes.append(f"{header} of the row {label(r)} is n/a: job {os.path.relpath(j['dir'])} (seed {_seed(j)}) "
+                                 f"recorded {key} = {v!r} in its metrics.json.")
+    return notes
 
 
 def _mean_std(values):
@@ -102,12 +165,13 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[di
         groups[_setting(job, per_seed)].append(job)
     rows = []
     for setting, members in groups.items():
-        done = [j for j in members if j["status"] == "done"]
+        done = sorted((j for j in members if j["status"] == "done"), key=_seed_order)  # values in the order of "seeds"
         row = {"setting": setting, "jobs": len(members), "done": len(done), "failed": sum(j["status"] == "failed" for j in members),
                "seeds": sorted(j.get("seed", 0) for j in done), "values": {},
                "wall_s": sum(j["wall_s"] or 0.0 for j in done)}
+        row["members"] = done
         for c in columns:
-            values = [float(j["test"][c]) for j in done if c in j["test"]]
+            values = [_as_float(j["test"][c]) for j in done if c in j["test"]]
             row[c] = _mean_std(values)
             row["values"][c] = values
         rows.append(row)
@@ -219,3 +283,20 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
                         *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))], *minutes])
         for label, values in reference_rows(table).items():
             w.writerow([label, "paper", "", "", "", *[x for k in columns.values() for x in (values.get(k, ""), "")]])
+
+
+def write_seeds_csv(rows: list[dict], path: str, table: str | None = None) -> None:
+    """The per-seed values of every metric of the table, one line per finished job: ``setting``
+    (the row's label), ``seed``, ``job`` (its sweep folder and job number) and one column per
+    metric header (as in the table's CSV, without ``_mean``)."""
+    columns = _present(rows, table_columns(table))
+    ref = PAPER_TABLES.get(table) if table else None
+    key, series = (ref["key"], ref.get("series")) if ref else (None, None)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["setting", "seed", "job", *columns])
+        for r in rows:
+            for j in r.get("members", []):
+                job = f"{os.path.basename(os.path.dirname(j['dir']))}/{j['job']}"
+                w.writerow([_label(r["setting"], key, series), _seed(j), job,
+                            *(_as_float(j["test"][k]) if k in j["test"] else "" for k in columns.values())])

@@ -5,6 +5,8 @@ seed on top); the paper's value of the same row, where the paper has one, is a h
 A paper row belongs to one of ours when its label is our row's label or starts with it and a
 space ("ours (ResNet-50)" → ``ours``), or is the paper label a table's ``aliases`` give ours
 (``spherical_dense`` → ``spherical``: the recipe's variant of the paper's row).
+The at-a-glance figure of ``results/README.md`` (:func:`glance_chart`) shows each claim's gap in
+units of its noise (:mod:`equipose.report.claims`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import matplotlib.ticker
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["bar_chart", "fewshot_curve", "matching_reference"]
+__all__ = ["bar_chart", "fewshot_curve", "glance_chart", "matching_reference"]
 
 
 def matching_reference(label: str, references: dict, aliases: dict | None = None) -> dict | None:
@@ -107,3 +109,49 @@ def _suptitle(fig, title: str) -> None:
     """The figure's title, wrapped to its width (a long caption over one panel is not cut off)."""
     fig.suptitle(textwrap.fill(title, width=max(36, int(11 * fig.get_figwidth()))), fontsize=10)
 
+
+
+_COLOURS = {"holds": "#55a868", "does not hold": "#c44e52", "inconclusive": "#8c8c8c"}
+_CLIP = 8.0  # gaps beyond ±8 noise units are drawn at the edge (a triangle)
+
+
+def glance_chart(decided: list, path: str):
+    """Each claim's gap over its noise (``gap / noise``: the verdict rule's ratio), one row per
+    claim, one marker per regime (circle: early, square: tier); the claim holds right of +1, does
+    not hold left of −1 (an equality: outside ±1), and is inconclusive between. Claims without a
+    verdict (insufficient, or a regime not yet run) have no marker.
+
+    Parameters
+    ----------
+    decided : list of (str, list)
+        ``[(regime, [Decided, ...]), ...]`` (:func:`equipose.report.readme.glance_table`), the
+        lists in the same claim order.
+    """
+    names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
+    fig, ax = plt.subplots(figsize=(8.0, 0.26 * len(names) + 1.2))
+    for (regime, claims), marker in zip(decided, "os"):
+        for i, d in enumerate(claims):
+            o = d.outcome
+            if o is None or o.verdict == "insufficient" or not o.noise:
+                continue
+            z = o.gap / o.noise
+            clipped = max(-_CLIP, min(_CLIP, z))
+            m = marker if clipped == z else (">" if z > 0 else "<")
+            ax.plot([clipped], [i], m, color=_COLOURS[o.verdict], markersize=6,
+                    mfc=_COLOURS[o.verdict] if regime == "early" else "none")
+    for x in (-1, 1):
+        ax.axvline(x, color="k", lw=0.6, ls="--")
+    ax.axvline(0, color="k", lw=0.6)
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
+    ax.set_xlabel("our gap / noise (positive: the claim's direction; beyond ±8 drawn at the edge)")
+    handles = [plt.Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
+               plt.Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
+               *(plt.Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
+    ax.legend(handles=handles, fontsize=7, loc="lower right")
+    ax.grid(axis="x", alpha=0.3)
+    ax.set_title("Each claim: our gap in units of the rows' seed spread", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return fig

@@ -2,10 +2,14 @@
 folders: a sweep and the sweeps that added seeds to some of its rows).
 
 The markdown states what produced it — the exact command of each folder (from its
-``multirun.yaml``), the git commit(s) of the jobs, the number of seeds, the wall time (the sum
-over jobs of their run time, from each job folder's files, and the span from the first job's
-start to the last job's end, per folder) and the machine's CPU count — then the table with the paper's
-rows, and the per-seed values.
+``multirun.yaml``), the git commit(s) of the jobs, the number of seeds, the environment the jobs
+ran on (``metrics.json["environment"]``), the wall time (the sum over jobs of their run time,
+from each job folder's files, and the span from the first job's start to the last job's end, per
+folder) and the machine's CPU count — then the table with the paper's rows, notes (a value that
+is not a number: which job and metric), and the per-seed values. ``<table>.seeds.csv`` holds the
+per-seed value of every metric, and ``records/<table>/`` the jobs' records
+(:mod:`equipose.report.records`), from which :func:`publish_from_records` rebuilds the table on
+any machine.
 """
 
 from __future__ import annotations
@@ -16,17 +20,24 @@ import os
 
 from omegaconf import OmegaConf
 
-from .aggregate import _label, _value, aggregate, format_markdown, load_folders, write_csv
+from .aggregate import (_label, _present, _setting, _value, aggregate, format_markdown, load_folders, nan_notes, read_json,
+                        write_csv, write_seeds_csv)
+from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
+from .pooling import check_labels, check_pooling, environments
+from .records import record_folders, records_dir, write_records
 
-__all__ = ["publish", "sweep_command"]
+__all__ = ["publish", "publish_from_records", "sweep_command"]
 
 
 def sweep_command(folder: str) -> str:
     """``python train.py -m <overrides>`` (or eval.py) as the folder's ``multirun.yaml`` records it,
     without ``paths.*`` overrides (where this machine kept its data and runs: they do not change
-    a result, and the folder name ignores them too)."""
+    a result, and the folder name ignores them too); a records folder's ``sweep.json`` command."""
+    recorded = os.path.join(folder, "sweep.json")
+    if os.path.isfile(recorded):
+        return read_json(recorded).get("command", "(not recorded)")
     path = os.path.join(folder, "multirun.yaml")
     if not os.path.isfile(path):
         return "(no multirun.yaml in the folder)"
@@ -42,14 +53,9 @@ def _hours(seconds: float) -> str:
 
 
 def _span(jobs: list[dict]) -> float | None:
-    starts, ends = [], []
-    for j in jobs:
-        start = os.path.join(j["dir"], ".hydra", "config.yaml")
-        end = os.path.join(j["dir"], "metrics.json")
-        if j["status"] == "done" and os.path.isfile(start) and os.path.isfile(end):
-            starts.append(os.path.getmtime(start))
-            ends.append(os.path.getmtime(end))
-    return max(ends) - min(starts) if starts else None
+    """First start to last end of the finished jobs (their ``start`` and ``end``)."""
+    times = [(j["start"], j["end"]) for j in jobs if j["status"] == "done" and j.get("start") is not None and j.get("end") is not None]
+    return max(e for _, e in times) - min(s for s, _ in times) if times else None
 
 
 def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
@@ -63,58 +69,105 @@ def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
     return [("median error (°)", "median_deg"), ("Acc@30°", "acc30"), ("Acc@15°", "acc15")]
 
 
-def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False) -> dict:
-    """Write ``<out_dir>/<table>.{md,csv,png}`` from a multirun folder, or from several (their
-    jobs pooled: :func:`~equipose.report.aggregate.load_folders`); return their paths.
+def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
+            records: bool = True, invocation: str | None = None) -> dict:
+    """Write ``<out_dir>/<table>.{md,csv,seeds.csv,png}`` from a multirun folder, or from several
+    (their jobs pooled: :func:`~equipose.report.aggregate.load_folders`, checked by
+    :func:`~equipose.report.pooling.check_pooling`); return their paths. With ``records`` (the
+    default) the jobs' records are copied to ``<out_dir>/records/<table>/``.
 
     With ``wandb`` the table and the figure are also logged to an offline wandb run
-    (``<out_dir>/wandb``, job type ``report``).
+    (``<out_dir>/wandb``, job type ``report``). ``invocation``: the command line to state in
+    the markdown (default: the one that publishes these folders).
+
+    Raises
+    ------
+    ReportError
+        Bad input (a folder that does not exist or holds no job, a truncated file, one
+        (setting, seed) in two folders, two recipes or data sets, two rows of one label) or an
+        output folder that cannot be written.
     """
     if table not in PAPER_TABLES:
-        raise ValueError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
+        raise ReportError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     ref = PAPER_TABLES[table]
+    per_seed = ref.get("per_seed", False)
     folders = [folders] if isinstance(folders, str) else list(folders)
-    jobs = load_folders(folders, per_seed=ref.get("per_seed", False))
-    rows = aggregate(jobs, per_seed=ref.get("per_seed", False))
+    jobs = load_folders(folders, per_seed=per_seed)
+    check_pooling(jobs, lambda j: _setting(j, per_seed), allow_mixed_data)
+    rows = aggregate(jobs, per_seed=per_seed)
     key, series = ref["key"], ref.get("series")
-    rows.sort(key=lambda r: _order(_label(r["setting"], key, series)))
-    labels = [_label(r["setting"], key, series) for r in rows]
-    os.makedirs(out_dir, exist_ok=True)
-    paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "png")}
+    label = lambda r: _label(r["setting"], key, series)  # noqa: E731
+    check_labels(rows, label)
+    rows.sort(key=lambda r: _order(label(r)))
+    labels = [label(r) for r in rows]
+    commands = [sweep_command(folder) for folder in folders]
+    paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "seeds.csv", "png")}
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
     # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
     spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]
     seeds = sorted({s for r in rows for s in r["seeds"]})
+    columns = _present(rows, table_columns(table))
+    notes = nan_notes(rows, columns, label)
+    invocation = invocation or (f"python -m equipose.report {' '.join(_shown(f) for f in folders)} --table {table} "
+                                f"--out {_shown(out_dir)}")
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
-             *(f"- command: `{sweep_command(folder)}`" for folder in folders),
+             *(f"- command: `{command}`" for command in commands),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
+             *(f"- environment: {env}" for env in environments(jobs)),
              f"- wall time: {_hours(wall)} summed over the jobs"
              + "".join(f"; {_hours(span)} from the first start to the last end" + (f" of {os.path.basename(os.path.normpath(f))}" if len(folders) > 1 else "")
                        for f, span in zip(folders, spans) if span)
              + f"; {os.cpu_count()} CPU cores",
-             f"- written {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by "
-             f"`python -m equipose.report {' '.join(os.path.relpath(f) for f in folders)} --table {table} --out {os.path.relpath(out_dir)}`",
-             "", format_markdown(rows, table), "", "Per-seed values (the metric the figure shows first):", ""]
+             f"- written {dt.datetime.now(dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by `{invocation}`",
+             "", format_markdown(rows, table), ""]
+    if notes:
+        lines += ["Notes:", "", *(f"- {n}" for n in notes), ""]
+    lines += ["Per-seed values (the metric the figure shows first; every metric: "
+              f"[{table}.seeds.csv]({table}.seeds.csv)):", ""]
     first = _plot_metrics(table, rows)[0][1]
     for lab, r in zip(labels, rows):
         lines.append(f"- {lab}: " + ", ".join(f"seed {s}: {v:.3f}" for s, v in zip(r["seeds"], r["values"].get(first, []))))
-    with open(paths["md"], "w") as f:
-        f.write("\n".join(lines) + "\n")
-    write_csv(rows, paths["csv"], table)
-    metrics = _plot_metrics(table, rows)
-    if ref.get("curve"):
-        fig = fewshot_curve(_curves(rows, key, series), metrics, ref["caption"], paths["png"])
-    else:
-        fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
-    if wandb:
-        _log_wandb(table, paths, out_dir)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+        with open(paths["md"], "w") as f:
+            f.write("\n".join(lines) + "\n")
+        write_csv(rows, paths["csv"], table)
+        write_seeds_csv(rows, paths["seeds.csv"], table)
+        metrics = _plot_metrics(table, rows)
+        if ref.get("curve"):
+            fig = fewshot_curve(_curves(rows, key, series), metrics, ref["caption"], paths["png"])
+        else:
+            fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
+    except OSError as e:
+        raise ReportError(f"cannot write {e.filename or out_dir} ({e.strerror}): pass --out a folder you can write.") from None
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+    if records:
+        paths["records"] = write_records(jobs, folders, commands, out_dir, table)
+    if wandb:
+        _log_wandb(table, paths, out_dir)
     return paths
+
+
+def publish_from_records(table: str, out_dir: str, **kw) -> dict:
+    """Rebuild ``<out_dir>/<table>.*`` from its committed records (``<out_dir>/records/<table>/``)
+    alone: :func:`publish` of the record folders, which leaves the records as they are."""
+    folders = record_folders(out_dir, table)
+    if not folders:
+        raise ReportError(f"no records of the table {table} under {records_dir(out_dir, table)}: publish it from its run "
+                          f"folders first (python -m equipose.report <folders> --table {table} --out {out_dir}).")
+    return publish(folders, table, out_dir, records=False,
+                   invocation=f"python -m equipose.report --from-records --table {table} --out {_shown(out_dir)}", **kw)
+
+
+def _shown(path: str) -> str:
+    """A path as the markdown states it: relative to the working directory, or its name."""
+    rel = os.path.relpath(path)
+    return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(path))
 
 
 def _order(label: str):

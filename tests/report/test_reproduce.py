@@ -9,7 +9,7 @@ from hydra.utils import instantiate
 from equipose.platform.run import _check_values
 from equipose.reproduce import TABLES, commands
 
-from .conftest import compose_cfg
+from tests.platform.conftest import compose_cfg
 
 
 def _values(spec: str) -> list[str]:

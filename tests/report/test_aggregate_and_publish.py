@@ -5,6 +5,7 @@ import pytest
 
 from equipose.report.__main__ import main as report
 from equipose.report.aggregate import aggregate, format_markdown, load_jobs
+from equipose.report.errors import ReportError
 
 
 def _job(folder, n, overrides, test=None, failed=False):
@@ -33,9 +34,9 @@ def test_mean_and_std_over_seeds_with_paper_rows(tmp_path):
 
 
 def test_missing_folder(tmp_path):
-    with pytest.raises(FileNotFoundError, match="does not exist"):
+    with pytest.raises(ReportError, match="none does not exist"):
         load_jobs(str(tmp_path / "none"))
-    with pytest.raises(FileNotFoundError, match="no job"):
+    with pytest.raises(ReportError, match="no job folder with metrics.json or failed.json under"):
         load_jobs(str(tmp_path))
 
 

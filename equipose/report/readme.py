@@ -1,0 +1,219 @@
+"""``results/README.md`` written from ``results/README.template.md`` and the published CSVs.
+
+The template is the hand-written text; every figure in it is a placeholder that this module
+fills from a CSV, so that no number of the README is typed by hand:
+
+- ``<!-- glance -->`` (a line of its own) becomes "the results at a glance": a figure
+  (``glance.png``: each claim's gap in units of its noise, per regime) and a table with, per claim,
+  the paper's gap and ours with the verdict in each regime — the early-training regime
+  (``results/early/``) and the tier (``results/``: "not yet run" until its CSV exists);
+- ``{early/methods:ours:non-sym median}`` — a row's mean ± std over seeds in a column of a
+  published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
+  paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
+  ``mean``, ``std``, ``n`` (seeds), ``seed S`` (one seed's value, from ``<table>.seeds.csv``),
+  a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means;
+- ``{verdict:early/methods:ours < i2s, non-sym median}`` — a claim's verdict (its name as
+  :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header).
+
+A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
+that names a table, row, column, seed or claim that does not exist is an error naming it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+
+from .errors import ReportError
+from .paper_tables import PAPER_TABLES, reference_rows, table_columns
+from .verdicts import decide, read_table
+
+__all__ = ["render_readme", "write_readme", "fill", "glance_table", "REGIMES"]
+
+REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
+_PLACEHOLDER = re.compile(r"\{([^{}\n]+)\}")
+_NOT_RUN = "not yet run"
+
+
+def _minus(x: float) -> str:
+    return x.replace("-", "−") if isinstance(x, str) else x
+
+
+def _digits(header: str) -> int:
+    return 1 if "median" in header else 3 if header.startswith(("Acc", "non-sym Acc")) else 1
+
+
+def _unit(header: str) -> str:
+    return "°" if "median" in header else ""
+
+
+def number(header: str, value: float, std: float | None = None, digits: int | None = None, signed: bool = False) -> str:
+    """A figure of the README: angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods
+    to 0.1, ``± std`` where given; minus signs as "−"; "n/a" for NaN."""
+    if value is None or math.isnan(value):
+        return "n/a"
+    d = _digits(header) if digits is None else digits
+    text = f"{value:+.{d}f}" if signed else f"{value:.{d}f}"
+    if std is not None and not math.isnan(std):
+        text += f" ± {std:.{d}f}"
+    return _minus(text + _unit(header))
+
+
+def _split(ref: str) -> tuple[str, str]:
+    """``early/methods`` → (folder under results/, table)."""
+    folder, _, table = ref.rpartition("/")
+    return folder, table
+
+
+def _value(results: str, body: str, source: str) -> str:
+    parts = body.split("|")
+    path, opts = parts[0], [o.strip() for o in parts[1:]]
+    try:
+        ref, row, header = (p.strip() for p in path.split(":", 2))
+    except ValueError:
+        raise ReportError(f"{source}: the placeholder {{{body}}} is not {{table:row:column}} or {{verdict:table:claim}}.") from None
+    folder, table = _split(ref)
+    if table not in PAPER_TABLES:
+        raise ReportError(f"{source}: the placeholder {{{body}}} names the table {table!r}, not one of {sorted(PAPER_TABLES)}.")
+    digits = next((int(o) for o in opts if o.isdigit()), None)
+    if folder == "paper":
+        refs = reference_rows(table)
+        key = table_columns(table).get(header)
+        if row not in refs or key is None or key not in refs[row]:
+            raise ReportError(f"{source}: the placeholder {{{body}}}: the paper's {table} table has no value at row {row!r}, "
+                              f"column {header!r} (rows: {', '.join(refs)}).")
+        v = refs[row][key]
+        return _minus(f"{v:.{digits}f}" if digits is not None else f"{v:g}") + _unit(header)
+    published = read_table(os.path.join(results, folder), table)
+    if published is None:
+        if folder == "":
+            return _NOT_RUN
+        raise ReportError(f"{source}: the placeholder {{{body}}} names {os.path.join(folder, table)}.csv, which does not exist.")
+
+    def stat(label):
+        if label not in published.ours:
+            raise ReportError(f"{source}: the placeholder {{{body}}} names the row {label!r}, which {published.path} does not have "
+                              f"(rows: {', '.join(published.ours)}).")
+        if header not in published.headers:
+            raise ReportError(f"{source}: the placeholder {{{body}}} names the column {header!r}, which {published.path} does not "
+                              f"have (columns: {', '.join(published.headers)}).")
+        return published.ours[label][header]
+
+    if " minus " in row:
+        a, b = (stat(x.strip()) for x in row.split(" minus ", 1))
+        diff = a.mean - b.mean
+        return number(header, abs(diff) if "abs" in opts else diff, digits=digits)
+    s = stat(row)
+    seed = next((o.split()[1] for o in opts if o.startswith("seed ")), None)
+    if seed is not None:
+        values = published.seeds.get(row, {}).get(header, {})
+        if seed not in values:
+            raise ReportError(f"{source}: the placeholder {{{body}}}: no seed {seed} of row {row!r}, column {header!r} in "
+                              f"{published.path[:-4]}.seeds.csv (seeds: {', '.join(values) or 'none'}).")
+        return number(header, values[seed], digits=digits)
+    if "n" in opts:
+        return str(s.n)
+    if "std" in opts:
+        return number(header, s.std, digits=digits).removesuffix("°")
+    return number(header, s.mean, s.std if s.n >= 2 and "mean" not in opts else None, digits=digits)
+
+
+def _verdict(results: str, body: str, source: str) -> str:
+    try:
+        _, ref, name = (p.strip() for p in body.split(":", 2))
+    except ValueError:
+        raise ReportError(f"{source}: the placeholder {{{body}}} is not {{verdict:table:claim}}.") from None
+    folder, table = _split(ref)
+    if table not in PAPER_TABLES:
+        raise ReportError(f"{source}: the placeholder {{{body}}} names the table {table!r}, not one of {sorted(PAPER_TABLES)}.")
+    decided = {d.claim.name(d.header): d for d in decide(table, os.path.join(results, folder))}
+    if name not in decided:
+        raise ReportError(f"{source}: the placeholder {{{body}}} names no claim of the table {table} "
+                          f"(its claims: {'; '.join(decided)}).")
+    outcome = decided[name].outcome
+    if outcome is None:
+        if folder == "":
+            return _NOT_RUN
+        raise ReportError(f"{source}: the placeholder {{{body}}} names {os.path.join(folder, table)}.csv, which does not exist.")
+    return f"**{outcome.verdict}**"
+
+
+def fill(text: str, results: str, source: str = "README.template.md") -> str:
+    """Every placeholder of ``text`` (module docstring) filled from the tables under ``results``."""
+
+    def one(m):
+        body = m.group(1)
+        return _verdict(results, body, source) if body.startswith("verdict:") else _value(results, body, source)
+
+    return _PLACEHOLDER.sub(one, text)
+
+
+def _gap_cell(d, noise: bool = True) -> str:
+    o = d.outcome
+    if o is None:
+        return _NOT_RUN
+    if o.verdict == "insufficient":
+        return f"— ({o.why})"
+    return number(d.header, o.gap, signed=True) + (f" (noise {number(d.header, o.noise)})" if noise else "")
+
+
+def _paper_cell(d) -> str:
+    if d.claim.paper is None or math.isnan(d.paper_gap):
+        return d.claim.note or "—"
+    return number(d.header.removeprefix("non-sym "), d.paper_gap, signed=True, digits=2)
+
+
+def glance_table(results: str) -> tuple[str, list]:
+    """The at-a-glance table (markdown) and the decided claims of every regime
+    ``[(regime, [Decided, ...]), ...]``."""
+    decided = [(name, [d for t in PAPER_TABLES if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
+               for name, folder in REGIMES]
+    lines = ["| claim | paper's gap | early: our gap | early: verdict | tier: our gap | tier: verdict |", "|---|---|---|---|---|---|"]
+    (_, early), (_, tier) = decided
+    for e, t in zip(early, tier):
+        link = f"[{e.table}](early/{e.table}.md)"
+        cells = [f"{link}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e), e.outcome.verdict if e.outcome else _NOT_RUN,
+                 _gap_cell(t), f"**{t.outcome.verdict}**" if t.outcome else _NOT_RUN]
+        if e.outcome:
+            cells[3] = f"**{e.outcome.verdict}**"
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines), decided
+
+
+def render_readme(results: str, template: str | None = None, figure: str | None = "glance.png") -> str:
+    """The README's text from ``template`` (default ``<results>/README.template.md``); with
+    ``figure`` the at-a-glance figure is written to ``<results>/<figure>``."""
+    template = template or os.path.join(results, "README.template.md")
+    try:
+        with open(template) as f:
+            text = f.read()
+    except OSError as e:
+        raise ReportError(f"{template} cannot be read ({e.strerror}): the README is written from it.") from None
+    if "<!-- glance -->" in text:
+        table, decided = glance_table(results)
+        block = table
+        if figure:
+            from .figures import glance_chart
+
+            fig = glance_chart(decided, os.path.join(results, figure))
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+            block = f"![each claim's gap in units of its noise, per regime]({figure})\n\n{table}"
+        text = text.replace("<!-- glance -->", block)
+    header = ("<!-- written by `python -m equipose.report --readme` from README.template.md and the tables' CSVs: "
+              "edit the template, not this file -->\n")
+    return header + fill(text, results, os.path.basename(template))
+
+
+def write_readme(results: str) -> str:
+    """Write ``<results>/README.md`` (:func:`render_readme`); return its path."""
+    text = render_readme(results)
+    path = os.path.join(results, "README.md")
+    try:
+        with open(path, "w") as f:
+            f.write(text)
+    except OSError as e:
+        raise ReportError(f"cannot write {path} ({e.strerror}): run it where results/ is writable.") from None
+    return path

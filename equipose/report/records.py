@@ -1,0 +1,103 @@
+"""A published table's per-job records, committed beside it so that the table survives a change
+of machine (``runs/`` does not): ``<out>/records/<table>/<sweep folder>/``.
+
+Layout of one table's records::
+
+    records/<table>/<sweep folder name>/sweep.json     {"command": ..., "folder": ...}: the sweep as run
+    records/<table>/<sweep folder name>/<job>/metrics.json   the job's metrics.json (or failed.json)
+    records/<table>/<sweep folder name>/<job>/config.yaml    its resolved configuration
+    records/<table>/<sweep folder name>/<job>/times.json     {"start": ..., "end": ...}: its run time
+
+Machine paths are not kept: the job's folder, the working directory and the home directory in
+the copied files read ``<output_dir>``, ``<root_dir>`` and ``<home>``. A records folder has the
+layout of a multirun folder, so :func:`~equipose.report.aggregate.load_jobs` reads it as one, and
+the table rebuilt from it (``python -m equipose.report --from-records``) has the same CSV.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+
+import yaml
+
+from .errors import ReportError
+
+__all__ = ["write_records", "record_folders", "records_dir"]
+
+
+def records_dir(out_dir: str, table: str) -> str:
+    """``<out_dir>/records/<table>``."""
+    return os.path.join(out_dir, "records", table)
+
+
+def record_folders(out_dir: str, table: str) -> list[str]:
+    """The sweep folders of a table's records, in the order they were published (sorted names)."""
+    root = records_dir(out_dir, table)
+    if not os.path.isdir(root):
+        return []
+    return [os.path.join(root, n) for n in sorted(os.listdir(root)) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
+
+
+def _display(folder: str) -> str:
+    rel = os.path.relpath(folder)
+    return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(folder))
+
+
+def _scrub(text: str, job_dir: str) -> str:
+    for path, token in ((os.path.abspath(job_dir), "<output_dir>"), (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")):
+        if path and path != os.sep:
+            text = text.replace(json.dumps(path)[1:-1], token).replace(path, token)
+    return text
+
+
+def write_records(jobs: list[dict], folders: list[str], commands: list[str], out_dir: str, table: str) -> str:
+    """Replace ``<out_dir>/records/<table>`` with the records of ``jobs`` (module docstring);
+    return its path. ``commands``: the sweep command of each folder."""
+    root = records_dir(out_dir, table)
+    parent = os.path.dirname(root)
+    try:
+        os.makedirs(parent, exist_ok=True)
+        tmp = tempfile.mkdtemp(prefix=f".{table}-", dir=parent)
+    except OSError as e:
+        raise ReportError(f"cannot write the records under {parent} ({e.strerror}): pass --out a folder you can write.") from None
+    names = {}
+    for folder, command in zip(folders, commands):
+        name = os.path.basename(os.path.normpath(folder))
+        while name in names.values():
+            name += "+"
+        names[os.path.normpath(folder)] = name
+        os.makedirs(os.path.join(tmp, name))
+        with open(os.path.join(tmp, name, "sweep.json"), "w") as f:
+            json.dump({"command": command, "folder": _display(folder)}, f, indent=1)
+    for j in jobs:
+        src = j["dir"]
+        dst = os.path.join(tmp, names[os.path.normpath(os.path.dirname(src))], j["job"])
+        os.makedirs(dst)
+        fname = "failed.json" if j["status"] == "failed" else "metrics.json"
+        with open(os.path.join(src, fname)) as f:
+            text = f.read()
+        with open(os.path.join(dst, fname), "w") as f:
+            f.write(_scrub(text, src))
+        if isinstance(j.get("config"), dict):
+            with open(os.path.join(dst, "config.yaml"), "w") as f:
+                f.write(_scrub(yaml.safe_dump(j["config"], sort_keys=False, allow_unicode=True), src))
+        elif os.path.isfile(os.path.join(src, ".hydra", "config.yaml")):
+            with open(os.path.join(src, ".hydra", "config.yaml")) as f:
+                text = f.read()
+            with open(os.path.join(dst, "config.yaml"), "w") as f:
+                f.write(_scrub(text, src))
+        if j.get("start") is not None:
+            with open(os.path.join(dst, "times.json"), "w") as f:
+                json.dump({"start": j["start"], "end": j["end"]}, f)
+    old = None
+    if os.path.isdir(root):
+        old = root + ".old"
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(root, old)
+    os.replace(tmp, root)
+    if old:
+        shutil.rmtree(old, ignore_errors=True)
+    return root
