@@ -166,9 +166,10 @@ def paper_gap(claim: Claim, values: dict) -> tuple[float, str | None]:
     return min(gaps) if gaps else (math.nan, None)
 
 
-def evaluate(claim: Claim, stats: dict, yardstick: float | None = None) -> Outcome:
+def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: str | None = None) -> Outcome:
     """The verdict of ``claim`` over ``stats`` (``{label: Stat}`` of the metric) by the rule of
-    the module docstring. ``yardstick``: the spread that stands in for a row of one seed.
+    the module docstring. ``yardstick``: the spread that stands in for a row of one seed;
+    ``header``: the metric's column header (for messages).
 
     Raises
     ------
@@ -179,7 +180,7 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None) -> Outco
     others = claim.others(stats)
     for label in (a, *others):
         if label not in stats:
-            raise ReportError(f"the claim '{claim.name()}' names the row '{label}', which is not a row of ours "
+            raise ReportError(f"the claim '{claim.name(header)}' names the row '{label}', which is not a row of ours "
                               f"(rows: {', '.join(stats) or 'none'}): fix the claim's rows in equipose/report/paper_tables.py.")
 
     def spread(label):

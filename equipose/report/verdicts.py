@@ -131,9 +131,9 @@ def decide(table: str, folder: str) -> list[Decided]:
                                   f"equipose/report/paper_tables.py.")
             stats = {label: cols[header] for label, cols in published.ours.items()}
             try:
-                outcome = evaluate(claim, stats, _yardstick(table, folder, header))
+                outcome = evaluate(claim, stats, _yardstick(table, folder, header), header)
             except ReportError as e:
-                raise ReportError(f"{published.path}: {e}") from None
+                raise ReportError(f"{published.path} (table {table}): {e}") from None
         out.append(Decided(table, claim, header, outcome, gap, against))
     return out
 

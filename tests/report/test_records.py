@@ -1,0 +1,77 @@
+"""Published tables survive a change of machine: the records under results/records/<table>/
+rebuild the same table without runs/."""
+
+import json
+import os
+import shutil
+
+from equipose.report.__main__ import main as report
+
+from .sweeps import metrics, sweep
+
+
+def _two_sweeps(tmp_path):
+    base = sweep(tmp_path / "runs" / "cpu_bench-mapper", [("spherical_dense", 0, metrics(20.0, asym=18.0)),
+                                                        ("mlp", 0, metrics(40.0, asym=35.0)),
+                                                        ("spherical_dense", 1, metrics(24.0, asym=22.5)),
+                                                        ("mlp", 1, metrics(44.0, asym=39.0))],
+                 key="model/mapper", command="experiment=cpu_bench sweep=mapper")
+    more = sweep(tmp_path / "runs" / "cpu_bench-mapper-1a2b", [("spherical_dense", 2, metrics(28.0, asym=26.0))],
+                 key="model/mapper", command="experiment=cpu_bench sweep=mapper seed=2", start=9000.0)
+    return base, more
+
+
+def test_publish_then_delete_the_runs_then_rebuild_from_the_records_gives_the_same_table(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    base, more = _two_sweeps(tmp_path)
+    out = tmp_path / "results"
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    first = {ext: (out / f"mapper.{ext}").read_text() for ext in ("csv", "seeds.csv", "md")}
+    records = out / "records" / "mapper"
+    assert sorted(os.listdir(records)) == ["cpu_bench-mapper", "cpu_bench-mapper-1a2b"]
+    assert sorted(os.listdir(records / "cpu_bench-mapper" / "0")) == ["config.yaml", "metrics.json", "times.json"]
+    for root, _, files in os.walk(records):  # no path of this machine in what is committed
+        for f in files:
+            assert str(tmp_path) not in open(os.path.join(root, f)).read()
+    assert json.load(open(records / "cpu_bench-mapper" / "0" / "metrics.json"))["output_dir"] == "<output_dir>"
+    shutil.rmtree(tmp_path / "runs")
+    for ext in ("csv", "seeds.csv", "md", "png"):
+        (out / f"mapper.{ext}").unlink()
+    assert report(["--from-records", "--table", "mapper", "--out", str(out)]) == 0
+    assert (out / "mapper.csv").read_text() == first["csv"]
+    assert (out / "mapper.seeds.csv").read_text() == first["seeds.csv"]
+    md = (out / "mapper.md").read_text()
+    # the same provenance: commands, jobs, wall time (from the recorded run times), per-seed values
+    keep = [line for line in first["md"].splitlines() if not line.startswith("- written")]
+    assert [line for line in md.splitlines() if not line.startswith("- written")] == keep
+    assert "0.33 h (20 min) summed over the jobs" in md  # 5 × 240 s
+    assert "- written" in md and "--from-records --table mapper --out results" in md
+
+
+def test_a_publish_command_whose_runs_are_gone_rebuilds_from_the_records(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    base, more = _two_sweeps(tmp_path)
+    out = tmp_path / "results"
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    csv_text = (out / "mapper.csv").read_text()
+    shutil.rmtree(tmp_path / "runs")
+    capsys.readouterr()
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    assert "not on this machine; rebuilding mapper from" in capsys.readouterr().out
+    assert (out / "mapper.csv").read_text() == csv_text
+
+
+def test_the_seeds_csv_holds_every_metric_of_every_job(tmp_path, monkeypatch):
+    import csv
+
+    monkeypatch.chdir(tmp_path)
+    base, more = _two_sweeps(tmp_path)
+    assert report([str(base), str(more), "--table", "mapper", "--out", "results"]) == 0
+    rows = list(csv.DictReader(open("results/mapper.seeds.csv")))
+    assert [(r["setting"], r["seed"], r["job"]) for r in rows] == [  # the table's rows in order, each by seed
+        ("spherical_dense", "0", "cpu_bench-mapper/0"), ("spherical_dense", "1", "cpu_bench-mapper/2"),
+        ("spherical_dense", "2", "cpu_bench-mapper-1a2b/0"), ("mlp", "0", "cpu_bench-mapper/1"), ("mlp", "1", "cpu_bench-mapper/3")]
+    assert [float(r["non-sym median"]) for r in rows] == [18.0, 22.5, 26.0, 35.0, 39.0]
+    assert [float(r["median"]) for r in rows] == [20.0, 24.0, 28.0, 40.0, 44.0]
+    table = {r["setting"]: r for r in csv.DictReader(open("results/mapper.csv")) if r["source"] == "ours"}
+    assert float(table["spherical_dense"]["non-sym median_mean"]) == (18.0 + 22.5 + 26.0) / 3

@@ -1,0 +1,81 @@
+"""Verdicts decided from a published table's CSV, as the README computes them; and every claim
+declared in paper_tables names a row and a metric its table has."""
+
+import csv
+import statistics
+
+import pytest
+
+from equipose.report import paper_tables
+from equipose.report.claims import better
+from equipose.report.errors import ReportError
+from equipose.report.paper_tables import PAPER_TABLES, table_claims, table_columns
+from equipose.report.publish import publish
+from equipose.report.verdicts import decide
+
+from .sweeps import metrics, sweep
+
+
+def _publish_methods(tmp_path, ours, i2s, peers=("ipdf", "fisher", "laplace")):
+    jobs = [("ours", s, metrics(60.0, asym=v)) for s, v in enumerate(ours)] + [("i2s", s, metrics(60.0, asym=v)) for s, v in enumerate(i2s)]
+    jobs += [(peer, s, metrics(90.0, asym=90.0 + s)) for peer in peers for s in range(2)]
+    publish(str(sweep(tmp_path / "runs" / "m", jobs)), "methods", str(tmp_path / "results"), records=False)
+    return {d.claim.name(d.header): d for d in decide("methods", str(tmp_path / "results"))}
+
+
+def test_the_verdict_follows_the_csv_and_swapping_the_rows_flips_it(tmp_path):
+    ours, i2s = [40.0, 42.0, 44.0], [50.0, 53.0, 56.0]
+    decided = _publish_methods(tmp_path / "a", ours, i2s)["ours < i2s, non-sym median"]
+    assert decided.outcome.verdict == "holds"
+    assert decided.outcome.gap == pytest.approx(statistics.mean(i2s) - statistics.mean(ours))
+    assert decided.outcome.noise == pytest.approx(max(statistics.stdev(ours), statistics.stdev(i2s)))
+    assert decided.paper_gap == pytest.approx(15.7 - 15.1)  # the paper's ResNet-50 rows
+    swapped = _publish_methods(tmp_path / "b", i2s, ours)["ours < i2s, non-sym median"]
+    assert swapped.outcome.verdict == "does not hold"
+
+
+def test_claims_of_rows_a_sweep_did_not_run_are_an_error_naming_row_and_table(tmp_path):
+    with pytest.raises(ReportError, match=r"methods.csv \(table methods\): the claim 'ours < ipdf, non-sym median' names the row 'ipdf'"):
+        _publish_methods(tmp_path, [40.0, 41.0], [50.0, 51.0], peers=("fisher", "laplace"))
+
+
+def test_a_claim_naming_a_metric_its_table_lacks_is_an_error_naming_both(tmp_path, monkeypatch):
+    monkeypatch.setitem(PAPER_TABLES["loss"], "claims", [better("mse", "l1", "acc7")])
+    with pytest.raises(ReportError, match=r"the claim 'mse > l1, acc7' of the table loss names the metric acc7, which the table loss"):
+        decide("loss", str(tmp_path))
+
+
+def test_every_declared_claim_names_its_tables_metrics_and_paper_rows():
+    for table in PAPER_TABLES:
+        columns = set(table_columns(table).values())
+        for claim in table_claims(table):
+            assert claim.metric in columns, (table, claim)
+            if claim.paper is not None:
+                assert set(claim.paper) <= set(PAPER_TABLES[table]["rows"]), (table, claim)
+
+
+def test_the_early_tables_verdicts_follow_their_csvs():
+    """results/early: each claim recomputed here from the CSV by the stated rule."""
+    for table in PAPER_TABLES:
+        if not PAPER_TABLES[table].get("claims"):
+            continue
+        rows = {r["setting"]: r for r in csv.DictReader(open(f"results/early/{table}.csv")) if r["source"] == "ours"}
+        for d in decide(table, "results/early"):
+            a, b = d.claim.rows[0], d.outcome.against
+            mean = {k: float(rows[k][f"{d.header}_mean"]) for k in (a, b)}
+            n = {k: int(rows[k]["jobs_done"]) for k in (a, b)}
+            if min(n.values()) < 2 and not PAPER_TABLES[table].get("yardstick"):
+                assert d.outcome.verdict == "insufficient"
+                continue
+            sign = 1 if not d.header.endswith("median") else -1
+            sign *= -1 if d.claim.kind == "worst" else 1
+            gap = sign * (mean[a] - mean[b]) if d.claim.kind != "equal" else mean[a] - mean[b]
+            assert d.outcome.gap == pytest.approx(gap), (table, d.claim)
+
+
+def test_the_paper_rows_corrected_against_the_paper():
+    refs = paper_tables.reference_rows("grid_level")
+    assert refs["5"] == {"acc3": 0.424, "acc5": 0.641, "acc10": 0.746, "acc15": 0.760, "acc30": 0.767, "median_deg": 14.7}
+    mapper = paper_tables.reference_rows("mapper")
+    assert mapper["mlp (full set)"]["median_deg"] < mapper["spherical (full set)"]["median_deg"]  # 14.98° against 15.11°
+    assert PAPER_TABLES["fewshot"]["caption"].startswith("Fig. 5") and PAPER_TABLES["symsol1"]["caption"].startswith("Table 6")
