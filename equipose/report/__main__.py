@@ -32,9 +32,10 @@ import argparse
 import os
 import sys
 
-from .aggregate import aggregate, format_markdown, load_folders, write_csv
+from .aggregate import _setting, aggregate, format_markdown, load_folders, write_csv
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES
+from .pooling import check_pooling
 
 
 def _tables_with_records(out: str) -> list[str]:
@@ -80,7 +81,9 @@ def _run(a, p) -> int:
         print(f"[equipose] wrote {', '.join(paths.values())}")
         return 0
     per_seed = bool(a.table and PAPER_TABLES[a.table].get("per_seed"))
-    rows = aggregate(load_folders(a.folders, per_seed=per_seed), per_seed=per_seed)
+    jobs = load_folders(a.folders, per_seed=per_seed)
+    check_pooling(jobs, lambda j: _setting(j, per_seed), a.allow_mixed_data)
+    rows = aggregate(jobs, per_seed=per_seed)
     text = format_markdown(rows, a.table)
     print(text)
     target = os.path.join(a.folders[0], "report.md")

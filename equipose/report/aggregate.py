@@ -210,10 +210,10 @@ def _number(key: str, value: float, std: float | None = None) -> str:
 
 
 def _present(rows, columns: dict) -> dict:
-    """The columns, less the non-symmetric class means where no row of ours has them (a release
-    without symmetry records)."""
-    return {h: k for h, k in columns.items()
-            if not k.startswith("asymmetric/") or any(not math.isnan(r.get(k, (math.nan,))[0]) for r in rows)}
+    """The columns, less the non-symmetric class means where no job of ours recorded them (a
+    release without symmetry records); a column some job recorded as NaN stays (it reads "n/a",
+    with a note)."""
+    return {h: k for h, k in columns.items() if not k.startswith("asymmetric/") or any(r.get("values", {}).get(k) for r in rows)}
 
 
 def _minutes_per_run(row: dict) -> float:

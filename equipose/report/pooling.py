@@ -89,10 +89,14 @@ def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False) -> 
                         (by_folder[fa][0], by_folder[fb][0]))
             diff = {k: v for k, v in _differences(pair[0]["config"], pair[1]["config"]).items() if k not in swept}
             if diff:
-                shown = "; ".join(f"{k}: {a!r} against {b!r}" for k, (a, b) in list(diff.items())[:4])
+                shown = "; ".join(f"{k}: {_shown(a)} against {_shown(b)}" for k, (a, b) in list(diff.items())[:4])
                 more = f" (and {len(diff) - 4} more keys)" if len(diff) > 4 else ""
                 raise ReportError(f"{os.path.relpath(fa)} and {os.path.relpath(fb)} ran different recipes — {shown}{more}: "
                                   f"a table pools sweeps of one recipe; publish them as separate tables.")
+
+
+def _shown(value) -> str:
+    return "(absent or its default)" if value == "<absent>" else repr(value) if isinstance(value, str) else str(value)
 
 
 def check_labels(rows: list[dict], label) -> None:

@@ -1,0 +1,119 @@
+"""Bad input to python -m equipose.report: one line naming the file, key or option (exit 2, no
+traceback), or a correct table with a note — never silent garbage."""
+
+import json
+
+import pytest
+
+from equipose.report.__main__ import main as report
+
+from .sweeps import metrics, sweep
+
+
+def _one_line(capsys, *needles):
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    for n in needles:
+        assert n in err, err
+    return err
+
+
+def test_a_truncated_metrics_json_is_named(tmp_path, capsys):
+    folder = sweep(tmp_path / "s", [("ours", 0, metrics(20.0)), ("ours", 1, metrics(22.0))])
+    path = folder / "1" / "metrics.json"
+    path.write_text(path.read_text()[:40])
+    assert report([str(folder), "--table", "methods"]) == 2
+    _one_line(capsys, f"{path} is not valid JSON", "re-run that job")
+
+
+def test_an_empty_or_missing_folder_is_one_line(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert report([str(tmp_path / "empty")]) == 2
+    _one_line(capsys, "no job folder with metrics.json or failed.json under", "empty")
+    assert report([str(tmp_path / "nowhere"), "--table", "loss", "--out", str(tmp_path / "results")]) == 2
+    _one_line(capsys, "nowhere does not exist")
+
+
+def test_a_folder_it_cannot_write_is_one_line(tmp_path, capsys):
+    folder = sweep(tmp_path / "s", [("ours", 0, metrics(20.0))])
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert report([str(folder), "--table", "methods", "--out", str(blocker / "results")]) == 2
+    _one_line(capsys, "cannot write", "a-file", "pass --out a folder you can write")
+    assert report([str(folder), "--csv", str(blocker / "r.csv")]) == 2
+    _one_line(capsys, "cannot write", "--csv PATH")
+
+
+def test_one_setting_and_seed_in_two_folders_is_one_line(tmp_path, capsys):
+    a = sweep(tmp_path / "a", [("ours", 0, metrics(20.0))])
+    b = sweep(tmp_path / "b", [("ours", 0, metrics(21.0))])
+    assert report([str(a), str(b), "--table", "methods"]) == 2
+    _one_line(capsys, "seed 0 of the setting method=ours is in both", "a/0", "b/0")
+
+
+def test_a_nan_median_reads_n_a_with_a_note_naming_the_job_and_metric(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0, asym=18.0)), ("mse", 1, metrics(22.0, asym=float("nan")))],
+                   key="loss", command="experiment=cpu_bench sweep=loss")
+    assert report([str(folder), "--table", "loss", "--out", "results"]) == 0
+    md = (tmp_path / "results" / "loss.md").read_text()
+    row = next(line for line in md.splitlines() if line.startswith("| mse | ours |"))
+    assert row.endswith("| n/a |") and "21.00° ± 1.41" in row  # the all-class median is still 20 and 22
+    assert "- non-sym median of the row mse is n/a: job s/1 (seed 1) recorded asymmetric/median_deg = nan in its metrics.json." in md
+
+
+def test_two_recipes_refuse_to_pool_naming_the_differing_keys(tmp_path, capsys):
+    a = sweep(tmp_path / "cpu_bench-methods", [("ours", 0, metrics(20.0)), ("i2s", 0, metrics(30.0))])
+    b = sweep(tmp_path / "cpu_bench-methods-x", [("ours", 1, metrics(21.0))],
+              config=lambda n, v, s: {**_cfg(a, 0), "seed": s, "image_size": 96,
+                                      "dataset": {"name": "modelnet10_synth", "datamodule": {"seed": s, "render": {"models_version": 2}}}})
+    assert report([str(a), str(b), "--table", "methods"]) == 2
+    _one_line(capsys, "ran different recipes", "dataset.datamodule.render.models_version: (absent or its default) against 2",
+               "image_size: (absent or its default) against 96", "cpu_bench-methods-x")
+    # the same recipe at another seed pools (the seed and what follows it are not a recipe)
+    c = sweep(tmp_path / "cpu_bench-methods-y", [("ours", 1, metrics(21.0))])
+    assert report([str(a), str(c), "--table", "methods"]) == 0
+
+
+def _cfg(folder, n):
+    return json.loads((folder / str(n) / "metrics.json").read_text())["config"]
+
+
+def test_two_rows_of_one_label_are_refused_naming_their_overrides(tmp_path, capsys):
+    folder = sweep(tmp_path / "s", [("ours", 0, metrics(20.0))])
+    other = tmp_path / "s" / "1"
+    other.mkdir()
+    data = json.loads((folder / "0" / "metrics.json").read_text())
+    (other / "metrics.json").write_text(json.dumps({**data, "overrides": ["method=ours", "seed=0", "experiment=demo"]}))
+    assert report([str(folder), "--table", "methods", "--out", str(tmp_path / "results")]) == 2
+    _one_line(capsys, "two rows would both read 'ours'", "experiment=demo")
+
+
+def test_two_data_fingerprints_refuse_to_pool_unless_allowed_and_an_unknown_one_pools(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    prints = {0: "aaaa1111", 1: "bbbb2222", 2: None}
+    record = {"data_fingerprint": lambda n, v, s: prints[n],
+              "environment": lambda n, v, s: {"torch": "2.5.1", "cpu": "Xeon", "simd": "AVX2" if n else "AVX512F", "threads": 2}}
+    folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0)), ("mse", 1, metrics(22.0)), ("mse", 2, metrics(24.0))],
+                   key="loss", command="experiment=cpu_bench sweep=loss", **record)
+    assert report([str(folder), "--table", "loss", "--out", "results"]) == 2
+    _one_line(capsys, "2 different data sets", "aaaa1111", "bbbb2222", "--allow-mixed-data")
+    assert report([str(folder), "--table", "loss", "--out", "results", "--allow-mixed-data"]) == 0
+    md = (tmp_path / "results" / "loss.md").read_text()
+    assert "- environment: cpu Xeon, simd AVX512F, threads 2, torch 2.5.1 (1 job)" in md
+    assert "- environment: cpu Xeon, simd AVX2, threads 2, torch 2.5.1 (2 jobs)" in md
+
+
+def test_records_without_a_fingerprint_pool_with_any(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0)), ("mse", 1, metrics(22.0))], key="loss",
+                   command="experiment=cpu_bench sweep=loss", data_fingerprint=lambda n, v, s: "aaaa1111" if n else None)
+    assert report([str(folder), "--table", "loss", "--out", "results"]) == 0
+    assert "- environment: not recorded (2 jobs)" in (tmp_path / "results" / "loss.md").read_text()
+
+
+@pytest.mark.parametrize("argv", [["--from-records", "--table", "loss", "--out", "results"], ["--readme", "nowhere"]])
+def test_nothing_to_rebuild_from_is_one_line(tmp_path, capsys, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    assert report(argv) == 2
+    _one_line(capsys, "no records of the table loss" if "--from-records" in argv else "README.template.md cannot be read")
