@@ -145,7 +145,7 @@ def glance_chart(decided: list, path: str):
     ax.set_yticks(range(len(names)), names, fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
-    ax.set_xlabel("our gap / noise (positive: the claim's direction; beyond ±8 drawn at the edge)")
+    ax.set_xlabel("our gap / noise (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
     handles = [plt.Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
                plt.Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
                *(plt.Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]

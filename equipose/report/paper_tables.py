@@ -154,7 +154,7 @@ PAPER_TABLES = {
     "fewshot": {
         "caption": "Fig. 5: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
-        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="Fig. 5: ours ahead at every number of views (plot only)")
+        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="plot only (Fig. 5)")
                    for v in (3, 10, 20, 50)],
         "series": "method",
         "curve": True,

@@ -32,6 +32,9 @@ from .verdicts import decide, read_table
 __all__ = ["render_readme", "write_readme", "fill", "glance_table", "REGIMES"]
 
 REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
+# the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
+GLANCE_ORDER = ("methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
+                "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
 _PLACEHOLDER = re.compile(r"\{([^{}\n]+)\}")
 _NOT_RUN = "not yet run"
 
@@ -41,7 +44,8 @@ def _minus(x: float) -> str:
 
 
 def _digits(header: str) -> int:
-    return 1 if "median" in header else 3 if header.startswith(("Acc", "non-sym Acc")) else 1
+    """Angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods to 0.01."""
+    return 1 if "median" in header else 3 if header.startswith(("Acc", "non-sym Acc")) else 2
 
 
 def _unit(header: str) -> str:
@@ -50,7 +54,7 @@ def _unit(header: str) -> str:
 
 def number(header: str, value: float, std: float | None = None, digits: int | None = None, signed: bool = False) -> str:
     """A figure of the README: angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods
-    to 0.1, ``± std`` where given; minus signs as "−"; "n/a" for NaN."""
+    to 0.01 (:func:`_digits`), ``± std`` where given; minus signs as "−"; "n/a" for NaN."""
     if value is None or math.isnan(value):
         return "n/a"
     d = _digits(header) if digits is None else digits
@@ -58,6 +62,17 @@ def number(header: str, value: float, std: float | None = None, digits: int | No
     if std is not None and not math.isnan(std):
         text += f" ± {std:.{d}f}"
     return _minus(text + _unit(header))
+
+
+def _paper_number(v: float, header: str, digits: int | None = None) -> str:
+    """A paper figure as the paper prints it: its own decimals (accuracies at least 3)."""
+    if digits is not None:
+        return f"{v:.{digits}f}"
+    text = f"{v:.4f}".rstrip("0").rstrip(".")
+    if header.startswith(("Acc", "non-sym Acc")):
+        decimals = len(text.partition(".")[2])
+        text = f"{v:.{max(3, decimals)}f}"
+    return text
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -83,8 +98,7 @@ def _value(results: str, body: str, source: str) -> str:
         if row not in refs or key is None or key not in refs[row]:
             raise ReportError(f"{source}: the placeholder {{{body}}}: the paper's {table} table has no value at row {row!r}, "
                               f"column {header!r} (rows: {', '.join(refs)}).")
-        v = refs[row][key]
-        return _minus(f"{v:.{digits}f}" if digits is not None else f"{v:g}") + _unit(header)
+        return _minus(_paper_number(refs[row][key], header, digits)) + _unit(header)
     published = read_table(os.path.join(results, folder), table)
     if published is None:
         if folder == "":
@@ -161,13 +175,15 @@ def _gap_cell(d, noise: bool = True) -> str:
 def _paper_cell(d) -> str:
     if d.claim.paper is None or math.isnan(d.paper_gap):
         return d.claim.note or "—"
-    return number(d.header.removeprefix("non-sym "), d.paper_gap, signed=True, digits=2)
+    header = d.header.removeprefix("non-sym ")  # the paper's figures at their own precision
+    return number(header, d.paper_gap, signed=True, digits=4 if header.startswith("Acc") else 2)
 
 
 def glance_table(results: str) -> tuple[str, list]:
     """The at-a-glance table (markdown) and the decided claims of every regime
     ``[(regime, [Decided, ...]), ...]``."""
-    decided = [(name, [d for t in PAPER_TABLES if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
+    order = [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
+    decided = [(name, [d for t in order if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
                for name, folder in REGIMES]
     lines = ["| claim | paper's gap | early: our gap | early: verdict | tier: our gap | tier: verdict |", "|---|---|---|---|---|---|"]
     (_, early), (_, tier) = decided
