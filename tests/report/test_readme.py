@@ -1,0 +1,91 @@
+"""results/README.md is written from its template: every number filled from a CSV (parsed back
+here and compared with the CSV), the verdicts computed, the tier's columns "not yet run" until
+its table exists."""
+
+import csv
+import re
+import shutil
+
+import pytest
+
+from equipose.report.errors import ReportError
+from equipose.report.publish import publish
+from equipose.report.readme import fill, glance_table, render_readme
+
+from .sweeps import metrics, sweep
+
+NUMBER = re.compile(r"(−?\d+\.\d+)(?: ± (\d+\.\d+))?(°?)")
+
+
+def _csv(path):
+    return {r["setting"]: r for r in csv.DictReader(open(path)) if r["source"] == "ours"}
+
+
+def _parse(text):
+    m = NUMBER.fullmatch(text)
+    assert m, text
+    return float(m.group(1).replace("−", "-")), (float(m.group(2)) if m.group(2) else None), m.group(3)
+
+
+def test_the_filled_numbers_are_the_csvs(tmp_path):
+    cases = [("methods", "ours", "non-sym median", 1), ("methods", "i2s", "Acc@3", 3), ("loss", "huber", "Acc@15", 3),
+             ("symsol1", "mse", "avg", 2), ("seeds", "μ ± σ", "median", 1), ("lmax", "6", "non-sym Acc@30", 3)]
+    text = "\n".join(f"{{early/{t}:{row}:{col}}}" for t, row, col, _ in cases)
+    filled = fill(text, "results").splitlines()
+    for (table, row, col, digits), line in zip(cases, filled):
+        r = _csv(f"results/early/{table}.csv")[row]
+        mean, std, unit = _parse(line)
+        assert mean == pytest.approx(float(r[f"{col}_mean"]), abs=0.51 * 10 ** -digits), (table, row, col, line)
+        assert std == pytest.approx(float(r[f"{col}_std"]), abs=0.51 * 10 ** -digits)
+        assert unit == ("°" if "median" in col else "")
+    seeds = {(r["setting"], r["seed"]): float(r["non-sym median"]) for r in csv.DictReader(open("results/early/methods.seeds.csv"))}
+    one = fill("{early/methods:fisher:non-sym median|seed 3}", "results")
+    assert _parse(one)[0] == pytest.approx(seeds[("fisher", "3")], abs=0.051)
+    rows = _csv("results/early/fewshot.csv")
+    diff = fill("{early/fewshot:20 (ours) minus 50 (ours):non-sym median}", "results")
+    expected = float(rows["20 (ours)"]["non-sym median_mean"]) - float(rows["50 (ours)"]["non-sym median_mean"])
+    assert _parse(diff)[0] == pytest.approx(expected, abs=0.051)
+    assert fill("{early/methods:ours:non-sym median|n}", "results") == rows_n("results/early/methods.csv", "ours")
+    assert fill("{paper/mapper:mlp (full set):median}", "results") == "14.98°"
+
+
+def rows_n(path, label):
+    return _csv(path)[label]["jobs_done"]
+
+
+def test_every_number_of_the_committed_readme_is_the_rendering_of_its_template():
+    committed = open("results/README.md").read()
+    rendered = render_readme("results", figure=None)
+    strip = lambda t: [line for line in t.splitlines() if line and not line.startswith("![")]  # noqa: E731  less the figure
+    assert strip(committed) == strip(rendered)
+    assert "{" not in rendered.split("```")[0]  # no placeholder left
+
+
+def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdict(tmp_path):
+    results = tmp_path / "results"
+    shutil.copytree("results/early", results / "early")
+    table, _ = glance_table(str(results))
+    line = next(row for row in table.splitlines() if "ours < i2s, non-sym median" in row)
+    assert line.endswith("| **does not hold** | not yet run | not yet run |")
+    jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
+                                                                ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
+    publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
+    table, _ = glance_table(str(results))
+    line = next(row for row in table.splitlines() if "ours < i2s, non-sym median" in row)
+    assert line.endswith("| **does not hold** | +20.0° (noise 1.0°) | **holds** |")  # 40 + s against 20 + s: std 1
+    assert fill("{verdict:methods:ours < i2s, non-sym median}", str(results)) == "**holds**"
+    assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
+    assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
+
+
+@pytest.mark.parametrize("placeholder, message", [
+    ("{early/methods:nobody:median}", "names the row 'nobody', which results/early/methods.csv does not have"),
+    ("{early/methods:ours:Acc@7}", "names the column 'Acc@7'"),
+    ("{early/nope:ours:median}", "names the table 'nope'"),
+    ("{early/cross_dataset:ours:median}", "early/cross_dataset.csv, which does not exist"),
+    ("{verdict:early/methods:ours beats everyone}", "names no claim of the table methods"),
+    ("{early/methods:ours:median|seed 9}", "no seed 9 of row 'ours'"),
+])
+def test_a_placeholder_naming_what_does_not_exist_is_an_error_naming_it(placeholder, message):
+    with pytest.raises(ReportError, match=re.escape(message)):
+        fill(placeholder, "results")
