@@ -1,5 +1,13 @@
-"""``python -m equipose.reproduce TABLE [--gpu] [--dry-run]``: re-run one published table from
-nothing and rewrite ``results/<table>.{md,csv,png}`` (``make reproduce TABLE=...``).
+"""``python -m equipose.reproduce TABLE [--gpu] [--out DIR] [--dry-run]``: re-run one published
+table from nothing, rewrite ``<out>/<table>.{md,csv,seeds.csv,png}`` and its records
+(``<out>/records/<table>/``), then ``<out>/README.md`` where ``<out>`` has a
+``README.template.md`` (``make reproduce TABLE=...``).
+
+Where a table goes says its regime: ``results/`` (the default) holds the tier's tables,
+``results/early/`` the early-training regime's (3 epochs of ``experiment=cpu_bench``; see
+``results/early/README.md``), ``results/gpu/`` the paper recipe's (``--gpu``). The CPU
+experiments below are the recipes of the tables as they stand (``cpu_bench``: the early regime's);
+a table re-run for the tier names the tier's experiment in :data:`TABLES`.
 
 Every CPU table uses one recipe, ``experiment=cpu_bench`` (README, "The CPU benchmark
 setting"; SYMSOL: ``experiment=cpu_bench_symsol1``), with three seeds per row, five for the
@@ -86,14 +94,17 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
     return os.path.join("runs", task, "multirun", name)
 
 
-def commands(table: str, gpu: bool = False) -> list[list[str]]:
-    """The argument lists (after ``python``) that reproduce ``table``, the report last."""
+def commands(table: str, gpu: bool = False, out: str | None = None) -> list[list[str]]:
+    """The argument lists (after ``python``) that reproduce ``table``, the report last (and the
+    README after it where ``out`` holds a ``README.template.md``). ``out``: where the table is
+    published (default ``results``, with ``gpu`` ``results/gpu``)."""
     if table not in TABLES:
         raise ValueError(f"unknown table {table!r}; choose one of {sorted(TABLES)}.")
     t = TABLES[table]
     experiment = t.gpu_experiment if gpu else t.cpu_experiment
     device = ["trainer=gpu"] if gpu else []
     extra = [*(t.gpu_extra if gpu else t.cpu_extra), *device]
+    target = out or ("results/gpu" if gpu else "results")
     out = [list(t.prepare)] if t.prepare and not gpu else []
     if t.evaluation:
         reference = os.path.join("runs", "train", f"{experiment}_reference")
@@ -107,7 +118,9 @@ def commands(table: str, gpu: bool = False) -> list[list[str]]:
         for more in () if gpu else t.more_seeds:
             out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *more])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
-    out.append(["-m", "equipose.report", *folders, "--table", table, "--out", "results/gpu" if gpu else "results"])
+    out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
+    if os.path.isfile(os.path.join(ROOT, target, "README.template.md")):
+        out.append(["-m", "equipose.report", "--readme", target])
     return out
 
 
@@ -116,11 +129,12 @@ def main(argv=None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("table", choices=sorted(TABLES) + ["all"])
     p.add_argument("--gpu", action="store_true", help="the paper's recipe (a machine with a GPU)")
+    p.add_argument("--out", help="publish into this folder (default results/, with --gpu results/gpu/)")
     p.add_argument("--dry-run", action="store_true", help="print the commands only")
     a = p.parse_args(argv)
     tables = sorted(TABLES) if a.table == "all" else [a.table]
     for table in tables:
-        for cmd in commands(table, a.gpu):
+        for cmd in commands(table, a.gpu, a.out):
             print("$ python " + " ".join(cmd), flush=True)
             if not a.dry_run:
                 subprocess.run([sys.executable, *cmd], cwd=ROOT, check=True, env={**os.environ, "EQUIPOSE_SWEEP_ID": ""})

@@ -38,6 +38,9 @@ def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
 @pytest.mark.parametrize("table", sorted(TABLES))
 def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
     cmds = commands(table, gpu)
+    if not gpu:  # results/ has a README template: the README is rewritten after the table
+        assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
+        cmds = cmds[:-1]
     assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", "results/gpu" if gpu else "results"]
     runs = [c for c in cmds if c[0] in ("train.py", "eval.py")]
     assert runs
@@ -57,11 +60,33 @@ def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
                     built += 1
 
 
-def test_cpu_tables_use_one_recipe():
-    """cpu_bench for ModelNet, its SYMSOL twin, and cpu_bench at the recipe's optimizer steps for
-    the equal-steps few-shot table (tests/platform/test_schema.py: it is cpu_bench otherwise)."""
-    experiments = {next(a for a in c if a.startswith("experiment=")) for t in TABLES for c in commands(t) if c[0] == "train.py"}
-    assert experiments == {"experiment=cpu_bench", "experiment=cpu_bench_symsol1", "experiment=cpu_bench_fewshot_steps"}
+def _first_job(table, tmp_path):
+    cmd = next(c for c in commands(table) if c[0] == "train.py")
+    script, jobs = _jobs(cmd, tmp_path)
+    return compose_cfg(script, jobs[0], tmp_path, tmp_path)
+
+
+def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(tmp_path):
+    """Every ModelNet CPU table's first job has the methods table's optimizer, schedule, epochs,
+    batch, image size and rendered set: a table differs from another only in what it sweeps."""
+    from omegaconf import OmegaConf
+
+    keys = ("optimizer", "scheduler", "trainer.max_epochs", "trainer.max_steps", "batch_size", "image_size",
+            "dataset.datamodule.render")
+    ref = _first_job("methods", tmp_path)
+    for table in ("parametrization", "loss", "equivariant", "mapper", "seeds", "levers", "fewshot", "lmax"):
+        cfg = _first_job(table, tmp_path)
+        for key in keys:
+            assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), (table, key)
+    # the equal-steps few-shot table: the same but for its fixed optimizer steps
+    steps = _first_job("fewshot_steps", tmp_path)
+    assert steps.trainer.max_steps > 0 and OmegaConf.select(steps, "dataset.datamodule.render") == OmegaConf.select(ref, "dataset.datamodule.render")
+
+
+def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
+    cmds = commands("loss", out=str(tmp_path))
+    assert cmds[-1][-2:] == ["--out", str(tmp_path)]  # no template there: no README step
+    assert commands("loss", gpu=True)[-1][-2:] == ["--out", "results/gpu"]
 
 
 @pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].more_seeds])
@@ -71,7 +96,7 @@ def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_t
     assert len(more) == len(TABLES[table].more_seeds)
     rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
     seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
-    folders = cmds[-1][2:-4]
+    folders = [c for c in cmds if c[-2:] == ["--out", "results"]][0][2:-4]
     assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
     for cmd in more:
         jobs = _jobs(cmd, tmp_path)[1]
