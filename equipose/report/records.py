@@ -8,8 +8,9 @@ Layout of one table's records::
     records/<table>/<sweep folder name>/<job>/config.yaml    its resolved configuration
     records/<table>/<sweep folder name>/<job>/times.json     {"start": ..., "end": ...}: its run time
 
-Machine paths are not kept: the job's folder, the working directory and the home directory in
-the copied files read ``<output_dir>``, ``<root_dir>`` and ``<home>``. A records folder has the
+Machine paths are not kept: the job's folder, the folders its ``paths.*=`` overrides named, the
+working directory and the home directory in the copied files read ``<output_dir>``,
+``<data_dir>`` (etc.), ``<root_dir>`` and ``<home>``. A records folder has the
 layout of a multirun folder, so :func:`~equipose.report.aggregate.load_jobs` reads it as one, and
 the table rebuilt from it (``python -m equipose.report --from-records``) has the same CSV.
 """
@@ -46,8 +47,13 @@ def _display(folder: str) -> str:
     return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(folder))
 
 
-def _scrub(text: str, job_dir: str) -> str:
-    for path, token in ((os.path.abspath(job_dir), "<output_dir>"), (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")):
+def _scrub(text: str, job_dir: str, overrides=()) -> str:
+    """``text`` with this machine's paths replaced: the folders a job's ``paths.*=`` overrides
+    named (``<data_dir>``, ``<log_dir>``...), the job's folder, the working and home directories."""
+    named = [(o.split("=", 1)[1], f"<{o.split('=', 1)[0].lstrip('+~').removeprefix('paths.')}>") for o in overrides
+             if o.lstrip("+~").startswith("paths.") and "=" in o and o.split("=", 1)[1].startswith(os.sep)]
+    pairs = [(os.path.abspath(job_dir), "<output_dir>"), *named, (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")]
+    for path, token in sorted(pairs, key=lambda p: -len(p[0])):  # the longest first: a folder inside another
         if path and path != os.sep:
             text = text.replace(json.dumps(path)[1:-1], token).replace(path, token)
     return text
@@ -80,15 +86,15 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
         with open(os.path.join(src, fname)) as f:
             text = f.read()
         with open(os.path.join(dst, fname), "w") as f:
-            f.write(_scrub(text, src))
+            f.write(_scrub(text, src, j.get("overrides", ())))
         if isinstance(j.get("config"), dict):
             with open(os.path.join(dst, "config.yaml"), "w") as f:
-                f.write(_scrub(yaml.safe_dump(j["config"], sort_keys=False, allow_unicode=True), src))
+                f.write(_scrub(yaml.safe_dump(j["config"], sort_keys=False, allow_unicode=True), src, j.get("overrides", ())))
         elif os.path.isfile(os.path.join(src, ".hydra", "config.yaml")):
             with open(os.path.join(src, ".hydra", "config.yaml")) as f:
                 text = f.read()
             with open(os.path.join(dst, "config.yaml"), "w") as f:
-                f.write(_scrub(text, src))
+                f.write(_scrub(text, src, j.get("overrides", ())))
         if j.get("start") is not None:
             with open(os.path.join(dst, "times.json"), "w") as f:
                 json.dump({"start": j["start"], "end": j["end"]}, f)

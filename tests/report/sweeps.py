@@ -31,11 +31,11 @@ def config(key, value, seed, **extra):
     return cfg
 
 
-def sweep(folder, jobs, key="method", command="experiment=cpu_bench sweep=methods", start=1000.0, **record):
+def sweep(folder, jobs, key="method", command="experiment=cpu_bench sweep=methods", start=1000.0, data_dir="/x", **record):
     """Write a finished sweep: ``jobs`` = [(value, seed, test metrics)]; job n runs from
     ``start + 300 n`` to ``start + 300 n + 240``. ``record``: more metrics.json fields per job
     (a callable of (n, value, seed) or a value), e.g. ``environment``, ``data_fingerprint``,
-    ``config`` (a callable)."""
+    ``config`` (a callable). ``data_dir``: the job's ``paths.data_dir=`` override."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n"
                                           + "".join(f"    - {o}\n" for o in command.split()))
@@ -43,7 +43,7 @@ def sweep(folder, jobs, key="method", command="experiment=cpu_bench sweep=method
         d = folder / str(n)
         (d / ".hydra").mkdir(parents=True)
         (d / ".hydra" / "config.yaml").write_text("{}")
-        data = {"overrides": [f"{key}={value}", f"seed={seed}", "paths.data_dir=/x"], "seed": seed, "test": test,
+        data = {"overrides": [f"{key}={value}", f"seed={seed}", f"paths.data_dir={data_dir}"], "seed": seed, "test": test,
                 "git_commit": "abc123def4567890", "output_dir": str(d), "config": config(key, value, seed)}
         for k, v in record.items():
             data[k] = v(n, value, seed) if callable(v) else v

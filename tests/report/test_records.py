@@ -11,13 +11,15 @@ from .sweeps import metrics, sweep
 
 
 def _two_sweeps(tmp_path):
+    data = str(tmp_path / "data")  # where this machine keeps the data: recorded by the job, not by the records
+    kw = {"data_dir": data, "rendered_set": {"root": f"{data}/modelnet10_synth_64", "test_models_per_class": 3}}
     base = sweep(tmp_path / "runs" / "cpu_bench-mapper", [("spherical_dense", 0, metrics(20.0, asym=18.0)),
                                                         ("mlp", 0, metrics(40.0, asym=35.0)),
                                                         ("spherical_dense", 1, metrics(24.0, asym=22.5)),
                                                         ("mlp", 1, metrics(44.0, asym=39.0))],
-                 key="model/mapper", command="experiment=cpu_bench sweep=mapper")
+                 key="model/mapper", command="experiment=cpu_bench sweep=mapper", **kw)
     more = sweep(tmp_path / "runs" / "cpu_bench-mapper-1a2b", [("spherical_dense", 2, metrics(28.0, asym=26.0))],
-                 key="model/mapper", command="experiment=cpu_bench sweep=mapper seed=2", start=9000.0)
+                 key="model/mapper", command="experiment=cpu_bench sweep=mapper seed=2", start=9000.0, **kw)
     return base, more
 
 
@@ -33,7 +35,8 @@ def test_publish_then_delete_the_runs_then_rebuild_from_the_records_gives_the_sa
     for root, _, files in os.walk(records):  # no path of this machine in what is committed
         for f in files:
             assert str(tmp_path) not in open(os.path.join(root, f)).read()
-    assert json.load(open(records / "cpu_bench-mapper" / "0" / "metrics.json"))["output_dir"] == "<output_dir>"
+    recorded = json.load(open(records / "cpu_bench-mapper" / "0" / "metrics.json"))
+    assert recorded["output_dir"] == "<output_dir>" and recorded["rendered_set"]["root"] == "<data_dir>/modelnet10_synth_64"
     shutil.rmtree(tmp_path / "runs")
     for ext in ("csv", "seeds.csv", "md", "png"):
         (out / f"mapper.{ext}").unlink()
