@@ -66,21 +66,25 @@ def _first_job(table, tmp_path):
     return compose_cfg(script, jobs[0], tmp_path, tmp_path)
 
 
-def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(tmp_path):
-    """Every ModelNet CPU table's first job has the methods table's optimizer, schedule, epochs,
-    batch, image size and rendered set: a table differs from another only in what it sweeps."""
+_SLOW = pytest.mark.slow  # each table composes twice (seconds each on a loaded machine): two in the default suite
+
+
+@pytest.mark.parametrize("table", ["loss", "fewshot", *(pytest.param(t, marks=_SLOW) for t in
+                                   ("parametrization", "equivariant", "mapper", "seeds", "levers", "lmax", "fewshot_steps"))])
+def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp_path):
+    """A ModelNet CPU table's first job has the methods table's optimizer, schedule, epochs,
+    batch, image size and rendered set: a table differs from another only in what it sweeps
+    (the equal-steps few-shot table: but for its fixed optimizer steps and their schedule)."""
     from omegaconf import OmegaConf
 
-    keys = ("optimizer", "scheduler", "trainer.max_epochs", "trainer.max_steps", "batch_size", "image_size",
-            "dataset.datamodule.render")
-    ref = _first_job("methods", tmp_path)
-    for table in ("parametrization", "loss", "equivariant", "mapper", "seeds", "levers", "fewshot", "lmax"):
-        cfg = _first_job(table, tmp_path)
-        for key in keys:
-            assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), (table, key)
-    # the equal-steps few-shot table: the same but for its fixed optimizer steps
-    steps = _first_job("fewshot_steps", tmp_path)
-    assert steps.trainer.max_steps > 0 and OmegaConf.select(steps, "dataset.datamodule.render") == OmegaConf.select(ref, "dataset.datamodule.render")
+    keys = ["optimizer", "batch_size", "image_size", "dataset.datamodule.render"]
+    if table != "fewshot_steps":  # its cosine schedule runs over its steps
+        keys += ["scheduler", "trainer.max_epochs", "trainer.max_steps"]
+    ref, cfg = _first_job("methods", tmp_path), _first_job(table, tmp_path)
+    for key in keys:
+        assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
+    if table == "fewshot_steps":
+        assert cfg.trainer.max_steps > 0 and ref.trainer.max_steps in (-1, None)
 
 
 def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
