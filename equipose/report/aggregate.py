@@ -1,4 +1,7 @@
-"""Read the jobs of a multirun and aggregate them by setting (overrides other than the seed)."""
+"""Read the jobs of a multirun (or of a table's records, which have the same layout) and
+aggregate them by setting (overrides other than the seed): mean ± sample standard deviation over
+seeds of every metric, as markdown, CSV and a per-seed CSV. A file that cannot be read is a
+:class:`~equipose.report.errors.ReportError` naming it."""
 
 from __future__ import annotations
 
