@@ -155,7 +155,7 @@ PAPER_TABLES = {
         "caption": "Fig. 5: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
         "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="plot only (Fig. 5)")
-                   for v in (3, 10, 20, 50)],
+                   for v in (3, 5, 10, 20, 50)],
         "series": "method",
         "curve": True,
         "rows": {},
