@@ -9,7 +9,7 @@ from hydra.utils import instantiate
 from equipose.platform.run import _check_values
 from equipose.reproduce import TABLES, commands
 
-from .conftest import compose_cfg
+from tests.platform.conftest import compose_cfg
 
 
 def _values(spec: str) -> list[str]:
@@ -38,6 +38,9 @@ def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
 @pytest.mark.parametrize("table", sorted(TABLES))
 def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
     cmds = commands(table, gpu)
+    if not gpu:  # results/ has a README template: the README is rewritten after the table
+        assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
+        cmds = cmds[:-1]
     assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", "results/gpu" if gpu else "results"]
     runs = [c for c in cmds if c[0] in ("train.py", "eval.py")]
     assert runs
@@ -57,11 +60,37 @@ def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
                     built += 1
 
 
-def test_cpu_tables_use_one_recipe():
-    """cpu_bench for ModelNet, its SYMSOL twin, and cpu_bench at the recipe's optimizer steps for
-    the equal-steps few-shot table (tests/platform/test_schema.py: it is cpu_bench otherwise)."""
-    experiments = {next(a for a in c if a.startswith("experiment=")) for t in TABLES for c in commands(t) if c[0] == "train.py"}
-    assert experiments == {"experiment=cpu_bench", "experiment=cpu_bench_symsol1", "experiment=cpu_bench_fewshot_steps"}
+def _first_job(table, tmp_path):
+    cmd = next(c for c in commands(table) if c[0] == "train.py")
+    script, jobs = _jobs(cmd, tmp_path)
+    return compose_cfg(script, jobs[0], tmp_path, tmp_path)
+
+
+_SLOW = pytest.mark.slow  # each table composes twice (seconds each on a loaded machine): two in the default suite
+
+
+@pytest.mark.parametrize("table", ["loss", "fewshot", *(pytest.param(t, marks=_SLOW) for t in
+                                   ("parametrization", "equivariant", "mapper", "seeds", "levers", "lmax", "fewshot_steps"))])
+def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp_path):
+    """A ModelNet CPU table's first job has the methods table's optimizer, schedule, epochs,
+    batch, image size and rendered set: a table differs from another only in what it sweeps
+    (the equal-steps few-shot table: but for its fixed optimizer steps and their schedule)."""
+    from omegaconf import OmegaConf
+
+    keys = ["optimizer", "batch_size", "image_size", "dataset.datamodule.render"]
+    if table != "fewshot_steps":  # its cosine schedule runs over its steps
+        keys += ["scheduler", "trainer.max_epochs", "trainer.max_steps"]
+    ref, cfg = _first_job("methods", tmp_path), _first_job(table, tmp_path)
+    for key in keys:
+        assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
+    if table == "fewshot_steps":
+        assert cfg.trainer.max_steps > 0 and ref.trainer.max_steps in (-1, None)
+
+
+def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
+    cmds = commands("loss", out=str(tmp_path))
+    assert cmds[-1][-2:] == ["--out", str(tmp_path)]  # no template there: no README step
+    assert commands("loss", gpu=True)[-1][-2:] == ["--out", "results/gpu"]
 
 
 @pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].more_seeds])
@@ -71,7 +100,7 @@ def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_t
     assert len(more) == len(TABLES[table].more_seeds)
     rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
     seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
-    folders = cmds[-1][2:-4]
+    folders = [c for c in cmds if c[-2:] == ["--out", "results"]][0][2:-4]
     assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
     for cmd in more:
         jobs = _jobs(cmd, tmp_path)[1]
