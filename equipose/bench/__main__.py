@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+import torch
+
 from . import data as data_bench
 from . import gpu_check
 from . import levers as levers_bench
@@ -13,6 +15,7 @@ from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
 from . import train as train_bench
+from .timing import LoadWatch, spread_warnings, watching
 
 SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
           "gpu-check": gpu_check}
@@ -27,15 +30,24 @@ def main(argv: list[str] | None = None) -> int:
         module.add_arguments(p)
     args = parser.parse_args(argv)
     module = SUITES[args.suite]
+    # the load of the machine before and during the run (the bench's own threads taken off)
+    watch = LoadWatch(own_threads=torch.get_num_threads)
     try:
-        result = module.run(args)
+        with watching(watch):
+            result = module.run(args)
     except ValueError as err:  # a request this machine cannot serve (no CUDA, no data): one message
         print(f"[equipose] error: {err}", file=sys.stderr)
         return 1
+    if args.suite != "gpu-check":  # gpu-check runs the other benches, each with its own warnings
+        result["warnings"] = spread_warnings(result) + watch.warnings()
     if args.json:
         print(json.dumps(result, indent=None))
+        for w in result.get("warnings", []):
+            print(f"[equipose] warning: {w}", file=sys.stderr)
     else:
         print(module.format_report(result))
+        for w in result.get("warnings", []):
+            print(f"warning: {w}")
     return 0
 
 

@@ -8,9 +8,10 @@ Lightning's ``Trainer`` — the lever's own callbacks (EMA) included; no validat
 checkpoints — for ``warmup + steps`` optimizer steps. A callback times the last ``steps`` of them
 (data loading included); the warm-up time is reported apart (it holds the compilation of
 ``lever=compile``; the first round's, before Inductor's cache holds its kernels). Every lever
-runs in this one process, in ``--repeats`` interleaved rounds (so that a slow spell of the
-machine does not fall on one lever alone); each lever's median round and the range over the
-rounds are printed, images/s as a ratio to the first lever's (``none``: the recipe as it is).
+runs in this one process, in ``--rounds`` interleaved rounds (so that a slow spell of the
+machine does not fall on one lever alone); each lever's median over the rounds and their range
+are printed, images/s as a ratio of medians to the first lever's (``none``: the recipe as it
+is; :mod:`equipose.bench.timing`).
 
 What this does not measure is what a lever does to accuracy: ``python train.py -m
 experiment=cpu_bench sweep=levers`` trains each to the end (``results/levers.md``).
@@ -20,10 +21,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import statistics
 import sys
 import time
 
 import torch
+
+from .timing import interleave, ratio, summarize
 
 __all__ = ["add_arguments", "run", "format_report", "DEFAULT_LEVERS"]
 
@@ -37,9 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides for every lever")
     p.add_argument("--steps", type=int, default=120, help="timed optimizer steps per lever")
     p.add_argument("--warmup", type=int, default=10, help="steps before the timing starts (compilation, allocations)")
-    p.add_argument("--repeats", type=int, default=3,
+    p.add_argument("--rounds", "--repeats", dest="rounds", type=int, default=3,
                    help="rounds over all levers, interleaved so that drift of the machine hits every lever alike; "
-                        "each lever's median round is reported, with the range")
+                        "each lever's median is reported, with the range (default: %(default)s)")
 
 
 def _step_clock():
@@ -95,8 +99,8 @@ def run(args: argparse.Namespace) -> dict:
     levers = [s.strip() for s in args.levers.split(",") if s.strip()]
     if not levers:
         raise ValueError("--levers: name at least one conf/lever choice, e.g. --levers none,ema.")
-    if args.warmup < 1 or args.steps < 1 or args.repeats < 1:
-        raise ValueError("--warmup, --steps and --repeats must be at least 1.")
+    if args.warmup < 1 or args.steps < 1 or args.rounds < 1:
+        raise ValueError("--warmup, --steps and --rounds must be at least 1.")
     base = _compose(args.experiment, ["lever=none", *args.override])
     base_keys = set((base.get("callbacks") or {}).keys())
     configs = {}
@@ -105,48 +109,55 @@ def run(args: argparse.Namespace) -> dict:
             configs[name] = _compose(args.experiment, [f"lever={name}", *args.override])
         except Exception as err:  # noqa: BLE001 - Hydra's "could not find lever/<name>" with the choices
             raise ValueError(f"--levers: {name!r} is not a conf/lever choice ({err}).") from None
-    rounds: dict[str, list[dict]] = {name: [] for name in configs}
     errors: dict[str, str] = {}
-    for _ in range(args.repeats):
-        for name, cfg in configs.items():
+
+    def candidate(name: str, cfg):
+        def once() -> dict | None:
             if name in errors:
-                continue
+                return None
             with contextlib.redirect_stdout(sys.stderr):  # rendering progress and Lightning's notes: not the report
                 try:
-                    rounds[name].append(_measure(cfg, base_keys, args.steps, args.warmup))
+                    return _measure(cfg, base_keys, args.steps, args.warmup)
                 except Exception as err:  # noqa: BLE001 - one lever failing (e.g. no C++ compiler for compile) is a result
                     if name == levers[0]:
                         raise
                     errors[name] = repr(err)
-    results = {name: {"error": errors[name]} if name in errors else _median_round(rounds[name]) for name in configs}
+                    return None
+        return once
+
+    rounds = interleave({name: candidate(name, cfg) for name, cfg in configs.items()}, args.rounds)
+    results = {name: {"error": errors[name]} if name in errors else _summary(rounds[name]) for name in configs}
     ref = results[levers[0]]["images_per_second"]
     for r in results.values():
         if "error" not in r:
-            r["ratio"] = r["images_per_second"] / ref
-            r["ratio_range"] = [v / ref for v in r["images_per_second_range"]]
+            ips = r["images_per_second"]
+            r["ratio"] = ratio(ips, ref)
+            r["ratio_range"] = [ips["min"] / ref["median"], ips["max"] / ref["median"]]
     return {"experiment": args.experiment, "overrides": list(args.override), "reference": levers[0],
-            "threads": torch.get_num_threads(), "repeats": args.repeats, "levers": results}
+            "threads": torch.get_num_threads(), "rounds": args.rounds, "levers": results}
 
 
-def _median_round(rounds: list[dict]) -> dict:
-    """The round of median images/s (its own figures), with the range of images/s over the rounds."""
-    ordered = sorted(rounds, key=lambda m: m["images_per_second"])
-    out = dict(ordered[(len(ordered) - 1) // 2])
-    out["images_per_second_range"] = [ordered[0]["images_per_second"], ordered[-1]["images_per_second"]]
-    out["warmup_seconds"] = rounds[0]["warmup_seconds"]  # the first round's: compilation before any cache
-    return out
+def _summary(rounds: list[dict]) -> dict:
+    """One lever's rounds: images/s as a summary (median, range), the medians of ms/step and of
+    the timed seconds, the warm-up of the first round (compilation before any cache)."""
+    first = rounds[0]
+    return {"batch_size": first["batch_size"], "steps": first["steps"],
+            "images_per_second": summarize([m["images_per_second"] for m in rounds]),
+            "ms_per_step": statistics.median(m["ms_per_step"] for m in rounds),
+            "seconds": statistics.median(m["seconds"] for m in rounds), "warmup_seconds": first["warmup_seconds"]}
 
 
 def format_report(r: dict) -> str:
     lines = [f"equipose.bench levers — experiment {r['experiment']} {' '.join(r['overrides'])}, {r['threads']} threads; "
-             f"images/s of whole training steps (data included), median of {r['repeats']} interleaved rounds "
-             f"(range), ratio to lever={r['reference']}",
+             f"images/s of whole training steps (data included), median of {r['rounds']} interleaved rounds "
+             f"(min–max), ratio of medians to lever={r['reference']}",
              f"  {'lever':<15}{'batch':>6}{'ms/step':>10}{'images/s':>10}{'range':>15}{'ratio':>8}{'warm-up s':>11}"]
     for name, m in r["levers"].items():
         if "error" in m:
             lines.append(f"  {name:<15}failed: {m['error']}")
             continue
-        lo, hi = m["images_per_second_range"]
-        lines.append(f"  {name:<15}{m['batch_size']:>6}{m['ms_per_step']:>10.1f}{m['images_per_second']:>10.1f}"
+        ips = m["images_per_second"]
+        lo, hi = ips["min"], ips["max"]
+        lines.append(f"  {name:<15}{m['batch_size']:>6}{m['ms_per_step']:>10.1f}{ips['median']:>10.1f}"
                      f"{f'{lo:.0f}–{hi:.0f}':>15}{m['ratio']:>8.2f}{m['warmup_seconds']:>11.1f}")
     return "\n".join(lines)

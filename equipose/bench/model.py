@@ -10,12 +10,15 @@ head, MSE loss), in training mode:
 - parameters per part;
 - the equivariance error of the paper's head (S2 conv → grid ReLU → SO(3) conv, float64)
   against the activation resolution, with the activation's forward time.
+
+Every time is the median of ``--rounds`` interleaved rounds (backbone, rest and full step in
+turn within each round), printed with the rounds' range; shares are ratios of medians
+(:mod:`equipose.bench.timing`).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 import torch
 from torch import nn
@@ -24,39 +27,35 @@ from equipose import so3
 from equipose.nn import Backbone, EquivariantTrunk, PoseHead, SphericalMapper, rotate_s2, rotate_so3
 from equipose.nn.losses import WignerLoss
 
+from .timing import add_rounds_argument, fmt_range, ratio, summarize, timed_rounds
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--image-size", type=int, default=224)
     p.add_argument("--backbones", nargs="+", default=["resnet50", "resnet18"])
-    p.add_argument("--repeat", type=int, default=3, help="timed repetitions (best is reported)")
+    add_rounds_argument(p)
     p.add_argument("--resolutions", nargs="+", type=int, default=[4, 6, 8, 10, 12, 16])
-
-
-def _best(fn, repeat):
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def _params(module: nn.Module) -> int:
     return sum(p.numel() for p in module.parameters())
 
 
-def _measure(name: str, batch: int, size: int, repeat: int) -> dict:
-    t0 = time.perf_counter()
-    backbone = Backbone(name, image_size=size).train()
-    t_backbone = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    reduce = nn.Conv2d(backbone.out_channels, 512, 1)
-    mapper = SphericalMapper(512, backbone.feature_size, 6)
-    trunk = EquivariantTrunk(512, 6)
-    head = PoseHead("wigner", 6)
-    loss = WignerLoss(6)
-    t_rest = time.perf_counter() - t0
+def _measure(name: str, batch: int, size: int, rounds: int) -> dict:
+    built: dict = {}
+
+    def build_backbone():
+        built["backbone"] = Backbone(name, image_size=size).train()
+
+    def build_rest():  # after build_backbone in every round: its shapes
+        bb = built["backbone"]
+        built["rest"] = (nn.Conv2d(bb.out_channels, 512, 1), SphericalMapper(512, bb.feature_size, 6),
+                         EquivariantTrunk(512, 6), PoseHead("wigner", 6), WignerLoss(6))
+
+    construct = timed_rounds({"backbone": build_backbone, "rest": build_rest}, rounds, warmup=0)
+    backbone = built["backbone"]
+    reduce, mapper, trunk, head, loss = built["rest"]
     rest = nn.ModuleDict({"reduce": reduce, "mapper": mapper, "trunk": trunk, "head": head}).train()
 
     images = torch.randn(batch, 3, size, size)
@@ -68,8 +67,7 @@ def _measure(name: str, batch: int, size: int, repeat: int) -> dict:
     with torch.no_grad():
         feats = backbone(images)
     with torch.no_grad():
-        fwd_bb = _best(lambda: backbone(images), repeat)
-        fwd_rest = _best(lambda: rest_forward(feats), repeat)
+        fwd = timed_rounds({"backbone": lambda: backbone(images), "rest": lambda: rest_forward(feats)}, rounds)
     grad_out = torch.randn_like(feats)
 
     def step_backbone():
@@ -81,23 +79,23 @@ def _measure(name: str, batch: int, size: int, repeat: int) -> dict:
     def step_full():
         rest_forward(backbone(images)).backward()
 
-    step_bb, step_r, step_f = (_best(f, repeat) for f in (step_backbone, step_rest, step_full))
+    step = timed_rounds({"backbone": step_backbone, "rest": step_rest, "full": step_full}, rounds)
+    per_image = lambda d: {k: summarize(v["rounds"], scale=1e3 / batch) for k, v in d.items()}  # noqa: E731
     return {
         "backbone": name,
         "batch": batch,
         "image_size": size,
         "feature_size": list(backbone.feature_size),
-        "construct_s": {"backbone": t_backbone, "rest": t_rest},
+        "construct_s": construct,
         "params": {"backbone": _params(backbone), "reduce": _params(reduce), "mapper": _params(mapper),
                    "trunk": _params(trunk), "head": _params(head)},
-        "forward_ms_per_image": {"backbone": 1e3 * fwd_bb / batch, "rest": 1e3 * fwd_rest / batch},
-        "train_step_ms_per_image": {"backbone": 1e3 * step_bb / batch, "rest": 1e3 * step_r / batch,
-                                    "full": 1e3 * step_f / batch},
-        "rest_share_of_step": step_r / step_f,
+        "forward_ms_per_image": per_image(fwd),
+        "train_step_ms_per_image": per_image(step),
+        "rest_share_of_step": ratio(step["rest"], step["full"]),
     }
 
 
-def _equivariance_error(resolution: int, seed: int = 0) -> dict:
+def _equivariance_error(resolution: int, rounds: int, seed: int = 0) -> dict:
     gen = torch.Generator().manual_seed(seed)
     torch.manual_seed(seed)
     trunk = EquivariantTrunk(64, 6, hidden=8, activation="grid_relu", activation_resolution=resolution).double()
@@ -110,42 +108,45 @@ def _equivariance_error(resolution: int, seed: int = 0) -> dict:
             errors.append(((trunk(rotate_s2(x, g)) - rotate_so3(y, g)).norm() / y.norm()).item())
         z = trunk.s2_conv(x).float()
         act = trunk.activation.float()
-        t = _best(lambda: act(z), 3)
+        t = timed_rounds({"activation": lambda: act(z)}, rounds)["activation"]
     return {"resolution": resolution, "grid_points": act.to_grid_matrix.shape[1],
-            "relative_error": sum(errors) / len(errors), "activation_ms_batch8": 1e3 * t}
+            "relative_error": sum(errors) / len(errors), "activation_ms_batch8": summarize(t["rounds"], scale=1e3)}
 
 
 def run(args: argparse.Namespace) -> dict:
     torch.manual_seed(0)
     result = {"torch_threads": torch.get_num_threads(),
-              "models": [_measure(b, args.batch, args.image_size, args.repeat) for b in args.backbones],
-              "activation_resolution": [_equivariance_error(r) for r in args.resolutions]}
+              "rounds": args.rounds,
+              "models": [_measure(b, args.batch, args.image_size, args.rounds) for b in args.backbones],
+              "activation_resolution": [_equivariance_error(r, args.rounds) for r in args.resolutions]}
     default = next((r for r in result["activation_resolution"] if r["resolution"] == 10), None)
     r50 = next((m for m in result["models"] if m["backbone"] == "resnet50"), None)
     result["goals"] = {
         "rest_le_15pct_of_step_resnet50": None if r50 is None else r50["rest_share_of_step"] <= 0.15,
-        "rest_constructs_le_1s": all(m["construct_s"]["rest"] <= 1.0 for m in result["models"]),
+        "rest_constructs_le_1s": all(m["construct_s"]["rest"]["median"] <= 1.0 for m in result["models"]),
         "default_resolution_error_le_5e-3": None if default is None else default["relative_error"] <= 5e-3,
     }
     return result
 
 
 def format_report(r: dict) -> str:
-    lines = [f"equipose.bench model — CPU, {r['torch_threads']} threads", ""]
+    lines = [f"equipose.bench model — CPU, {r['torch_threads']} threads; median of {r['rounds']} interleaved rounds (min–max)", ""]
     for m in r["models"]:
         f, s, p, c = m["forward_ms_per_image"], m["train_step_ms_per_image"], m["params"], m["construct_s"]
         lines += [
             f"{m['backbone']} at {m['image_size']}² (feature map {m['feature_size'][0]}×{m['feature_size'][1]}), batch {m['batch']}",
-            f"  construct: backbone {c['backbone']:.2f} s, rest {c['rest']:.2f} s",
-            f"  forward ms/image:       backbone {f['backbone']:8.1f}   rest {f['rest']:7.1f}",
-            f"  fwd+bwd ms/image:       backbone {s['backbone']:8.1f}   rest {s['rest']:7.1f}   full step {s['full']:8.1f}",
+            f"  construct: backbone {fmt_range(c['backbone'], '.2f', ' s')}, rest {fmt_range(c['rest'], '.2f', ' s')}",
+            f"  forward ms/image:       backbone {fmt_range(f['backbone']):>22}   rest {fmt_range(f['rest']):>20}",
+            f"  fwd+bwd ms/image:       backbone {fmt_range(s['backbone']):>22}   rest {fmt_range(s['rest']):>20}   "
+            f"full step {fmt_range(s['full']):>22}",
             f"  rest share of the training step: {100 * m['rest_share_of_step']:.1f}%",
             "  parameters: " + ", ".join(f"{k} {v:,}" for k, v in p.items()),
             "",
         ]
     lines.append("Equivariance error of the head (grid ReLU) against the activation resolution")
-    lines.append(f"  {'resolution':>10}{'grid points':>13}{'rel. error':>12}{'ms (b=8)':>10}")
+    lines.append(f"  {'resolution':>10}{'grid points':>13}{'rel. error':>12}{'ms (b=8)':>22}")
     for a in r["activation_resolution"]:
-        lines.append(f"  {a['resolution']:>10}{a['grid_points']:>13}{a['relative_error']:>12.2e}{a['activation_ms_batch8']:>10.1f}")
+        lines.append(f"  {a['resolution']:>10}{a['grid_points']:>13}{a['relative_error']:>12.2e}"
+                     f"{fmt_range(a['activation_ms_batch8']):>22}")
     lines += ["", "Goals: " + ", ".join(f"{k}={'yes' if v else ('n/a' if v is None else 'NO')}" for k, v in r["goals"].items())]
     return "\n".join(lines)

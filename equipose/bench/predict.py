@@ -2,7 +2,12 @@
 paper configuration (ResNet-50, 224², L = 6), with the readout on the flat level-5 grid (its
 Wigner matrix precomputed, as the paper) against the hierarchical readout. On a GPU when one
 is present (CUDA events, peak allocated memory), on the CPU otherwise (wall clock; memory = the
-peak resident set of a fresh process above its size once the model is loaded)."""
+peak resident set of a fresh process above its size once the model is loaded).
+
+Each round runs the two readouts in turn, each in a fresh process (flat, hierarchical, flat,
+hierarchical, …; ``--rounds``); a round's time is that process's median over ``--frames``
+frames, and the figure is the median over the rounds with their range, the speed-up the ratio
+of medians (:mod:`equipose.bench.timing`); the peak memory is the largest of the rounds'."""
 
 from __future__ import annotations
 
@@ -17,6 +22,7 @@ import torch
 from equipose import so3
 
 from .so3 import _proc_status_bytes, _reset_peak_rss
+from .timing import add_rounds_argument, fmt_range, interleave, ratio, summarize
 
 METHODS = ("flat", "hierarchical")
 
@@ -27,6 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backbone", default="resnet50")
     p.add_argument("--image-size", type=int, default=224)
     p.add_argument("--level", type=int, default=5)
+    add_rounds_argument(p, default=3)
 
 
 def child(method: str, device: str, frames: int, backbone: str, size: int, level: int) -> dict:
@@ -73,13 +80,22 @@ def child(method: str, device: str, frames: int, backbone: str, size: int, level
 
 def run(args: argparse.Namespace) -> dict:
     result = {"device": args.device, "backbone": args.backbone, "image_size": args.image_size, "level": args.level,
-              "grid_size": so3.so3_healpix_size(args.level)}
-    for method in METHODS:
+              "grid_size": so3.so3_healpix_size(args.level), "rounds": args.rounds}
+
+    def in_fresh_process(method: str):
         code = ("import json; from equipose.bench.predict import child; "
                 f"print(json.dumps(child({method!r}, {args.device!r}, {args.frames}, {args.backbone!r}, {args.image_size}, {args.level})))")
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        result[method] = json.loads(out.stdout.strip().splitlines()[-1])
-    result["speedup_hierarchical"] = result["flat"]["ms_per_frame"] / result["hierarchical"]["ms_per_frame"]
+
+        def once() -> dict:
+            out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+            return json.loads(out.stdout.strip().splitlines()[-1])
+        return once
+
+    rounds = interleave({m: in_fresh_process(m) for m in METHODS}, args.rounds)
+    for method, values in rounds.items():
+        result[method] = {"ms_per_frame": summarize([v["ms_per_frame"] for v in values]),
+                          "peak_mib": max(v["peak_mib"] for v in values)}
+    result["speedup_hierarchical"] = ratio(result["flat"]["ms_per_frame"], result["hierarchical"]["ms_per_frame"])
     result["paper_rtx3090"] = {"ours_ms": 10.9, "ours_gb": 5.17, "i2s_ms": 28.6, "i2s_gb": 1.16}
     return result
 
@@ -88,9 +104,9 @@ def format_report(r: dict) -> str:
     f, h = r["flat"], r["hierarchical"]
     return "\n".join([
         f"equipose.bench predict — {r['backbone']} at {r['image_size']}², L = 6, level-{r['level']} readout "
-        f"({r['grid_size']} rotations), batch 1, device {r['device']}",
-        f"  flat (precomputed grid matrix)  {f['ms_per_frame']:9.1f} ms/frame  {f['peak_mib']:9.0f} MiB",
-        f"  hierarchical                    {h['ms_per_frame']:9.1f} ms/frame  {h['peak_mib']:9.0f} MiB",
+        f"({r['grid_size']} rotations), batch 1, device {r['device']}; median of {r['rounds']} interleaved rounds (min–max)",
+        f"  flat (precomputed grid matrix)  {fmt_range(f['ms_per_frame'], '.1f', ' ms/frame'):>34}  {f['peak_mib']:9.0f} MiB",
+        f"  hierarchical                    {fmt_range(h['ms_per_frame'], '.1f', ' ms/frame'):>34}  {h['peak_mib']:9.0f} MiB",
         f"  hierarchical is {r['speedup_hierarchical']:.1f}x faster per frame",
         "  paper (RTX 3090): 10.9 ms and 5.17 GB (ours), 28.6 ms and 1.16 GB (image2sphere)",
     ])

@@ -16,6 +16,10 @@ Measured in one run on this machine:
    process on the CPU, peak allocated memory on CUDA); on ``--images`` images the fraction where
    hierarchical and flat return rotations within one level-5 bin, and each one's median error
    against the true rotation.
+
+Every time is the median of ``--rounds`` interleaved rounds (ours, e3nn, ours, e3nn, …; the
+three readouts in turn at each batch size), printed with the rounds' range; speed-ups are
+ratios of medians (:mod:`equipose.bench.timing`).
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from e3nn import o3
 
 from equipose import so3
 
+from .timing import add_rounds_argument, fmt_range, interleave, ratio, summarize, timed_rounds
+
 LMAX = 6
 
 
@@ -43,6 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise", type=float, default=0.25, help="std of the Gaussian noise added to each Ψ entry")
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--seed", type=int, default=0)
+    add_rounds_argument(p)
 
 
 def _e3nn_flat_wigner(rotations: torch.Tensor, lmax: int) -> torch.Tensor:
@@ -54,18 +61,6 @@ def _e3nn_flat_wigner(rotations: torch.Tensor, lmax: int) -> torch.Tensor:
 def _sync(device: torch.device) -> None:
     if device.type == "cuda":
         torch.cuda.synchronize(device)
-
-
-def _timed(fn, device, repeat=1):
-    best = math.inf
-    out = None
-    for _ in range(repeat):
-        _sync(device)
-        t0 = time.perf_counter()
-        out = fn()
-        _sync(device)
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def _readout_fn(method: str, psi: torch.Tensor, level: int, grid_wigner: torch.Tensor | None):
@@ -147,44 +142,57 @@ def _peak_memory(method: str, batch: int, level: int, device: str) -> float:
 def run(args: argparse.Namespace) -> dict:
     device = torch.device(args.device)
     gen = torch.Generator().manual_seed(args.seed)
-    result: dict = {"device": str(device), "torch_threads": torch.get_num_threads(), "lmax": LMAX}
+    rounds = args.rounds
+    sync = lambda: _sync(device)  # noqa: E731
+    result: dict = {"device": str(device), "torch_threads": torch.get_num_threads(), "lmax": LMAX, "rounds": rounds}
 
-    # 1. Wigner-D throughput
+    # 1. Wigner-D throughput: ours and e3nn interleaved
     rot = so3.random_rotations(args.rotations, generator=gen).to(device)
-    so3.flat_wigner(rot[:10], LMAX), _e3nn_flat_wigner(rot[:10], LMAX)  # warm-up
-    t_ours, ours = _timed(lambda: so3.flat_wigner(rot, LMAX), device, repeat=3)
-    t_e3nn, ref = _timed(lambda: _e3nn_flat_wigner(rot, LMAX), device)
+    ours, ref = so3.flat_wigner(rot, LMAX), _e3nn_flat_wigner(rot, LMAX)
+    max_diff = float((ours - ref).abs().max())
+    del ours, ref
+    t = timed_rounds({"ours": lambda: so3.flat_wigner(rot, LMAX), "e3nn": lambda: _e3nn_flat_wigner(rot, LMAX)},
+                     rounds, warmup=0, sync=sync)  # the calls above warmed both
     result["wigner"] = {
         "rotations": args.rotations,
-        "ours_s": t_ours,
-        "e3nn_s": t_e3nn,
-        "ours_rotations_per_s": args.rotations / t_ours,
-        "e3nn_rotations_per_s": args.rotations / t_e3nn,
-        "speedup": t_e3nn / t_ours,
-        "max_abs_diff_float32": float((ours - ref).abs().max()),
+        "ours_s": t["ours"],
+        "e3nn_s": t["e3nn"],
+        "ours_rotations_per_s": args.rotations / t["ours"]["median"],
+        "e3nn_rotations_per_s": args.rotations / t["e3nn"]["median"],
+        "speedup": ratio(t["e3nn"], t["ours"]),
+        "max_abs_diff_float32": max_diff,
     }
-    del ours, ref
 
     # 2. readout to level-5 precision
     level = args.level
-    t_grid, grid_wigner = _timed(lambda: _grid_wigner(level, device), device)
+    built: list = [None]
+
+    def build_grid():
+        built[0] = None  # one grid matrix alive at a time
+        sync()
+        t0 = time.perf_counter()
+        built[0] = _grid_wigner(level, device)
+        sync()
+        return time.perf_counter() - t0
+
+    t_grid = summarize(interleave({"grid": build_grid}, rounds)["grid"])
+    grid_wigner = built[0]
     truth = so3.random_rotations(args.images, generator=gen).to(device)
     noise = torch.randn(args.images, so3.wigner_dim(LMAX), generator=gen).to(device)
     psi = so3.flat_wigner(truth, LMAX) + args.noise * noise
-    so3.readout_hierarchical(psi[:1], level)  # warm the start-level cache
     methods = ("flat_cached", "flat_streamed", "hierarchical")
     readout: dict = {"level": level, "grid_size": so3.so3_healpix_size(level),
                      "grid_wigner_precompute_s": t_grid, "grid_wigner_mib": grid_wigner.numel() * 4 / 2**20,
                      "noise_std": args.noise, "images": args.images}
-    for method in methods:
-        per = {}
-        for batch in (1, 64):
-            b = min(batch, args.images)
-            repeat = 1 if method == "flat_streamed" else 3
-            t, _ = _timed(_readout_fn(method, psi[:b], level, grid_wigner), device, repeat=repeat)
-            per[f"ms_per_image_batch{batch}"] = 1e3 * t / b
-        per["peak_mib_batch1"] = _peak_memory(method, 1, level, str(device))
-        readout[method] = per
+    per: dict = {m: {} for m in methods}
+    for batch in (1, 64):
+        b = min(batch, args.images)
+        t = timed_rounds({m: _readout_fn(m, psi[:b], level, grid_wigner) for m in methods}, rounds, sync=sync)
+        for m in methods:
+            per[m][f"ms_per_image_batch{batch}"] = summarize(t[m]["rounds"], scale=1e3 / b)
+    for m in methods:
+        per[m]["peak_mib_batch1"] = _peak_memory(m, 1, level, str(device))
+        readout[m] = per[m]
     flat_rot = torch.cat([so3.readout_flat(psi[i : i + 64], level, grid_wigner=grid_wigner)[0]
                           for i in range(0, args.images, 64)])
     hier_rot = so3.readout_hierarchical(psi, level, top_k=8)[0]
@@ -195,8 +203,8 @@ def run(args: argparse.Namespace) -> dict:
     readout["median_error_deg_flat"] = float(deg(flat_rot, truth).median())
     readout["median_error_deg_hierarchical"] = float(deg(hier_rot, truth).median())
     fc, hi = readout["flat_cached"], readout["hierarchical"]
-    readout["speedup_hierarchical_vs_flat_cached_batch1"] = fc["ms_per_image_batch1"] / hi["ms_per_image_batch1"]
-    readout["speedup_hierarchical_vs_flat_cached_batch64"] = fc["ms_per_image_batch64"] / hi["ms_per_image_batch64"]
+    readout["speedup_hierarchical_vs_flat_cached_batch1"] = ratio(fc["ms_per_image_batch1"], hi["ms_per_image_batch1"])
+    readout["speedup_hierarchical_vs_flat_cached_batch64"] = ratio(fc["ms_per_image_batch64"], hi["ms_per_image_batch64"])
     readout["memory_ratio_hierarchical_vs_flat_cached"] = hi["peak_mib_batch1"] / max(fc["peak_mib_batch1"], 1e-9)
     result["readout"] = readout
     result["goals"] = {
@@ -211,21 +219,23 @@ def run(args: argparse.Namespace) -> dict:
 def format_report(r: dict) -> str:
     w, ro = r["wigner"], r["readout"]
     lines = [
-        f"equipose.bench so3 — device {r['device']}, {r['torch_threads']} threads, L = {r['lmax']}",
+        f"equipose.bench so3 — device {r['device']}, {r['torch_threads']} threads, L = {r['lmax']}; "
+        f"median of {r['rounds']} interleaved rounds (min–max), speed-ups as ratios of medians",
         "",
         f"Flat Wigner-D, {w['rotations']} rotations (float32)",
-        f"  ours   {w['ours_s']:8.3f} s   {w['ours_rotations_per_s']:12.0f} rotations/s",
-        f"  e3nn   {w['e3nn_s']:8.3f} s   {w['e3nn_rotations_per_s']:12.0f} rotations/s",
+        f"  ours   {fmt_range(w['ours_s'], '.3f', ' s'):<28}{w['ours_rotations_per_s']:12.0f} rotations/s",
+        f"  e3nn   {fmt_range(w['e3nn_s'], '.3f', ' s'):<28}{w['e3nn_rotations_per_s']:12.0f} rotations/s",
         f"  speedup {w['speedup']:.1f}x   (max |ours - e3nn| = {w['max_abs_diff_float32']:.2e})",
         "",
         f"Readout to level {ro['level']} ({ro['grid_size']} rotations, "
         f"{so3.so3_healpix_resolution_deg(ro['level'])}°), noise std {ro['noise_std']}",
-        f"  grid Wigner matrix: {ro['grid_wigner_mib']:.0f} MiB, built in {ro['grid_wigner_precompute_s']:.1f} s",
-        f"  {'method':<14}{'ms/img b=1':>12}{'ms/img b=64':>13}{'peak MiB b=1':>14}",
+        f"  grid Wigner matrix: {ro['grid_wigner_mib']:.0f} MiB, built in {fmt_range(ro['grid_wigner_precompute_s'], '.2f', ' s')}",
+        f"  {'method':<14}{'ms/img b=1':>26}{'ms/img b=64':>26}{'peak MiB b=1':>14}",
     ]
     for m in ("flat_cached", "flat_streamed", "hierarchical"):
         x = ro[m]
-        lines.append(f"  {m:<14}{x['ms_per_image_batch1']:12.2f}{x['ms_per_image_batch64']:13.2f}{x['peak_mib_batch1']:14.1f}")
+        lines.append(f"  {m:<14}{fmt_range(x['ms_per_image_batch1'], '.2f'):>26}{fmt_range(x['ms_per_image_batch64'], '.2f'):>26}"
+                     f"{x['peak_mib_batch1']:14.1f}")
     lines += [
         f"  hierarchical vs flat_cached: {ro['speedup_hierarchical_vs_flat_cached_batch1']:.0f}x faster at batch 1, "
         f"{ro['speedup_hierarchical_vs_flat_cached_batch64']:.0f}x at batch 64, "

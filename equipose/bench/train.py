@@ -7,18 +7,22 @@ platform's ``PoseModule`` and times, per step: data loading (the configured Data
 rendered or released training set, when it is on disk; JPEG/LMDB decoding or the prepared cache
 as configured), backbone, 1×1 reduction, spherical mapper, S² convolution, SO(3) activation,
 SO(3) convolution, head, loss, backward and optimizer step. Forward parts are timed one after
-the other on the step's own tensors; the median over ``--steps`` steps (after one warm-up) is
-reported with each part's share of the total.
+the other on the step's own tensors, so each step is one interleaved round of all the parts:
+each part's median over ``--rounds`` steps (after one warm-up) is reported with the steps'
+range and its share of the sum of the medians. ``--seconds`` adds whole training steps on
+synthetic batches, in ``--rounds`` spells of equal length: images/s is their median, with the
+range (:mod:`equipose.bench.timing`).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import time
 
 import torch
+
+from .timing import fmt_range, interleave, sample_load, summarize
 
 __all__ = ["add_arguments", "run", "format_report", "PARTS"]
 
@@ -28,7 +32,8 @@ PARTS = ("data", "backbone", "reduce", "mapper", "s2_conv", "activation", "so3_c
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--experiment", default="demo", help="experiment config (none: the defaults)")
     p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides, e.g. image_size=224")
-    p.add_argument("--steps", type=int, default=5)
+    p.add_argument("--rounds", "--steps", dest="rounds", type=int, default=5,
+                   help="timed training steps of the profile (each one round of all parts; default: %(default)s)")
     p.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (synchronised around every part)")
     p.add_argument("--seconds", type=float, default=None,
@@ -67,6 +72,8 @@ def run(args: argparse.Namespace) -> dict:
     from equipose import so3
     from equipose.nn import label_to_network
 
+    if args.rounds < 1:
+        raise ValueError(f"--rounds must be at least 1 (got {args.rounds}).")
     if args.threads:
         torch.set_num_threads(args.threads)
     device = torch.device(getattr(args, "device", "cpu"))
@@ -87,7 +94,7 @@ def run(args: argparse.Namespace) -> dict:
         loader = iter(dm.train_dataloader())
     m = module.model
     times = {p: [] for p in PARTS}
-    for step in range(args.steps + 1):
+    for step in range(args.rounds + 1):
         if loader is not None:
             batch, t = _timed(lambda: next(loader))
         else:
@@ -120,22 +127,27 @@ def run(args: argparse.Namespace) -> dict:
         if step:  # the first step warms up (allocations, lazy tables)
             for k, v in parts.items():
                 times[k].append(v)
+            sample_load()
     throughput = None
     if getattr(args, "seconds", None):
-        throughput = _throughput(module, optimizer, batch_size, size, batch["img"].shape[1], device, float(args.seconds))
-    median = {k: statistics.median(v) for k, v in times.items()}
-    measured = {k: v for k, v in median.items() if v == v}  # data is NaN without data on disk
+        throughput = _throughput(module, optimizer, batch_size, size, batch["img"].shape[1], device, float(args.seconds),
+                                 args.rounds)
+    # data is NaN without data on disk: no figure then
+    seconds = {k: None if any(x != x for x in v) else summarize(v) for k, v in times.items()}
+    measured = {k: v["median"] for k, v in seconds.items() if v is not None}
     total = sum(measured.values())
     return {"experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
             "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
-            "threads": torch.get_num_threads(), "steps": args.steps, "data_on_disk": loader is not None,
-            "seconds": median, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
+            "threads": torch.get_num_threads(), "rounds": args.rounds, "data_on_disk": loader is not None,
+            "seconds": seconds, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
             "images_per_second": batch_size / total, "device": str(device), "throughput": throughput}
 
 
-def _throughput(module, optimizer, batch_size: int, size: int, channels: int, device, seconds: float) -> dict:
+def _throughput(module, optimizer, batch_size: int, size: int, channels: int, device, seconds: float,
+                rounds: int = 1) -> dict:
     """Whole training steps (forward, loss, backward, optimizer) on synthetic batches for
-    ``seconds``: steps, images and images per second (after one warm-up step)."""
+    ``seconds`` in all, in ``rounds`` spells of ``seconds / rounds`` each (after one warm-up
+    step): steps, images, seconds, and images/s as the spells' summary (median, range)."""
     from equipose import so3
     from equipose.nn import label_to_network
 
@@ -149,31 +161,39 @@ def _throughput(module, optimizer, batch_size: int, size: int, channels: int, de
         out.loss.backward()
         optimizer.step()
 
+    def spell() -> tuple[int, float]:
+        if _SYNC["cuda"]:
+            torch.cuda.synchronize()
+        t0, steps = time.perf_counter(), 0
+        while time.perf_counter() - t0 < seconds / rounds:
+            step()
+            steps += 1
+        if _SYNC["cuda"]:
+            torch.cuda.synchronize()
+        return steps, time.perf_counter() - t0
+
     step()
-    if _SYNC["cuda"]:
-        torch.cuda.synchronize()
-    t0, steps = time.perf_counter(), 0
-    while time.perf_counter() - t0 < seconds:
-        step()
-        steps += 1
-    if _SYNC["cuda"]:
-        torch.cuda.synchronize()
-    elapsed = time.perf_counter() - t0
-    return {"seconds": elapsed, "steps": steps, "images": steps * batch_size, "images_per_second": steps * batch_size / elapsed}
+    spells = interleave({"steps": spell}, rounds)["steps"]
+    steps, elapsed = sum(n for n, _ in spells), sum(t for _, t in spells)
+    return {"seconds": elapsed, "steps": steps, "images": steps * batch_size,
+            "images_per_second": summarize([n * batch_size / t for n, t in spells])}
 
 
 def format_report(r: dict) -> str:
     lines = [f"equipose.bench train — experiment {r['experiment']} {' '.join(r['overrides'])}: {r['backbone']} "
              f"(stages {r['backbone_stages']}) at {r['image_size']}², batch {r['batch_size']}, {r['threads']} threads, "
-             f"median of {r['steps']} steps",
-             f"  {'part':<12}{'ms/step':>10}{'share':>9}"]
+             f"median of {r['rounds']} steps (min–max)",
+             f"  {'part':<12}{'ms/step':>26}{'share':>9}"]
     for k in PARTS:
         v = r["seconds"][k]
-        share = r["share"].get(k)
-        lines.append(f"  {k:<12}{1e3 * v:>10.1f}{'' if share is None else f'{100 * share:>8.1f}%'}"
-                     + ("   (no data on disk: synthetic batches)" if k == "data" and share is None else ""))
-    lines.append(f"  {'step':<12}{1e3 * r['step_seconds']:>10.1f}    {r['images_per_second']:.1f} images/s")
+        if v is None:
+            lines.append(f"  {k:<12}{'—':>26}{'':>9}   (no data on disk: synthetic batches)")
+            continue
+        ms = summarize(v["rounds"], scale=1e3)
+        lines.append(f"  {k:<12}{fmt_range(ms):>26}{100 * r['share'][k]:>8.1f}%")
+    lines.append(f"  {'step':<12}{1e3 * r['step_seconds']:>26.1f}    {r['images_per_second']:.1f} images/s (sum of the medians)")
     if r.get("throughput"):
         t = r["throughput"]
-        lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, {t['images_per_second']:.1f} images/s")
+        lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, "
+                     f"{fmt_range(t['images_per_second'], '.1f', ' images/s')} over {len(t['images_per_second']['rounds'])} spells")
     return "\n".join(lines)

@@ -10,7 +10,7 @@ TINY = ["model/backbone=resnet18", "image_size=32", "model.channels=16", "lmax=2
 
 
 def test_each_lever_is_timed_with_its_own_recipe_against_the_first(tmp_path, capsys):
-    args = ["levers", "--json", "--experiment", "none", "--levers", "none,ema", "--steps", "3", "--warmup", "1", "--repeats", "1",
+    args = ["levers", "--json", "--experiment", "none", "--levers", "none,ema", "--steps", "3", "--warmup", "1", "--rounds", "1",
             "--override", *TINY, f"paths.data_dir={tmp_path}"]
     assert main(args) == 0  # the first lever renders the missing tiny set, as train.py would
     r = json.loads(capsys.readouterr().out)
@@ -19,10 +19,11 @@ def test_each_lever_is_timed_with_its_own_recipe_against_the_first(tmp_path, cap
     assert [levers[k]["batch_size"] for k in levers] == [4, 4]
     for m in levers.values():
         assert m["steps"] == 3 and m["seconds"] > 0 and m["warmup_seconds"] > 0
-        assert m["images_per_second"] == pytest.approx(3 * m["batch_size"] / m["seconds"])
+        assert m["images_per_second"]["rounds"] == [pytest.approx(3 * m["batch_size"] / m["seconds"])]
         assert m["ms_per_step"] == pytest.approx(1e3 * m["seconds"] / 3)
     assert levers["none"]["ratio"] == 1.0
-    assert levers["ema"]["ratio"] == pytest.approx(levers["ema"]["images_per_second"] / levers["none"]["images_per_second"])
+    assert levers["ema"]["ratio"] == pytest.approx(levers["ema"]["images_per_second"]["median"]
+                                                   / levers["none"]["images_per_second"]["median"])
 
 
 def test_a_lever_adds_only_its_own_callbacks(tmp_path):
@@ -55,10 +56,10 @@ def test_a_lever_that_fails_is_reported_and_the_others_measured(monkeypatch, cap
                 "warmup_seconds": 0.5}
 
     monkeypatch.setattr(levers, "_measure", measure)
-    assert main(["levers", "--json", "--levers", "none,compile,batch8", "--steps", "2", "--repeats", "2"]) == 0
+    assert main(["levers", "--json", "--levers", "none,compile,batch8", "--steps", "2", "--rounds", "2"]) == 0
     r = json.loads(capsys.readouterr().out)["levers"]
     assert r["compile"] == {"error": "RuntimeError('no C++ compiler')"} and r["batch8"]["ratio"] == 1.0
-    assert main(["levers", "--levers", "none,compile", "--steps", "2", "--repeats", "1"]) == 0
+    assert main(["levers", "--levers", "none,compile", "--steps", "2", "--rounds", "1"]) == 0
     assert "compile        failed: RuntimeError('no C++ compiler')" in capsys.readouterr().out
 
 
@@ -75,10 +76,14 @@ def test_rounds_are_interleaved_and_the_median_round_reported(monkeypatch, capsy
                 "images_per_second": ips, "ms_per_step": 1.0, "warmup_seconds": float(len(calls))}
 
     monkeypatch.setattr(levers, "_measure", measure)
-    assert main(["levers", "--json", "--levers", "none,batch8", "--steps", "2", "--repeats", "3"]) == 0
+    assert main(["levers", "--json", "--levers", "none,batch8", "--steps", "2", "--rounds", "3"]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert calls == ["none", "batch8"] * 3 and r["repeats"] == 3
+    assert calls == ["none", "batch8"] * 3 and r["rounds"] == 3
     none, batch8 = r["levers"]["none"], r["levers"]["batch8"]
-    assert none["images_per_second"] == 200.0 and none["images_per_second_range"] == [100.0, 300.0]
-    assert batch8["images_per_second"] == 60.0 and batch8["ratio"] == 0.3 and batch8["ratio_range"] == [0.25, 0.35]
+    assert none["images_per_second"] == {"median": 200.0, "min": 100.0, "max": 300.0, "rounds": [100.0, 300.0, 200.0]}
+    assert batch8["images_per_second"]["median"] == 60.0 and batch8["ratio"] == 0.3
+    assert batch8["ratio_range"] == [0.25, 0.35]  # each lever's range over the reference's median
     assert none["warmup_seconds"] == 1.0 and batch8["warmup_seconds"] == 2.0  # the first round's
+    # ±50 % around the reference's median: the figure is flagged, the steady one is not
+    assert [w.split(":")[0] for w in r["warnings"] if "rounds range" in w] == ["levers.none.images_per_second",
+                                                                               "levers.batch8.images_per_second"]

@@ -7,7 +7,7 @@ from equipose.bench.__main__ import main
 
 def test_model_bench_cli_small(capsys):
     argv = ["model", "--json", "--batch", "2", "--image-size", "64", "--backbones", "resnet18",
-            "--repeat", "1", "--resolutions", "4", "10"]
+            "--rounds", "1", "--resolutions", "4", "10"]
     assert main(argv) == 0
     r = json.loads(capsys.readouterr().out)
     m = r["models"][0]
