@@ -12,7 +12,9 @@ or, with ``--json``, one JSON list with an object per image: ``image`` (the path
 ``rotation`` (3 × 3, nested lists), ``quaternion_wxyz``, ``euler_yxy_deg``, ``euler_zyz_deg``,
 ``class``. Saves ``<DIR>/<image stem>_prediction.png``: the image beside its SO(3) distribution
 (Mollweide of the first two Euler angles, colour = the third) with the prediction marked.
-An unreadable image is reported by name and the others still print (exit status 1).
+An unreadable image, a folder that holds no image and a ``--plots`` folder that cannot be
+written are each reported in one line while everything else is still predicted and printed
+(exit status 1).
 """
 
 from __future__ import annotations
@@ -38,9 +40,13 @@ IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MIN_IMAGE_SIDE = 16
 
 
-def collect_images(inputs) -> list[str]:
+def collect_images(inputs, skipped: list[str] | None = None) -> list[str]:
     """Image paths from files, folders (their images with :data:`IMAGE_EXTENSIONS`, sorted) and
-    glob patterns, in the order given."""
+    glob patterns, in the order given.
+
+    A folder that holds no image raises ``FileNotFoundError`` — or, when a ``skipped`` list is
+    given, is noted there (one message) while the other inputs are still collected.
+    """
     paths: list[str] = []
     for item in inputs:
         if any(c in item for c in "*?[") and not os.path.exists(item):
@@ -51,7 +57,10 @@ def collect_images(inputs) -> list[str]:
         elif os.path.isdir(item):
             found = sorted(os.path.join(item, f) for f in os.listdir(item) if f.lower().endswith(IMAGE_EXTENSIONS))
             if not found:
-                raise FileNotFoundError(f"folder {item} holds no image (looked for {', '.join(IMAGE_EXTENSIONS)}).")
+                message = f"folder {item} holds no image (looked for {', '.join(IMAGE_EXTENSIONS)})."
+                if skipped is None:
+                    raise FileNotFoundError(message)
+                skipped.append(message)
             paths.extend(found)
         elif os.path.isfile(item):
             paths.append(item)
@@ -151,8 +160,15 @@ def main(argv=None) -> int:
     p.add_argument("--no-plots", action="store_true", help="save no figure")
     a = p.parse_args(argv)
     readout = {k: v for k, v in (("method", a.readout), ("level", a.level)) if v is not None}
-    results = predict_images(collect_images(a.inputs), a.ckpt, a.cls, readout or None)
-    records, failed = [], 0
+    skipped: list[str] = []
+    paths = collect_images(a.inputs, skipped)
+    if not paths:  # every input was an empty folder
+        raise FileNotFoundError(" ".join(skipped))
+    for message in skipped:
+        print(f"[equipose] {message} The other inputs are predicted.", file=sys.stderr)
+    results = predict_images(paths, a.ckpt, a.cls, readout or None)
+    records, failed = [], len(skipped)
+    plots_error = None  # the first failure to write a figure: reported once, after the rotations
     for r in results:
         if "error" in r:
             failed += 1
@@ -161,11 +177,16 @@ def main(argv=None) -> int:
                 records.append({"image": r["image"], "error": r["error"]})
             continue
         rec = _record(r)
-        if not a.no_plots:
-            os.makedirs(a.plots, exist_ok=True)
+        if not a.no_plots and plots_error is None:
             png = os.path.join(a.plots, os.path.splitext(os.path.basename(r["image"]))[0] + "_prediction.png")
-            close(plot_prediction(r["input"], r["probabilities"], r["grid"], r["rotation"], png, os.path.basename(r["image"])))
-            rec["plot"] = png
+            try:
+                os.makedirs(a.plots, exist_ok=True)
+                close(plot_prediction(r["input"], r["probabilities"], r["grid"], r["rotation"], png,
+                                      os.path.basename(r["image"])))
+                rec["plot"] = png
+            except OSError as err:  # a folder that cannot be written: the rotations still print
+                plots_error = f"--plots {a.plots}: cannot write the figures there ({err.strerror or err}); " \
+                              "the rotations are printed without them. Pass --plots a writable folder, or --no-plots."
         records.append(rec)
         if not a.json:
             print(f"{r['image']}\n  rotation (object-to-camera):\n"
@@ -177,8 +198,19 @@ def main(argv=None) -> int:
                 print(f"  figure: {rec['plot']}")
     if a.json:
         print(json.dumps(records, indent=1))
-    return 1 if failed else 0
+    if plots_error:
+        print(f"[equipose] {plots_error}", file=sys.stderr)
+    return 1 if failed or plots_error else 0
+
+
+def _cli() -> int:
+    """``main`` with the refusals (no such checkpoint or input, a bad ``--cls``) as one line."""
+    try:
+        return main()
+    except (FileNotFoundError, ValueError) as err:
+        print(f"[equipose] error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_cli())

@@ -1,0 +1,102 @@
+"""``python -m equipose.predict`` on the probe's cases: one input that cannot be served is
+reported in one line while the others are predicted.
+
+The checkpoint is an untrained tiny model saved as Lightning saves one (its ``state_dict`` and
+``hyper_parameters``): what is pinned is that predict serves every other input, and serves it
+the rotation ``PoseModule.predict_rotations`` gives on the same image.
+"""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from PIL import Image
+
+from equipose.data.images import to_tensor
+from equipose.platform.module import PoseModule
+from equipose.platform.run import load_module
+from equipose.predict import main as predict
+
+TINY_MODEL = dict(backbone="resnet18", image_size=32, channels=16, lmax=2, pretrained=False)
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory):
+    torch.manual_seed(0)
+    module = PoseModule(model=TINY_MODEL, loss={"name": "mse"}, class_names=("object",), readout={"level": 1})
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.ckpt"
+    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams)}, path)
+    return str(path)
+
+
+def _images(folder, n, seed=0):
+    folder.mkdir()
+    rng = np.random.default_rng(seed)
+    paths = []
+    for i in range(n):
+        paths.append(folder / f"img{i}.png")
+        Image.fromarray(rng.integers(0, 256, (32, 32, 3), dtype=np.uint8)).save(paths[-1])
+    return paths
+
+
+def _expected(ckpt, path):
+    module = load_module(ckpt).eval()
+    with torch.no_grad():
+        x = to_tensor(np.array(Image.open(path).convert("RGB")), 32)[None]
+        return module.predict_rotations(module(x, torch.zeros(1, dtype=torch.long)))[0].double()
+
+
+def test_an_empty_folder_in_the_list_is_reported_in_one_line_and_the_other_folders_are_predicted(ckpt, tmp_path, capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (empty / "notes.txt").write_text("no image here")
+    good = _images(tmp_path / "good", 2)
+    assert predict([str(empty), str(tmp_path / "good"), "--ckpt", ckpt, "--json", "--no-plots"]) == 1
+    captured = capsys.readouterr()
+    records = json.loads(captured.out)
+    assert [r["image"] for r in records] == [str(p) for p in good]
+    for rec, path in zip(records, good):
+        assert torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+    (line,) = captured.err.strip().splitlines()
+    assert line.startswith(f"[equipose] folder {empty} holds no image") and "other inputs are predicted" in line
+
+
+def test_only_empty_folders_is_still_a_refusal_naming_them(ckpt, tmp_path):
+    (tmp_path / "a").mkdir()
+    with pytest.raises(FileNotFoundError, match="folder .*a holds no image"):
+        predict([str(tmp_path / "a"), "--ckpt", ckpt])
+
+
+def test_plots_into_a_folder_that_cannot_be_written_still_prints_every_rotation_then_one_line(ckpt, tmp_path, capsys):
+    paths = _images(tmp_path / "imgs", 2)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("a file where the plots folder's parent should be")
+    plots = blocker / "figs"  # cannot be created, for root too
+    assert predict([str(tmp_path / "imgs"), "--ckpt", ckpt, "--plots", str(plots)]) == 1
+    captured = capsys.readouterr()
+    for path in paths:  # each image's rotation, as the table prints it
+        first_row = " ".join(f"{v:+.4f}" for v in _expected(ckpt, path)[0].tolist())
+        assert f"{path}\n  rotation (object-to-camera):\n    {first_row}" in captured.out
+    assert "figure:" not in captured.out and not plots.exists()
+    (line,) = captured.err.strip().splitlines()
+    assert line.startswith(f"[equipose] --plots {plots}: cannot write the figures there") and "--no-plots" in line
+
+
+def test_json_output_with_unwritable_plots_holds_the_rotations(ckpt, tmp_path, capsys):
+    (path,) = _images(tmp_path / "imgs", 1)
+    (tmp_path / "f").write_text("")
+    assert predict([str(path), "--ckpt", ckpt, "--json", "--plots", str(tmp_path / "f" / "x")]) == 1
+    (rec,) = json.loads(capsys.readouterr().out)
+    assert "plot" not in rec and torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+
+
+def test_the_command_line_refuses_in_one_line(ckpt, tmp_path, capsys, monkeypatch):
+    import sys
+
+    from equipose.predict import _cli
+
+    monkeypatch.setattr(sys, "argv", ["predict", str(tmp_path / "missing.png"), "--ckpt", ckpt])
+    assert _cli() == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"[equipose] error: image {tmp_path / 'missing.png'} does not exist."]
