@@ -16,3 +16,6 @@ plots:
   out_dir: ${paths.output_dir}/plots
   num_images: 4
   level: 3
+epoch_line:   # one line per epoch (loss, val median, time) when the output is not a terminal: `make demo > log`
+  _target_: equipose.platform.callbacks.EpochProgressLine
+  always: false

@@ -1,5 +1,6 @@
-"""Lightning callbacks of the platform: ``metrics.json``, ``predictions.csv`` and SO(3)
-distribution plots. Every rotation they write or draw is object-to-camera (the label frame)."""
+"""Lightning callbacks of the platform: ``metrics.json``, ``predictions.csv``, SO(3)
+distribution plots and a progress line per epoch. Every rotation they write or draw is
+object-to-camera (the label frame)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import csv
 import io
 import json
 import os
+import sys
+import time
 
 import lightning as L
 import torch
@@ -15,7 +18,7 @@ from .functional import rotation_error_deg
 from .outputs import atomic_write_text
 from .plots import close, plot_error_histograms, plot_so3_distribution
 
-__all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "PREDICTION_COLUMNS"]
+__all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "EpochProgressLine", "PREDICTION_COLUMNS"]
 
 PREDICTION_COLUMNS = ("key", "class", *(f"r{i}{j}" for i in range(3) for j in range(3)),
                       *(f"g{i}{j}" for i in range(3) for j in range(3)), "error_deg")
@@ -167,3 +170,71 @@ class DistributionPlots(L.Callback):
         for logger in trainer.loggers:
             if type(logger).__name__ == "WandbLogger":
                 logger.log_image(key="val/distributions", images=images, step=trainer.global_step)
+
+
+class EpochProgressLine(L.Callback):
+    """One line per training epoch — epoch, step, mean training loss, validation median,
+    time — for output that goes to a file or a pipe, where the progress bar shows nothing
+    (``make demo > log``)::
+
+        [equipose] epoch 3/50  step 120  train loss 0.8123  val median 45.21°  62.0 s (total 3.1 min)
+
+    Parameters
+    ----------
+    always : bool
+        Print on a terminal too (where the progress bar already shows this); default: only when
+        ``stream`` is not a terminal.
+    stream : file-like, optional
+        Default ``sys.stdout`` (looked up when a line is printed).
+    monitor : str
+        The validation metric printed as "val median" (the checkpoint's, ``val/median_deg``).
+
+    Notes
+    -----
+    The training loss is the mean of the epoch's per-step losses (rank zero's batches); the
+    validation median is the last value of ``monitor`` in ``trainer.callback_metrics`` (this
+    epoch's validation, which Lightning runs before ``on_train_epoch_end``); "—" where no
+    validation has run yet. Only rank zero prints.
+    """
+
+    def __init__(self, always: bool = False, stream=None, monitor: str = "val/median_deg"):
+        self.always, self._stream, self.monitor = bool(always), stream, monitor
+        self._losses: list[float] = []
+        self._fit_start = self._epoch_start = None
+
+    @property
+    def stream(self):
+        return self._stream if self._stream is not None else sys.stdout
+
+    def _active(self, trainer) -> bool:
+        if not trainer.is_global_zero or trainer.sanity_checking:
+            return False
+        isatty = getattr(self.stream, "isatty", None)
+        return self.always or not (callable(isatty) and isatty())
+
+    def on_fit_start(self, trainer, pl_module):
+        self._fit_start = time.perf_counter()
+
+    def on_train_epoch_start(self, trainer, pl_module):
+        self._losses, self._epoch_start = [], time.perf_counter()
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        loss = outputs.get("loss") if isinstance(outputs, dict) else outputs
+        if torch.is_tensor(loss):
+            self._losses.append(float(loss.detach()))
+
+    def line(self, trainer) -> str:
+        """This epoch's line (what :meth:`on_train_epoch_end` prints)."""
+        now = time.perf_counter()
+        epochs = f"/{trainer.max_epochs}" if trainer.max_epochs and trainer.max_epochs > 0 else ""
+        loss = f"{sum(self._losses) / len(self._losses):.4f}" if self._losses else "—"
+        val = trainer.callback_metrics.get(self.monitor)
+        val = "—" if val is None else f"{float(val):.2f}°"  # a NaN prints as nan°: not hidden
+        took = now - (self._epoch_start or now)
+        total = now - (self._fit_start or now)
+        return (f"[equipose] epoch {trainer.current_epoch + 1}{epochs}  step {trainer.global_step}  train loss {loss}  "
+                f"val median {val}  {took:.1f} s (total {total / 60:.1f} min)")
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        if self._active(trainer):
+            print(self.line(trainer), file=self.stream, flush=True)

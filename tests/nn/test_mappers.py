@@ -4,7 +4,32 @@ import pytest
 import torch
 
 from equipose import so3
-from equipose.nn import MLPMapper, SphericalMapper
+from equipose.nn import MLPMapper, SphericalMapper, rotate_s2
+
+
+def _rot_y(deg: float) -> torch.Tensor:
+    t = math.radians(deg)
+    c, s = math.cos(t), math.sin(t)
+    return torch.tensor([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]], dtype=torch.float64)
+
+
+@pytest.mark.parametrize("interpolation", ["gaussian", "bilinear"])
+def test_turning_the_image_a_quarter_turn_rotates_the_harmonics_about_the_viewing_axis(interpolation):
+    """The mapper reads the point (x, y, z) of the hemisphere around +y at row z, column x, so
+    ``rot90`` of the feature map (new[r, c] = old[c, −r]) is the signal composed with
+    (x, y, z) → (−z, y, x): its coefficients are ``rotate_s2(c, R_y(+90°))`` — exactly, as the
+    HEALPix grid maps onto itself under quarter turns about its pole."""
+    torch.manual_seed(0)
+    m = SphericalMapper(3, (9, 9), lmax=4, interpolation=interpolation).double().eval()
+    batch = 2 if interpolation == "gaussian" else 1  # bilinear: batch 1 only (test below)
+    x = torch.randn(batch, 3, 9, 9, dtype=torch.float64)
+    c = m(x)
+    for k in (1, 2, 3):
+        turned = m(torch.rot90(x, k, dims=(-2, -1)))
+        expected = rotate_s2(c, _rot_y(90.0 * k))
+        assert torch.allclose(turned, expected, atol=1e-10), k
+        assert not torch.allclose(turned, rotate_s2(c, _rot_y(-90.0 * k)), atol=1e-3) or k == 2  # the other way is not
+    assert not torch.allclose(m(torch.rot90(x, 1, dims=(-2, -1))), c, atol=1e-3)  # the turn does change the output
 
 
 def test_gaussian_weights_and_shapes():
@@ -18,6 +43,15 @@ def test_gaussian_weights_and_shapes():
     x = torch.randn(2, 16, 7, 7)
     out = m(x)
     assert out.shape == (2, 16, 49) and torch.equal(out, m(x))  # deterministic full grid in eval
+
+
+@pytest.mark.xfail(strict=True, raises=RuntimeError,
+                   reason="SphericalMapper(interpolation='bilinear') passes its (1, 1, n, 2) sampling grid to "
+                          "F.grid_sample unexpanded: batches above 1 fail; expand it to the batch to fix")
+def test_bilinear_maps_a_batch_item_by_item():
+    m = SphericalMapper(3, (9, 9), lmax=2, interpolation="bilinear").eval()
+    x = torch.randn(2, 3, 9, 9)
+    assert torch.allclose(m(x), torch.cat([m(x[:1]), m(x[1:])]), atol=1e-6)
 
 
 def test_training_subset_is_unbiased_for_the_full_grid():
@@ -42,9 +76,17 @@ def test_bilinear_reads_the_map():
     assert torch.allclose(m(const)[0, :, 0], values[0].mean(-1))
 
 
-def test_mlp_mapper_shapes():
+def test_the_mlp_mapper_sees_only_the_pooled_features_no_geometry():
+    torch.manual_seed(0)
     m = MLPMapper(8, lmax=4, hidden=32)
-    assert m(torch.randn(2, 8, 5, 5)).shape == (2, 8, 25)
+    x = torch.randn(2, 8, 5, 5)
+    out = m(x)
+    assert out.shape == (2, 8, 25)
+    # any rearrangement of the pixels (a turn, a shuffle) with the same channel means: the same output
+    shuffled = x.flatten(2)[..., torch.randperm(25)].reshape(2, 8, 5, 5)
+    assert torch.allclose(m(shuffled), out, atol=1e-6) and torch.allclose(m(torch.rot90(x, 1, (2, 3))), out, atol=1e-6)
+    # and it is the MLP of those means, reshaped per channel
+    assert torch.allclose(out, m.mlp(x.mean((2, 3))).reshape(2, 8, 25))
 
 
 def test_bad_input():

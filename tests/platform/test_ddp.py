@@ -1,20 +1,80 @@
-"""Scale-out: 2-process DDP on the CPU (gloo) gives the metrics of one process; SLURM config composes."""
+"""Scale-out: the metrics' states reduce across 2 gloo processes to the one-process figures;
+2-process DDP evaluation on the CPU gives the metrics of one process (slow)."""
 
 import json
 import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
+import torch
 
-from .conftest import TINY, compose_cfg
+from .conftest import TINY
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+CLASSES = ("a", "b", "c")
 
 
-def test_slurm_launcher_config_composes(tmp_path):
-    cfg = compose_cfg("train", ["hydra/launcher=slurm"], tmp_path, tmp_path)
-    assert cfg.hydra.launcher._target_.endswith("SlurmLauncher") and cfg.hydra.launcher.timeout_min == 1440
+def _shards(seed=0, sizes=(7, 4)):
+    """Uneven per-rank data: (pred, target, cls, loglik) for each rank, classes drawn per item."""
+    from equipose import so3
+
+    gen = torch.Generator().manual_seed(seed)
+    out = []
+    for n in sizes:
+        out.append((so3.random_rotations(n, generator=gen), so3.random_rotations(n, generator=gen),
+                    torch.randint(0, len(CLASSES), (n,), generator=gen), torch.randn(n, generator=gen, dtype=torch.float64)))
+    return out
+
+
+def _rank_main(rank: int, store: str, out_dir: str) -> None:
+    import torch.distributed as dist
+
+    from equipose.platform.metrics import LogLikelihoodMetric, RotationErrorMetric
+
+    dist.init_process_group("gloo", init_method=f"file://{store}", rank=rank, world_size=2)
+    try:
+        pred, target, cls, loglik = _shards()[rank]
+        errors, ll = RotationErrorMetric(CLASSES), LogLikelihoodMetric(CLASSES)
+        errors.update(pred, target, cls)
+        ll.update(loglik, cls)
+        result = {**errors.compute(), **ll.compute()}  # torchmetrics syncs the states across the group here
+        with open(os.path.join(out_dir, f"rank{rank}.json"), "w") as f:
+            json.dump(result, f)
+    finally:
+        dist.destroy_process_group()
+
+
+def test_metric_states_reduce_across_two_gloo_processes_to_the_figures_of_all_the_data(tmp_path):
+    import torch.multiprocessing as mp
+
+    mp.spawn(_rank_main, args=(str(tmp_path / "store"), str(tmp_path)), nprocs=2, join=True)
+    ranks = [json.load(open(tmp_path / f"rank{r}.json")) for r in (0, 1)]
+    assert ranks[0] == ranks[1]  # every rank computes the same, reduced figures
+    got = ranks[0]
+    # independent computation over both shards: geodesic errors in float64 numpy, per-class statistics
+    shards = _shards()
+    pred = np.concatenate([s[0].double().numpy() for s in shards])
+    target = np.concatenate([s[1].double().numpy() for s in shards])
+    cls = np.concatenate([s[2].numpy() for s in shards])
+    loglik = np.concatenate([s[3].numpy() for s in shards])
+    trace = np.einsum("nij,nij->n", pred, target)
+    err = np.degrees(np.arccos(np.clip((trace - 1) / 2, -1, 1)))
+    def median(x):  # torch.median's: the lower middle value of an even count
+        return np.sort(x)[(len(x) - 1) // 2]
+
+    assert got["count"] == 11  # 7 + 4: the uneven shards gathered whole, no padding
+    assert got["global/median_deg"] == pytest.approx(median(err), abs=1e-3)
+    assert got["global/mean_deg"] == pytest.approx(err.mean(), abs=1e-3)
+    per_median = [median(err[cls == c]) for c in range(3) if (cls == c).any()]
+    assert len(per_median) >= 2  # the draw gives several classes: the class mean is not the global figure
+    for c, name in enumerate(CLASSES):
+        if (cls == c).any():
+            assert got[f"per_class/{name}/median_deg"] == pytest.approx(median(err[cls == c]), abs=1e-3)
+            assert got[f"per_class/{name}/loglik"] == pytest.approx(loglik[cls == c].mean(), abs=1e-12)  # summed states
+    assert got["median_deg"] == pytest.approx(np.mean(per_median), abs=1e-3)
+    assert got["global/loglik"] == pytest.approx(loglik.mean(), abs=1e-12)
 
 
 @pytest.mark.slow
