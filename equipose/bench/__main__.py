@@ -15,7 +15,7 @@ from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
 from . import train as train_bench
-from .timing import LoadWatch, spread_warnings, watching
+from .timing import LoadWatch, spread_warnings, warning_lines, watching
 
 SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
           "gpu-check": gpu_check}
@@ -38,15 +38,18 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:  # a request this machine cannot serve (no CUDA, no data): one message
         print(f"[equipose] error: {err}", file=sys.stderr)
         return 1
+    lines = []
     if args.suite != "gpu-check":  # gpu-check runs the other benches, each with its own warnings
-        result["warnings"] = spread_warnings(result) + watch.warnings()
+        spread, load = spread_warnings(result), watch.warnings()
+        result["warnings"] = spread + load  # one entry per unsteady figure, then the load's
+        lines = warning_lines(spread, load)
     if args.json:
         print(json.dumps(result, indent=None))
-        for w in result.get("warnings", []):
+        for w in lines:
             print(f"[equipose] warning: {w}", file=sys.stderr)
     else:
         print(module.format_report(result))
-        for w in result.get("warnings", []):
+        for w in lines:
             print(f"warning: {w}")
     return 0
 

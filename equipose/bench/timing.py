@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 
 __all__ = ["SPREAD_TOLERANCE", "LOAD_SHARE", "DEFAULT_ROUNDS", "interleave", "timed_rounds", "summarize", "ratio",
-           "is_summary", "spread_warnings", "LoadWatch", "watching", "sample_load", "fmt_range", "add_rounds_argument"]
+           "is_summary", "spread_warnings", "warning_lines", "LoadWatch", "watching", "sample_load", "fmt_range", "add_rounds_argument"]
 
 SPREAD_TOLERANCE = 0.10
 """A range wider than ±10 % of its median is reported as unreliable."""
@@ -151,8 +151,18 @@ def spread_warnings(result, tolerance: float = SPREAD_TOLERANCE) -> list[str]:
         lo, hi = (s["min"] - med) / abs(med), (s["max"] - med) / abs(med)
         if max(-lo, hi) > tolerance:
             out.append(f"{path}: rounds range {100 * lo:+.0f} % to {100 * hi:+.0f} % of the median "
-                       f"(more than ±{100 * tolerance:.0f} %): the machine was not steady, run again with more --rounds")
+                       f"(more than ±{100 * tolerance:.0f} %)")
     return out
+
+
+def warning_lines(spread: list[str], load: list[str]) -> list[str]:
+    """What a user reads: the figures of :func:`spread_warnings` in one line with the advice
+    once, then each :class:`LoadWatch` warning."""
+    lines = []
+    if spread:
+        lines.append(f"{len(spread)} figure(s) not steady, run again with more --rounds on a quieter machine: "
+                     + "; ".join(spread))
+    return lines + list(load)
 
 
 def _usable_cores() -> int:

@@ -64,7 +64,9 @@ def test_a_range_beyond_ten_percent_of_its_median_is_named_and_a_steady_one_is_n
               "one_round": timing.summarize([5.0])}
     w = timing.spread_warnings(result)
     assert [x.split(":")[0] for x in w] == ["wigner.e3nn_s", "models[0].step"]
-    assert "+20 %" in w[0] and "-15 %" in w[1] and "--rounds" in w[0]
+    assert "+20 %" in w[0] and "-15 %" in w[1]
+    (line,) = timing.warning_lines(w, [])  # one line for all of them, the advice once
+    assert line.startswith("2 figure(s) not steady, run again with more --rounds") and line.count("--rounds") == 1
     assert timing.spread_warnings(result, tolerance=0.25) == []
 
 
@@ -124,8 +126,9 @@ def test_the_cli_prints_the_warnings_under_the_table_and_in_the_json(monkeypatch
     monkeypatch.setattr(timing.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
     assert main(["so3"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == "TABLE" and out[1].startswith("warning: figure: rounds range -50 % to +50 %") and len(out) == 2
+    assert out == ["TABLE", "warning: 1 figure(s) not steady, run again with more --rounds on a quieter machine: "
+                            "figure: rounds range -50 % to +50 % of the median (more than ±10 %)"]
     assert main(["so3", "--json"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["warnings"][0].startswith("figure: rounds range -50 %")
-    assert "[equipose] warning: figure: rounds range" in captured.err
+    assert "[equipose] warning: 1 figure(s) not steady" in captured.err
