@@ -12,6 +12,6 @@ datamodule:
   normalize: none          # none | imagenet (pretrained backbones)
   channels: null           # 1 or 3; null: as stored (gray = 1)
   batch_size: ${batch_size}
-  num_workers: 2
+  num_workers: ${equipose.cpus:2}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
   val_fraction: 0.1
   seed: ${seed}

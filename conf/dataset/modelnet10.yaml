@@ -11,6 +11,6 @@ datamodule:
   normalize: none          # none | imagenet (pretrained backbones)
   channels: null           # 1 or 3; null: as stored (gray = 1)
   batch_size: ${batch_size}
-  num_workers: 4
+  num_workers: ${equipose.cpus:4}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
   val_fraction: 0.05
   seed: ${seed}

@@ -13,7 +13,7 @@ datamodule:
   channels: null           # 1 or 3; null: as stored (gray = 1)
   views_per_model: null    # the first N training views of every model (few-shot); null: all
   batch_size: ${batch_size}
-  num_workers: 2
+  num_workers: ${equipose.cpus:2}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
   val_fraction: 0.1
   seed: ${seed}
   render:

@@ -11,7 +11,7 @@ datamodule:
   synthetic_ratio: 0.75
   image_size: ${image_size}
   batch_size: ${batch_size}
-  num_workers: 4
+  num_workers: ${equipose.cpus:4}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
   val_fraction: 0.05
   normalize: imagenet
   seed: ${seed}

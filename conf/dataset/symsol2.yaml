@@ -11,6 +11,6 @@ datamodule:
   image_size: ${image_size}
   normalize: none          # none | imagenet (pretrained backbones)
   batch_size: ${batch_size}
-  num_workers: 4
+  num_workers: ${equipose.cpus:4}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
   val_fraction: 0.02
   seed: ${seed}

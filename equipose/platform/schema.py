@@ -192,6 +192,16 @@ def on_gpu(accelerator) -> bool:
     return str(accelerator) in ("gpu", "cuda")
 
 
+def cpus(cap: int = 4) -> int:
+    """``${equipose.cpus:4}``: DataLoader workers for this machine — its usable cores (CPU
+    affinity) less one for the training process, at most ``cap``, at least 0."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(0, min(int(cap), cores - 1))
+
+
 def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainSchema)
@@ -201,3 +211,5 @@ def register_configs() -> None:
         OmegaConf.register_new_resolver("equipose.sweep_id", sweep_id)
     if not OmegaConf.has_resolver("equipose.on_gpu"):
         OmegaConf.register_new_resolver("equipose.on_gpu", on_gpu)
+    if not OmegaConf.has_resolver("equipose.cpus"):
+        OmegaConf.register_new_resolver("equipose.cpus", cpus)

@@ -172,11 +172,15 @@ def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, 
     assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
 
 
-def test_cpu_bench_is_the_demo_recipe_at_3_epochs_batch_16_and_the_first_models(tmp_path):
-    """The tables' recipe (results/) is the demo's backbone, head, loss and schedule; it differs
-    only in epochs and batch size (the demo moved to batch 8 after the tables were run) and in
-    the data: version 1 of modelnet10-synth's models, in the folder every table was measured on
+def test_cpu_bench_trains_the_demos_model_and_optimizer_at_3_epochs_batch_16_on_the_first_models(tmp_path):
+    """The tables' recipe (results/) builds the demo's model — the same parameters, initialised
+    alike at the same seed — and optimizer, with a schedule over its own epochs; it differs only
+    in epochs and batch size (the demo moved to batch 8 after the tables were run) and in the
+    data: version 1 of modelnet10-synth's models, in the folder every table was measured on
     (the demo moved to version 2)."""
+    import torch
+    from hydra.utils import instantiate
+
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
     assert (demo.batch_size, demo.trainer.max_epochs) == (8, 7)
@@ -185,13 +189,30 @@ def test_cpu_bench_is_the_demo_recipe_at_3_epochs_batch_16_and_the_first_models(
     assert demo.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
     assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the tables' runs read it
 
-    def recipe(cfg):
-        out = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("dataset", "model", "loss", "optimizer", "scheduler", "readout")}
-        out["dataset"]["datamodule"].pop("batch_size"), out["scheduler"].pop("T_max")  # the batch, and the schedule's length in epochs
-        out["dataset"]["datamodule"].pop("root"), out["dataset"]["datamodule"]["render"].pop("models_version")  # the data's version
-        return {**out, "image_size": cfg.image_size, "module": OmegaConf.to_container(cfg.module, resolve=False)}
+    built = []
+    for cfg in (demo, bench):
+        torch.manual_seed(0)
+        module = instantiate(cfg.module, class_names=list(cfg.dataset.class_names), _convert_="all")
+        opt = module.configure_optimizers()
+        built.append((module, opt["optimizer"], opt["lr_scheduler"]["scheduler"], int(cfg.trainer.max_epochs)))
+    (a, opt_a, sched_a, epochs_a), (b, opt_b, sched_b, epochs_b) = built
+    assert dict(a.hparams) == dict(b.hparams)  # model, loss, readout, classes, data handling
+    sa, sb = a.state_dict(), b.state_dict()
+    assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)  # the same network, the same init
+    assert type(opt_a) is type(opt_b)
+    assert [{k: v for k, v in g.items() if k != "params"} for g in opt_a.param_groups] == \
+           [{k: v for k, v in g.items() if k != "params"} for g in opt_b.param_groups]
 
-    assert recipe(bench) == recipe(demo)
+    def lrs(opt, sched, epochs):  # the learning rate of every epoch of the run
+        out = []
+        for _ in range(epochs):
+            out.append(opt.param_groups[0]["lr"])
+            opt.step(), sched.step()
+        return out, opt.param_groups[0]["lr"]
+
+    (lr_a, end_a), (lr_b, end_b) = lrs(opt_a, sched_a, epochs_a), lrs(opt_b, sched_b, epochs_b)
+    assert lr_a[0] == lr_b[0] and end_a == pytest.approx(end_b, abs=1e-12)  # one schedule, stretched over each run
+    assert all(x > y for x, y in zip(lr_b, lr_b[1:]))
     assert bench.hydra.sweeper.params.seed == "0,1,2"
 
 
@@ -224,3 +245,26 @@ def test_cpu_bench_fewshot_steps_is_cpu_bench_at_the_recipes_optimizer_steps(tmp
         return out
 
     assert rest(steps) == rest(bench)
+
+
+@pytest.mark.parametrize("override,key", [
+    ("batch_size=many", "batch_size"), ("seed=first", "seed"), ("model.lmax=six", "lmax"),
+    ("model.equivariant=maybe", "equivariant"), ("readout.top_k=1.5", "top_k"), ("skip_if_done=perhaps", "skip_if_done"),
+])
+def test_the_schema_refuses_a_value_of_the_wrong_type_naming_the_key(override, key, tmp_path):
+    with pytest.raises((ConfigCompositionException, ValidationError)) as err:
+        compose_cfg("train", [override], tmp_path, tmp_path)
+    message = str(err.value) + str(err.value.__cause__)
+    assert key in message and override.split("=")[1] in message  # the key and the value refused
+
+
+@pytest.mark.parametrize("cores,cap,workers", [(1, 4, 0), (2, 4, 1), (3, 2, 2), (16, 4, 4), (64, 2, 2)])
+def test_num_workers_default_to_the_machines_cores_less_one_capped(cores, cap, workers, monkeypatch, tmp_path):
+    from equipose.platform import schema
+
+    monkeypatch.setattr(schema.os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
+    assert schema.cpus(cap) == workers
+    dataset = "modelnet10_synth" if cap == 2 else "modelnet10"
+    cfg = compose_cfg("train", [f"dataset={dataset}"], tmp_path, tmp_path)
+    assert cfg.dataset.datamodule.num_workers == workers  # resolved when read, on this machine
+    assert compose_cfg("train", ["dataset.datamodule.num_workers=3"], tmp_path, tmp_path).dataset.datamodule.num_workers == 3
