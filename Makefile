@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup lock test test-full bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
+.PHONY: help setup lock test test-full test-portable bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -35,6 +35,14 @@ test: setup ## Run the default (fast) test suite
 
 test-full: setup ## Run every test, including those marked slow
 	$(PY) -m pytest -q -m ''
+
+# numpy's dispatched SIMD targets (X86_V3 X86_V4 … on numpy 2.4), all turned off: numpy runs its baseline
+NPY_DISPATCHED = $(shell $(PY) -c 'from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(" ".join(d))')
+test-portable: setup ## The default suite as on another machine: numpy at its baseline SIMD (NPY_DISABLE_CPU_FEATURES), with 1 thread, then 2
+	@for t in 1 2; do \
+	  echo "== NPY_DISABLE_CPU_FEATURES='$(NPY_DISPATCHED)', OMP_NUM_THREADS=$$t"; \
+	  NPY_DISABLE_CPU_FEATURES='$(NPY_DISPATCHED)' OMP_NUM_THREADS=$$t MKL_NUM_THREADS=$$t $(PY) -m pytest -q -p no:cacheprovider || exit 1; \
+	done
 
 bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
 	$(PY) -m equipose.bench so3
