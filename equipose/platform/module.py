@@ -34,8 +34,10 @@ from .metrics import LogLikelihoodMetric, RotationErrorMetric
 
 __all__ = ["PoseModule", "NonFiniteLossError", "DATA_DEFAULTS"]
 
-DATA_DEFAULTS = {"normalize": "none", "channels": None, "dataset": None, "label_frame": "object_to_camera"}
-"""``PoseModule.data`` where a checkpoint or a caller leaves a key out."""
+DATA_DEFAULTS = {"normalize": "none", "channels": None}
+"""How images reach the network where a caller leaves it out (``PoseModule.data``): as stored,
+not normalised. ``dataset`` and ``label_frame`` have no default: every checkpoint the platform
+writes records them (``conf/module/default.yaml``)."""
 
 
 def compile_in_place(model: torch.nn.Module, backend="inductor") -> torch.nn.Module:

@@ -24,7 +24,10 @@ __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFES
            "manifest_differences"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
-# settings a modelnet10-synth render.json written before they existed lacks, with the value it was rendered with
+# Settings a modelnet10-synth render.json written before they existed lacks, with the value it
+# was rendered with. Kept: it protects a published result — the tables of results/ were measured on
+# modelnet10_synth_64 folders rendered before models_version was recorded (version 1), and this lets
+# `make reproduce` run on that same folder instead of refusing it.
 MANIFEST_DEFAULTS = {"models_version": 1}
 
 
