@@ -28,8 +28,11 @@ __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprin
            "comparable_config", "atomic_write_text"]
 
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger")
-NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_bar"), ("trainer", "default_root_dir"),
+NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),
+                       ("trainer", "default_root_dir"),
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)
+# loader processes (${equipose.cpus:N}, resolved per machine): how fast batches come, not what they hold
+NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",)
 # keys added after runs were recorded: at their default they are left out of the comparison, so a
 # record without them (an older run) and one with the default value are the same settings
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
@@ -132,7 +135,12 @@ def comparable_config(cfg: dict) -> dict:
             out[parent] = {k: v for k, v in out[parent].items() if k != key}
     for dotted, default in NEW_KEY_DEFAULTS:
         out = _without_default(out, dotted.split("."), default)
+    for dotted in NOT_COMPARED_DEEP:
+        out = _without_default(out, dotted.split("."), _ANY)
     return out
+
+
+_ANY = object()  # _without_default: drop the key whatever it holds
 
 
 def _without_default(d: dict, path: list[str], default) -> dict:
@@ -142,7 +150,7 @@ def _without_default(d: dict, path: list[str], default) -> dict:
         return d
     if rest:
         return {**d, head: _without_default(d[head], rest, default)}
-    return {k: v for k, v in d.items() if k != head} if d[head] == default else d
+    return {k: v for k, v in d.items() if k != head} if default is _ANY or d[head] == default else d
 
 
 def config_fingerprint(cfg: dict) -> str:
