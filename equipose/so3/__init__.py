@@ -12,10 +12,11 @@ CPU and CUDA. Conventions are e3nn's throughout:
 - the SO(3) HEALPix grid of level r has ``72 · 8^r`` rotations (image2sphere / IPDF).
 """
 
-from .distributions import grid_logits, grid_logsumexp, grid_probabilities, log_likelihood, nearest_grid_index
+from .distributions import grid_logits, grid_logsumexp, grid_probabilities, log_likelihood
 from .grids import (
     GRID_KINDS,
     SO3Grid,
+    nearest_grid_index,
     s2_healpix_grid,
     s2_healpix_resolution_deg,
     s2_near_identity_grid,

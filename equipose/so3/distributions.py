@@ -6,8 +6,8 @@ The predicted distribution is the softmax of the scores ``⟨Ψ̂, flat_wigner(g
 log-density ``−2 ln π ≈ −2.29`` everywhere.
 
 The SYMSOL log-likelihood (IPDF) of a ground truth R is the log-density of the grid cell whose
-point is nearest to R, ``log(p(nearest(R)) · N / π²)``; for a set of equivalent ground truths
-(symmetric objects) it is averaged over the set.
+point is nearest to R (:func:`equipose.so3.nearest_grid_index`), ``log(p(nearest(R)) · N / π²)``;
+for a set of equivalent ground truths (symmetric objects) it is averaged over the set.
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ import math
 import torch
 
 from ._checks import check_rotations
-from ._grid_wigner import GridSpec, GridWigner, running_argmax
-from .grids import so3_healpix_nearest
+from ._grid_wigner import GridSpec, GridWigner
+from .grids import nearest_grid_index
 from .readout import _check_psi
 from .wigner import flat_wigner
 
-__all__ = ["grid_logits", "grid_probabilities", "grid_logsumexp", "nearest_grid_index", "log_likelihood"]
+__all__ = ["grid_logits", "grid_probabilities", "grid_logsumexp", "log_likelihood"]
 
 
 def grid_logits(psi: torch.Tensor, grid: GridSpec, *, chunk_size: int = 65536) -> torch.Tensor:
@@ -64,39 +64,6 @@ def _logsumexp(psi: torch.Tensor, gw: GridWigner, chunk_size: int) -> torch.Tens
     return total
 
 
-def nearest_grid_index(rotations: torch.Tensor, grid: GridSpec, *, chunk_size: int = 65536) -> torch.Tensor:
-    """Index of the grid point nearest (geodesically) to each rotation.
-
-    HEALPix levels use :func:`equipose.so3.so3_healpix_nearest` (a local search); explicit
-    grids are searched exhaustively in chunks (``argmax tr(G Rᵀ)``).
-
-    Parameters
-    ----------
-    rotations : torch.Tensor
-        Shape (..., 3, 3).
-    grid : int, (N, 3, 3) tensor or SO3Grid
-
-    Returns
-    -------
-    torch.Tensor
-        Long, shape (...).
-    """
-    check_rotations(rotations)
-    return _nearest_index(rotations, GridWigner(grid, 0, rotations.dtype, rotations.device), chunk_size)
-
-
-def _nearest_index(rotations: torch.Tensor, gw: GridWigner, chunk_size: int) -> torch.Tensor:
-    if gw.rotations is None:  # a HEALPix level
-        return so3_healpix_nearest(rotations, gw.level)
-    flat = rotations.reshape(-1, 9)
-    g = gw.rotations.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
-    # tr(G Rᵀ) = ⟨vec G, vec R⟩ is monotone in the geodesic distance
-    _, best_idx = running_argmax(
-        (start, flat @ g[start : start + chunk_size].T) for start in range(0, g.shape[0], chunk_size)
-    )
-    return best_idx.reshape(rotations.shape[:-2])
-
-
 def log_likelihood(
     psi: torch.Tensor, rotations: torch.Tensor, grid: GridSpec = 5, *, n_equiv: torch.Tensor | None = None,
     chunk_size: int = 65536,
@@ -132,7 +99,8 @@ def log_likelihood(
             f"got {tuple(rotations.shape)}."
         )
     gw = GridWigner(grid, lmax, psi.dtype, psi.device)  # built (and validated) once
-    idx = _nearest_index(rotations, gw, chunk_size)  # (B, K)
+    grid = gw.level if gw.rotations is None else gw.rotations  # as validated by GridWigner
+    idx = nearest_grid_index(rotations, grid, chunk_size=chunk_size)  # (B, K)
     nearest = gw.rotations_at(idx)  # (B, K, 3, 3)
     score = torch.einsum("bm,bkm->bk", psi, flat_wigner(nearest, lmax))
     log_z = _logsumexp(psi, gw, chunk_size)

@@ -26,6 +26,9 @@ Conventions
   N rotations report the equal-volume width ``(8π² / N)^{1/3}`` (8π² is the volume of SO(3) in
   the metric whose geodesic distance is the rotation angle; on HEALPix grids the two differ
   by 1.5%).
+- **Nearest grid point** (:func:`nearest_grid_index`, the one lookup of the package): the
+  geodesically nearest rotation of a grid; HEALPix levels by a local search
+  (:func:`so3_healpix_nearest`), explicit grids exhaustively.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ __all__ = [
     "so3_healpix_nested_to_flat",
     "so3_healpix_children",
     "so3_healpix_nearest",
+    "nearest_grid_index",
 ]
 
 GRID_KINDS = ("healpix", "random", "fibonacci")
@@ -452,3 +456,40 @@ def so3_healpix_nearest(rotations: torch.Tensor, level: int) -> torch.Tensor:
     pix = torch.as_tensor(cand, device=r.device).gather(1, best[:, None])[:, 0]
     jj = j.gather(1, best[:, None])[:, 0]
     return (jj * hp.nside2npix(nside) + pix).reshape(shape)
+
+
+def nearest_grid_index(rotations: torch.Tensor, grid, *, chunk_size: int = 65536) -> torch.Tensor:
+    """Index of the grid point nearest (geodesically) to each rotation.
+
+    HEALPix levels (an ``int``, or an :class:`SO3Grid` of kind ``healpix``) use
+    :func:`so3_healpix_nearest` (a local search); explicit grids — rotations (N, 3, 3) or any
+    other :class:`SO3Grid` — are searched exhaustively in chunks of ``chunk_size`` grid points
+    (``argmax tr(G Rᵀ)``, the first of equals).
+
+    Parameters
+    ----------
+    rotations : torch.Tensor
+        Shape (..., 3, 3).
+    grid : int, (N, 3, 3) tensor or SO3Grid
+
+    Returns
+    -------
+    torch.Tensor
+        Long, shape (...), indices into the grid (for a level: :func:`so3_healpix_grid`).
+    """
+    check_rotations(rotations)
+    if isinstance(grid, SO3Grid):
+        grid = grid.level if grid.kind == "healpix" else grid.rotations
+    if not isinstance(grid, torch.Tensor):
+        return so3_healpix_nearest(rotations, check_level(grid, "grid"))
+    check_rotations(grid, "grid")
+    if grid.dim() != 3:
+        raise ValueError(f"`grid` must be rotations of shape (N, 3, 3), got {tuple(grid.shape)}.")
+    chunk_size = check_positive_int(chunk_size, "chunk_size")
+    from ._grid_wigner import running_argmax  # the streamed argmax of the readouts (that module builds on this one)
+
+    flat = rotations.reshape(-1, 9)
+    g = grid.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)
+    # tr(G Rᵀ) = ⟨vec G, vec R⟩ is monotone in the geodesic distance
+    _, best_idx = running_argmax((start, flat @ g[start : start + chunk_size].T) for start in range(0, g.shape[0], chunk_size))
+    return best_idx.reshape(rotations.shape[:-2])

@@ -45,12 +45,6 @@ def test_log_likelihood_definition_and_sets():
     assert (ll > 0).all() and (so3.log_likelihood(psi, other, level) < ll).all()
 
 
-def test_nearest_grid_index_explicit_grid_matches_healpix():
-    grid = so3.so3_healpix_grid(1, dtype=torch.float64)
-    rot = so3.random_rotations(500, dtype=torch.float64)
-    assert torch.equal(so3.nearest_grid_index(rot, grid, chunk_size=100), so3.nearest_grid_index(rot, 1))
-
-
 def test_bad_input():
     psi = torch.zeros(2, 455)
     with pytest.raises(ValueError, match="rotations"):

@@ -101,6 +101,24 @@ def test_healpix_nearest_matches_brute_force(level):
     assert torch.equal(idx[-50:], torch.arange(50))
 
 
+def test_nearest_grid_index_is_the_geodesic_argmin_on_every_kind_of_grid():
+    rot = so3.random_rotations(500, dtype=torch.float64, generator=torch.Generator().manual_seed(3))
+    healpix = so3.so3_healpix_grid(1, dtype=torch.float64)
+    # an explicit grid is searched exhaustively (in chunks) and agrees with the HEALPix local search
+    assert torch.equal(so3.nearest_grid_index(rot, healpix, chunk_size=100), so3.nearest_grid_index(rot, 1))
+    assert torch.equal(so3.nearest_grid_index(rot, so3.so3_grid("healpix", level=1, dtype=torch.float64)),
+                       so3.so3_healpix_nearest(rot, 1))
+    random = so3.so3_grid("random", size=700, seed=1, dtype=torch.float64)
+    idx = so3.nearest_grid_index(rot[:, None], random, chunk_size=64)  # (B, 1): shapes follow the rotations
+    assert idx.shape == (500, 1)
+    dist = pairwise_geodesic(rot, random.rotations)
+    assert torch.allclose(dist.gather(1, idx), dist.min(1, keepdim=True).values, atol=1e-9)
+    with pytest.raises(ValueError, match="grid"):
+        so3.nearest_grid_index(rot, torch.eye(3))
+    with pytest.raises(ValueError, match="grid"):
+        so3.nearest_grid_index(rot, 9)
+
+
 def test_random_and_fibonacci_grids():
     fib = so3.so3_fibonacci_grid(4608, dtype=torch.float64)
     assert fib.shape == (4608, 3, 3)
