@@ -1,4 +1,9 @@
-# The paper's predictor; sub-groups: model/backbone, model/mapper, model/head
+# The paper's predictor; sub-groups: model/backbone, model/mapper, model/head.
+# Every other key and its default comes from the schema, itself derived from the predictors'
+# signatures (equipose.nn.predictor_defaults): channels 512, hidden 8, activation grid_relu
+# (grid_relu | norm | none), activation_resolution 10, so3_kernel_max_beta π/8 = 22.5°,
+# equivariant true, num_classes 0 (> 0: one-hot class embedding, image2sphere), and
+# backbone_stages 4 (the whole ResNet; model/backbone may set its own, e.g. efficientnet_lite0).
 defaults:
   - schema
   - backbone: resnet50
@@ -7,12 +12,3 @@ defaults:
   - _self_
 lmax: ${lmax}
 image_size: ${image_size}
-# backbone_stages (schema default 4 = the whole ResNet, the paper; 2 = an 8×8 map at 64², the CPU demo)
-# is left to model/backbone, so that efficientnet_lite0 can bring its own (MBConv blocks kept)
-channels: 512
-hidden: 8
-activation: grid_relu       # grid_relu | norm | none
-activation_resolution: 10
-so3_kernel_max_beta: 0.39269908169872414   # π/8 = 22.5°
-equivariant: true
-num_classes: 0              # > 0: one-hot class embedding (image2sphere); 0: class-agnostic (paper)

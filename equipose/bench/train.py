@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> dict:
     from omegaconf import OmegaConf
 
     from equipose import so3
-    from equipose.nn import label_to_network
+    from equipose.data.label_frame import label_to_network
 
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -137,7 +137,7 @@ def _throughput(module, optimizer, batch_size: int, size: int, channels: int, de
     """Whole training steps (forward, loss, backward, optimizer) on synthetic batches for
     ``seconds``: steps, images and images per second (after one warm-up step)."""
     from equipose import so3
-    from equipose.nn import label_to_network
+    from equipose.data.label_frame import label_to_network
 
     gen = torch.Generator().manual_seed(0)
     x = torch.rand(batch_size, channels, size, size, generator=gen).to(device)

@@ -1,4 +1,5 @@
-"""The one label convention of every dataset, and the conversion of releases that differ.
+"""The label convention — of every dataset, and of the network — in one place: the conversion
+of releases that store the other rotation, and the one place the network's transpose lives.
 
 Every dataset of :mod:`equipose.data` returns **object-to-camera** rotations acting on column
 vectors, in the camera axes of :mod:`equipose.render.camera`: a model point p is seen at
@@ -41,8 +42,10 @@ from __future__ import annotations
 from enum import Enum
 
 import numpy as np
+import torch
 
-__all__ = ["LabelFrame", "LABEL_FRAMES", "check_label_frame", "to_object_to_camera"]
+__all__ = ["LabelFrame", "LABEL_FRAMES", "check_label_frame", "to_object_to_camera", "label_to_network",
+           "network_to_label"]
 
 
 class LabelFrame(str, Enum):
@@ -72,3 +75,13 @@ def to_object_to_camera(rotations: np.ndarray, frame) -> np.ndarray:
     if check_label_frame(frame) == "camera_to_object":
         return np.ascontiguousarray(np.swapaxes(rotations, -1, -2))
     return rotations.copy()
+
+
+def label_to_network(rotations: torch.Tensor) -> torch.Tensor:
+    """Label rotations (..., 3, 3), object-to-camera, → the network's rotations ``Rᵀ``."""
+    return rotations.transpose(-1, -2)
+
+
+def network_to_label(rotations: torch.Tensor) -> torch.Tensor:
+    """The network's rotations (..., 3, 3) — readouts, grid points — → label rotations."""
+    return rotations.transpose(-1, -2)

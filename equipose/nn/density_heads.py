@@ -5,7 +5,7 @@ map (B, C′, h, w) is averaged over space to a vector (B, C′), as the peers' 
 and each method maps that vector to its own raw output. Every density head gives a
 log-density over SO(3) with respect to IPDF's measure (total volume π², uniform = −2 ln π), so
 that log-likelihoods compare across methods, and rotations in the **network's frame**
-(:mod:`equipose.nn.label_frame`), like :class:`~equipose.nn.heads.PoseHead`.
+(:mod:`equipose.data.label_frame`), like :class:`~equipose.nn.heads.PoseHead`.
 
 - :class:`MatrixDensityHead` — ``fisher`` (Mohlin et al., NeurIPS 2020) and ``laplace`` (Yin
   et al., ICLR 2023): an MLP ``C′ → hidden → 9`` gives A (row-major); density and mode from
@@ -28,6 +28,9 @@ import torch
 from torch import nn
 
 from equipose import so3
+from equipose.so3._checks import check_level
+
+from .heads import RotationHead
 
 __all__ = ["DENSITY_HEADS", "MatrixDensityHead", "IPDFHead", "build_density_head"]
 
@@ -40,7 +43,35 @@ def _pool(fmap: torch.Tensor) -> torch.Tensor:
     return fmap.mean(dim=(-2, -1))
 
 
-class MatrixDensityHead(nn.Module):
+def _as_sets(rotations: torch.Tensor) -> torch.Tensor:
+    """Rotations (B, 3, 3) as sets of one (B, 1, 3, 3); sets (B, K, 3, 3) unchanged."""
+    return rotations[:, None] if rotations.dim() == 3 else rotations
+
+
+def _set_mean(log_p: torch.Tensor, n_equiv: torch.Tensor | None) -> torch.Tensor:
+    """Mean (B,) of log-densities (B, K) over each set's first ``n_equiv`` members (all without)."""
+    if n_equiv is None:
+        return log_p.mean(dim=1)
+    valid = torch.arange(log_p.shape[1], device=log_p.device)[None] < n_equiv.to(log_p.device)[:, None]
+    return (log_p * valid).sum(dim=1) / valid.sum(dim=1)
+
+
+class _DensityHead(RotationHead):
+    """A head with a density on SO(3): :meth:`grid_log_density` gives the distribution."""
+
+    has_density = True
+
+    def grid_log_density(self, raw: torch.Tensor, grid: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def distribution(self, raw: torch.Tensor, level: int) -> torch.Tensor:
+        """The density at each point of the level's grid times the cell volume π²/N,
+        renormalised (the softmax of the grid log-density), (B, N)."""
+        grid = so3.so3_healpix_grid(level, device=raw.device)
+        return torch.softmax(self.grid_log_density(raw, grid), dim=1)
+
+
+class MatrixDensityHead(_DensityHead):
     """Feature map (B, C′, h, w) → A (B, 9), the parameter of a matrix Fisher or rotation
     Laplace density; see the module docstring.
 
@@ -84,6 +115,16 @@ class MatrixDensityHead(nn.Module):
         """The mode U Vᵀ (B, 3, 3) of the proper SVD of A."""
         return so3.matrix_mode(self._matrix(raw))
 
+    def rotations(self, raw: torch.Tensor, readout: so3.Readout | None = None) -> torch.Tensor:
+        """The mode (:meth:`to_rotation`); ``readout`` unused."""
+        return self.to_rotation(raw)
+
+    def log_likelihood(self, raw: torch.Tensor, rotations: torch.Tensor, level: int | None = None,
+                       n_equiv: torch.Tensor | None = None) -> torch.Tensor:
+        """The exact log-density (B,) at rotations (B, 3, 3) or sets (B, K, 3, 3) (a set's
+        mean over its first ``n_equiv``); ``level`` unused."""
+        return _set_mean(self.log_density(raw, _as_sets(rotations)), n_equiv)
+
 
 def positional_encoding(rotations: torch.Tensor, frequencies: int) -> torch.Tensor:
     """IPDF's encoding of rotations (..., 3, 3): the 9 entries r and ``sin(2^k π r)``,
@@ -95,7 +136,7 @@ def positional_encoding(rotations: torch.Tensor, frequencies: int) -> torch.Tens
     return torch.cat(parts, dim=-1)
 
 
-class IPDFHead(nn.Module):
+class IPDFHead(_DensityHead):
     """Implicit-PDF: feature map (B, C′, h, w) → image code (B, hidden); :meth:`score` rates
     (code, rotation) pairs; see the module docstring.
 
@@ -136,12 +177,14 @@ class IPDFHead(nn.Module):
         return self.body(h)[..., 0]
 
     @torch.no_grad()
-    def readout(self, raw: torch.Tensor, readout: so3.Readout) -> torch.Tensor:
+    def rotations(self, raw: torch.Tensor, readout: so3.Readout | None = None) -> torch.Tensor:
         """The highest-scoring rotation (B, 3, 3), network frame, found as a
         :class:`~equipose.so3.Readout` setting says: ``flat`` scores every rotation of its grid
         (IPDF's evaluation), ``hierarchical`` walks the SO(3) HEALPix hierarchy to its level
         keeping ``top_k`` cells per level (:func:`equipose.so3.hierarchical_argmax`).
         ``refine`` is Newton ascent on Wigner scores and does not apply to IPDF."""
+        if readout is None:
+            raise ValueError("the ipdf head's rotation is found on an SO(3) grid: pass an equipose.so3.Readout.")
         if readout.method == "refine":
             raise ValueError("readout.method=refine ascends the Wigner-D score and does not apply to the ipdf head: "
                              "use readout.method=hierarchical or flat.")
@@ -167,6 +210,15 @@ class IPDFHead(nn.Module):
         """log p (B, N) on an equal-volume grid (N, 3, 3): ``log softmax(score) + log(N / π²)``."""
         scores = torch.cat([self.score(raw, grid[i : i + chunk_size]) for i in range(0, grid.shape[0], chunk_size)], 1)
         return torch.log_softmax(scores, dim=1) + math.log(grid.shape[0] / math.pi**2)
+
+    def log_likelihood(self, raw: torch.Tensor, rotations: torch.Tensor, level: int,
+                       n_equiv: torch.Tensor | None = None) -> torch.Tensor:
+        """IPDF's protocol: the grid log-density (B,) of the cell of ``level`` nearest to each
+        rotation (B, 3, 3), or a set's mean over its first ``n_equiv`` (B, K, 3, 3)."""
+        level = check_level(level, "level")
+        grid = so3.so3_healpix_grid(level, device=raw.device)
+        nearest = so3.nearest_grid_index(_as_sets(rotations), level).to(raw.device)
+        return _set_mean(self.grid_log_density(raw, grid).gather(1, nearest), n_equiv)
 
 
 def build_density_head(name: str, in_channels: int, **options) -> nn.Module:

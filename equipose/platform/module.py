@@ -1,4 +1,4 @@
-"""The LightningModule around :class:`equipose.nn.PosePredictor`.
+"""The LightningModule around the pose predictors (:func:`equipose.nn.build_predictor`).
 
 Batches are dicts with ``img``, ``rot``, ``cls`` and, for symmetric objects, ``rot_equiv``
 (B, K, 3, 3) with ``n_equiv`` (B,) — losses take the minimum over the set (padding repeats a
@@ -8,7 +8,7 @@ Validation and test read out rotations with the module's one :class:`equipose.so
 (``flat`` on a grid, ``hierarchical`` or ``refine`` at a HEALPix level) and update
 :class:`RotationErrorMetric`; with ``loglik_level`` set, the IPDF log-likelihood on that grid
 too. Labels are object-to-camera; the network's frame is reached only through
-:mod:`equipose.nn.label_frame`.
+:mod:`equipose.data.label_frame`.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from equipose import so3
 from equipose.so3._checks import check_level
-from equipose.nn import PosePredictor, label_to_network, network_to_label
+from equipose.data.label_frame import label_to_network, network_to_label
+from equipose.nn import build_predictor
 from equipose.nn.losses import build_loss
 
 from .functional import asymmetric_class_mean
@@ -72,7 +73,9 @@ class PoseModule(L.LightningModule):
     Parameters
     ----------
     model : dict
-        Keyword arguments of :class:`~equipose.nn.PosePredictor`.
+        The model configuration (:func:`equipose.nn.build_predictor`: the equivariant
+        :class:`~equipose.nn.PosePredictor`, or :class:`~equipose.nn.DensityPredictor` for the
+        peers' density heads).
     loss : dict
         ``name`` and keyword arguments of :func:`equipose.nn.losses.build_loss`.
     class_names : sequence of str
@@ -105,8 +108,8 @@ class PoseModule(L.LightningModule):
     Notes
     -----
     Batch labels are object-to-camera rotations (:mod:`equipose.data.label_frame`). The network
-    is trained on :func:`~equipose.nn.label_to_network` of them, and every rotation it
-    produces goes back through :func:`~equipose.nn.network_to_label`
+    is trained on :func:`~equipose.data.label_frame.label_to_network` of them, and every rotation it
+    produces goes back through :func:`~equipose.data.label_frame.network_to_label`
     (:meth:`predict_rotations`, :meth:`distribution`, :meth:`log_likelihood`).
     """
 
@@ -120,7 +123,7 @@ class PoseModule(L.LightningModule):
         class_names = tuple(_plain(class_names))
         symmetric_classes = None if symmetric_classes is None else tuple(_plain(symmetric_classes))
         self.save_hyperparameters(ignore=["optimizer", "scheduler"])
-        self.model = PosePredictor(**model)
+        self.model = build_predictor(**model)
         loss = dict(loss)
         self.loss = build_loss(loss.pop("name"), self.model.head, **loss)
         self.optimizer_factory, self.scheduler_factory = optimizer, scheduler or None  # scheduler=none is {}
@@ -173,23 +176,17 @@ class PoseModule(L.LightningModule):
     @property
     def has_distribution(self) -> bool:
         """True when the model predicts a distribution over SO(3) (the Wigner head, IPDF, matrix
-        Fisher, rotation Laplace); False for the regression heads."""
-        return self.model.head.name == "wigner" or self.model.is_density
+        Fisher, rotation Laplace: the head's ``has_density``); False for the regression heads."""
+        return self.model.head.has_density
 
     @torch.no_grad()
     def predict_rotations(self, raw: torch.Tensor) -> torch.Tensor:
         """Predicted rotations (B, 3, 3), object-to-camera (the label frame), from the raw output
-        (B, k): the configured :attr:`readout` for the Wigner head and IPDF (its grid, level and
-        top-k), the mode for matrix Fisher / rotation Laplace, the decoding of the other heads."""
+        (B, k): the head's :meth:`~equipose.nn.RotationHead.rotations` with the configured
+        :attr:`readout` (the Wigner head and IPDF search its grid, level and top-k; matrix Fisher
+        and rotation Laplace take their mode, the other heads decode)."""
         raw = raw.float()
-        head = self.model.head
-        if head.name == "wigner":
-            rot = self.readout(raw)[0]
-        elif head.name == "ipdf":
-            rot = head.readout(raw, self.readout)
-        else:
-            rot = head.to_rotation(raw)
-        return network_to_label(rot.to(raw.dtype))
+        return network_to_label(self.model.head.rotations(raw, self.readout).to(raw.dtype))
 
     @torch.no_grad()
     def distribution(self, raw: torch.Tensor, level: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -206,12 +203,8 @@ class PoseModule(L.LightningModule):
         """
         self._require_distribution("a distribution")
         level = check_level(level, "level")
-        grid = so3.so3_healpix_grid(level, device=raw.device)
-        if self.model.is_density:
-            probs = torch.softmax(self.model.head.grid_log_density(raw.float(), grid), dim=1)
-        else:
-            probs = so3.grid_probabilities(raw.float(), level)
-        return probs, network_to_label(grid)
+        probs = self.model.head.distribution(raw.float(), level)
+        return probs, network_to_label(so3.so3_healpix_grid(level, device=raw.device))
 
     @torch.no_grad()
     def log_likelihood(self, raw: torch.Tensor, labels: torch.Tensor, level: int, n_equiv=None) -> torch.Tensor:
@@ -220,29 +213,14 @@ class PoseModule(L.LightningModule):
         The Wigner head and IPDF: IPDF's protocol, the log-density of the grid cell of ``level``
         nearest to each label. Matrix Fisher and rotation Laplace: their exact log-density at the
         label (``level`` unused). Both on IPDF's measure (uniform = −2 ln π); a set's mean over
-        its first ``n_equiv`` rotations.
+        its first ``n_equiv`` rotations (:meth:`equipose.nn.RotationHead.log_likelihood`).
         """
         self._require_distribution("a log-likelihood")
-        raw, rots = raw.float(), label_to_network(labels)
-        head = self.model.head
-        if head.name == "wigner":
-            return so3.log_likelihood(raw, rots, level, n_equiv=n_equiv)
-        rots = rots[:, None] if rots.dim() == 3 else rots
-        if head.name == "ipdf":
-            level = check_level(level, "level")
-            grid = so3.so3_healpix_grid(level, device=raw.device)
-            log_p = head.grid_log_density(raw, grid).gather(1, so3.so3_healpix_nearest(rots, level).to(raw.device))
-        else:
-            log_p = head.log_density(raw, rots)
-        if n_equiv is None:
-            return log_p.mean(dim=1)
-        valid = torch.arange(log_p.shape[1], device=log_p.device)[None] < n_equiv.to(log_p.device)[:, None]
-        return (log_p * valid).sum(dim=1) / valid.sum(dim=1)
+        return self.model.head.log_likelihood(raw.float(), label_to_network(labels), level, n_equiv)
 
     def _require_distribution(self, what: str) -> None:
         if not self.has_distribution:
-            raise ValueError(f"the {self.model.head.name!r} head regresses one rotation and has no distribution over "
-                             f"SO(3): {what} needs a distribution (model/head=wigner, or method=i2s|ipdf|fisher|laplace).")
+            raise self.model.head.no_density_error(what)
 
     def _evaluate(self, batch, metric, loglik):
         raw = self(batch["img"], batch["cls"])

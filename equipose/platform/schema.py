@@ -6,8 +6,8 @@
 resolver ``equipose.sweep_id`` of the sweep folders. A wrong type (``lmax=abc``), an unknown key
 (``model.lmx=3``, ``dataset.invert_label=true``) or an unknown choice
 (``dataset.label_frame=up``, ``readout.method=argmax``) fails at composition with Hydra's
-message naming the key. ``tests/platform/test_schema.py`` holds :class:`ModelSchema` against
-:class:`equipose.nn.PosePredictor`'s signature, :class:`LossSchema` against
+message naming the key. :class:`ModelSchema` is derived from the predictors' signatures
+(:func:`equipose.nn.predictor_defaults`); ``tests/platform/test_schema.py`` holds :class:`LossSchema` against
 :func:`equipose.nn.losses.build_loss` and :class:`ReadoutSchema` against
 :class:`equipose.so3.Readout`, so that the defaults live in one place each.
 """
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
 from typing import Any, Optional
 
@@ -100,24 +100,20 @@ class DatasetSchema:
     datamodule: Any = MISSING
 
 
-@dataclass
-class ModelSchema:
-    lmax: int = 6
-    image_size: int = 224
-    backbone: str = "resnet50"
-    backbone_stages: int = 4
-    pretrained: bool = False
-    channels: int = 512
-    mapper: str = "spherical"
-    mapper_options: dict = field(default_factory=dict)
-    hidden: int = 8
-    activation: str = "grid_relu"
-    activation_resolution: int = 10
-    so3_kernel_max_beta: float = 0.39269908169872414
-    equivariant: bool = True
-    head: str = "wigner"
-    num_classes: int = 0
-    head_options: dict = field(default_factory=dict)  # the density heads (ipdf, fisher, laplace)
+def _model_schema() -> type:
+    """:class:`ModelSchema`, derived from the predictors' signatures
+    (:func:`equipose.nn.predictor_defaults`): the model's defaults are defined there alone;
+    the dict options default to ``{}``."""
+    from equipose.nn import predictor_defaults
+
+    fields = [(name, kind, field(default_factory=dict) if kind is dict else field(default=default))
+              for name, (kind, default) in predictor_defaults().items()]
+    schema = make_dataclass("ModelSchema", fields)
+    schema.__module__ = __name__
+    return schema
+
+
+ModelSchema = _model_schema()
 
 
 @dataclass

@@ -1,15 +1,40 @@
 import pytest
 import torch
+import torchvision
+from torchvision.models.feature_extraction import create_feature_extractor
 
 from equipose.nn import Backbone, pretrained_weights_path
 
 
-@pytest.mark.parametrize("name,channels", [("resnet18", 512), ("resnet34", 512), ("resnet50", 2048)])
-@pytest.mark.parametrize("size", [64, 96])
-def test_resnet_feature_maps(name, channels, size):
-    net = Backbone(name, image_size=size).eval()
-    out = net(torch.randn(2, 3, size, size))
-    assert out.shape == (2, channels, *net.feature_size) and net.out_channels == channels
+def _torchvision_twin(name, seed, **kw):
+    """torchvision's own model, initialised from the same seed (Backbone builds it the same way)."""
+    torch.manual_seed(seed)
+    return getattr(torchvision.models, name)(weights=None, **kw).eval()
+
+
+@pytest.mark.parametrize("name,channels,size,stages", [("resnet18", 512, 64, 4), ("resnet18", 512, 96, 4), ("resnet34", 512, 64, 4),
+                                                       ("resnet50", 2048, 64, 4), ("resnet50", 2048, 64, 2)])
+def test_resnet_features_are_torchvisions_intermediate_features(name, channels, size, stages):
+    torch.manual_seed(0)
+    net = Backbone(name, image_size=size, stages=stages).eval()
+    twin = create_feature_extractor(_torchvision_twin(name, 0), {f"layer{stages}": "out"})
+    x = torch.randn(2, 3, size, size, generator=torch.Generator().manual_seed(1))
+    with torch.no_grad():
+        out = net(x)
+        torch.testing.assert_close(out, twin(x)["out"], rtol=0, atol=0)
+    assert out.shape == (2, channels // 2 ** (4 - stages), *net.feature_size) and net.out_channels == channels // 2 ** (4 - stages)
+
+
+def test_vit_features_are_torchvisions_patch_tokens():
+    torch.manual_seed(0)
+    net = Backbone("vit_b_16", image_size=64).eval()
+    twin = create_feature_extractor(_torchvision_twin("vit_b_16", 0, image_size=64), {"encoder": "tokens"})
+    x = torch.randn(1, 3, 64, 64, generator=torch.Generator().manual_seed(1))
+    with torch.no_grad():
+        out = net(x)
+        tokens = twin(x)["tokens"][:, 1:]  # the class token dropped, 4 × 4 patches in row-major order
+    assert out.shape == (1, 768, 4, 4)
+    torch.testing.assert_close(out.flatten(2).transpose(1, 2), tokens, rtol=0, atol=0)
 
 
 def test_resnet_224_and_grayscale():
@@ -17,11 +42,6 @@ def test_resnet_224_and_grayscale():
     assert net.feature_size == (7, 7)
     gray = torch.randn(1, 1, 224, 224)
     assert torch.allclose(net(gray), net(gray.expand(-1, 3, -1, -1)))
-
-
-def test_vit_patch_tokens_as_map():
-    net = Backbone("vit_b_16", image_size=64).eval()
-    assert net(torch.randn(1, 3, 64, 64)).shape == (1, 768, 4, 4)
 
 
 def test_pretrained_missing_weights_fail_clearly(tmp_path, monkeypatch):

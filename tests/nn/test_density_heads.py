@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from equipose import so3
-from equipose.nn import IPDFHead, MatrixDensityHead, PosePredictor
+from equipose.nn import DensityPredictor, IPDFHead, MatrixDensityHead, PosePredictor, build_predictor
 from equipose.nn.density_heads import positional_encoding
 from equipose.nn.losses import DensityNLLLoss, build_loss
 
@@ -56,8 +56,8 @@ def test_ipdf_hierarchical_readout_is_exhaustive_at_its_start_level_and_close_to
     head = IPDFHead(16, hidden=32, layers=1, frequencies=1)
     raw = head(torch.randn(8, 16, 1, 1))
     for level in (2, 3):
-        flat = head.readout(raw, so3.Readout("flat", level))
-        hier = head.readout(raw, so3.Readout("hierarchical", level, top_k=8))
+        flat = head.rotations(raw, so3.Readout("flat", level))
+        hier = head.rotations(raw, so3.Readout("hierarchical", level, top_k=8))
         grid = so3.so3_healpix_grid(level)
         best = head.score(raw, grid).max(1).values
         got = head.score(raw, hier[:, None])[:, 0]
@@ -67,7 +67,7 @@ def test_ipdf_hierarchical_readout_is_exhaustive_at_its_start_level_and_close_to
         else:  # the best of 8 children of the kept cells: within one coarse cell of the flat argmax
             assert (torch.rad2deg(so3.geodesic_distance(hier, flat, check=False)) < 2 * so3.so3_healpix_resolution_deg(2)).float().mean() >= 0.75
     with pytest.raises(ValueError, match="refine.*ipdf"):
-        head.readout(raw, so3.Readout("refine", 2))
+        head.rotations(raw, so3.Readout("refine", 2))
 
 
 def test_ipdf_loss_is_the_softmax_over_the_truth_and_random_rotations():
@@ -109,21 +109,29 @@ def test_wrong_loss_for_a_head_is_named():
 
 
 @pytest.mark.parametrize("head", ["ipdf", "fisher", "laplace"])
-def test_predictor_with_a_density_head_has_no_trunk_and_trains_end_to_end(head):
+def test_a_density_model_is_the_encoder_and_its_head_and_trains_end_to_end(head):
     torch.manual_seed(0)
-    model = PosePredictor("resnet18", image_size=32, backbone_stages=2, channels=8, lmax=2, head=head,
-                          head_options={"hidden": 16})
-    assert model.is_density and model.mapper is None and model.trunk is None
+    config = dict(backbone="resnet18", image_size=32, backbone_stages=2, channels=8, lmax=2, head=head,
+                  head_options={"hidden": 16}, mapper="spherical", hidden=8)  # the trunk's keys are not built
+    model = build_predictor(**config)
+    assert isinstance(model, DensityPredictor) and model.is_density and model.head.has_density
+    assert {k.split(".")[0] for k in model.state_dict()} == {"backbone", "reduce", "head"}  # the checkpoints' keys
     x = torch.randn(2, 1, 32, 32)
     raw = model(x)
+    # the raw output is the head on the spatially averaged reduced feature map
+    torch.testing.assert_close(raw, model.head(model.reduce(model.backbone(x))), rtol=0, atol=0)
     assert raw.shape == (2, model.head.out_dim)
     loss = build_loss("nll", model.head, samples=16)(raw, so3.random_rotations(2))
     loss.loss.backward()
     assert all(p.grad is not None for p in model.parameters())
-    with pytest.raises(ValueError, match="no spherical mapper"):
-        model.encode_sphere(x)
+    with pytest.raises(ValueError, match="DensityPredictor"):
+        PosePredictor(backbone="resnet18", image_size=32, channels=8, lmax=2, head=head)
     with pytest.raises(ValueError, match="head_options"):
-        PosePredictor("resnet18", image_size=32, backbone_stages=2, channels=8, lmax=2, head="wigner", head_options={"hidden": 4})
+        build_predictor(**{**config, "head": "wigner"})
+    with pytest.raises(ValueError, match="DensityPredictor"):
+        DensityPredictor("wigner")
+    with pytest.raises(TypeError, match="lmax"):
+        DensityPredictor(head, lmax=2)
 
 
 def test_a_non_finite_output_names_the_divergence():
@@ -150,6 +158,6 @@ def test_each_head_learns_a_fixed_rotation_and_reads_it_out(name):
         loss(head(fmap), target).loss.backward()
         opt.step()
     raw = head(fmap).detach()
-    rot = head.readout(raw, so3.Readout("hierarchical", 4)) if name == "ipdf" else head.to_rotation(raw)
+    rot = head.rotations(raw, so3.Readout("hierarchical", 4)) if name == "ipdf" else head.to_rotation(raw)
     err = torch.rad2deg(so3.geodesic_distance(rot, target))
     assert (err < {"ipdf": 8.0, "fisher": 2.0, "laplace": 5.0}[name]).all(), err

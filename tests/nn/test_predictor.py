@@ -3,8 +3,12 @@ import itertools
 import pytest
 import torch
 
+from torch import nn
+
 from equipose import so3
-from equipose.nn import HEADS, PosePredictor
+from equipose.nn import (DENSITY_HEADS, HEADS, Backbone, DensityPredictor, EquivariantTrunk, PoseHead, PosePredictor,
+                         SphericalMapper, build_predictor, predictor_defaults)
+from equipose.nn.density_heads import build_density_head
 from equipose.nn.losses import build_loss
 
 SMALL = dict(backbone="resnet18", image_size=64, channels=16)
@@ -95,3 +99,44 @@ def test_checkpoints_hold_parameters_not_derived_tables():
     x = torch.randn(1, 3, 64, 64)
     m.eval(), clone.eval()
     assert torch.equal(m(x), clone(x))
+
+
+@pytest.mark.parametrize("head", ["wigner", "rot6d", *DENSITY_HEADS])
+def test_the_predictors_are_built_and_run_as_the_one_model_they_replace(head):
+    # One model used to hold both kinds: backbone, 1×1 reduction, then the mapper → trunk → head
+    # or, for a density head, the head alone. Built part by part in that order from one seed, it
+    # has the predictors' weights and state-dict keys, and its forward pass gives their output.
+    config = dict(backbone="resnet18", image_size=32, backbone_stages=2, channels=8, lmax=2, head=head,
+                  mapper_options={"train_subset": None}, head_options={"hidden": 16} if head in DENSITY_HEADS else {})
+    torch.manual_seed(0)
+    model = build_predictor(**config)
+    torch.manual_seed(0)
+    parts = nn.Module()
+    parts.backbone = Backbone("resnet18", image_size=32, stages=2)
+    parts.reduce = nn.Conv2d(parts.backbone.out_channels, 8, kernel_size=1)
+    if head in DENSITY_HEADS:
+        parts.head = build_density_head(head, 8, hidden=16)
+    else:
+        parts.mapper = SphericalMapper(8, parts.backbone.feature_size, 2, train_subset=None)
+        parts.trunk = EquivariantTrunk(8, 2)
+        parts.head = PoseHead(head, 2)
+    assert isinstance(model, DensityPredictor if head in DENSITY_HEADS else PosePredictor)
+    ours, theirs = model.state_dict(), parts.state_dict()
+    assert list(ours) == list(theirs) and all(torch.equal(ours[k], theirs[k]) for k in ours)
+    model.eval(), parts.eval()
+    x = torch.rand(2, 1, 32, 32, generator=torch.Generator().manual_seed(1))
+    with torch.no_grad():
+        fmap = parts.reduce(parts.backbone(x))
+        expected = parts.head(fmap if head in DENSITY_HEADS else parts.trunk(parts.mapper(fmap)))
+        assert torch.equal(model(x), expected)
+
+
+def test_predictor_defaults_are_the_signatures():
+    defaults = predictor_defaults()
+    import inspect
+
+    for name, p in inspect.signature(PosePredictor).parameters.items():
+        assert defaults[name] == (type(p.default) if p.default is not None else dict, p.default), name
+    assert defaults["head_options"] == (dict, None) and list(defaults)[-1] == "head_options"
+    # a model built from the defaults alone is the paper's PosePredictor
+    assert type(build_predictor(**{k: d for k, (_, d) in defaults.items()})) is PosePredictor

@@ -10,7 +10,7 @@ from omegaconf import OmegaConf
 from omegaconf.errors import ValidationError
 
 from equipose import so3
-from equipose.nn import PosePredictor
+from equipose.nn import predictor_defaults
 from equipose.nn.losses import build_loss
 from equipose.platform.schema import LossSchema, ModelSchema, ReadoutSchema, sweep_id
 
@@ -30,7 +30,7 @@ def _schema_defaults(schema):
 
 def test_model_schema_is_the_predictor_signature():
     ours = _schema_defaults(ModelSchema)
-    theirs = _defaults(PosePredictor)
+    theirs = {k: d for k, (_, d) in predictor_defaults().items()}  # PosePredictor's signature + head_options
     for key in ("mapper_options", "head_options"):  # None in the signature, {} in the config
         theirs[key] = {} if theirs[key] is None else theirs[key]
     assert ours == theirs
@@ -142,7 +142,7 @@ def test_sweep_folder_is_the_same_for_the_same_command(monkeypatch):
 def test_the_default_model_config_is_the_paper_predictor(tmp_path):
     cfg = compose_cfg("train", [], tmp_path, tmp_path)
     model = OmegaConf.to_container(cfg.model, resolve=True)
-    theirs = _defaults(PosePredictor)
+    theirs = {k: d for k, (_, d) in predictor_defaults().items()}  # PosePredictor's signature + head_options
     mapper_options = model.pop("mapper_options")
     theirs.pop("mapper_options")
     assert model.pop("head_options") == {} and theirs.pop("head_options") is None  # the Wigner head takes none

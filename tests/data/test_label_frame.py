@@ -1,5 +1,5 @@
 """The one label convention, end to end: an in-plane image turn moves labels, the network's
-targets and the trunk's output exactly as equipose.nn.label_frame documents."""
+targets and the trunk's output exactly as equipose.data.label_frame documents."""
 
 import math
 
@@ -9,7 +9,8 @@ import torch
 import trimesh
 
 from equipose import so3
-from equipose.nn import EquivariantTrunk, SphericalMapper, label_to_network, network_to_label, rotate_so3
+from equipose.data.label_frame import label_to_network, network_to_label
+from equipose.nn import EquivariantTrunk, SphericalMapper, rotate_so3
 from equipose.render import Renderer
 
 G = so3.rotvec_to_matrix(torch.tensor([0.0, math.pi / 2, 0.0], dtype=torch.float64))  # R_y(90°): an in-plane turn
