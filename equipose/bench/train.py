@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> dict:
     from omegaconf import OmegaConf
 
     from equipose import so3
-    from equipose.nn import label_to_network
+    from equipose.data.label_frame import label_to_network
 
     if args.rounds < 1:
         raise ValueError(f"--rounds must be at least 1 (got {args.rounds}).")
@@ -149,7 +149,7 @@ def _throughput(module, optimizer, batch_size: int, size: int, channels: int, de
     ``seconds`` in all, in ``rounds`` spells of ``seconds / rounds`` each (after one warm-up
     step): steps, images, seconds, and images/s as the spells' summary (median, range)."""
     from equipose import so3
-    from equipose.nn import label_to_network
+    from equipose.data.label_frame import label_to_network
 
     gen = torch.Generator().manual_seed(0)
     x = torch.rand(batch_size, channels, size, size, generator=gen).to(device)
