@@ -45,9 +45,6 @@ def test_gaussian_weights_and_shapes():
     assert out.shape == (2, 16, 49) and torch.equal(out, m(x))  # deterministic full grid in eval
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeError,
-                   reason="SphericalMapper(interpolation='bilinear') passes its (1, 1, n, 2) sampling grid to "
-                          "F.grid_sample unexpanded: batches above 1 fail; expand it to the batch to fix")
 def test_bilinear_maps_a_batch_item_by_item():
     m = SphericalMapper(3, (9, 9), lmax=2, interpolation="bilinear").eval()
     x = torch.randn(2, 3, 9, 9)

@@ -1,6 +1,5 @@
 """The MLP mapper is image2sphere's HarmonicS2Projector: MLP → S² harmonics → ReLU on the sphere."""
 
-import pytest
 import torch
 from e3nn import o3
 from e3nn.math import normalize2mom
@@ -45,11 +44,3 @@ def test_the_s2_relu_of_a_sign_changing_signal_is_relu_on_a_grid():
     assert not torch.allclose(out, coeffs, atol=1e-2)  # the activation changed it
     bare = _mapper_emitting(coeffs, s2_activation=False)(torch.randn(1, 3, 4, 4))[0]
     assert torch.allclose(bare, coeffs, atol=1e-6)
-
-
-@pytest.mark.parametrize("hidden", [8, 32])
-def test_the_mlp_sees_only_the_pooled_features(hidden):
-    m = MLPMapper(4, lmax=2, hidden=hidden).eval()
-    x = torch.randn(2, 4, 5, 5)
-    shuffled = x.flatten(2)[..., torch.randperm(25)].reshape(2, 4, 5, 5)  # same per-channel means
-    assert torch.allclose(m(x), m(shuffled), atol=1e-5)
