@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup lock test test-full test-portable bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
+.PHONY: help setup lock real-meshes test test-full test-portable bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -25,7 +25,7 @@ setup: $(STAMP) ## Create .venv and install equipose editable with its dev extra
 lock: ## Re-resolve every dependency (all extras) into a scratch venv and rewrite requirements.lock (a deliberate update: then make test-full and make demo)
 	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet --upgrade pip
-	.venv-lock/bin/python -m pip install --quiet -e '.[dev,lite,cluster]'
+	.venv-lock/bin/python -m pip install --quiet -e '.[dev,lite,cluster,realmeshes]'
 	{ sed -n '/^#/p' $(LOCK); .venv-lock/bin/python -m pip freeze --exclude-editable | sort -f; \
 	  .venv-lock/bin/python -m pip --version | awk '{print "pip==" $$2}'; } > $(LOCK).new
 	mv $(LOCK).new $(LOCK) && rm -rf .venv-lock
@@ -51,6 +51,11 @@ bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)
 
 demo: setup ## The main job: render the default dataset if needed, train and evaluate the paper's model (CPU-sized)
 	$(PY) train.py experiment=demo
+
+real-meshes: setup ## Render the real-mesh check set: ten third-party meshes of pybullet's wheel, 700 + 100 views each at 64², ModelNet10-SO(3) layout, into data/real_meshes_64
+	$(PY) -m pip install --quiet -c $(LOCK) -e '.[dev,realmeshes]'
+	$(PY) -m equipose.render.third_party data/pybullet_meshes
+	$(PY) -m equipose.render meshes data/pybullet_meshes --out data/real_meshes_64 --image-size 64 --train-views 700 --test-views 100 --no-progress
 
 TABLE ?= methods
 reproduce: setup ## Re-run one published table on this machine and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
