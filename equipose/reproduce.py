@@ -77,6 +77,9 @@ TABLES = {
     "grid_type": Table("grid_type", _CACHE, (), evaluation=True),
     "grid_level": Table("grid_level", ("readout.level=range(0,6)", *_CACHE), (), evaluation=True),
     "readout": Table("readout", _CACHE, (), evaluation=True),
+    # the CPU tier (experiment=cpu_tier): how long it trains, and the readings of eq. 1's degree weights
+    "convergence": Table("convergence", cpu_experiment="cpu_tier", gpu_extra=()),
+    "weights": Table("weights", cpu_experiment="cpu_tier"),
     "symsol1_methods": Table("methods", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1",
                              prepare=_SYMSOL_64),
     # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
