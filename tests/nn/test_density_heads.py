@@ -92,8 +92,17 @@ def test_matrix_nll_is_minus_the_log_density_and_averages_a_set(name):
     head = MatrixDensityHead(name, 16)
     raw = torch.randn(2, 9, generator=torch.Generator().manual_seed(0)) * 3
     sets = so3.random_rotations((2, 4), generator=torch.Generator().manual_seed(1))
-    out = DensityNLLLoss(head)(raw, sets)
+    out = DensityNLLLoss(head, symmetric="set")(raw, sets)
     torch.testing.assert_close(out.per_sample, -head.log_density(raw, sets).mean(1))
+    # a padded set (n_equiv): the padding is masked out of the mean
+    n = torch.tensor([2, 4])
+    masked = DensityNLLLoss(head, symmetric="set")(raw, sets, n).per_sample
+    log_p = head.log_density(raw, sets)
+    torch.testing.assert_close(masked, -torch.stack([log_p[0, :2].mean(), log_p[1].mean()]))
+    # the paper's protocol: one member per sample and step, so the NLL is one of the members'
+    torch.manual_seed(0)
+    one = DensityNLLLoss(head)(raw, sets, n).per_sample
+    assert all(any(torch.isclose(one[b], -log_p[b, k], atol=1e-5) for k in range(int(n[b]))) for b in range(2))
 
 
 def test_wrong_loss_for_a_head_is_named():
