@@ -11,7 +11,7 @@ register_configs()
 @hydra.main(version_base="1.3", config_path="conf", config_name="eval")
 def main(cfg: DictConfig):
     from equipose.platform.cli import one_message_errors
-    from equipose.platform.run import evaluate
+    from equipose.platform.evaluation import evaluate
 
     return one_message_errors(evaluate)(cfg)
 

@@ -11,7 +11,7 @@ register_configs()
 @hydra.main(version_base="1.3", config_path="conf", config_name="train")
 def main(cfg: DictConfig):
     from equipose.platform.cli import one_message_errors
-    from equipose.platform.run import train
+    from equipose.platform.training import train
 
     return one_message_errors(train)(cfg)
 

@@ -30,7 +30,7 @@ from PIL import Image, UnidentifiedImageError
 from equipose import so3
 from equipose.data.images import to_tensor
 from equipose.platform.plots import close, plot_prediction
-from equipose.platform.run import load_module, read_checkpoint
+from equipose.platform.checkpoints import load_module, read_checkpoint
 
 __all__ = ["predict_images", "collect_images", "load_image", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
 

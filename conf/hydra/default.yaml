@@ -10,5 +10,9 @@ sweep:
 job:
   chdir: false
 # .hydra/ of each run is written by equipose once the run passes its checks (a refused re-run
-# leaves a finished run's record untouched): equipose.platform.run._write_hydra_files
+# leaves a finished run's record untouched): equipose.platform.outputs.write_hydra_files
 output_subdir: null
+# a run folder in a place that cannot be written stops with one line before Hydra creates it
+callbacks:
+  output_folder:
+    _target_: equipose.platform.folders.OutputFolderCheck

@@ -6,4 +6,4 @@ accelerator: auto
 devices: 2
 num_nodes: 1
 strategy: ddp
-sync_batchnorm: true
+sync_batchnorm: ${equipose.cuda_accelerator:${trainer.accelerator}}  # SyncBatchNorm needs CUDA modules: off on the CPU (gloo)

@@ -70,7 +70,7 @@ def _lever_callbacks(cfg, base_keys: set) -> list:
 def _measure(cfg, base_keys: set, steps: int, warmup: int) -> dict:
     import lightning as L
 
-    from equipose.platform.run import build_training
+    from equipose.platform.training import build_training
 
     L.seed_everything(int(cfg.seed), verbose=False)
     dm, module = build_training(cfg)  # as train.py builds them (a missing rendered set is rendered)

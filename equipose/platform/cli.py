@@ -12,7 +12,7 @@ from .outputs import RunLockedError
 
 __all__ = ["one_message_errors", "USER_ERRORS"]
 
-USER_ERRORS = (FileNotFoundError, FileExistsError, ValueError, RunLockedError, InstantiationException)
+USER_ERRORS = (FileNotFoundError, FileExistsError, PermissionError, ValueError, RunLockedError, InstantiationException)
 
 
 def one_message_errors(fn):

@@ -24,20 +24,38 @@ __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "Ep
 
 class EpochSeededSampler(Sampler):
     """Shuffles with a permutation that depends only on (seed, epoch): a run resumed at an epoch
-    boundary sees the same order as an uninterrupted one. Lightning calls ``set_epoch``."""
+    boundary sees the same order as an uninterrupted one. Lightning calls ``set_epoch``.
 
-    def __init__(self, n: int, seed: int = 0):
-        self.n, self.seed, self.epoch = n, seed, 0
+    Parameters
+    ----------
+    n : int
+    seed : int
+    epoch : int
+        The epoch of the first permutation (a resumed run's epoch; ``set_epoch`` moves it).
+    start : int
+        Items of ``epoch``'s permutation already trained on (a run resumed mid-epoch): the first
+        iteration over that epoch leaves them out, later ones see whole permutations.
+    """
+
+    def __init__(self, n: int, seed: int = 0, epoch: int = 0, start: int = 0):
+        self.n, self.seed, self.epoch = n, seed, epoch
+        self._resume = (epoch, start) if start else None
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
 
     def __iter__(self):
         gen = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
-        return iter(torch.randperm(self.n, generator=gen).tolist())
+        order = torch.randperm(self.n, generator=gen).tolist()
+        if self._resume is not None:
+            epoch, start = self._resume
+            self._resume = None
+            if epoch == self.epoch:
+                order = order[start:]
+        return iter(order)
 
     def __len__(self) -> int:
-        return self.n
+        return self.n  # the whole epoch's: Lightning counts a resumed epoch's batches from its start
 
 
 class _Base(L.LightningDataModule):
@@ -50,9 +68,34 @@ class _Base(L.LightningDataModule):
             raise ValueError(f"`val_fraction` must be in [0, 1), got {val_fraction}.")
         self.batch_size, self.num_workers, self.val_fraction, self.seed = batch_size, num_workers, val_fraction, seed
         self.train_set = self.val_set = self.test_set = None
+        self._train_position = {"epoch": 0, "start": 0}
+
+    # The training sampler's position travels with checkpoints (Lightning saves a DataModule's
+    # state_dict), so that a run resumed mid-epoch trains on the rest of that epoch's permutation
+    # instead of its beginning again.
+    def state_dict(self) -> dict:
+        """``{"train_position": {"epoch", "start"}}``: the epoch the next training batch belongs to
+        and how many items of its permutation were trained on (from the Trainer's progress)."""
+        trainer = getattr(self, "trainer", None)
+        if trainer is None:
+            return {}
+        done = trainer.fit_loop.epoch_loop.batch_progress.current.completed
+        epoch = trainer.current_epoch
+        total = trainer.num_training_batches
+        if done >= total:  # the epoch is over: the next batch opens the next one
+            epoch, done = epoch + 1, 0
+        if trainer.world_size > 1:  # Lightning's DistributedSamplerWrapper shards whole permutations: a
+            done = 0  # DDP run resumed mid-epoch restarts that epoch (exact at epoch boundaries only)
+        return {"train_position": {"epoch": int(epoch), "start": int(done * self.batch_size)}}
+
+    def load_state_dict(self, state: dict) -> None:
+        self._train_position = dict(state.get("train_position") or {"epoch": 0, "start": 0})
 
     def _loader(self, dataset, shuffle: bool) -> DataLoader:
-        sampler = EpochSeededSampler(len(dataset), self.seed) if shuffle else None
+        sampler = None
+        if shuffle:  # the training loader: from the restored position once, then from the start of each epoch
+            sampler = EpochSeededSampler(len(dataset), self.seed, **self._train_position)
+            self._train_position = {"epoch": 0, "start": 0}
         return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
                           collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False,
                           pin_memory=torch.cuda.is_available())  # page-locked batches copy to a GPU asynchronously

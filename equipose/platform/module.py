@@ -31,6 +31,7 @@ from equipose.nn.losses import build_loss
 
 from .functional import asymmetric_class_mean
 from .metrics import LogLikelihoodMetric, RotationErrorMetric
+from .rng import get_rng_states, set_rng_states
 
 __all__ = ["PoseModule", "NonFiniteLossError", "DATA_DEFAULTS"]
 
@@ -286,19 +287,15 @@ class PoseModule(L.LightningModule):
         self.test_results = self._log_metrics("test", self.test_metric, self.test_loglik)
 
     # Random states travel with checkpoints, so that a run resumed from an epoch-end checkpoint
-    # draws the same mapper subsets and augmentations as an uninterrupted one.
+    # draws the same mapper subsets and augmentations as an uninterrupted one (mid-epoch:
+    # equipose.platform.resume.MidEpochResume restores them again at the first resumed batch).
     def on_save_checkpoint(self, checkpoint: dict) -> None:
-        name, keys, pos, has_gauss, gauss = np.random.get_state()
-        checkpoint["rng_states"] = {"torch": torch.get_rng_state(), "python": random.getstate(),
-                                    "numpy": [name, torch.from_numpy(keys.astype(np.int64)), int(pos), int(has_gauss), float(gauss)]}
+        checkpoint["rng_states"] = get_rng_states()
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
         states = checkpoint.get("rng_states")
         if states:
-            torch.set_rng_state(states["torch"])
-            name, keys, pos, has_gauss, gauss = states["numpy"]
-            np.random.set_state((name, keys.numpy().astype(np.uint32), pos, has_gauss, gauss))
-            random.setstate(states["python"])
+            set_rng_states(states)
 
     def configure_optimizers(self):
         factory = self.optimizer_factory or (lambda params: torch.optim.AdamW(params, lr=1e-3))

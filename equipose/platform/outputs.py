@@ -10,6 +10,9 @@ and a fingerprint of each run's configuration so that a re-run skips only what i
 - :func:`config_fingerprint` / :func:`config_differences` — a hash of the resolved configuration
   without the keys that do not change results (paths, ``hydra``, ``skip_if_done``, ``resume``,
   ``ckpt_path``, ``sweep_tag``, loggers, progress bar), stored in ``metrics.json``.
+- :func:`check_finished` — whether a folder holds a finished run of these settings (skip), of
+  other settings (:class:`FinishedRunError`, nothing written), or none.
+- :func:`write_hydra_files` — ``<run>/.hydra/*.yaml``, written once a run passed its checks.
 """
 
 from __future__ import annotations
@@ -25,13 +28,18 @@ import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
-           "comparable_config", "atomic_write_text"]
+           "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
+           "check_writable"]
 
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger")
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("trainer", "enable_progress_bar"), ("trainer", "default_root_dir"),
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)
 # keys added after runs were recorded: at their default they are left out of the comparison, so a
-# record without them (an older run) and one with the default value are the same settings
+# record without them (an older run) and one with the default value are the same settings. Kept:
+# it protects published results — the reference run of results/{grid_type,grid_level,readout}.md
+# was recorded before module.compile existed, the runs of results/{levers,equivariant}.md and the
+# first parametrization sweep before render.models_version did, and `make reproduce` re-run over
+# them skips them instead of refusing their folders
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
                     ("dataset.datamodule.render.models_version", 1))
 
@@ -164,3 +172,87 @@ def config_differences(old: dict, new: dict) -> dict:
     """``{dotted key: (old value, new value)}`` of two configurations (comparable keys only)."""
     a, b = _flatten(comparable_config(old)), _flatten(comparable_config(new))
     return {k: (a.get(k, "<absent>"), b.get(k, "<absent>")) for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")}
+
+
+class FinishedRunError(ValueError):
+    """The output folder holds a finished run of other settings (nothing is written there)."""
+
+
+def check_finished(skip_if_done: bool, metrics_path: str, fingerprint: str, config: dict) -> tuple[bool, dict | None]:
+    """Whether ``metrics_path``'s folder holds a finished run, and its results when it ran this
+    configuration (a skip).
+
+    Parameters
+    ----------
+    skip_if_done : bool
+        False: a finished run is re-run over (``(True, None)``).
+    metrics_path : str
+    fingerprint, config : str, dict
+        :func:`config_fingerprint` and the resolved configuration of the run asked for.
+
+    Returns
+    -------
+    (finished, results)
+        ``results`` is ``{"val", "test"}`` of the finished run when it ran these settings (the
+        same fingerprint, or the same comparable configuration: a record whose fingerprint
+        predates a key of :data:`NEW_KEY_DEFAULTS` is compared by its configuration), else None.
+
+    Raises
+    ------
+    FinishedRunError
+        The folder holds a finished run of other settings (the differing keys are named).
+    ValueError
+        The finished run has no configuration record, or its ``metrics.json`` cannot be read.
+    """
+    if not os.path.isfile(metrics_path):
+        return False, None
+    try:
+        with open(metrics_path) as f:
+            done = json.load(f)
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{metrics_path} cannot be read ({type(err).__name__}: {err}); it is not a run record this "
+                         f"code wrote. Move it away, or choose another folder (hydra.run.dir=...).") from err
+    if not isinstance(done, dict) or "test" not in done:
+        return False, None
+    if not skip_if_done:
+        print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
+        return True, None
+    diff = config_differences(done["config"], config) if isinstance(done.get("config"), dict) else None
+    if done.get("config_fingerprint") == fingerprint or diff == {}:
+        print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
+        return True, {"val": done.get("val", {}), "test": done["test"]}
+    if diff is None:
+        raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
+                         f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
+    listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
+    raise FinishedRunError(f"{os.path.dirname(metrics_path)} holds a finished run with other settings ({listed}). Nothing was "
+                           f"changed there. Run elsewhere (hydra.run.dir=..., or sweep_tag=... for a sweep) or pass "
+                           f"skip_if_done=false to replace it.")
+
+
+def check_writable(folder: str, what: str = "run folder") -> None:
+    """A ``PermissionError`` / ``OSError`` naming ``folder`` and the fix when nothing can be
+    written there (a read-only place), before any work that would be lost."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
+        os.close(fd)
+        os.remove(tmp)
+    except OSError as err:
+        raise PermissionError(f"the {what} {folder} cannot be written ({err.strerror or err}); choose a writable one "
+                              f"(hydra.run.dir=..., hydra.sweep.dir=... or paths.log_dir=...).") from None
+
+
+def write_hydra_files(cfg, out: str) -> None:
+    """``<out>/.hydra/{config,overrides,hydra}.yaml`` — written by equipose once a run passes its
+    checks (``hydra.output_subdir`` is off), so that a refused re-run leaves a finished run's
+    record as it was."""
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    folder = os.path.join(out, ".hydra")
+    body = OmegaConf.create({k: cfg[k] for k in cfg if k != "hydra"})
+    atomic_write_text(os.path.join(folder, "config.yaml"), OmegaConf.to_yaml(body))
+    hc = HydraConfig.get()
+    atomic_write_text(os.path.join(folder, "overrides.yaml"), OmegaConf.to_yaml(OmegaConf.create(list(hc.overrides.task))))
+    atomic_write_text(os.path.join(folder, "hydra.yaml"), OmegaConf.to_yaml(OmegaConf.create({"hydra": hc})))

@@ -6,7 +6,9 @@
 resolver ``equipose.sweep_id`` of the sweep folders. A wrong type (``lmax=abc``), an unknown key
 (``model.lmx=3``, ``dataset.invert_label=true``) or an unknown choice
 (``dataset.label_frame=up``, ``readout.method=argmax``) fails at composition with Hydra's
-message naming the key. ``tests/platform/test_schema.py`` holds :class:`ModelSchema` against
+message naming the key. :func:`check_values` checks what types cannot — ranges, numbers in the
+untyped optimizer and scheduler groups, keys added with ``+`` — before any data is touched.
+``tests/platform/test_schema.py`` holds :class:`ModelSchema` against
 :class:`equipose.nn.PosePredictor`'s signature, :class:`LossSchema` against
 :func:`equipose.nn.losses.build_loss` and :class:`ReadoutSchema` against
 :class:`equipose.so3.Readout`, so that the defaults live in one place each.
@@ -25,7 +27,7 @@ from omegaconf import MISSING, OmegaConf
 
 from equipose.data.label_frame import LabelFrame
 
-__all__ = ["register_configs", "sweep_id", "TrainSchema", "EvalSchema", "ModelSchema", "ReadoutSchema", "DatasetSchema",
+__all__ = ["register_configs", "sweep_id", "check_values", "cuda_accelerator", "TrainSchema", "EvalSchema", "ModelSchema", "ReadoutSchema", "DatasetSchema",
            "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName"]
 
 
@@ -192,6 +194,67 @@ def on_gpu(accelerator) -> bool:
     return str(accelerator) in ("gpu", "cuda")
 
 
+# optimizer and scheduler keys that are not numbers (switches and names)
+_NOT_NUMERIC = ("nesterov", "amsgrad", "foreach", "maximize", "fused", "capturable", "differentiable", "decoupled_weight_decay",
+                "anneal_strategy", "cycle_momentum", "three_phase")
+
+
+def check_values(cfg) -> None:
+    """Values of a composed training configuration that its types cannot check, checked before
+    any data is touched or rendered: no unknown key in the typed groups (Hydra's ``+key=value``
+    adds keys even to them), ``image_size`` an integer ≥ 16, ``model.lmax`` ≥ 1, and every
+    optimizer and scheduler setting a number (``optimizer.lr=abc`` fails here instead of inside
+    ``fit``), ``lr``, ``weight_decay``, ``momentum``, ``eps`` ≥ 0.
+
+    Raises
+    ------
+    ValueError
+        One line naming the key and what it takes.
+    """
+    import dataclasses
+
+    for group, schema in (("dataset", DatasetSchema), ("loss", LossSchema), ("readout", ReadoutSchema), ("model", ModelSchema)):
+        node = cfg.get(group)
+        if node is None:
+            continue
+        known = {f.name for f in dataclasses.fields(schema)}
+        unknown = sorted(set(node.keys()) - known)
+        if unknown:
+            raise ValueError(f"unknown key(s) {unknown} in `{group}` (added with '+'?); `{group}` takes {sorted(known)}.")
+    size = cfg.get("image_size")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 16):
+        raise ValueError(f"`image_size` must be an integer ≥ 16 (the backbones halve it 2–5 times), got {size!r}.")
+    lmax = OmegaConf.select(cfg, "model.lmax")
+    if lmax is not None and lmax < 1:
+        raise ValueError(f"`lmax` must be ≥ 1, got {lmax}: at L = 0 every rotation scores the same.")
+    for group in ("optimizer", "scheduler"):
+        node = cfg.get(group) or {}
+        for key, value in node.items():
+            if key.startswith("_") or key in _NOT_NUMERIC:
+                continue
+            if key == "total_steps" and value is None:  # one-cycle: filled in from the Trainer
+                continue
+            for v in (value if OmegaConf.is_list(value) else [value]):
+                if isinstance(v, bool) or not isinstance(v, int | float):
+                    raise ValueError(f"`{group}.{key}` must be a number, got {v!r}.")
+                if key in ("lr", "weight_decay", "momentum", "eps") and v < 0:
+                    raise ValueError(f"`{group}.{key}` must be ≥ 0, got {v!r}.")
+
+
+def cuda_accelerator(accelerator) -> bool:
+    """``${equipose.cuda_accelerator:${trainer.accelerator}}``: True when the run's processes use
+    CUDA devices — ``gpu``/``cuda``, or ``auto`` on a machine with a CUDA device (what Lightning
+    then picks). ``trainer=ddp`` turns ``sync_batchnorm`` on only then: PyTorch's SyncBatchNorm
+    runs on CUDA modules only, and on the CPU (gloo) DDP trains without it."""
+    if str(accelerator) in ("gpu", "cuda"):
+        return True
+    if str(accelerator) != "auto":
+        return False
+    import torch
+
+    return torch.cuda.is_available()
+
+
 def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainSchema)
@@ -201,3 +264,5 @@ def register_configs() -> None:
         OmegaConf.register_new_resolver("equipose.sweep_id", sweep_id)
     if not OmegaConf.has_resolver("equipose.on_gpu"):
         OmegaConf.register_new_resolver("equipose.on_gpu", on_gpu)
+    if not OmegaConf.has_resolver("equipose.cuda_accelerator"):
+        OmegaConf.register_new_resolver("equipose.cuda_accelerator", cuda_accelerator)

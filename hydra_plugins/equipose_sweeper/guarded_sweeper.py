@@ -6,10 +6,11 @@ other settings — an edited ``conf/sweep/*.yaml``, or an explicit ``hydra.sweep
 would then overwrite its ``multirun.yaml`` before any job runs. This sweeper compares the
 folder's ``multirun.yaml`` with the new sweep first (command-line overrides and swept
 parameters, without paths and the run switches) and stops, naming the differences and leaving
-the folder untouched, unless ``skip_if_done=false`` asks to replace it. Each job's own settings
-are checked again by the job (``metrics.json``'s configuration fingerprint).
+the folder untouched, unless ``skip_if_done=false`` asks to replace it: one line
+``[equipose] error: ...`` on stderr and exit status 1 (``HYDRA_FULL_ERROR=1`` raises the error
+with its traceback instead). Each job's own settings are checked again by the job
+(``metrics.json``'s configuration fingerprint).
 """
-
 
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,8 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
+
+from equipose.platform.folders import exit_with, output_folder_problem
 
 _IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path")
 
@@ -48,13 +51,18 @@ class GuardedSweeper(BasicSweeper):
         # only per job, so set it here for the sweep's own resolution
         HydraConfig.instance().set_config(self.config)
         folder = Path(str(self.config.hydra.sweep.dir))
+        problem = output_folder_problem(str(folder))
+        if problem:
+            exit_with(f"the sweep folder {folder} cannot be created: {problem}. Choose a writable place "
+                      f"(hydra.sweep.dir=... or paths.log_dir=...).", PermissionError)
         previous = folder / "multirun.yaml"
         if previous.is_file() and self.config.get("skip_if_done", True):
             old, new = _signature(OmegaConf.load(previous)), _signature(self.config)
             if old != new:
                 gone = sorted(set(old[0]) - set(new[0])) + [f"{k}={v}" for k, v in old[1].items() if new[1].get(k) != v]
                 added = sorted(set(new[0]) - set(old[0])) + [f"{k}={v}" for k, v in new[1].items() if old[1].get(k) != v]
-                raise ValueError(f"{folder} holds a sweep of other settings (there: {gone or 'nothing else'}; now: "
-                                 f"{added or 'nothing else'}). Nothing was changed there. Give this sweep its own folder "
-                                 f"(sweep_tag=_v2, or hydra.sweep.dir=...) or pass skip_if_done=false to replace it.")
+                message = (f"{folder} holds a sweep of other settings (there: {gone or 'nothing else'}; now: "
+                           f"{added or 'nothing else'}). Nothing was changed there. Give this sweep its own folder "
+                           f"(sweep_tag=_v2, or hydra.sweep.dir=...) or pass skip_if_done=false to replace it.")
+                exit_with(message)
         return super().sweep(arguments)

@@ -85,7 +85,7 @@ def test_pascal_validation_holds_out_real_images(pascal):  # noqa: F811
 
 
 def test_the_run_summary_counts_skipped_records_by_reason(pascal):  # noqa: F811
-    from equipose.platform.run import _skipped
+    from equipose.platform.training import skipped_items as _skipped
 
     dm = Pascal3DDataModule(str(pascal), classes=["car"], image_size=16, val_fraction=0.34, batch_size=2, normalize="none")
     dm.setup()

@@ -10,8 +10,10 @@ import sys
 import pytest
 import torch
 
-from equipose.platform.outputs import AtomicCheckpointIO, RunLock, RunLockedError, config_differences, config_fingerprint
-from equipose.platform.run import load_module, train
+from equipose.platform.outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, RunLockedError, config_differences,
+                                      config_fingerprint)
+from equipose.platform.checkpoints import load_module
+from equipose.platform.training import train
 
 from .conftest import TINY, compose_cfg
 
@@ -86,10 +88,14 @@ def test_resume_refuses_a_corrupt_checkpoint_and_another_config(tiny_data, tmp_p
     with pytest.raises(ValueError, match=r"last.ckpt cannot be read .*Other checkpoints there: epoch000.ckpt"):
         train(compose_cfg("train", TINY, tmp_path, tiny_data))
     ckpt.write_bytes(good)
-    with pytest.raises(ValueError, match=r"cannot resume .*another configuration \(model: .*'channels': 16.*'channels': 8"):
+    # resumed automatically only by its own settings (the record names the differing key) ...
+    with pytest.raises(FinishedRunError, match=r"holds an unfinished run of other settings \(model.channels: 16 there, 8 now"):
         train(compose_cfg("train", [*TINY, "model.channels=8"], tmp_path, tiny_data))
+    # ... and a checkpoint given by its path only into the configuration it was trained with
+    with pytest.raises(ValueError, match=r"cannot resume .*another configuration \(model: .*'channels': 16.*'channels': 8"):
+        train(compose_cfg("train", [*TINY, "model.channels=8", f"ckpt_path={ckpt}"], tmp_path, tiny_data))
     with pytest.raises(ValueError, match=r"optimizer: 'SGD' in the checkpoint, 'AdamW' now"):
-        train(compose_cfg("train", [*TINY, "optimizer=adamw"], tmp_path, tiny_data))
+        train(compose_cfg("train", [*TINY, "optimizer=adamw", f"ckpt_path={ckpt}"], tmp_path, tiny_data))
 
 
 def test_strict_loading_names_the_keys(tiny_data, tmp_path):
@@ -188,14 +194,14 @@ def test_a_key_added_later_at_its_default_keeps_older_runs_the_same_settings():
 def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(tmp_path):
     from omegaconf import OmegaConf
 
-    from equipose.platform.run import FinishedRunError, _check_finished
+    from equipose.platform.outputs import FinishedRunError, check_finished
 
     config = {"task": "train", "seed": 0, "module": {"loss": {"name": "mse"}}}
     path = tmp_path / "metrics.json"
     path.write_text(json.dumps({"test": {"median_deg": 12.0}, "config": config, "config_fingerprint": "0123456789abcdef"}))
     cfg = OmegaConf.create({"skip_if_done": True})
-    finished, done = _check_finished(cfg, str(path), config_fingerprint(config), config)
+    finished, done = check_finished(cfg.skip_if_done, str(path), config_fingerprint(config), config)
     assert finished and done["test"] == {"median_deg": 12.0}
     other = {**config, "seed": 1}
     with pytest.raises(FinishedRunError, match=r"seed: 0 there, 1 now"):
-        _check_finished(cfg, str(path), config_fingerprint(other), other)
+        check_finished(cfg.skip_if_done, str(path), config_fingerprint(other), other)

@@ -10,7 +10,7 @@ import time
 import pytest
 
 from equipose.platform.module import NonFiniteLossError, PoseModule
-from equipose.platform.run import train
+from equipose.platform.training import train
 
 from .conftest import TINY, compose_cfg
 
@@ -87,7 +87,7 @@ def _as_multirun_job(out_dir):
 
 
 def test_a_job_that_finishes_after_a_failed_attempt_keeps_that_report_as_the_earlier_one(tmp_path):
-    from equipose.platform.run import _guard
+    from equipose.platform.guard import guard_job as _guard
 
     from omegaconf import OmegaConf
 

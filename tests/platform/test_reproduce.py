@@ -6,7 +6,7 @@ import itertools
 import pytest
 from hydra.utils import instantiate
 
-from equipose.platform.run import _check_values
+from equipose.platform.schema import check_values as _check_values
 from equipose.reproduce import TABLES, commands
 
 from .conftest import compose_cfg

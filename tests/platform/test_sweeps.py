@@ -72,8 +72,10 @@ def test_a_sweep_of_other_settings_is_refused_in_a_used_folder(tiny_data, tmp_pa
     record = (folder / "multirun.yaml").read_text()
     metrics = (folder / "0" / "metrics.json").read_text()
     other = subprocess.run([*base, "seed=1", "loss=l1"], cwd=ROOT, capture_output=True, text=True, timeout=300, env=_env())
-    assert other.returncode != 0
-    assert "holds a sweep of other settings" in other.stderr and "loss=l1" in other.stderr and "seed=0" in other.stderr
+    assert other.returncode == 1
+    lines = [line for line in other.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("[equipose] error: "), other.stderr[-2000:]  # one line, no traceback
+    assert "holds a sweep of other settings" in lines[0] and "loss=l1" in lines[0] and "seed=0" in lines[0]
     assert (folder / "multirun.yaml").read_text() == record and (folder / "0" / "metrics.json").read_text() == metrics
     # (the same sweep again skips its finished jobs: test_killed_sweep_reruns_...)
 
@@ -115,3 +117,19 @@ def test_an_evaluation_sweep_runs_and_each_checkpoint_has_its_own_folder(tiny_da
         assert len(ckpts) == 1 and all("median_deg" in json.load(open(folder / n / "metrics.json"))["test"] for n in ("0", "1"))
         evaluated |= ckpts
     assert evaluated == {str(sweep / j / "checkpoints" / "last.ckpt") for j in ("0", "1")}
+
+
+def test_reproduce_goes_on_past_a_failing_job_and_reports_it(tiny_data, tmp_path, monkeypatch):
+    # python -m equipose.reproduce runs a table's sweep, then its report: a job that fails is
+    # reported in its folder (failed.json), the sweep's other jobs run, and the report follows
+    import equipose.reproduce as reproduce
+
+    sweep = tmp_path / "sweep"
+    jobs = ["train.py", "-m", *TINY, f"paths.data_dir={tiny_data}", f"hydra.sweep.dir={sweep}",
+            "model/head=rot6d", "loss=cosine,mse"]  # the rot6d head takes mse, not cosine: job 0 fails
+    monkeypatch.setattr(reproduce, "commands", lambda table, gpu=False: [jobs, ["-m", "equipose.report", str(sweep)]])
+    assert reproduce.main(["methods"]) == 0
+    failed = json.load(open(sweep / "0" / "failed.json"))
+    assert "cosine" in failed["error"] and "loss=cosine" in failed["overrides"]
+    assert "test" in json.load(open(sweep / "1" / "metrics.json")) and not (sweep / "1" / "failed.json").exists()
+    assert "1 failed" in (sweep / "report.md").read_text()

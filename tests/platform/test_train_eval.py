@@ -12,7 +12,9 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from omegaconf.errors import ValidationError
 
-from equipose.platform.run import evaluate, load_module, train
+from equipose.platform.checkpoints import load_module
+from equipose.platform.evaluation import evaluate
+from equipose.platform.training import train
 
 from .conftest import TINY, compose_cfg
 

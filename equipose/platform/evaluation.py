@@ -1,0 +1,144 @@
+"""What ``eval.py`` does with a composed configuration: test a checkpoint on a dataset."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_class, instantiate
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from .checkpoints import check_class_names, checkpoint_inputs, load_module, read_checkpoint
+from .folders import check_data_root
+from .guard import guard_job
+from .module import PoseModule
+from .outputs import FinishedRunError, RunLock, check_writable, config_differences, write_hydra_files
+from .provenance import data_fingerprint, environment, resolved_config, run_info
+from .summary import print_summary
+from .training import data_roots, loggers, output_callbacks
+
+__all__ = ["evaluate"]
+
+
+def _input_overrides(cfg: DictConfig, image_size: int, data: dict) -> dict:
+    """The checkpoint's image size, normalisation and channels for the evaluation DataModule,
+    except where the command line sets them."""
+    given = {o.split("=")[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
+    target = get_class(cfg.dataset.datamodule._target_)
+    params = inspect.signature(target).parameters
+    out = {"image_size": image_size}
+    for key in ("normalize", "channels"):
+        if key in params and f"dataset.datamodule.{key}" not in given and data.get(key) is not None:
+            out[key] = data[key]
+    return out
+
+
+def _frames_line(module: PoseModule, cfg: DictConfig) -> str:
+    trained = module.data.get("dataset") or "an unnamed dataset"
+    frame_t = module.data.get("label_frame", "object_to_camera")
+    frame_e = getattr(cfg.dataset.label_frame, "value", cfg.dataset.label_frame)
+    return (f"[equipose] checkpoint trained on {trained} (files: {frame_t}), evaluated on {cfg.dataset.name} (files: "
+            f"{frame_e}); both loaded as object-to-camera labels, network frame via equipose.nn.label_frame")
+
+
+def _rendered_record(cfg: DictConfig) -> dict | None:
+    """The ``render.json`` of the dataset's folder when the dataset renders itself and the folder
+    holds a finished render, else None."""
+    node = cfg.dataset.datamodule
+    if OmegaConf.select(node, "render") is None or not OmegaConf.select(node, "root"):
+        return None
+    from equipose.render.jobs import read_manifest
+
+    record = read_manifest(str(node.root))
+    return None if record is None else {k: v for k, v in record.items() if k != "test_symmetries"}
+
+
+def _check_checkpoint_path(path: str) -> None:
+    if path == "last":
+        raise FileNotFoundError("ckpt_path=last names a training run's own folder (train.py resumes it); eval.py needs the "
+                                "checkpoint file: ckpt_path=<run folder>/checkpoints/last.ckpt (or another .ckpt there).")
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"checkpoint {path} does not exist; give ckpt_path=<run folder>/checkpoints/<name>.ckpt.")
+
+
+def _check_folder(out: str, config: dict) -> None:
+    """An evaluation writes ``metrics.json`` and ``predictions.csv`` into its folder: a folder
+    holding another run's results (a training run, or an evaluation of other settings) is
+    refused instead of being overwritten; the same evaluation again replaces its own."""
+    path = os.path.join(out, "metrics.json")
+    if not os.path.isfile(path):
+        return
+    try:
+        with open(path) as f:
+            done = json.load(f)
+    except (OSError, ValueError):
+        done = None
+    if not isinstance(done, dict) or not isinstance(done.get("config"), dict):
+        raise FinishedRunError(f"{out} holds a metrics.json that is not an evaluation record; nothing was changed there. "
+                               f"Evaluate into another folder (hydra.run.dir=...).")
+    task = done["config"].get("task")
+    if task != config.get("task"):
+        raise FinishedRunError(f"{out} holds the results of a {task} run (metrics.json, predictions.csv); nothing was changed "
+                               f"there. Evaluate into another folder (hydra.run.dir=...).")
+    diff = config_differences(done["config"], config)
+    if diff:
+        listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:8])
+        raise FinishedRunError(f"{out} holds the results of another run ({listed}); nothing was changed there. Evaluate "
+                               f"into another folder (hydra.run.dir=...).")
+
+
+@guard_job
+def evaluate(cfg: DictConfig) -> dict | None:
+    """Test a checkpoint on the configured dataset (also across datasets).
+
+    Writes ``metrics.json`` and ``predictions.csv`` into the run folder and returns the test
+    metrics. The image size, normalisation and channels are the checkpoint's unless the command
+    line sets them; the readout and the log-likelihood level are this run's. A rendered set
+    already on disk is evaluated as rendered (its ``render.json``, recorded in metrics.json),
+    whatever ``dataset.datamodule.render`` says; a missing one is rendered with those settings.
+    A model with a class embedding is evaluated only on its own class list. In a multirun a
+    failing job writes ``failed.json`` and the others go on (:func:`~equipose.platform.guard.guard_job`).
+    """
+    _check_checkpoint_path(cfg.ckpt_path)
+    out = HydraConfig.get().runtime.output_dir
+    check_writable(out)
+    ckpt = read_checkpoint(cfg.ckpt_path)
+    hp = ckpt["hyper_parameters"]
+    image_size, data = checkpoint_inputs(hp)
+    if cfg.image_size is None:
+        with open_dict(cfg):
+            cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
+    config = resolved_config(cfg)
+    _check_folder(out, config)
+    check_data_root(OmegaConf.select(cfg, "dataset.datamodule.root"))
+    if cfg.dataset.class_names != "auto":
+        names = tuple(cfg.dataset.class_names)
+        check_class_names(cfg.ckpt_path, hp, names, cfg.dataset.name)
+    overrides, rendered = _input_overrides(cfg, image_size, data), _rendered_record(cfg)
+    if rendered is not None:  # a rendered set on disk is evaluated as it is (its settings need not be repeated)
+        overrides["render"] = None
+        print(f"[equipose] evaluating {cfg.dataset.datamodule.root} as rendered there: "
+              f"{ {k: rendered[k] for k in ('test_models_per_class', 'test_views', 'image_size') if k in rendered} }")
+    datamodule = instantiate(cfg.dataset.datamodule, **overrides)
+    datamodule.prepare_data()
+    datamodule.setup("test")
+    if datamodule.test_set is not None and len(datamodule.test_set) == 0:
+        raise ValueError(f"the test split of dataset {cfg.dataset.name} is empty; nothing to evaluate.")
+    if cfg.dataset.class_names == "auto":  # the data's own list (listed classes were checked before any data)
+        names = tuple(getattr(datamodule, "class_names", None) or hp["class_names"])
+        check_class_names(cfg.ckpt_path, hp, names, cfg.dataset.name)
+    readout = OmegaConf.to_container(cfg.readout, resolve=True, enum_to_str=True)
+    module = load_module(cfg.ckpt_path, ckpt, readout=readout, loglik_level=cfg.dataset.get("loglik_level"), class_names=names,
+                         symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+    print(_frames_line(module, cfg))
+    info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config(),
+            "config": config, "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)),
+            **({"rendered_set": rendered} if rendered is not None else {})}
+    with RunLock(out):
+        write_hydra_files(cfg, out)
+        trainer = instantiate(cfg.trainer, logger=loggers(cfg) or False, callbacks=output_callbacks(info, out))
+        trainer.test(module, datamodule)
+    print_summary(module.test_results, module.class_names, out)
+    return module.test_results

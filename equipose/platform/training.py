@@ -1,0 +1,213 @@
+"""What ``train.py`` does with a composed configuration: train, then test the best checkpoint."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import warnings
+
+import lightning as L
+import torch
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import get_class, instantiate
+from lightning.pytorch.callbacks import ModelCheckpoint, WeightAveraging
+from omegaconf import DictConfig, OmegaConf
+
+from .callbacks import MetricsJson, PredictionsCsv
+from .folders import check_data_root
+from .checkpoints import LAST, check_resume, resume_path
+from .guard import guard_job
+from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finished, check_writable, config_differences,
+                      config_fingerprint, write_hydra_files)
+from .provenance import data_fingerprint, environment, resolved_config, run_info
+from .resume import MidEpochResume
+from .schema import check_values
+from .summary import print_summary
+
+__all__ = ["train", "build_training", "skipped_items", "data_roots"]
+
+
+def _check_splits(cfg: DictConfig, datamodule, stages=("train", "test")) -> None:
+    """Every split a run needs holds items, before any training."""
+    datamodule.setup("fit")
+    for stage in stages:
+        split = getattr(datamodule, f"{stage}_set", None)
+        if split is not None and len(split) == 0:
+            root = getattr(datamodule, "root", "?")
+            raise ValueError(f"the {stage} split of dataset {cfg.dataset.name} (root {root}) is empty; check the folder "
+                             f"(dataset.datamodule.root=...) and its selection options (classes, views_per_model, shapes).")
+
+
+def skipped_items(datamodule) -> dict:
+    """Items each split's dataset skipped, by reason (PASCAL3D+ records, invalid quaternions)."""
+    out = {}
+    for stage in ("train", "test"):
+        ds = getattr(datamodule, f"{stage}_set", None)
+        while ds is not None and hasattr(ds, "dataset") and not hasattr(ds, "skipped"):
+            ds = ds.dataset
+        counts = getattr(ds, "skipped", None)
+        if counts:
+            out[stage] = dict(counts) if isinstance(counts, dict) else {"invalid quaternion": int(counts)}
+    return out
+
+
+def data_roots(datamodule) -> tuple:
+    """The folders a DataModule reads (``root``, and PASCAL3D+'s synthetic images)."""
+    return (getattr(datamodule, "root", None), (getattr(datamodule, "synthetic", None) or {}).get("synthetic_root"))
+
+
+def _class_names(cfg: DictConfig, datamodule) -> tuple:
+    names = cfg.dataset.class_names
+    if names == "auto":
+        datamodule.setup("fit")
+        return tuple(datamodule.class_names)
+    return tuple(names)
+
+
+def build_training(cfg: DictConfig) -> tuple:
+    """The DataModule (its data prepared — a missing rendered set is rendered, and its record
+    names the symmetric classes — and its splits checked) and the ``PoseModule`` of a training
+    configuration, as ``train.py`` builds them."""
+    datamodule = instantiate(cfg.dataset.datamodule)
+    check_data_root(getattr(datamodule, "root", None))
+    datamodule.prepare_data()
+    _check_splits(cfg, datamodule)
+    data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),
+            "image_mode": getattr(datamodule, "image_mode", "RGB")}
+    module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
+                         symmetric_classes=getattr(datamodule, "symmetric_classes", None))
+    return datamodule, module
+
+
+def loggers(cfg: DictConfig) -> list:
+    """The configured Lightning loggers (``logger=none``: none)."""
+    return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+
+
+def output_callbacks(info: dict, out: str) -> list:
+    """``metrics.json`` and ``predictions.csv`` in the run folder (every train and eval run)."""
+    return [MetricsJson(os.path.join(out, "metrics.json"), info), PredictionsCsv(os.path.join(out, "predictions.csv"))]
+
+
+def _callbacks(cfg: DictConfig, with_loggers: bool, info: dict, out: str) -> list:
+    result = []
+    for name, c in (cfg.get("callbacks") or {}).items():
+        if c is None or (name == "lr_monitor" and not with_loggers):
+            continue  # switched off (callbacks.<name>=null), or Lightning's LearningRateMonitor without a logger
+        result.append(instantiate(c))
+    return [*result, MidEpochResume(), *output_callbacks(info, out)]
+
+
+def _check_unfinished(cfg: DictConfig, metrics_path: str, config: dict) -> None:
+    """A folder holding an unfinished run (killed: ``metrics.json`` without test metrics, and
+    ``last.ckpt``) is resumed automatically only by the same settings; a run of other settings
+    would continue that run's checkpoint and replace its record, and is refused, naming the
+    differences. ``ckpt_path=last`` resumes it anyway (e.g. with more epochs: the differences are
+    printed); ``resume=false`` starts afresh there."""
+    out = os.path.dirname(metrics_path)
+    if not os.path.isfile(metrics_path) or not os.path.isfile(os.path.join(out, LAST)):
+        return  # nothing to resume there
+    if cfg.ckpt_path not in (None, "last") or (cfg.ckpt_path is None and not cfg.resume):
+        return  # another checkpoint, or a fresh start, asked for
+    diff = _recorded_differences(metrics_path, config)
+    if not diff:
+        return
+    listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
+    if cfg.ckpt_path == "last":
+        print(f"[equipose] ckpt_path=last: resuming {out} with other settings ({listed})")
+        return
+    raise FinishedRunError(f"{out} holds an unfinished run of other settings ({listed}); nothing was changed there. "
+                           f"Run elsewhere (hydra.run.dir=...), resume it as it is (ckpt_path=last), or start afresh "
+                           f"there (resume=false).")
+
+
+def _recorded_differences(metrics_path: str, config: dict) -> dict:
+    try:
+        with open(metrics_path) as f:
+            recorded = json.load(f).get("config")
+    except (OSError, ValueError, AttributeError):
+        return {}
+    return config_differences(recorded, config) if isinstance(recorded, dict) else {}
+
+
+def _save_last(trainer: L.Trainer, out: str) -> None:
+    """``checkpoints/last.ckpt`` holds the end of fit: ModelCheckpoint saves at validation ends,
+    and a run stopped by ``max_steps`` between two of them would otherwise leave an earlier step
+    there (rank zero writes; every rank takes part, as Lightning's saving requires)."""
+    checkpoint = next((c for c in trainer.callbacks if isinstance(c, ModelCheckpoint) and c.save_last), None)
+    if checkpoint is None or trainer.interrupted:
+        return
+    last = os.path.join(out, LAST) if checkpoint.dirpath is None else os.path.join(checkpoint.dirpath, "last.ckpt")
+    if getattr(checkpoint, "_last_global_step_saved", None) == trainer.global_step and os.path.isfile(last):
+        return
+    trainer.save_checkpoint(last)
+    checkpoint.last_model_path = last
+
+
+@guard_job
+def train(cfg: DictConfig) -> dict | None:
+    """Train, then test the best checkpoint.
+
+    Returns
+    -------
+    dict
+        ``{"val": ..., "test": ...}``: the last validation metrics and the test metrics (class
+        means, ``global/*``, ``per_class/<name>/*``), as written to ``metrics.json``, which also
+        records this process's ``timing`` (seconds): ``data_s`` (preparing the data, rendering a
+        missing set included), ``fit_s`` (training and validation; of the resumed part only, for
+        a resumed run), ``test_s``; the ``environment`` and the ``data_fingerprint``
+        (:mod:`equipose.platform.provenance`).
+    """
+    out = HydraConfig.get().runtime.output_dir
+    check_writable(out)
+    metrics_path = os.path.join(out, "metrics.json")
+    config = resolved_config(cfg)
+    fingerprint = config_fingerprint(config)
+    with RunLock(out):
+        finished, done = check_finished(cfg.skip_if_done, metrics_path, fingerprint, config)
+        if done is not None:
+            return done
+        if not finished:
+            _check_unfinished(cfg, metrics_path, config)
+        check_values(cfg)
+        L.seed_everything(cfg.seed, workers=True)
+        start = time.perf_counter()
+        datamodule, module = build_training(cfg)
+        timing = {"data_s": time.perf_counter() - start}
+        resume = resume_path(cfg.ckpt_path, cfg.resume, out, finished)
+        if resume is not None:
+            check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
+        write_hydra_files(cfg, out)
+        active = loggers(cfg)
+        skipped = skipped_items(datamodule)
+        for stage, counts in skipped.items():
+            print(f"[equipose] {stage} split: skipped " + ", ".join(f"{n} ({reason})" for reason, n in counts.items()))
+        info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config, "skipped": skipped,
+                "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule))}
+        trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
+                              plugins=[AtomicCheckpointIO()])
+        start = time.perf_counter()
+        with warnings.catch_warnings():
+            # the DataModule restores the sampler's position itself (its state_dict), which
+            # Lightning's check for a resumable DataLoader does not see
+            warnings.filterwarnings("ignore", message="You're resuming from a checkpoint that ended before the epoch ended")
+            trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
+        timing["fit_s"] = time.perf_counter() - start
+        _save_last(trainer, out)
+        best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
+        if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
+            # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
+            # puts the raw ones back (for resuming); test the average, as eval.py and predict load it
+            module.load_state_dict(torch.load(best, map_location="cpu", weights_only=True)["state_dict"])
+            best = None
+        start = time.perf_counter()
+        trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
+        timing["test_s"] = time.perf_counter() - start
+        for callback in trainer.callbacks:
+            if isinstance(callback, MetricsJson):
+                callback.record(trainer, timing=timing)
+    print_summary(module.test_results, module.class_names, out)
+    print(f"[equipose] time: data {timing['data_s']:.0f} s, training {timing['fit_s'] / 60:.1f} min, "
+          f"test {timing['test_s']:.0f} s")
+    return {"val": module.val_results, "test": module.test_results}

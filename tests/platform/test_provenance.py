@@ -1,0 +1,96 @@
+"""What a run records about its environment and its data (equipose.platform.provenance)."""
+
+import os
+import platform
+
+import e3nn
+import lightning
+import numpy as np
+import torch
+
+from equipose.platform.provenance import ENVIRONMENT_KEYS, code_version, data_fingerprint, environment
+
+
+def test_the_environment_names_the_versions_threads_and_simd_level():
+    env = environment()
+    assert tuple(env) == ENVIRONMENT_KEYS  # stable key names, in metrics.json["environment"]
+    assert (env["torch"], env["numpy"], env["lightning"], env["e3nn"]) == (
+        torch.__version__, np.__version__, lightning.__version__, e3nn.__version__)
+    assert env["python"] == platform.python_version() and env["machine"] == platform.machine()
+    torch.set_num_threads(1)
+    try:
+        assert environment()["torch_threads"] == 1  # read when recorded, not once
+    finally:
+        torch.set_num_threads(env["torch_threads"])
+    # the SIMD level numpy dispatches to: one of its dispatch targets that the CPU has, or its baseline
+    from numpy._core._multiarray_umath import __cpu_baseline__, __cpu_dispatch__, __cpu_features__
+
+    enabled = [t for t in __cpu_dispatch__ if __cpu_features__.get(t)]
+    assert env["numpy_simd"] == (enabled[-1] if enabled else __cpu_baseline__[-1])
+    assert env["numpy_simd_baseline"] == list(__cpu_baseline__)
+    assert env["cpu"] and env["npy_disable_cpu_features"] == os.environ.get("NPY_DISABLE_CPU_FEATURES")
+
+
+def test_the_code_version_is_read_when_recorded():
+    version = code_version()
+    assert set(version) == {"git_commit", "git_dirty"}
+    assert version["git_commit"] is None or len(version["git_commit"]) == 40
+
+
+def _write(path, data: bytes):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(data)
+
+
+def test_the_data_fingerprint_follows_labels_and_files_not_locks_or_caches(tmp_path):
+    root = tmp_path / "set"
+    _write(root / "render.json", b'{"seed": 0}')
+    _write(root / "test" / "rotations.npz", b"labels")
+    _write(root / "test" / "images" / "a.png", b"\x89PNG one")
+    _write(root / "test.lmdb" / "data.mdb", b"records")
+    first = data_fingerprint(str(root))
+    assert len(first) == 16 and data_fingerprint(str(root)) == first
+    # what a reader or a prepare step writes does not change it
+    _write(root / "test.lmdb" / "lock.mdb", b"reader table")
+    _write(root / "cache" / "test" / "images.npy", b"copy of the lmdb")
+    _write(root / ".lock", b"1234")
+    assert data_fingerprint(str(root)) == first
+    # moving the folder does not either (paths are relative)
+    moved = tmp_path / "elsewhere"
+    os.rename(root, moved)
+    assert data_fingerprint(str(moved)) == first
+    root = moved
+
+    def changed(path, data):
+        old = path.read_bytes()
+        path.write_bytes(data)
+        try:
+            return data_fingerprint(str(root)) != first
+        finally:
+            path.write_bytes(old)
+
+    assert changed(root / "test" / "rotations.npz", b"LABELS")  # labels: by content
+    assert changed(root / "render.json", b'{"seed": 1}')
+    assert changed(root / "test.lmdb" / "data.mdb", b"RECORDS")  # a small LMDB: by content
+    assert changed(root / "test" / "images" / "a.png", b"\x89PNG one, longer")  # an image: by size
+    assert not changed(root / "test" / "images" / "a.png", b"\x89PNG two")  # ... only (as documented)
+    _write(root / "test" / "images" / "b.png", b"\x89PNG")
+    assert data_fingerprint(str(root)) != first  # an added file
+    assert data_fingerprint(None, str(tmp_path / "missing")) is None
+
+
+def test_a_large_file_counts_by_its_ends(tmp_path, monkeypatch):
+    from equipose.platform import provenance
+
+    monkeypatch.setattr(provenance, "FULL_HASH_BYTES", 64)
+    monkeypatch.setattr(provenance, "EDGE_BYTES", 16)
+    big = tmp_path / "data.mdb"
+    body = bytearray(range(200))
+    big.write_bytes(bytes(body))
+    first = data_fingerprint(str(tmp_path))
+    body[100] ^= 1  # the middle: not read
+    big.write_bytes(bytes(body))
+    assert data_fingerprint(str(tmp_path)) == first
+    body[-1] ^= 1  # the last bytes: read
+    big.write_bytes(bytes(body))
+    assert data_fingerprint(str(tmp_path)) != first

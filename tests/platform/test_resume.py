@@ -1,0 +1,87 @@
+"""Resume is exact mid-epoch: a run stopped after step 2 of 4 and resumed with ``ckpt_path=last``
+ends with the weights and the step-4 validation of an uninterrupted run, and ``last.ckpt``
+holds the end of fit."""
+
+import lightning as L
+import pytest
+import torch
+from omegaconf import open_dict
+
+from equipose.platform.datamodules import EpochSeededSampler
+from equipose.platform.outputs import FinishedRunError
+from equipose.platform.training import train
+
+from .conftest import TINY, compose_cfg
+
+# 4 steps of batch 4 in a 9-batch epoch (36 training images), validation every 2 steps: the
+# checkpoint of step 2 lies mid-epoch
+STEPS = [o for o in TINY if not o.startswith("trainer.fast_dev_run")] + [
+    "trainer.max_steps=4", "trainer.val_check_interval=2", "trainer.limit_val_batches=1", "trainer.limit_test_batches=1",
+    "trainer.num_sanity_val_steps=0", "batch_size=4", "optimizer=adamw", "scheduler=none", "callbacks.plots=null"]
+
+
+class Stopped(RuntimeError):
+    pass
+
+
+class StopAtStep(L.Callback):
+    """Stands for a kill: raises before the training step after ``step`` (the checkpoint of step
+    ``step`` written), so that nothing after it reaches the run folder."""
+
+    def __init__(self, step: int):
+        self.step = step
+
+    def on_train_batch_start(self, trainer, pl_module, batch, batch_idx):
+        if trainer.global_step == self.step:
+            raise Stopped(f"stopped at step {self.step}")
+
+
+def _weights(path):
+    return torch.load(path, map_location="cpu", weights_only=True)
+
+
+def _cfg(out, tiny_data, *extra, stop=None):
+    cfg = compose_cfg("train", [*STEPS, *extra], out, tiny_data)
+    if stop is not None:
+        with open_dict(cfg):
+            cfg.callbacks.stop = {"_target_": f"{__name__}.StopAtStep", "step": stop}
+    return cfg
+
+
+def test_the_sampler_resumes_its_permutation_mid_epoch():
+    full = list(EpochSeededSampler(20, seed=3, epoch=1))
+    resumed = EpochSeededSampler(20, seed=3, epoch=1, start=8)
+    assert list(resumed) == full[8:]  # the rest of the interrupted epoch
+    assert list(resumed) == full  # then whole permutations again
+    resumed.set_epoch(2)
+    assert list(resumed) == list(EpochSeededSampler(20, seed=3, epoch=2))
+    other = EpochSeededSampler(20, seed=3, epoch=1, start=8)
+    other.set_epoch(2)  # a start recorded for another epoch is not applied
+    assert list(other) == list(EpochSeededSampler(20, seed=3, epoch=2))
+
+
+def test_a_run_stopped_mid_epoch_resumes_to_the_weights_of_an_uninterrupted_one(tiny_data, tmp_path):
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    full.mkdir(), cut.mkdir()
+    train(_cfg(full, tiny_data))
+    end = _weights(full / "checkpoints" / "last.ckpt")
+    assert end["global_step"] == 4  # last.ckpt holds the end of fit, not the step-2 validation's checkpoint
+
+    with pytest.raises(Stopped):
+        train(_cfg(cut, tiny_data, stop=2))
+    stopped = _weights(cut / "checkpoints" / "last.ckpt")
+    assert stopped["global_step"] == 2 and stopped["ModelNet10DataModule"]["train_position"] == {"epoch": 0, "start": 8}
+    # a run of other settings does not continue it automatically (nor replace its record)
+    record = (cut / "metrics.json").read_text()
+    with pytest.raises(FinishedRunError, match=r"holds an unfinished run of other settings \(module.optimizer.lr: 0.001 there, 0.5 now; optimizer.lr: 0.001 there, 0.5 now\)"):
+        train(_cfg(cut, tiny_data, "optimizer.lr=0.5", stop=2))
+    assert (cut / "metrics.json").read_text() == record and _weights(cut / "checkpoints" / "last.ckpt")["global_step"] == 2
+    result = train(_cfg(cut, tiny_data, "ckpt_path=last"))
+    resumed = _weights(cut / "checkpoints" / "last.ckpt")
+    assert resumed["global_step"] == 4
+    assert resumed["state_dict"].keys() == end["state_dict"].keys()
+    for key, value in end["state_dict"].items():
+        assert torch.equal(resumed["state_dict"][key], value), key  # the same final weights, to the last bit
+    import json
+
+    assert result["val"] == json.load(open(full / "metrics.json"))["val"]  # the same step-4 validation
