@@ -218,6 +218,9 @@ def check_finished(skip_if_done: bool, metrics_path: str, fingerprint: str, conf
         print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
         return True, None
     diff = config_differences(done["config"], config) if isinstance(done.get("config"), dict) else None
+    # the recorded configuration decides; the fingerprint is its shortcut. Kept for the runs of the
+    # published tables (as NEW_KEY_DEFAULTS): those recorded when the fingerprint left out fewer
+    # keys (module.channels_last, NEW_KEY_DEFAULTS) hold another fingerprint for the same settings
     if done.get("config_fingerprint") == fingerprint or diff == {}:
         print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
         return True, {"val": done.get("val", {}), "test": done["test"]}

@@ -98,6 +98,15 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
     ckpt = tmp_path / "checkpoints" / "last.ckpt"
     assert ckpt.is_file()
     if overrides == ["model/head=wigner"]:
+        # the environment and the data it ran on (equipose.platform.provenance), by their stable keys
+        import torch
+
+        from equipose.platform.provenance import ENVIRONMENT_KEYS, data_fingerprint
+
+        env = metrics["environment"]
+        assert tuple(env) == ENVIRONMENT_KEYS and env["torch"] == torch.__version__ and env["numpy"] == np.__version__
+        assert env["torch_threads"] == torch.get_num_threads()
+        assert metrics["data_fingerprint"] == data_fingerprint(str(tiny_data / "modelnet10_synth_32"))
         # the rendered set records which classes are symmetric: the class mean without them
         assert metrics["test"]["asymmetric/median_deg"] >= 0 and metrics["test"]["asymmetric/classes"]
         module = load_module(str(ckpt))
@@ -109,7 +118,9 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         # without the render settings: the set on disk is evaluated as rendered (and recorded)
         again = tmp_path / "eval2"
         assert _evaluate_tiny(ckpt, again, tiny_data) == result
-        assert json.load(open(again / "metrics.json"))["rendered_set"]["test_models_per_class"] == 1
+        evaluated = json.load(open(again / "metrics.json"))
+        assert evaluated["rendered_set"]["test_models_per_class"] == 1
+        assert evaluated["data_fingerprint"] == metrics["data_fingerprint"] and evaluated["environment"] == env
 
 
 def test_skip_if_done_and_bad_checkpoints(tiny_data, tmp_path):
