@@ -30,14 +30,15 @@ def embedded(tiny_data, tmp_path_factory):
     return out
 
 
-def _eval_cfg(out, tiny_data, *extra):
+def _eval_cfg(out, tiny_data, *extra, render=True):
     out.mkdir(exist_ok=True)
-    return compose_cfg("eval", [*EVAL, *extra], out, tiny_data)
+    common = EVAL if render else [o for o in EVAL if o not in RENDER]
+    return compose_cfg("eval", [*common, *extra], out, tiny_data)
 
 
 def test_a_class_embedding_is_evaluated_on_its_own_class_list_only(embedded, tiny_data, tmp_path):
     ckpt = embedded / "checkpoints" / "last.ckpt"
-    cfg = _eval_cfg(tmp_path / "symsol", tiny_data, f"ckpt_path={ckpt}", "dataset=symsol1")
+    cfg = _eval_cfg(tmp_path / "symsol", tiny_data, f"ckpt_path={ckpt}", "dataset=symsol1", render=False)
     with pytest.raises(ValueError) as err:
         evaluate(cfg)
     message = str(err.value)

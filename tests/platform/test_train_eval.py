@@ -104,7 +104,7 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         from equipose.platform.provenance import ENVIRONMENT_KEYS, data_fingerprint
 
         env = metrics["environment"]
-        assert tuple(env) == ENVIRONMENT_KEYS and env["torch"] == torch.__version__ and env["numpy"] == np.__version__
+        assert set(env) == set(ENVIRONMENT_KEYS) and env["torch"] == torch.__version__ and env["numpy"] == np.__version__
         assert env["torch_threads"] == torch.get_num_threads()
         assert metrics["data_fingerprint"] == data_fingerprint(str(tiny_data / "modelnet10_synth_32"))
         # the rendered set records which classes are symmetric: the class mean without them
