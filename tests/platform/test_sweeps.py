@@ -127,7 +127,7 @@ def test_reproduce_goes_on_past_a_failing_job_and_reports_it(tiny_data, tmp_path
     sweep = tmp_path / "sweep"
     jobs = ["train.py", "-m", *TINY, f"paths.data_dir={tiny_data}", f"hydra.sweep.dir={sweep}",
             "model/head=rot6d", "loss=cosine,mse"]  # the rot6d head takes mse, not cosine: job 0 fails
-    monkeypatch.setattr(reproduce, "commands", lambda table, gpu=False: [jobs, ["-m", "equipose.report", str(sweep)]])
+    monkeypatch.setattr(reproduce, "commands", lambda table, *args, **kwargs: [jobs, ["-m", "equipose.report", str(sweep)]])
     assert reproduce.main(["methods"]) == 0
     failed = json.load(open(sweep / "0" / "failed.json"))
     assert "cosine" in failed["error"] and "loss=cosine" in failed["overrides"]

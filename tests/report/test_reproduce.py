@@ -1,0 +1,114 @@
+"""Every job of every `make reproduce` table composes — CPU recipe and GPU recipe — and the
+CPU jobs build their module (the GPU recipe is run only where a GPU is lent)."""
+
+import itertools
+
+import pytest
+from hydra.utils import instantiate
+
+from equipose.platform.schema import check_values as _check_values
+from equipose.reproduce import TABLES, commands
+
+from tests.platform.conftest import compose_cfg
+
+
+def _values(spec: str) -> list[str]:
+    spec = str(spec)
+    if spec.startswith("range("):
+        lo, hi = (int(x) for x in spec[6:-1].split(","))
+        return [str(v) for v in range(lo, hi)]
+    return spec.split(",")
+
+
+def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
+    script = cmd[0].removesuffix(".py")
+    args = [a for a in cmd[1:] if a != "-m" and not a.startswith("hydra.run.dir=")]
+    base = [a for a in args if "," not in a.split("=", 1)[1] or a.startswith("loss.weights")]
+    swept = {a.split("=", 1)[0]: _values(a.split("=", 1)[1]) for a in args if a not in base}
+    cfg = compose_cfg(script, base, tmp_path, tmp_path)
+    params = {str(k): _values(v) for k, v in (cfg.hydra.sweeper.params or {}).items()}
+    params.update(swept)  # the command line's lists replace the sweep config's
+    if "-m" not in cmd:
+        return script, [base]
+    keys = list(params)
+    return script, [[*base, *(f"{k}={v}" for k, v in zip(keys, combo))] for combo in itertools.product(*params.values())]
+
+
+@pytest.mark.parametrize("gpu", [False, True])
+@pytest.mark.parametrize("table", sorted(TABLES))
+def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
+    cmds = commands(table, gpu)
+    if not gpu:  # results/ has a README template: the README is rewritten after the table
+        assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
+        cmds = cmds[:-1]
+    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", "results/gpu" if gpu else "results"]
+    runs = [c for c in cmds if c[0] in ("train.py", "eval.py")]
+    assert runs
+    built = 0
+    for cmd in runs:
+        script, jobs = _jobs(cmd, tmp_path)
+        if script == "eval":
+            jobs = [[o for o in job if not o.startswith("ckpt_path=")] + ["ckpt_path=x.ckpt"] for job in jobs]
+        assert len(jobs) >= (3 if script == "train" and "-m" in cmd and table != "seeds" else 1)
+        for job in jobs:
+            cfg = compose_cfg(script, job, tmp_path, tmp_path)
+            if script == "train":
+                _check_values(cfg)
+                assert (cfg.trainer.accelerator == "gpu") == gpu
+                if not gpu and "seed=0" in job and built < 1:  # one CPU module per table builds
+                    instantiate(cfg.module, class_names=list(cfg.dataset.class_names), _convert_="all")
+                    built += 1
+
+
+def _first_job(table, tmp_path):
+    cmd = next(c for c in commands(table) if c[0] == "train.py")
+    script, jobs = _jobs(cmd, tmp_path)
+    return compose_cfg(script, jobs[0], tmp_path, tmp_path)
+
+
+_SLOW = pytest.mark.slow  # each table composes twice (seconds each on a loaded machine): two in the default suite
+
+
+@pytest.mark.parametrize("table", ["loss", "fewshot", *(pytest.param(t, marks=_SLOW) for t in
+                                   ("parametrization", "equivariant", "mapper", "seeds", "levers", "lmax", "fewshot_steps"))])
+def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp_path):
+    """A ModelNet CPU table's first job has the methods table's optimizer, schedule, epochs,
+    batch, image size and rendered set: a table differs from another only in what it sweeps
+    (the equal-steps few-shot table: but for its fixed optimizer steps and their schedule)."""
+    from omegaconf import OmegaConf
+
+    keys = ["optimizer", "batch_size", "image_size", "dataset.datamodule.render"]
+    if table != "fewshot_steps":  # its cosine schedule runs over its steps
+        keys += ["scheduler", "trainer.max_epochs", "trainer.max_steps"]
+    ref, cfg = _first_job("methods", tmp_path), _first_job(table, tmp_path)
+    for key in keys:
+        assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
+    if table == "fewshot_steps":
+        assert cfg.trainer.max_steps > 0 and ref.trainer.max_steps in (-1, None)
+
+
+def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
+    cmds = commands("loss", out=str(tmp_path))
+    assert cmds[-1][-2:] == ["--out", str(tmp_path)]  # no template there: no README step
+    assert commands("loss", gpu=True)[-1][-2:] == ["--out", "results/gpu"]
+
+
+@pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].more_seeds])
+def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, tmp_path):
+    cmds = commands(table)
+    base, *more = [c for c in cmds if c[0] == "train.py"]
+    assert len(more) == len(TABLES[table].more_seeds)
+    rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
+    seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
+    folders = [c for c in cmds if c[-2:] == ["--out", "results"]][0][2:-4]
+    assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
+    for cmd in more:
+        jobs = _jobs(cmd, tmp_path)[1]
+        assert jobs and {tuple(o for o in job if not o.startswith("seed=")) for job in jobs} <= rows
+        assert not {o for job in jobs for o in job if o.startswith("seed=")} & seeds  # only new seeds
+    assert not commands(table, gpu=True)[-1][2:-4][1:]  # the GPU recipe: one sweep, its own seeds
+
+
+def test_unknown_table_lists_the_choices():
+    with pytest.raises(ValueError, match="choose one of"):
+        commands("nope")
