@@ -26,9 +26,11 @@ def guard_job(fn):
     traceback and :func:`~equipose.platform.provenance.run_info`) and returns None, so that the
     other jobs go on and Hydra finishes the sweep; a job refused because its folder holds
     another run or another process (:class:`FinishedRunError`, :class:`RunLockedError`) writes
-    nothing there. A job that then finishes in that folder (the sweep re-run, the job resumed)
-    renames the earlier attempt's report to ``failed.earlier.json``, so that ``failed.json``
-    always means "the last attempt failed". In a single run the error propagates.
+    nothing there. A job that then runs again in that folder (the sweep re-run, the job resumed)
+    renames the earlier attempt's report to ``failed.earlier.json`` — when it finishes, and when
+    it fails again (its own report is then ``failed.json``) — so that ``failed.json`` always
+    means "the last attempt failed" and the attempt before it is kept. In a single run the error
+    propagates.
     """
 
     @functools.wraps(fn)
@@ -45,6 +47,8 @@ def guard_job(fn):
                 return None
             try:
                 record = {"error": repr(err), "traceback": traceback.format_exc(), **run_info(cfg)}
+                if os.path.isfile(os.path.join(out, FAILED)):  # an earlier attempt's report is kept, not replaced
+                    os.replace(os.path.join(out, FAILED), os.path.join(out, FAILED_EARLIER))
                 atomic_write_text(os.path.join(out, FAILED), json.dumps(record, indent=1, default=str))
                 where = f"details in {out}/{FAILED}"
             except OSError as write_err:  # a folder that cannot be written: the report goes to the console

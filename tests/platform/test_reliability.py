@@ -97,9 +97,14 @@ def test_a_job_that_finishes_after_a_failed_attempt_keeps_that_report_as_the_ear
     def fails(cfg):
         raise RuntimeError("DataLoader worker killed")
 
+    def fails_otherwise(cfg):
+        raise RuntimeError("out of memory")
+
     try:
-        assert _guard(fails)(cfg) is None
+        assert _guard(fails_otherwise)(cfg) is None
+        assert _guard(fails)(cfg) is None  # a second failure: its own report, the first one kept beside it
         assert "worker killed" in json.loads((tmp_path / "failed.json").read_text())["error"]
+        assert "out of memory" in json.loads((tmp_path / "failed.earlier.json").read_text())["error"]
         assert _guard(lambda cfg: {"test": 1.0})(cfg) == {"test": 1.0}
     finally:
         from hydra.core.hydra_config import HydraConfig
