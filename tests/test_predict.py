@@ -15,7 +15,7 @@ from PIL import Image
 
 from equipose.data.images import to_tensor
 from equipose.platform.module import PoseModule
-from equipose.platform.run import load_module
+from equipose.platform.checkpoints import load_module
 from equipose.predict import main as predict
 
 TINY_MODEL = dict(backbone="resnet18", image_size=32, channels=16, lmax=2, pretrained=False)
