@@ -172,48 +172,46 @@ def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, 
     assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
 
 
-def test_cpu_bench_trains_the_demos_model_and_optimizer_at_3_epochs_batch_16_on_the_first_models(tmp_path):
-    """The tables' recipe (results/) builds the demo's model — the same parameters, initialised
-    alike at the same seed — and optimizer, with a schedule over its own epochs; it differs only
-    in epochs and batch size (the demo moved to batch 8 after the tables were run) and in the
-    data: version 1 of modelnet10-synth's models, in the folder every table was measured on
-    (the demo moved to version 2)."""
+def test_cpu_bench_is_the_tiers_network_with_the_early_tables_departures(tmp_path):
+    """The early tables' recipe (results/early/) builds the tier's network — the same parameters,
+    initialised alike at the same seed — and optimizer, and departs from it exactly where
+    docs/fidelity.md says: the degree weights, the symmetric targets, every hemisphere point in
+    training, batch 16 for 3 epochs, version 1 of the models in the folder the tables read."""
     import torch
     from hydra.utils import instantiate
 
+    tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
-    assert (demo.batch_size, demo.trainer.max_epochs) == (8, 7)
-    assert (bench.batch_size, bench.trainer.max_epochs, bench.dataset.datamodule.batch_size) == (16, 3, 16)
-    assert (demo.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
-    assert demo.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
-    assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the tables' runs read it
+    assert OmegaConf.to_container(demo.module, resolve=True) == OmegaConf.to_container(tier.module, resolve=True)
+    assert (tier.batch_size, tier.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (8, 7, 16, 3)
+    assert (tier.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
+    assert tier.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
+    assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the early tables' runs read it
 
     built = []
-    for cfg in (demo, bench):
+    for cfg in (tier, bench):
         torch.manual_seed(0)
         module = instantiate(cfg.module, class_names=list(cfg.dataset.class_names), _convert_="all")
         opt = module.configure_optimizers()
-        built.append((module, opt["optimizer"], opt["lr_scheduler"]["scheduler"], int(cfg.trainer.max_epochs)))
-    (a, opt_a, sched_a, epochs_a), (b, opt_b, sched_b, epochs_b) = built
-    assert dict(a.hparams) == dict(b.hparams)  # model, loss, readout, classes, data handling
+        built.append((module, opt["optimizer"]))
+    (a, opt_a), (b, opt_b) = built
+    ha, hb = dict(a.hparams), dict(b.hparams)
+    assert (ha["loss"]["weights"], ha["loss"]["symmetric"]) == ("paper", "sample")
+    assert (hb["loss"]["weights"], hb["loss"]["symmetric"]) == ("degree1_heavy", "set")
+    assert (ha["model"]["mapper_options"]["train_subset"], hb["model"]["mapper_options"]["train_subset"]) == (20, None)
+    for h in (ha, hb):
+        h["loss"] = {k: v for k, v in h["loss"].items() if k not in ("weights", "symmetric")}
+        h["model"] = {**h["model"], "mapper_options": {k: v for k, v in h["model"]["mapper_options"].items() if k != "train_subset"}}
+    assert ha == hb  # otherwise the same model, readout, classes and data handling
     sa, sb = a.state_dict(), b.state_dict()
-    assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)  # the same network, the same init
+    assert sa.keys() == sb.keys()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa if k != "loss.weights")  # the same network, the same init
+    assert not torch.equal(sa["loss.weights"], sb["loss.weights"])
     assert type(opt_a) is type(opt_b)
     assert [{k: v for k, v in g.items() if k != "params"} for g in opt_a.param_groups] == \
            [{k: v for k, v in g.items() if k != "params"} for g in opt_b.param_groups]
-
-    def lrs(opt, sched, epochs):  # the learning rate of every epoch of the run
-        out = []
-        for _ in range(epochs):
-            out.append(opt.param_groups[0]["lr"])
-            opt.step(), sched.step()
-        return out, opt.param_groups[0]["lr"]
-
-    (lr_a, end_a), (lr_b, end_b) = lrs(opt_a, sched_a, epochs_a), lrs(opt_b, sched_b, epochs_b)
-    assert lr_a[0] == lr_b[0] and end_a == pytest.approx(end_b, abs=1e-12)  # one schedule, stretched over each run
-    assert all(x > y for x, y in zip(lr_b, lr_b[1:]))
-    assert bench.hydra.sweeper.params.seed == "0,1,2"
+    assert bench.hydra.sweeper.params.seed == "0,1,2" and tier.hydra.sweeper.params.seed == "0,1,2"
 
 
 def test_cpu_bench_fewshot_steps_is_cpu_bench_at_the_recipes_optimizer_steps(tmp_path):
