@@ -47,12 +47,25 @@ def _display(folder: str) -> str:
     return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(folder))
 
 
+def _recorded_output_dir(text: str) -> str | None:
+    """The ``output_dir`` a job's metrics.json / failed.json recorded (the folder as the job saw
+    it: another checkout or a link can differ from the folder the report reads)."""
+    try:
+        value = json.loads(text).get("output_dir")
+    except (ValueError, AttributeError):
+        return None
+    return value if isinstance(value, str) and value.startswith(os.sep) else None
+
+
 def _scrub(text: str, job_dir: str, overrides=()) -> str:
     """``text`` with this machine's paths replaced: the folders a job's ``paths.*=`` overrides
-    named (``<data_dir>``, ``<log_dir>``...), the job's folder, the working and home directories."""
+    named (``<data_dir>``, ``<log_dir>``...), the job's folder (as read and as the job recorded
+    it), the working and home directories."""
     named = [(o.split("=", 1)[1], f"<{o.split('=', 1)[0].lstrip('+~').removeprefix('paths.')}>") for o in overrides
              if o.lstrip("+~").startswith("paths.") and "=" in o and o.split("=", 1)[1].startswith(os.sep)]
-    pairs = [(os.path.abspath(job_dir), "<output_dir>"), *named, (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")]
+    recorded = _recorded_output_dir(text)
+    pairs = [(os.path.abspath(job_dir), "<output_dir>"), *([(recorded, "<output_dir>")] if recorded else []), *named,
+             (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")]
     for path, token in sorted(pairs, key=lambda p: -len(p[0])):  # the longest first: a folder inside another
         if path and path != os.sep:
             text = text.replace(json.dumps(path)[1:-1], token).replace(path, token)

@@ -78,3 +78,14 @@ def test_the_seeds_csv_holds_every_metric_of_every_job(tmp_path, monkeypatch):
     assert [float(r["median"]) for r in rows] == [20.0, 24.0, 28.0, 40.0, 44.0]
     table = {r["setting"]: r for r in csv.DictReader(open("results/mapper.csv")) if r["source"] == "ours"}
     assert float(table["spherical_dense"]["non-sym median_mean"]) == (18.0 + 22.5 + 26.0) / 3
+
+
+def test_a_job_folder_recorded_under_another_checkout_is_scrubbed_too():
+    """A job that ran from another checkout (or through a link) recorded its folder as it saw
+    it; the record holds <output_dir>, not that machine path."""
+    from equipose.report.records import _scrub
+
+    seen = os.path.join(os.sep, "elsewhere", "checkout", "runs", "train", "multirun", "s", "1")
+    text = json.dumps({"output_dir": seen, "note": f"checkpoint at {seen}/checkpoints/last.ckpt"})
+    out = json.loads(_scrub(text, os.path.join("runs", "train", "multirun", "s", "1")))
+    assert out == {"output_dir": "<output_dir>", "note": "checkpoint at <output_dir>/checkpoints/last.ckpt"}
