@@ -330,7 +330,7 @@ class Readout:
     Notes
     -----
     A readout works in the frame of Ψ̂, the network's. Rotations for users (labels, metrics,
-    predictions) pass through :func:`equipose.nn.network_to_label`.
+    predictions) pass through :func:`equipose.data.label_frame.network_to_label`.
     """
 
     def __init__(self, method: str = "hierarchical", level: int = 5, grid: str = "healpix", grid_size: int | None = None,

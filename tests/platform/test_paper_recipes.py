@@ -6,7 +6,7 @@ import torch
 from hydra.utils import instantiate
 
 from equipose import so3
-from equipose.nn import label_to_network
+from equipose.data.label_frame import label_to_network
 from equipose.platform.module import PoseModule
 
 from .conftest import compose_cfg
