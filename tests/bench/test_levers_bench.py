@@ -4,7 +4,9 @@ import pytest
 
 from equipose.bench.__main__ import main
 
-TINY = ["model/backbone=resnet18", "image_size=32", "model.channels=16", "lmax=2", "dataset.datamodule.num_workers=0",
+# AdamW: the default recipe's SGD at lr 0.1 on eq. 1's sum diverges within 3 steps for a from-scratch
+# ResNet-18 at 32² and batch 4; this test times the levers, it does not train
+TINY = ["model/backbone=resnet18", "image_size=32", "model.channels=16", "lmax=2", "dataset.datamodule.num_workers=0", "optimizer=adamw",
         "dataset.datamodule.render.models_per_class=1", "dataset.datamodule.render.test_models_per_class=1",
         "dataset.datamodule.render.train_views=4", "dataset.datamodule.render.test_views=2", "batch_size=4"]
 
