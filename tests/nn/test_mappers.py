@@ -82,8 +82,8 @@ def test_the_mlp_mapper_sees_only_the_pooled_features_no_geometry():
     # any rearrangement of the pixels (a turn, a shuffle) with the same channel means: the same output
     shuffled = x.flatten(2)[..., torch.randperm(25)].reshape(2, 8, 5, 5)
     assert torch.allclose(m(shuffled), out, atol=1e-6) and torch.allclose(m(torch.rot90(x, 1, (2, 3))), out, atol=1e-6)
-    # and it is the MLP of those means, reshaped per channel
-    assert torch.allclose(out, m.mlp(x.mean((2, 3))).reshape(2, 8, 25))
+    # and it is the MLP of those means, reshaped per channel, then the S² activation (test_mlp_mapper.py)
+    assert torch.allclose(out, m.act(m.mlp(x.mean((2, 3))).reshape(2, 8, 25)), atol=1e-6)
 
 
 def test_bad_input():
