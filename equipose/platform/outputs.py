@@ -167,18 +167,19 @@ def config_fingerprint(cfg: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _flatten(d, prefix=""):
+def flatten_config(d, prefix=""):
+    """A nested dict as ``{dotted key: value}``."""
     if isinstance(d, dict):
         out = {}
         for k, v in d.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
+            out.update(flatten_config(v, f"{prefix}{k}."))
         return out
     return {prefix[:-1]: d}
 
 
 def config_differences(old: dict, new: dict) -> dict:
     """``{dotted key: (old value, new value)}`` of two configurations (comparable keys only)."""
-    a, b = _flatten(comparable_config(old)), _flatten(comparable_config(new))
+    a, b = flatten_config(comparable_config(old)), flatten_config(comparable_config(new))
     return {k: (a.get(k, "<absent>"), b.get(k, "<absent>")) for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")}
 
 

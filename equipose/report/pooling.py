@@ -22,18 +22,11 @@ from __future__ import annotations
 import os
 from collections import defaultdict
 
+from equipose.platform.outputs import flatten_config
+
 from .errors import ReportError
 
 __all__ = ["check_pooling", "check_labels", "environments", "swept_keys"]
-
-
-def _flat(d, prefix=""):
-    if isinstance(d, dict):
-        out = {}
-        for k, v in d.items():
-            out.update(_flat(v, f"{prefix}{k}."))
-        return out
-    return {prefix[:-1]: d}
 
 
 def _differences(a: dict, b: dict) -> dict:
@@ -54,7 +47,7 @@ def swept_keys(jobs: list[dict]) -> set[str]:
     for j in recorded:
         by_folder[_folder(j)].append(j)
     if len({j.get("seed") for j in recorded}) > 1:  # a key that equals the seed in every job follows it
-        flats = [(j.get("seed"), _flat(j["config"])) for j in recorded]
+        flats = [(j.get("seed"), flatten_config(j["config"])) for j in recorded]
         keys |= {k for k in flats[0][1] if all(f.get(k) == seed and not isinstance(f.get(k), bool) for seed, f in flats)}
     for members in by_folder.values():
         first = members[0]["config"]
@@ -115,7 +108,7 @@ def check_labels(rows: list[dict], label) -> None:
 def _describe(env) -> str:
     if not isinstance(env, dict):
         return str(env)
-    return ", ".join(f"{k} {v}" for k, v in sorted(_flat(env).items()))
+    return ", ".join(f"{k} {v}" for k, v in sorted(flatten_config(env).items()))
 
 
 def environments(jobs: list[dict]) -> list[str]:

@@ -81,6 +81,14 @@ def _split(ref: str) -> tuple[str, str]:
     return folder, table
 
 
+def _table_ref(ref: str, body: str, source: str) -> tuple[str, str]:
+    """(folder, table) of a placeholder's table reference, the table checked to be known."""
+    folder, table = _split(ref)
+    if table not in PAPER_TABLES:
+        raise ReportError(f"{source}: the placeholder {{{body}}} names the table {table!r}, not one of {sorted(PAPER_TABLES)}.")
+    return folder, table
+
+
 def _value(results: str, body: str, source: str) -> str:
     parts = body.split("|")
     path, opts = parts[0], [o.strip() for o in parts[1:]]
@@ -88,9 +96,7 @@ def _value(results: str, body: str, source: str) -> str:
         ref, row, header = (p.strip() for p in path.split(":", 2))
     except ValueError:
         raise ReportError(f"{source}: the placeholder {{{body}}} is not {{table:row:column}} or {{verdict:table:claim}}.") from None
-    folder, table = _split(ref)
-    if table not in PAPER_TABLES:
-        raise ReportError(f"{source}: the placeholder {{{body}}} names the table {table!r}, not one of {sorted(PAPER_TABLES)}.")
+    folder, table = _table_ref(ref, body, source)
     digits = next((int(o) for o in opts if o.isdigit()), None)
     if folder == "paper":
         refs = reference_rows(table)
@@ -138,9 +144,7 @@ def _verdict(results: str, body: str, source: str) -> str:
         _, ref, name = (p.strip() for p in body.split(":", 2))
     except ValueError:
         raise ReportError(f"{source}: the placeholder {{{body}}} is not {{verdict:table:claim}}.") from None
-    folder, table = _split(ref)
-    if table not in PAPER_TABLES:
-        raise ReportError(f"{source}: the placeholder {{{body}}} names the table {table!r}, not one of {sorted(PAPER_TABLES)}.")
+    folder, table = _table_ref(ref, body, source)
     decided = {d.claim.name(d.header): d for d in decide(table, os.path.join(results, folder))}
     if name not in decided:
         raise ReportError(f"{source}: the placeholder {{{body}}} names no claim of the table {table} "
