@@ -1,5 +1,12 @@
-"""The paper configurations train with their own optimizer and learning rate: eq. 1 (a sum over
-the coefficients) under SGD 0.1 with Nesterov momentum overfits a handful of images."""
+"""The paper configurations with their own optimizer and learning rate: does eq. 1 (a sum over the
+coefficients) under SGD 0.1 with Nesterov momentum overfit a handful of images?
+
+Not from a from-scratch backbone (the only one available offline: torchvision's ImageNet weights
+are a download): the loss is NaN after one or two steps. At the first step of
+`modelnet10_resnet50` (32², batch 16) the gradient norm is 6.4× the weight norm in the ResNet and
+0.06× in the SO(3) conv; lr 0.01 diverges too, lr 0.001 trains. The test is therefore a strict
+expected failure: it pins the finding (docs/fidelity.md, "the paper's optimizer"), and it turns
+red the day the paper recipe trains as the paper says, so that the finding is revisited."""
 
 import pytest
 import torch
@@ -15,6 +22,8 @@ PAPER_EXPERIMENTS = ["modelnet10_resnet50", "modelnet10_resnet101", "pascal_resn
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="SGD 0.1 on eq. 1's sum diverges from a from-scratch backbone (docs/fidelity.md)")
 @pytest.mark.parametrize("experiment", PAPER_EXPERIMENTS)
 def test_each_paper_experiment_overfits_a_handful_of_images_with_its_own_optimizer(experiment, tmp_path):
     cfg = compose_cfg("train", [f"experiment={experiment}", "image_size=32", "model.pretrained=false"], tmp_path, tmp_path)

@@ -261,8 +261,10 @@ def test_symsol_fast_dev_run_logs_the_log_likelihood(tmp_path):
     assert abs(sum(per_class) / len(per_class) - test["loglik"]) < 1e-4
 
 
-# AdamW: plain SGD at lr 0.1 (the paper's) diverges on these few images with the distribution loss
-METHOD_TINY = {"ours": [], "i2s": ["loss.level=1", "optimizer=adamw"], "ipdf": ["loss.samples=16", "model.head_options.hidden=16"],
+# AdamW: plain SGD at lr 0.1 (the paper's) diverges on these few images from a from-scratch ResNet-18 at
+# batch 4 — with eq. 1's sum the first step's gradient norm is ~240 and the eval output is ~1e4 after it.
+# The paper's optimizer is exercised on its own recipes by tests/platform/test_paper_recipes.py (slow).
+METHOD_TINY = {"ours": ["optimizer=adamw"], "i2s": ["loss.level=1", "optimizer=adamw"], "ipdf": ["loss.samples=16", "model.head_options.hidden=16"],
                "fisher": ["model.head_options.hidden=16"], "laplace": ["model.head_options.hidden=16"]}
 
 

@@ -2,6 +2,7 @@
 declared in paper_tables names a row and a metric its table has."""
 
 import csv
+import os
 import statistics
 
 import pytest
@@ -55,10 +56,11 @@ def test_every_declared_claim_names_its_tables_metrics_and_paper_rows():
 
 
 def test_the_early_tables_verdicts_follow_their_csvs():
-    """results/early: each claim recomputed here from the CSV by the stated rule."""
-    for table in PAPER_TABLES:
-        if not PAPER_TABLES[table].get("claims"):
-            continue
+    """results/early: each claim recomputed here from the CSV by the stated rule (the tables measured
+    in the early regime; later tables, such as weights, have no early CSV)."""
+    early = [t for t in PAPER_TABLES if PAPER_TABLES[t].get("claims") and os.path.exists(f"results/early/{t}.csv")]
+    assert {"methods", "loss", "parametrization", "lmax", "symsol1", "symsol1_methods"} <= set(early)
+    for table in early:
         rows = {r["setting"]: r for r in csv.DictReader(open(f"results/early/{table}.csv")) if r["source"] == "ours"}
         for d in decide(table, "results/early"):
             a, b = d.claim.rows[0], d.outcome.against
