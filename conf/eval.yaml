@@ -15,6 +15,7 @@ defaults:
 task: eval
 name: ${dataset.name}
 seed: 0
+threads: null           # torch threads of this job; null: torch's default, or the cores ÷ n_jobs under hydra/launcher=parallel
 image_size: null         # null: the checkpoint's
 batch_size: 64
 ckpt_path: ???

@@ -29,6 +29,7 @@ defaults:
 task: train
 name: ${dataset.name}
 seed: 0
+threads: null           # torch threads of this job; null: torch's default, or the cores ÷ n_jobs under hydra/launcher=parallel
 lmax: 6
 image_size: 224
 batch_size: 64

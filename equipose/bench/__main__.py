@@ -14,11 +14,12 @@ from . import levers as levers_bench
 from . import model as model_bench
 from . import predict as predict_bench
 from . import so3 as so3_bench
+from . import sweep as sweep_bench
 from . import train as train_bench
 from .timing import LoadWatch, spread_warnings, warning_lines, watching
 
 SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
-          "gpu-check": gpu_check}
+          "sweep": sweep_bench, "gpu-check": gpu_check}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     module = SUITES[args.suite]
     # the load of the machine before and during the run (the bench's own threads taken off)
-    watch = LoadWatch(own_threads=torch.get_num_threads)
+    watch = LoadWatch(own_threads=getattr(module, "own_threads", torch.get_num_threads))  # a suite may fill every core
     try:
         with watching(watch):
             result = module.run(args)

@@ -9,6 +9,7 @@ caches), so workers never re-read whole files per item.
 from __future__ import annotations
 
 import copy
+import multiprocessing
 import os
 
 import lightning as L
@@ -21,6 +22,14 @@ from equipose.data.label_frame import check_label_frame
 
 __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
 
+
+
+def worker_context():
+    """The multiprocessing context of DataLoader workers: the platform's default start method
+    (fork on Linux, spawn on macOS), named outright. Inside a job of Hydra's joblib launcher
+    (``hydra/launcher=parallel``) the process-wide default is loky's, which cannot start
+    DataLoader workers."""
+    return multiprocessing.get_context(multiprocessing.get_all_start_methods()[0])
 
 class EpochSeededSampler(Sampler):
     """Shuffles with a permutation that depends only on (seed, epoch): a run resumed at an epoch
@@ -98,6 +107,7 @@ class _Base(L.LightningDataModule):
             self._train_position = {"epoch": 0, "start": 0}
         return DataLoader(dataset, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers,
                           collate_fn=self.collate_fn, persistent_workers=self.num_workers > 0, drop_last=False,
+                          multiprocessing_context=worker_context() if self.num_workers > 0 else None,
                           pin_memory=torch.cuda.is_available())  # page-locked batches copy to a GPU asynchronously
 
     def train_dataloader(self):

@@ -17,6 +17,7 @@ from .module import PoseModule
 from .outputs import FinishedRunError, RunLock, check_writable, config_differences, write_hydra_files
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .summary import print_summary
+from .threads import apply_threads
 from .training import data_roots, loggers, output_callbacks
 
 __all__ = ["evaluate"]
@@ -102,6 +103,7 @@ def evaluate(cfg: DictConfig) -> dict | None:
     failing job writes ``failed.json`` and the others go on (:func:`~equipose.platform.guard.guard_job`).
     """
     _check_checkpoint_path(cfg.ckpt_path)
+    apply_threads(cfg)
     out = HydraConfig.get().runtime.output_dir
     check_writable(out)
     ckpt = read_checkpoint(cfg.ckpt_path)

@@ -130,6 +130,7 @@ class _Common:
     task: str = MISSING
     name: str = MISSING
     seed: int = 0
+    threads: Optional[int] = None  # torch threads of the job: equipose.platform.threads
     image_size: Optional[int] = 224
     batch_size: int = 64
     readout: ReadoutSchema = field(default_factory=ReadoutSchema)
@@ -160,7 +161,7 @@ class EvalSchema(_Common):
     ckpt_path: str = MISSING
 
 
-_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "resume", "ckpt_path", "experiment", "sweep")
+_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "resume", "ckpt_path", "experiment", "sweep", "threads=")
 
 
 _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"

@@ -23,6 +23,7 @@ from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finis
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .resume import MidEpochResume
 from .schema import check_values
+from .threads import apply_threads
 from .summary import print_summary
 
 __all__ = ["train", "build_training", "skipped_items", "data_roots"]
@@ -171,6 +172,7 @@ def train(cfg: DictConfig) -> dict | None:
         if not finished:
             _check_unfinished(cfg, metrics_path, config)
         check_values(cfg)
+        apply_threads(cfg)
         L.seed_everything(cfg.seed, workers=True)
         start = time.perf_counter()
         datamodule, module = build_training(cfg)

@@ -23,7 +23,7 @@ from omegaconf import OmegaConf
 
 from equipose.platform.folders import exit_with, output_folder_problem
 
-_IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path")
+_IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path", "threads=")
 
 
 @dataclass
