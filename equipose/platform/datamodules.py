@@ -31,6 +31,24 @@ def worker_context():
     DataLoader workers."""
     return multiprocessing.get_context(multiprocessing.get_all_start_methods()[0])
 
+
+def render_or_check(root: str, rendered: bool, render, settings: dict, kwargs: dict) -> None:
+    """Render a set into ``root`` with ``render(root, **kwargs)`` when it is not there; when it
+    is, refuse a folder whose ``render.json`` records other ``settings`` than the config asks for
+    (naming each setting, on disk and asked)."""
+    from equipose.render.jobs import MANIFEST, manifest_differences, read_manifest
+
+    if not rendered:
+        render(root, **kwargs)
+        return
+    found = read_manifest(root)
+    if found is not None:  # a folder rendered here: it must hold what the config asks for
+        diff = manifest_differences(found, settings)
+        if diff:
+            details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
+            raise ValueError(f"{root} was rendered with other settings ({details}; see {os.path.join(root, MANIFEST)}). "
+                             f"Delete {root} to re-render it, or set dataset.datamodule.root to another folder.")
+
 class EpochSeededSampler(Sampler):
     """Shuffles with a permutation that depends only on (seed, epoch): a run resumed at an epoch
     boundary sees the same order as an uninterrupted one. Lightning calls ``set_epoch``.
@@ -173,20 +191,10 @@ class ModelNet10DataModule(_Base):
     def prepare_data(self):
         if self.render is None:
             return
-        from equipose.render.jobs import (MANIFEST, manifest_differences, modelnet10_synth_settings, read_manifest,
-                                          render_modelnet10_synth)
+        from equipose.render.jobs import modelnet10_synth_settings, render_modelnet10_synth
 
-        if not os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb")):
-            render_modelnet10_synth(self.root, **self.render)
-            return
-        found = read_manifest(self.root)
-        if found is not None:  # a folder rendered here: it must hold what the config asks for
-            manifest = os.path.join(self.root, MANIFEST)
-            diff = manifest_differences(found, modelnet10_synth_settings(**self.render))
-            if diff:
-                details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
-                raise ValueError(f"{self.root} was rendered with other settings ({details}; see {manifest}). "
-                                 f"Delete {self.root} to re-render it, or set dataset.datamodule.root to another folder.")
+        rendered = os.path.isdir(os.path.join(self.root, "test_20V.Rawjpg.lmdb"))
+        render_or_check(self.root, rendered, render_modelnet10_synth, modelnet10_synth_settings(**self.render), self.render)
 
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):
@@ -225,12 +233,25 @@ class SymsolDataModule(_Base):
 
     def __init__(self, root: str, shapes="I", views_per_shape: int | None = None, image_size: int | None = None,
                  normalize: str = "none", batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.05,
-                 seed: int = 0, label_frame: str = "object_to_camera"):
+                 seed: int = 0, label_frame: str = "object_to_camera", render: dict | None = None):
         super().__init__(batch_size, num_workers, val_fraction, seed)
-        self.root = root
+        self.root, self.render = root, render
         self.options = dict(shapes=shapes, image_size=image_size, normalize=normalize,
                             label_frame=check_label_frame(label_frame, "dataset.label_frame"))
         self.views_per_shape = views_per_shape
+
+    def prepare_data(self):
+        """With ``render`` (keyword arguments of :func:`equipose.render.render_symsol`: shapes,
+        train_views, test_views, image_size, seed), render the set into ``root`` when it has no
+        data, and refuse a folder rendered with other settings."""
+        if self.render is None:
+            return
+        from equipose.render.jobs import render_symsol, symsol_settings
+
+        kwargs = dict(self.render)
+        rendered = os.path.isfile(os.path.join(self.root, "test", "rotations.npz"))
+        render_or_check(self.root, rendered, lambda root, **kw: render_symsol(root, **kw, progress=False),
+                        symsol_settings(**kwargs), kwargs)
 
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):

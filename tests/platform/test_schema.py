@@ -214,6 +214,39 @@ def test_cpu_bench_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
     assert bench.hydra.sweeper.params.seed == "0,1,2" and tier.hydra.sweeper.params.seed == "0,1,2"
 
 
+def test_the_symsol_tier_is_the_tiers_recipe_on_symsol_i_rendered_on_first_use(tmp_path):
+    """experiment=cpu_tier_symsol1 repeats cpu_tier's recipe keys (a dataset of another kind
+    cannot inherit the tier's modelnet10-synth settings): every one of them agrees, and the module
+    differs from the tier's only by what the data decides (its classes, symmetric by nature)."""
+    tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
+    sym = compose_cfg("train", ["experiment=cpu_tier_symsol1"], tmp_path, tmp_path)
+    assert (sym.image_size, sym.batch_size) == (tier.image_size, tier.batch_size)
+    for key in ("model", "loss", "optimizer", "scheduler", "readout", "trainer"):
+        assert OmegaConf.to_container(sym[key], resolve=True) == OmegaConf.to_container(tier[key], resolve=True), key
+    a, b = (OmegaConf.to_container(c.module, resolve=True) for c in (sym, tier))
+    data_keys = {"data", "loglik_level", "class_names"}  # the dataset's name, frame and classes; SYMSOL's log-likelihood
+    assert {k: v for k, v in a.items() if k not in data_keys} == {k: v for k, v in b.items() if k not in data_keys}
+    assert a["data"]["normalize"] == b["data"]["normalize"] == "imagenet"
+    assert sym.hydra.sweeper.params.seed == tier.hydra.sweeper.params.seed
+    dm = sym.dataset.datamodule
+    assert (sym.dataset.name, sym.dataset.loglik_level, dm.root, dm.normalize) == ("symsol1", 3, f"{tmp_path}/symsol_64", "imagenet")
+    assert list(dm.render.shapes) == list(dm.shapes) and dm.render.image_size == 64
+
+
+def test_a_symsol_set_is_rendered_on_first_use_and_a_folder_of_other_settings_refused(tmp_path):
+    from equipose.platform.datamodules import SymsolDataModule
+
+    root = str(tmp_path / "symsol_32")
+    render = {"shapes": ["tet"], "train_views": 3, "test_views": 2, "image_size": 32}
+    dm = SymsolDataModule(root, shapes=["tet"], image_size=32, render=render)
+    dm.prepare_data()
+    dm.setup("test")
+    assert len(dm.test_set) == 2 and dm.test_set[0]["img"].shape[-1] == 32
+    dm.prepare_data()  # rendered as asked: nothing to do
+    with pytest.raises(ValueError, match=r"rendered with other settings \(train_views: 3 on disk, 5 asked"):
+        SymsolDataModule(root, shapes=["tet"], image_size=32, render={**render, "train_views": 5}).prepare_data()
+
+
 def test_cpu_bench_fewshot_steps_is_cpu_bench_at_the_recipes_optimizer_steps(tmp_path):
     """The equal-steps few-shot setting (results/fewshot_steps.md) trains every views-per-model
     for as many optimizer steps as cpu_bench trains on the full 50-view set — 3 epochs of its
