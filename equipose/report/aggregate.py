@@ -213,7 +213,7 @@ def _number(key: str, value: float, std: float | None = None) -> str:
 
 
 def _present(rows, columns: dict) -> dict:
-    """The columns, less the non-symmetric class means where no job of ours recorded them (a
+    """The columns, less the asymmetric class means where no job of ours recorded them (a
     release without symmetry records); a column some job recorded as NaN stays (it reads "n/a",
     with a note)."""
     return {h: k for h, k in columns.items() if not k.startswith("asymmetric/") or any(r.get("values", {}).get(k) for r in rows)}
@@ -241,7 +241,7 @@ def _with_trial_summary(rows: list[dict], ref: dict | None) -> list[dict]:
 def format_markdown(rows: list[dict], table: str | None = None) -> str:
     """Markdown table of ``rows`` in the columns of ``table`` (a paper table name, see
     :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours.
-    Columns no row of ours has (the non-symmetric class means of a release without symmetry
+    Columns no row of ours has (the asymmetric class means of a release without symmetry
     records) are left out."""
     columns = _present(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None

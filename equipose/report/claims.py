@@ -29,7 +29,7 @@ deviations. Then:
 
 The paper's gap is the same difference on the paper's rows (``paper``: their labels; by default
 the paper rows that match ours, :func:`~equipose.report.figures.matching_reference`) on
-``paper_metric`` (by default ``metric`` over all classes: the paper has no "non-sym" columns).
+``paper_metric`` (by default ``metric`` over all classes: the paper has no "asymmetric" columns).
 """
 
 from __future__ import annotations
@@ -87,8 +87,8 @@ class Claim:
         return lower_is_better(self.metric)
 
     def name(self, header: str | None = None) -> str:
-        """``ours < i2s, non-sym median`` (``<`` where lower is better, ``>`` where higher),
-        ``mse ≈ l1, Acc@15``, ``wigner best, non-sym median``."""
+        """``ours < i2s, asymmetric median`` (``<`` where lower is better, ``>`` where higher),
+        ``mse ≈ l1, Acc@15``, ``wigner best, asymmetric median``."""
         head = header or self.metric
         a = self.rows[0]
         if self.kind == "order":

@@ -12,7 +12,7 @@ of bars, one line per value of the ``series`` override (the method), which names
 seed. The default
 columns are the ModelNet10-SO(3) ones — Acc@3/5/10/15/30° and the median rotation error,
 class means as the paper reports them — and, for rendered sets that record which classes are
-rotationally symmetric, Acc@30° and the median over the other classes ("non-sym"). Unless a
+rotationally symmetric, Acc@30° and the median over the other classes ("asymmetric"). Unless a
 caption says otherwise the setting is the paper's ablation one: ModelNet10-SO(3), 20 training
 views per CAD model, ResNet-50.
 
@@ -27,18 +27,18 @@ optimizer steps (``experiment=cpu_bench_fewshot_steps``).
 from .claims import best, better, level, worst
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
-           "median": "median_deg", "non-sym Acc@30": "asymmetric/acc30", "non-sym median": "asymmetric/median_deg"}
+           "median": "median_deg", "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": "asymmetric/median_deg"}
 SHORT = ("acc15", "acc30", "median_deg")  # the columns of most of the paper's tables
 SYMSOL1_COLUMNS = {"avg": "loglik", **{shape: f"per_class/{shape}/loglik" for shape in ("cone", "cyl", "tet", "cube", "icosa")}}
 FINE = ("acc3", "acc5", "acc10", "acc15", "acc30", "median_deg")  # its finer-threshold tables
-NONSYM = "asymmetric/median_deg"  # the headline metric of ours: the median over the classes without rotational symmetry
+ASYMMETRIC = "asymmetric/median_deg"  # the headline metric of ours: the median over the classes without rotational symmetry
 YARDSTICK = ("seeds", "μ ± σ")  # the recipe's seed spread: the yardstick of the evaluation tables' one checkpoint
 
 PAPER_TABLES = {
     "parametrization": {
         "caption": "Table 3: output parametrizations",
         "key": "model/head",
-        "claims": [best("wigner", NONSYM), best("wigner", "acc15"), best("wigner", "acc30"), worst("euler", NONSYM)],
+        "claims": [best("wigner", ASYMMETRIC), best("wigner", "acc15"), best("wigner", "acc30"), worst("euler", ASYMMETRIC)],
         "rows": {"wigner": (0.6807, 0.6956, 22.27), "euler": (0.0010, 0.0072, 132.56), "quaternion": (0.0510, 0.1629, 75.95),
                  "axis_angle": (0.0124, 0.0815, 88.66), "rotmat": (0.3909, 0.5682, 37.54)},
     },
@@ -47,22 +47,22 @@ PAPER_TABLES = {
         "key": "loss",
         # the paper's text: "While Huber and L1 losses are alternatives, they do not perform as well as MSE" (on
         # Acc@15/30; Huber has the lower median, 19.26° against 22.27°); cosine and geodesic far behind
-        "claims": [better("mse", "l1", "acc15"), better("mse", "huber", "acc15"), level("mse", "l1", NONSYM),
-                   better("mse", "cosine", NONSYM), better("mse", "geodesic", NONSYM)],
+        "claims": [better("mse", "l1", "acc15"), better("mse", "huber", "acc15"), level("mse", "l1", ASYMMETRIC),
+                   better("mse", "cosine", ASYMMETRIC), better("mse", "geodesic", ASYMMETRIC)],
         "rows": {"mse": (0.6807, 0.6956, 22.27), "l1": (0.6796, 0.6933, 22.12), "huber": (0.6710, 0.6873, 19.26),
                  "cosine": (0.4414, 0.4978, 64.29), "geodesic": (0.0009, 0.0071, 132.65)},
     },
     "equivariant": {
         "caption": "Table 5 (first group): without the SO(3)-equivariant layers",
         "key": "model.equivariant",
-        "claims": [better("true", "false", NONSYM), better("true", "false", "acc15")],
+        "claims": [better("true", "false", ASYMMETRIC), better("true", "false", "acc15")],
         "rows": {"true": (0.6807, 0.6956, 22.27), "false": (0.1056, 0.1308, 149.25)},
     },
     "grid_type": {
         "caption": "Table 5 (second group): SO(3) grid at inference",
         "key": "readout.grid",
         "yardstick": YARDSTICK,
-        "claims": [level("healpix", "random", NONSYM), level("healpix", "fibonacci", NONSYM)],
+        "claims": [level("healpix", "random", ASYMMETRIC), level("healpix", "fibonacci", ASYMMETRIC)],
         "rows": {"healpix": (0.6807, 0.6956, 22.27), "random": (0.6797, 0.6946, 22.16), "fibonacci": (0.6785, 0.6932, 22.15)},
     },
     "lmax": {
@@ -79,7 +79,7 @@ PAPER_TABLES = {
         "caption": "Appendix table: SO(3) HEALPix grid level at inference (full ModelNet10-SO(3), ResNet-50)",
         "key": "readout.level",
         "yardstick": YARDSTICK,
-        "claims": [better("1", "0", NONSYM), better("2", "1", NONSYM), better("5", "2", NONSYM)],
+        "claims": [better("1", "0", ASYMMETRIC), better("2", "1", ASYMMETRIC), better("5", "2", ASYMMETRIC)],
         "ref_columns": FINE,
         "rows": {"0": (0.000, 0.002, 0.016, 0.055, 0.415, 45.9), "1": (0.002, 0.014, 0.122, 0.396, 0.765, 27.1),
                  "2": (0.026, 0.116, 0.615, 0.750, 0.767, 19.7), "3": (0.150, 0.464, 0.734, 0.757, 0.766, 17.1),
@@ -90,7 +90,7 @@ PAPER_TABLES = {
         "caption": "Appendix table: argmax against gradient ascent at inference (full ModelNet10-SO(3))",
         "key": "readout.method",
         "yardstick": YARDSTICK,
-        "claims": [better("refine", "flat", NONSYM)],
+        "claims": [better("refine", "flat", ASYMMETRIC)],
         "rows": {"flat": (0.7576, 0.7651, 12.79), "refine": (0.7591, 0.7660, 12.43)},
     },
     "backbone": {
@@ -101,7 +101,7 @@ PAPER_TABLES = {
     "mapper": {
         "caption": "Appendix table: spherical against MLP mapper (paper rows: its 20-shot group, then its full-set group)",
         "key": "model/mapper",
-        "claims": [better("spherical_dense", "mlp", NONSYM, paper=("spherical", "mlp")),
+        "claims": [better("spherical_dense", "mlp", ASYMMETRIC, paper=("spherical", "mlp")),
                    better("spherical_dense", "mlp", "acc15", paper=("spherical", "mlp"))],
         # the 20-shot group (the ablations' setting) first: a row of ours meets its first match
         "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52),
@@ -113,9 +113,9 @@ PAPER_TABLES = {
         "key": "method",
         "ref_columns": FINE,
         # fisher and laplace report ResNet-101 only: ours against them is the paper's ResNet-101 row
-        "claims": [better("ours", "i2s", NONSYM), better("ours", "ipdf", NONSYM),
-                   better("ours", "fisher", NONSYM, paper=("ours (ResNet-101)", "fisher — Mohlin et al. (ResNet-101)")),
-                   better("ours", "laplace", NONSYM, paper=("ours (ResNet-101)", "laplace — Yin et al. (ResNet-101)")),
+        "claims": [better("ours", "i2s", ASYMMETRIC), better("ours", "ipdf", ASYMMETRIC),
+                   better("ours", "fisher", ASYMMETRIC, paper=("ours (ResNet-101)", "fisher — Mohlin et al. (ResNet-101)")),
+                   better("ours", "laplace", ASYMMETRIC, paper=("ours (ResNet-101)", "laplace — Yin et al. (ResNet-101)")),
                    better("ours", "fisher", "acc15", paper=("ours (ResNet-101)", "fisher — Mohlin et al. (ResNet-101)")),
                    better("ours", "i2s", "acc3")],
         "rows": {"ours (ResNet-50)": (0.422, 0.640, 0.744, 0.759, 0.767, 15.1),
@@ -154,7 +154,7 @@ PAPER_TABLES = {
     "fewshot": {
         "caption": "Fig. 5: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
-        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="plot only (Fig. 5)")
+        "claims": [better(f"{v} (ours)", f"{v} (i2s)", ASYMMETRIC, paper=None, note="plot only (Fig. 5)")
                    for v in (3, 5, 10, 20, 50)],
         "series": "method",
         "curve": True,
@@ -163,7 +163,7 @@ PAPER_TABLES = {
     "fewshot_steps": {
         "caption": "Fig. 5's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
         "key": "dataset.datamodule.views_per_model",
-        "claims": [better(f"{v} (ours)", f"{v} (i2s)", NONSYM, paper=None, note="not a paper claim") for v in (3, 10, 50)],
+        "claims": [better(f"{v} (ours)", f"{v} (i2s)", ASYMMETRIC, paper=None, note="not a paper claim") for v in (3, 10, 50)],
         "series": "method",
         "curve": True,
         "rows": {},
@@ -171,8 +171,8 @@ PAPER_TABLES = {
     "convergence": {
         "caption": "The CPU tier's convergence: the same recipe trained for more epochs, each with its own cosine schedule (not a paper table)",
         "key": "trainer.max_epochs",
-        "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "non-sym Acc@15": "asymmetric/acc15",
-                    "non-sym Acc@30": "asymmetric/acc30", "non-sym median": NONSYM, "non-sym ≥150°": "asymmetric/flip150"},
+        "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
+                    "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [],
         "rows": {},
         "wall": True,
@@ -181,17 +181,17 @@ PAPER_TABLES = {
         "caption": "The degree weights w_l of eq. 1: the paper's reading (1/(2l+1)²) and the others (not a paper table: the paper gives no values)",
         "key": "loss.weights",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
-                    "median": "median_deg", "non-sym Acc@15": "asymmetric/acc15", "non-sym median": NONSYM,
-                    "non-sym ≥150°": "asymmetric/flip150"},
+                    "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15", "asymmetric median": ASYMMETRIC,
+                    "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [better("paper", "degree1_heavy", "acc15", paper=None, note="not a paper claim: the earlier recipe's list"),
-                   better("paper", "degree1_heavy", NONSYM, paper=None, note="not a paper claim: the earlier recipe's list")],
+                   better("paper", "degree1_heavy", ASYMMETRIC, paper=None, note="not a paper claim: the earlier recipe's list")],
         "rows": {},
     },
     "levers": {
         "caption": "Training-recipe levers (conf/lever) at the CPU benchmark setting, equal epochs, with each run's wall time (not a paper table)",
         "key": "lever",
         "claims": [better("batch8", "none", "acc15", paper=None, note="not a paper claim"),
-                   better("ema", "none", NONSYM, paper=None, note="not a paper claim")],
+                   better("ema", "none", ASYMMETRIC, paper=None, note="not a paper claim")],
         "rows": {},
         "wall": True,
     },

@@ -64,8 +64,8 @@ def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
         return [("average log-likelihood", "loglik")]
     asym = any(not math.isnan(r.get("asymmetric/median_deg", (math.nan,))[0]) for r in rows)
     if asym:
-        return [("median error, non-symmetric classes (°)", "asymmetric/median_deg"),
-                ("Acc@30°, non-symmetric classes", "asymmetric/acc30"), ("Acc@15°, all classes", "acc15")]
+        return [("median error, asymmetric classes (°)", "asymmetric/median_deg"),
+                ("Acc@30°, asymmetric classes", "asymmetric/acc30"), ("Acc@15°, all classes", "acc15")]
     return [("median error (°)", "median_deg"), ("Acc@30°", "acc30"), ("Acc@15°", "acc15")]
 
 

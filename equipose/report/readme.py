@@ -7,12 +7,12 @@ fills from a CSV, so that no number of the README is typed by hand:
   (``glance.png``: each claim's gap in units of its noise, per regime) and a table with, per claim,
   the paper's gap and ours with the verdict in each regime — the early-training regime
   (``results/early/``) and the tier (``results/``: "not yet run" until its CSV exists);
-- ``{early/methods:ours:non-sym median}`` — a row's mean ± std over seeds in a column of a
+- ``{early/methods:ours:asymmetric median}`` — a row's mean ± std over seeds in a column of a
   published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
   ``mean``, ``std``, ``n`` (seeds), ``seed S`` (one seed's value, from ``<table>.seeds.csv``),
   a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means;
-- ``{verdict:early/methods:ours < i2s, non-sym median}`` — a claim's verdict (its name as
+- ``{verdict:early/methods:ours < i2s, asymmetric median}`` — a claim's verdict (its name as
   :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header).
 
 A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
@@ -45,7 +45,7 @@ def _minus(x: float) -> str:
 
 def _digits(header: str) -> int:
     """Angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods to 0.01."""
-    return 1 if "median" in header else 3 if header.startswith(("Acc", "non-sym Acc")) else 2
+    return 1 if "median" in header else 3 if header.startswith(("Acc", "asymmetric Acc")) else 2
 
 
 def _unit(header: str) -> str:
@@ -69,7 +69,7 @@ def _paper_number(v: float, header: str, digits: int | None = None) -> str:
     if digits is not None:
         return f"{v:.{digits}f}"
     text = f"{v:.4f}".rstrip("0").rstrip(".")
-    if header.startswith(("Acc", "non-sym Acc")):
+    if header.startswith(("Acc", "asymmetric Acc")):
         decimals = len(text.partition(".")[2])
         text = f"{v:.{max(3, decimals)}f}"
     return text
@@ -179,7 +179,7 @@ def _gap_cell(d, noise: bool = True) -> str:
 def _paper_cell(d) -> str:
     if d.claim.paper is None or math.isnan(d.paper_gap):
         return d.claim.note or "—"
-    header = d.header.removeprefix("non-sym ")  # the paper's figures at their own precision
+    header = d.header.removeprefix("asymmetric ")  # the paper's figures at their own precision
     return number(header, d.paper_gap, signed=True, digits=4 if header.startswith("Acc") else 2)
 
 

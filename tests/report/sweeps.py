@@ -7,7 +7,7 @@ import os
 
 
 def metrics(med, acc15=0.4, acc3=0.1, asym=None, loglik=None):
-    """Test metrics of one job: the ModelNet10-SO(3) columns (non-sym ones with ``asym``)."""
+    """Test metrics of one job: the ModelNet10-SO(3) columns (asymmetric ones with ``asym``)."""
     out = {"acc3": acc3, "acc5": 0.2, "acc10": 0.3, "acc15": acc15, "acc30": 0.5, "median_deg": med}
     if asym is not None:
         out.update({"asymmetric/median_deg": asym, "asymmetric/acc30": 0.55})

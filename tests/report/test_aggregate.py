@@ -68,7 +68,7 @@ def test_the_levers_table_gives_each_row_its_minutes_per_run(tmp_path):
         os.utime(d / ".hydra" / "config.yaml", (1000.0, 1000.0))
         os.utime(d / "metrics.json", (1000.0 + seconds, 1000.0 + seconds))
     text = format_markdown(aggregate(load_jobs(str(tmp_path))), "levers")
-    assert "| median | non-sym Acc@30 | non-sym median | min / run |" not in text  # no non-sym columns without them
+    assert "| median | asymmetric Acc@30 | asymmetric median | min / run |" not in text  # no asymmetric columns without them
     lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
     assert lines["| none"].endswith(" | 4.2 |") and lines["| batch32"].endswith(" | 2.5 |")  # (240 + 260) / 2 s, 150 s
     assert "min / run" not in format_markdown(aggregate(load_jobs(str(tmp_path))), "loss")

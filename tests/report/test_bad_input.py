@@ -59,7 +59,7 @@ def test_a_nan_median_reads_n_a_with_a_note_naming_the_job_and_metric(tmp_path, 
     md = (tmp_path / "results" / "loss.md").read_text()
     row = next(line for line in md.splitlines() if line.startswith("| mse | ours |"))
     assert row.endswith("| n/a |") and "21.00° ± 1.41" in row  # the all-class median is still 20 and 22
-    assert "- non-sym median of the row mse is n/a: job s/1 (seed 1) recorded asymmetric/median_deg = nan in its metrics.json." in md
+    assert "- asymmetric median of the row mse is n/a: job s/1 (seed 1) recorded asymmetric/median_deg = nan in its metrics.json." in md
 
 
 def test_two_recipes_refuse_to_pool_naming_the_differing_keys(tmp_path, capsys):

@@ -28,11 +28,11 @@ def test_publish_writes_the_table_its_provenance_and_a_figure_of_the_same_number
     assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
     assert "abc123def456" in md and "seeds [0, 1]" in md and "4 finished of 4" in md
     assert "0.27 h (16 min) summed over the jobs" in md  # 4 × 240 s
-    assert "| ours | ours | 2/2 | 0.3500 ± 0.0707 |" in md and "| non-sym Acc@30 | non-sym median |" in md
+    assert "| ours | ours | 2/2 | 0.3500 ± 0.0707 |" in md and "| asymmetric Acc@30 | asymmetric median |" in md
     assert "| ours (ResNet-50) | paper | | 0.4220 | 0.6400 | 0.7440 | 0.7590 | 0.7670 | 15.10° | n/a | n/a |" in md
     assert "- ours: seed 0: 18.000, seed 1: 22.000" in md
     table = {r["setting"] + "/" + r["source"]: r for r in csv.DictReader(open(paths["csv"]))}
-    assert float(table["fisher/ours"]["non-sym median_mean"]) == 37.0 and table["fisher/ours"]["seeds"] == "0 1"
+    assert float(table["fisher/ours"]["asymmetric median_mean"]) == 37.0 and table["fisher/ours"]["seeds"] == "0 1"
 
 
 def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_path):
@@ -54,7 +54,7 @@ def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_p
     # each sweep's own span (job n runs from 1000 + 300 n to 1240 + 300 n): 1140 s and 240 s
     assert "0.32 h (19 min) from the first start to the last end of cpu_bench-methods; " \
            "0.07 h (4 min) from the first start to the last end of cpu_bench-methods-1a2b3c4d" in md
-    assert "- ours: seed 0: 20.000, seed 1: 24.000, seed 2: 28.000" in md  # the figure's metric: median (no non-sym here)
+    assert "- ours: seed 0: 20.000, seed 1: 24.000, seed 2: 28.000" in md  # the figure's metric: median (no asymmetric here)
     assert report([str(base), str(more), "--table", "methods"]) == 0
     assert "| ours | ours | 3/3 |" in (base / "report.md").read_text()
 

@@ -28,8 +28,8 @@ def _parse(text):
 
 
 def test_the_filled_numbers_are_the_csvs(tmp_path):
-    cases = [("methods", "ours", "non-sym median", 1), ("methods", "i2s", "Acc@3", 3), ("loss", "huber", "Acc@15", 3),
-             ("symsol1", "mse", "avg", 2), ("seeds", "μ ± σ", "median", 1), ("lmax", "6", "non-sym Acc@30", 3)]
+    cases = [("methods", "ours", "asymmetric median", 1), ("methods", "i2s", "Acc@3", 3), ("loss", "huber", "Acc@15", 3),
+             ("symsol1", "mse", "avg", 2), ("seeds", "μ ± σ", "median", 1), ("lmax", "6", "asymmetric Acc@30", 3)]
     text = "\n".join(f"{{early/{t}:{row}:{col}}}" for t, row, col, _ in cases)
     filled = fill(text, "results").splitlines()
     for (table, row, col, digits), line in zip(cases, filled):
@@ -38,14 +38,14 @@ def test_the_filled_numbers_are_the_csvs(tmp_path):
         assert mean == pytest.approx(float(r[f"{col}_mean"]), abs=0.51 * 10 ** -digits), (table, row, col, line)
         assert std == pytest.approx(float(r[f"{col}_std"]), abs=0.51 * 10 ** -digits)
         assert unit == ("°" if "median" in col else "")
-    seeds = {(r["setting"], r["seed"]): float(r["non-sym median"]) for r in csv.DictReader(open("results/early/methods.seeds.csv"))}
-    one = fill("{early/methods:fisher:non-sym median|seed 3}", "results")
+    seeds = {(r["setting"], r["seed"]): float(r["asymmetric median"]) for r in csv.DictReader(open("results/early/methods.seeds.csv"))}
+    one = fill("{early/methods:fisher:asymmetric median|seed 3}", "results")
     assert _parse(one)[0] == pytest.approx(seeds[("fisher", "3")], abs=0.051)
     rows = _csv("results/early/fewshot.csv")
-    diff = fill("{early/fewshot:20 (ours) minus 50 (ours):non-sym median}", "results")
-    expected = float(rows["20 (ours)"]["non-sym median_mean"]) - float(rows["50 (ours)"]["non-sym median_mean"])
+    diff = fill("{early/fewshot:20 (ours) minus 50 (ours):asymmetric median}", "results")
+    expected = float(rows["20 (ours)"]["asymmetric median_mean"]) - float(rows["50 (ours)"]["asymmetric median_mean"])
     assert _parse(diff)[0] == pytest.approx(expected, abs=0.051)
-    assert fill("{early/methods:ours:non-sym median|n}", "results") == rows_n("results/early/methods.csv", "ours")
+    assert fill("{early/methods:ours:asymmetric median|n}", "results") == rows_n("results/early/methods.csv", "ours")
     assert fill("{paper/mapper:mlp (full set):median}", "results") == "14.98°"
 
 
@@ -65,15 +65,15 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     results = tmp_path / "results"
     shutil.copytree("results/early", results / "early")
     table, _ = glance_table(str(results))
-    line = next(row for row in table.splitlines() if "ours < i2s, non-sym median" in row)
+    line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
     assert line.endswith("| **does not hold** | not yet run | not yet run |")
     jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
                                                                 ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
     publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
     table, _ = glance_table(str(results))
-    line = next(row for row in table.splitlines() if "ours < i2s, non-sym median" in row)
+    line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
     assert line.endswith("| **does not hold** | +20.0° (noise 1.0°) | **holds** |")  # 40 + s against 20 + s: std 1
-    assert fill("{verdict:methods:ours < i2s, non-sym median}", str(results)) == "**holds**"
+    assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
 

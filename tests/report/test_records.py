@@ -74,10 +74,10 @@ def test_the_seeds_csv_holds_every_metric_of_every_job(tmp_path, monkeypatch):
     assert [(r["setting"], r["seed"], r["job"]) for r in rows] == [  # the table's rows in order, each by seed
         ("spherical_dense", "0", "cpu_bench-mapper/0"), ("spherical_dense", "1", "cpu_bench-mapper/2"),
         ("spherical_dense", "2", "cpu_bench-mapper-1a2b/0"), ("mlp", "0", "cpu_bench-mapper/1"), ("mlp", "1", "cpu_bench-mapper/3")]
-    assert [float(r["non-sym median"]) for r in rows] == [18.0, 22.5, 26.0, 35.0, 39.0]
+    assert [float(r["asymmetric median"]) for r in rows] == [18.0, 22.5, 26.0, 35.0, 39.0]
     assert [float(r["median"]) for r in rows] == [20.0, 24.0, 28.0, 40.0, 44.0]
     table = {r["setting"]: r for r in csv.DictReader(open("results/mapper.csv")) if r["source"] == "ours"}
-    assert float(table["spherical_dense"]["non-sym median_mean"]) == (18.0 + 22.5 + 26.0) / 3
+    assert float(table["spherical_dense"]["asymmetric median_mean"]) == (18.0 + 22.5 + 26.0) / 3
 
 
 def test_a_job_folder_recorded_under_another_checkout_is_scrubbed_too():

@@ -26,17 +26,17 @@ def _publish_methods(tmp_path, ours, i2s, peers=("ipdf", "fisher", "laplace")):
 
 def test_the_verdict_follows_the_csv_and_swapping_the_rows_flips_it(tmp_path):
     ours, i2s = [40.0, 42.0, 44.0], [50.0, 53.0, 56.0]
-    decided = _publish_methods(tmp_path / "a", ours, i2s)["ours < i2s, non-sym median"]
+    decided = _publish_methods(tmp_path / "a", ours, i2s)["ours < i2s, asymmetric median"]
     assert decided.outcome.verdict == "holds"
     assert decided.outcome.gap == pytest.approx(statistics.mean(i2s) - statistics.mean(ours))
     assert decided.outcome.noise == pytest.approx(max(statistics.stdev(ours), statistics.stdev(i2s)))
     assert decided.paper_gap == pytest.approx(15.7 - 15.1)  # the paper's ResNet-50 rows
-    swapped = _publish_methods(tmp_path / "b", i2s, ours)["ours < i2s, non-sym median"]
+    swapped = _publish_methods(tmp_path / "b", i2s, ours)["ours < i2s, asymmetric median"]
     assert swapped.outcome.verdict == "does not hold"
 
 
 def test_claims_of_rows_a_sweep_did_not_run_are_an_error_naming_row_and_table(tmp_path):
-    with pytest.raises(ReportError, match=r"methods.csv \(table methods\): the claim 'ours < ipdf, non-sym median' names the row 'ipdf'"):
+    with pytest.raises(ReportError, match=r"methods.csv \(table methods\): the claim 'ours < ipdf, asymmetric median' names the row 'ipdf'"):
         _publish_methods(tmp_path, [40.0, 41.0], [50.0, 51.0], peers=("fisher", "laplace"))
 
 
