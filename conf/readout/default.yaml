@@ -1,6 +1,6 @@
 # How Ψ̂ becomes a rotation at validation, test, predict and in the plots (equipose.so3.Readout):
-# coarse to fine over the nested SO(3) HEALPix grid to level 5 (1.875°), ~100× cheaper than
-# the paper's flat argmax and the same rotation on 99.6 % of noisy test vectors (make bench).
+# coarse to fine over the nested SO(3) HEALPix grid to level 5 (1.875°); its cost and its
+# agreement with the paper's flat argmax: docs/benchmarks.md (make bench).
 method: hierarchical   # flat | hierarchical | refine
 level: 5               # SO(3) HEALPix level 0..6 (72·8^level rotations)
 grid: healpix          # flat only: healpix | random | fibonacci

@@ -17,6 +17,7 @@ untyped optimizer and scheduler groups, keys added with ``+`` — before any dat
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 from dataclasses import dataclass, field, make_dataclass
 from enum import Enum
@@ -255,6 +256,15 @@ def check_values(cfg) -> None:
                     raise ValueError(f"`{group}.{key}` must be ≥ 0, got {v!r}.")
 
 
+def epoch_steps(class_names, models_per_class, views, val_fraction, batch_size, epochs=1) -> int:
+    """``${equipose.epoch_steps:${dataset.class_names},<models per class>,<views>,${dataset.datamodule.val_fraction},${batch_size},<epochs>}``:
+    the optimizer steps of ``epochs`` epochs over a rendered set of ``len(class_names)`` ×
+    ``models_per_class`` × ``views`` training images, less the validation fraction (rounded as the
+    split rounds it), at ``batch_size`` per step with the last batch kept (``drop_last=False``)."""
+    images = len(class_names) * int(models_per_class) * int(views)
+    return int(epochs) * math.ceil(round(images * (1 - float(val_fraction))) / int(batch_size))
+
+
 def cuda_accelerator(accelerator) -> bool:
     """``${equipose.cuda_accelerator:${trainer.accelerator}}``: True when the run's processes use
     CUDA devices — ``gpu``/``cuda``, or ``auto`` on a machine with a CUDA device (what Lightning
@@ -282,5 +292,7 @@ def register_configs() -> None:
         OmegaConf.register_new_resolver("equipose.cpus", cpus)
 
 
+    if not OmegaConf.has_resolver("equipose.epoch_steps"):
+        OmegaConf.register_new_resolver("equipose.epoch_steps", epoch_steps)
     if not OmegaConf.has_resolver("equipose.cuda_accelerator"):
         OmegaConf.register_new_resolver("equipose.cuda_accelerator", cuda_accelerator)
