@@ -168,6 +168,11 @@ def _full_precision(device: torch.device):
     return torch.autocast(device_type=device.type, enabled=False)
 
 
+def _float32_or_64(x: torch.Tensor) -> torch.Tensor:
+    """``x`` in float32, or as it is when it is float64 (the float64 paths stay float64)."""
+    return x if x.dtype in (torch.float32, torch.float64) else x.float()
+
+
 class _SymmetricTargets(nn.Module):
     """The choice of target among equivalent rotations, shared by every loss (``symmetric``)."""
 
@@ -178,9 +183,7 @@ class _SymmetricTargets(nn.Module):
     def targets(self, rotations: torch.Tensor, n_equiv: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor | None]:
         """(B, K', 3, 3) float32+ targets and their (B, K') validity mask (None: all valid);
         K' = 1 under ``sample``."""
-        rots = rotations.detach()
-        if rots.dtype not in (torch.float32, torch.float64):
-            rots = rots.float()
+        rots = _float32_or_64(rotations.detach())
         if self.symmetric == "sample":
             return sample_equivalent(rots, n_equiv)[:, None], None
         rots = _with_set(rots)
@@ -264,7 +267,7 @@ class WignerLoss(_SymmetricTargets):
         with _full_precision(pred.device):
             rots, valid = self.targets(rotations, n_equiv)
             target = so3.flat_wigner(rots, self.lmax)  # (B, K, M)
-            pred = pred.float() if pred.dtype != torch.float64 else pred
+            pred = _float32_or_64(pred)
             e = self.per_degree(pred[:, None], target.to(pred.dtype))  # (B, K, L+1)
             per_set = (e * self.weights.to(e.dtype)).sum(-1)  # (B, K)
             if valid is not None:
@@ -300,7 +303,7 @@ class DistributionLoss(_SymmetricTargets):
     def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, so3.wigner_dim(self.lmax), "pred")
         with _full_precision(pred.device):
-            return self._forward(pred.float() if pred.dtype != torch.float64 else pred, rotations, n_equiv)
+            return self._forward(_float32_or_64(pred), rotations, n_equiv)
 
     def _forward(self, pred, rotations, n_equiv) -> LossOutput:
         rots, valid = self.targets(rotations, n_equiv)
@@ -364,7 +367,7 @@ class ParametrizationLoss(_SymmetricTargets):
     def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, self.head.out_dim, "pred")
         with _full_precision(pred.device):
-            pred = pred.float() if pred.dtype != torch.float64 else pred
+            pred = _float32_or_64(pred)
             rots, valid = self.targets(rotations, n_equiv)
             if self.kind == "mse":
                 per_set = (pred[:, None] - self.head.target(rots).to(pred.dtype)).pow(2).mean(-1)
@@ -404,7 +407,7 @@ class DensityNLLLoss(_SymmetricTargets):
     def forward(self, pred: torch.Tensor, rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> LossOutput:
         _check_batch(pred, rotations, self.head.out_dim, "pred")
         with _full_precision(pred.device):
-            return self._forward(pred.float() if pred.dtype != torch.float64 else pred, rotations, n_equiv)
+            return self._forward(_float32_or_64(pred), rotations, n_equiv)
 
     def _forward(self, pred, rotations, n_equiv) -> LossOutput:
         if not torch.isfinite(pred).all():
