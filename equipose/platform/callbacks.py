@@ -130,7 +130,10 @@ class PredictionsCsv(L.Callback):
 
 class DistributionPlots(L.Callback):
     """Plot the predicted distribution of the first ``num_images`` validation images at every
-    validation end into ``<out_dir>/epoch<NNN>_<i>.png`` and to wandb when it is the logger.
+    validation end into ``<out_dir>/epoch<NNN>_<i>.png`` (``epoch<NNN>_step<S>_<i>.png`` when the
+    trainer validates by steps, ``trainer.val_check_interval`` an int or a fraction below 1, so
+    that the validations of one epoch do not overwrite each other) and to wandb when it is the
+    logger.
     Distribution and ground truth are both drawn in the label frame (object-to-camera), via
     :meth:`PoseModule.distribution`.
 
@@ -161,9 +164,12 @@ class DistributionPlots(L.Callback):
         probs, grid = pl_module.distribution(raw, self.level)  # grid in the label frame, as the truths
         grid = grid.cpu()
         truths = self._batch.get("rot_equiv", self._batch["rot"])
-        images = []
+        images, stem = [], f"epoch{trainer.current_epoch:03d}"
+        interval = getattr(trainer, "val_check_interval", 1.0)
+        if isinstance(interval, int) or float(interval) < 1.0:
+            stem += f"_step{trainer.global_step}"
         for i in range(raw.shape[0]):
-            path = os.path.join(self.out_dir, f"epoch{trainer.current_epoch:03d}_{i}.png")
+            path = os.path.join(self.out_dir, f"{stem}_{i}.png")
             fig = plot_so3_distribution(probs[i].cpu(), grid, truths[i].cpu(), path, title=f"epoch {trainer.current_epoch}")
             close(fig)
             images.append(path)

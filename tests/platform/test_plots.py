@@ -61,6 +61,10 @@ def test_the_plots_callback_draws_truth_and_distribution_in_one_frame(monkeypatc
         mode, truth = _mode_and_truth(fig)
         assert np.linalg.norm(mode - truth) < math.radians(2 * so3.so3_healpix_resolution_deg(3))
         close(fig)
+    # validation by steps: two validations of one epoch keep both plots
+    for step in (10, 20):
+        cb.on_validation_epoch_end(types.SimpleNamespace(**{**vars(trainer), "val_check_interval": 10, "global_step": step}), module)
+    assert {p.name for p in tmp_path.glob("epoch000_step*_1.png")} == {"epoch000_step10_1.png", "epoch000_step20_1.png"}
 
 
 def test_prediction_figure_marks_the_prediction_at_its_euler_angles():
