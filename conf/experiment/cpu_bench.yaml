@@ -7,36 +7,22 @@
 # re-run those tables; the findings are on experiment=cpu_tier (docs/fidelity.md).
 #   python train.py -m experiment=cpu_bench sweep=parametrization|loss|methods|...
 defaults:
+  - /recipe/cpu
   - override /dataset: modelnet10_synth
-  - override /model/backbone: efficientnet_lite0
-  - override /model/mapper: spherical_dense
-  - override /optimizer: adamw
-  - override /scheduler: cosine
+  - override /model/mapper: spherical_dense   # every hemisphere point in training
 name: cpu_bench
-image_size: 64
 batch_size: 16
-model:
-  backbone_stages: 6
-  channels: 256
-  activation_resolution: 6
 loss:
   weights: degree1_heavy
   symmetric: set
-readout:
-  level: 4
 trainer:
   max_epochs: 3
 dataset:
   datamodule:
     root: ${paths.data_dir}/modelnet10_synth_${image_size}
-    normalize: imagenet
     render:
       models_version: 1
       models_per_class: 20
       test_models_per_class: 3
       train_views: 50
       test_views: 20
-hydra:
-  sweeper:
-    params:
-      seed: 0,1,2

@@ -315,3 +315,24 @@ def test_a_run_recorded_with_other_loader_workers_or_progress_line_is_the_same_s
     assert config_fingerprint(older) == config_fingerprint(here) and config_differences(older, here) == {}
     other = {**here, "seed": 7}
     assert config_differences(other, here) == {"seed": (7, 0)}  # what does change a result still counts
+
+
+def test_experiments_pin_only_what_differs_from_their_recipe():
+    """An experiment on a recipe base (conf/recipe/cpu.yaml, conf/recipe/paper.yaml) sets no key to
+    the value its base already gives it: a repeated key is a copy that would drift."""
+    import glob
+
+    from equipose.platform.outputs import flatten_config
+
+    bases = {name: flatten_config(OmegaConf.to_container(OmegaConf.load(f"{CONF}/recipe/{name}.yaml")))
+             for name in ("cpu", "paper")}
+    on_a_base = 0
+    for path in sorted(glob.glob(f"{CONF}/experiment/*.yaml")):
+        own = OmegaConf.to_container(OmegaConf.load(path))
+        for name, base in bases.items():
+            if f"/recipe/{name}" in own.get("defaults", []):
+                on_a_base += 1
+                own_keys = flatten_config({k: v for k, v in own.items() if k != "defaults"})
+                repeated = {k: v for k, v in own_keys.items() if k in base and base[k] == v}
+                assert not repeated, f"{path} repeats {repeated} of recipe/{name}"
+    assert on_a_base >= 10
