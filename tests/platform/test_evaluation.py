@@ -75,6 +75,7 @@ def test_an_evaluation_never_overwrites_another_runs_results(embedded, tiny_data
     assert evaluate(_eval_cfg(tmp_path / "e", tiny_data, f"ckpt_path={ckpt}")) == first
 
 
+@pytest.mark.slow  # an evaluation sweep in a subprocess
 def test_a_failing_job_of_an_evaluation_sweep_is_reported_and_the_other_runs(embedded, tiny_data, tmp_path):
     ckpt = embedded / "checkpoints" / "last.ckpt"
     sweep = tmp_path / "sweep"

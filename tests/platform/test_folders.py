@@ -55,6 +55,7 @@ def _one_line_error(proc):
     return lines[0]
 
 
+@pytest.mark.slow  # train.py and a sweep in subprocesses
 def test_a_run_or_sweep_folder_that_cannot_be_created_is_one_line(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")

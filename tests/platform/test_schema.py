@@ -295,10 +295,10 @@ def test_num_workers_default_to_the_machines_cores_less_one_capped(cores, cap, w
 
     monkeypatch.setattr(schema.os, "sched_getaffinity", lambda pid: set(range(cores)), raising=False)
     assert schema.cpus(cap) == workers
-    dataset = "modelnet10_synth" if cap == 2 else "modelnet10"
-    cfg = compose_cfg("train", [f"dataset={dataset}"], tmp_path, tmp_path)
-    assert cfg.dataset.datamodule.num_workers == workers  # resolved when read, on this machine
-    assert compose_cfg("train", ["dataset.datamodule.num_workers=3"], tmp_path, tmp_path).dataset.datamodule.num_workers == 3
+    if cores == 3:  # composing is the slow part: once, for a machine whose cores and cap differ
+        cfg = compose_cfg("train", ["dataset=modelnet10_synth"], tmp_path, tmp_path)
+        assert cfg.dataset.datamodule.num_workers == workers  # resolved when read, on this machine
+        assert compose_cfg("train", ["dataset.datamodule.num_workers=3"], tmp_path, tmp_path).dataset.datamodule.num_workers == 3
 
 
 def test_a_run_recorded_with_other_loader_workers_or_progress_line_is_the_same_settings(tmp_path):

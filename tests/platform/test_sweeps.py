@@ -32,6 +32,7 @@ def _test_metrics(sweep, job):
     return json.load(open(sweep / str(job) / "metrics.json"))["test"]
 
 
+@pytest.mark.slow  # three training sweeps in subprocesses: minutes
 def test_killed_sweep_reruns_skip_the_finished_job_and_resume_the_other(tiny_data, tmp_path):
     full = tmp_path / "full"
     subprocess.run(_command(tiny_data, full), cwd=ROOT, check=True, capture_output=True, timeout=600, env=_env())
@@ -64,6 +65,7 @@ def test_killed_sweep_reruns_skip_the_finished_job_and_resume_the_other(tiny_dat
         assert _test_metrics(sweep, job) == _test_metrics(full_sweep, job)
 
 
+@pytest.mark.slow  # a training sweep in a subprocess, then the refusal
 def test_a_sweep_of_other_settings_is_refused_in_a_used_folder(tiny_data, tmp_path):
     folder = tmp_path / "sweep"
     base = [sys.executable, "train.py", "-m", *TINY, f"paths.data_dir={tiny_data}", f"paths.log_dir={tmp_path}",
@@ -80,6 +82,7 @@ def test_a_sweep_of_other_settings_is_refused_in_a_used_folder(tiny_data, tmp_pa
     # (the same sweep again skips its finished jobs: test_killed_sweep_reruns_...)
 
 
+@pytest.mark.slow  # a 2-job training sweep in a subprocess
 def test_a_sweep_with_the_default_paths_runs_in_the_working_directory(tiny_data, tmp_path):
     # paths.root_dir is ${hydra:runtime.cwd}: the sweep folder's name resolves it before any job
     # (no paths.log_dir given, as a user types it); the run lands under <cwd>/runs
@@ -119,6 +122,7 @@ def test_an_evaluation_sweep_runs_and_each_checkpoint_has_its_own_folder(tiny_da
     assert evaluated == {str(sweep / j / "checkpoints" / "last.ckpt") for j in ("0", "1")}
 
 
+@pytest.mark.slow  # a reproduce run of training jobs
 def test_reproduce_goes_on_past_a_failing_job_and_reports_it(tiny_data, tmp_path, monkeypatch):
     # python -m equipose.reproduce runs a table's sweep, then its report: a job that fails is
     # reported in its folder (failed.json), the sweep's other jobs run, and the report follows

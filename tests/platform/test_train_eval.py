@@ -268,7 +268,8 @@ METHOD_TINY = {"ours": ["optimizer=adamw"], "i2s": ["loss.level=1", "optimizer=a
                "fisher": ["model.head_options.hidden=16"], "laplace": ["model.head_options.hidden=16"]}
 
 
-@pytest.mark.parametrize("method", list(METHOD_TINY))
+# ours and i2s (the paper's two losses on one trunk) in the default suite; the peers' heads: make test-full
+@pytest.mark.parametrize("method", [m if m in ("ours", "i2s") else pytest.param(m, marks=pytest.mark.slow) for m in METHOD_TINY])
 def test_every_method_trains_evaluates_and_gives_a_symsol_log_likelihood(method, tiny_data, tmp_path):
     from equipose.render import render_symsol
 

@@ -34,8 +34,9 @@ def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
     return script, [[*base, *(f"{k}={v}" for k, v in zip(keys, combo))] for combo in itertools.product(*params.values())]
 
 
-@pytest.mark.parametrize("gpu", [False, True])
-@pytest.mark.parametrize("table", sorted(TABLES))
+# every table's CPU jobs; the GPU jobs of one table (the others: make test-full)
+@pytest.mark.parametrize("table,gpu", [*((t, False) for t in sorted(TABLES)), ("methods", True),
+                                       *(pytest.param(t, True, marks=pytest.mark.slow) for t in sorted(TABLES) if t != "methods")])
 def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
     cmds = commands(table, gpu)
     if not gpu:  # results/ has a README template: the README is rewritten after the table
