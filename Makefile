@@ -30,8 +30,12 @@ lock: ## Re-resolve every dependency (all extras) into a scratch venv and rewrit
 	  .venv-lock/bin/python -m pip --version | awk '{print "pip==" $$2}'; } > $(LOCK).new
 	mv $(LOCK).new $(LOCK) && rm -rf .venv-lock
 
+# the default suite on two pytest-xdist workers of one thread each, a test file per worker at a time
+# (module fixtures are built once); TEST_WORKERS=0 runs it in this process
+TEST_WORKERS ?= 2
+
 test: setup ## Run the default (fast) test suite
-	$(PY) -m pytest -q
+	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-full: setup ## Run every test, including those marked slow
 	$(PY) -m pytest -q -m ''
