@@ -6,6 +6,7 @@ seeds of every metric, as markdown, CSV and a per-seed CSV. A file that cannot b
 from __future__ import annotations
 
 import csv
+import fcntl
 import json
 import math
 import os
@@ -54,9 +55,28 @@ def read_json(path: str):
         raise ReportError(f"{path} cannot be read ({e.strerror}).") from None
 
 
+def job_is_running(path: str) -> bool:
+    """True when a process holds the job folder's run lock (``<path>/.lock``,
+    :class:`equipose.platform.outputs.RunLock`): the job is being run now."""
+    lock = os.path.join(path, ".lock")
+    if not os.path.isfile(lock):
+        return False
+    fd = os.open(lock, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+    finally:
+        os.close(fd)
+
+
 def load_jobs(folder: str) -> list[dict]:
     """Every ``<folder>/<n>/metrics.json`` (finished or not) and ``failed.json``, with its
-    ``wall_s``, ``start`` and ``end`` (:func:`_times`).
+    ``wall_s``, ``start`` and ``end`` (:func:`_times`) and its status: done, unfinished, failed,
+    or running (a process holds the job's run lock, whatever an earlier attempt left).
 
     Raises
     ------
@@ -79,9 +99,12 @@ def load_jobs(folder: str) -> list[dict]:
                     raise ReportError(f"{f} holds no JSON object: re-run that job, or move its folder out of the sweep.")
                 if status == "done" and "test" not in data:
                     status = "unfinished"
+                if status != "done" and job_is_running(path):  # an attempt in progress: not (yet) failed
+                    status = "running"
                 start, end = _times(path) if status == "done" else (None, None)
                 wall = None if start is None or end is None else max(0.0, end - start)
-                jobs.append({**data, "job": name, "dir": path, "status": status, "wall_s": wall, "start": start, "end": end})
+                jobs.append({**data, "job": name, "dir": path, "file": fname, "status": status, "wall_s": wall, "start": start,
+                             "end": end})
                 break
     if not jobs:
         raise ReportError(f"no job folder with metrics.json or failed.json under {folder}: is it a multirun folder "
@@ -170,6 +193,7 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[di
     for setting, members in groups.items():
         done = sorted((j for j in members if j["status"] == "done"), key=_seed_order)  # values in the order of "seeds"
         row = {"setting": setting, "jobs": len(members), "done": len(done), "failed": sum(j["status"] == "failed" for j in members),
+               "running": sum(j["status"] == "running" for j in members),
                "seeds": sorted(j.get("seed", 0) for j in done), "values": {},
                "wall_s": sum(j["wall_s"] or 0.0 for j in done)}
         row["members"] = done
@@ -258,7 +282,8 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
         cells = [_number(k, r.get(k, (math.nan, math.nan))[0],
                          r.get(k, (math.nan, math.nan))[1] if len(r.get("values", {}).get(k, [0, 0])) > 1 else None)
                  for k in columns.values()]
-        status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "")
+        status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "") + \
+            (f" ({r['running']} running)" if r.get("running") else "")
         if wall:
             cells.append(f"{_minutes_per_run(r):.1f}" if r["done"] else "n/a")
         lines.append(f"| {_label(r['setting'], key, series)} | ours | {status} | " + " | ".join(cells) + " |")

@@ -95,7 +95,7 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
         src = j["dir"]
         dst = os.path.join(tmp, names[os.path.normpath(os.path.dirname(src))], j["job"])
         os.makedirs(dst)
-        fname = "failed.json" if j["status"] == "failed" else "metrics.json"
+        fname = j.get("file") or ("failed.json" if j["status"] == "failed" else "metrics.json")
         with open(os.path.join(src, fname)) as f:
             text = f.read()
         with open(os.path.join(dst, fname), "w") as f:

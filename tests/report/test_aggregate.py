@@ -99,3 +99,18 @@ def test_one_seed_of_one_setting_in_two_folders_is_refused_by_name(tmp_path):
     write_sweep(b, [("ours", 0, metrics_of(21.0))])
     with pytest.raises(ValueError, match=r"seed 0 of the setting method=ours is in both .*a/0 and .*b/0"):
         load_folders([str(a), str(b)])
+
+
+def test_a_job_being_run_again_is_running_not_failed(tmp_path):
+    """A job whose earlier attempt failed and that a process is running again (it holds the job
+    folder's run lock) is reported as running; once the lock is released it reads as failed."""
+    from equipose.platform.outputs import RunLock
+
+    job(tmp_path, 0, ["seed=0"], {"acc15": 0.6, "acc30": 0.7, "median_deg": 20.0})
+    job(tmp_path, 1, ["seed=1"], failed=True)
+    with RunLock(str(tmp_path / "1")):
+        (row,) = aggregate(load_jobs(str(tmp_path)))
+        assert (row["done"], row["failed"], row["running"]) == (1, 0, 1)
+        assert "| 1/2 (1 running) |" in format_markdown([row], None)
+    (row,) = aggregate(load_jobs(str(tmp_path)))
+    assert (row["failed"], row["running"]) == (1, 0)
