@@ -130,6 +130,13 @@ def decide(table: str, folder: str) -> list[Decided]:
                                   f"{published.path} has no column for: re-publish the table, or fix the claim in "
                                   f"equipose/report/paper_tables.py.")
             stats = {label: cols[header] for label, cols in published.ours.items()}
+            # a row of the table's paper rows that ours has not run yet (a sweep still landing):
+            # insufficient; a row the table does not know stays an error (a claim's typo)
+            not_yet = [r for r in (claim.rows[0], *claim.others(stats)) if r not in stats and r in refs]
+            if not_yet:
+                out.append(Decided(table, claim, header, Outcome("insufficient", why=f"{', '.join(not_yet)} not run yet"),
+                                   gap, against))
+                continue
             try:
                 outcome = evaluate(claim, stats, _yardstick(table, folder, header), header)
             except ReportError as e:

@@ -81,3 +81,20 @@ def test_the_paper_rows_corrected_against_the_paper():
     mapper = paper_tables.reference_rows("mapper")
     assert mapper["mlp (full set)"]["median_deg"] < mapper["spherical (full set)"]["median_deg"]  # 14.98° against 15.11°
     assert PAPER_TABLES["fewshot"]["caption"].startswith("Fig. 5") and PAPER_TABLES["symsol1"]["caption"].startswith("Table 6")
+
+
+def test_a_claim_on_a_paper_row_that_ours_has_not_run_yet_is_insufficient(tmp_path):
+    """A table still landing (SYMSOL I with only its Wigner-D loss run): the claims on the dist and
+    joint rows — rows the table declares with the paper's values — are insufficient, not an error."""
+    from equipose.report.__main__ import main as report
+    from equipose.report.verdicts import decide
+
+    from .jobs import job
+
+    runs = tmp_path / "runs"
+    for n, seed in enumerate((0, 1)):
+        job(runs, n, ["loss=mse", f"seed={seed}", "experiment=cpu_tier_symsol1"], {"loglik": -0.5 + seed, "acc15": 0.1})
+    assert report([str(runs), "--table", "symsol1", "--out", str(tmp_path / "out")]) == 0
+    decided = {d.claim.name(d.header): d.outcome for d in decide("symsol1", str(tmp_path / "out"))}
+    assert decided["joint > dist, avg"].verdict == decided["dist > mse, avg"].verdict == "insufficient"
+    assert "not run yet" in decided["dist > mse, avg"].why
