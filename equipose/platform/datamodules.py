@@ -23,7 +23,6 @@ from equipose.data.label_frame import check_label_frame
 __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
 
 
-
 def worker_context():
     """The multiprocessing context of DataLoader workers: the platform's default start method
     (fork on Linux, spawn on macOS), named outright. Inside a job of Hydra's joblib launcher
@@ -48,6 +47,7 @@ def render_or_check(root: str, rendered: bool, render, settings: dict, kwargs: d
             details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
             raise ValueError(f"{root} was rendered with other settings ({details}; see {os.path.join(root, MANIFEST)}). "
                              f"Delete {root} to re-render it, or set dataset.datamodule.root to another folder.")
+
 
 class EpochSeededSampler(Sampler):
     """Shuffles with a permutation that depends only on (seed, epoch): a run resumed at an epoch
@@ -250,8 +250,9 @@ class SymsolDataModule(_Base):
 
         kwargs = dict(self.render)
         rendered = os.path.isfile(os.path.join(self.root, "test", "rotations.npz"))
-        render_or_check(self.root, rendered, lambda root, **kw: render_symsol(root, **kw, progress=False),
-                        symsol_settings(**kwargs), kwargs)
+        content = {k: v for k, v in kwargs.items() if k not in ("backend", "progress")}  # how, not what, is rendered
+        render_or_check(self.root, rendered, lambda root, **kw: render_symsol(root, **{"progress": False, **kw}),
+                        symsol_settings(**content), kwargs)
 
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):
