@@ -27,6 +27,8 @@ import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 
+from equipose.platform.threads import usable_cores
+
 __all__ = ["SPREAD_TOLERANCE", "LOAD_SHARE", "DEFAULT_ROUNDS", "interleave", "timed_rounds", "summarize", "ratio",
            "is_summary", "spread_warnings", "warning_lines", "LoadWatch", "watching", "sample_load", "fmt_range", "add_rounds_argument"]
 
@@ -165,14 +167,6 @@ def warning_lines(spread: list[str], load: list[str]) -> list[str]:
     return lines + list(load)
 
 
-def _usable_cores() -> int:
-    """The cores this process may run on (its CPU affinity where the platform has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
-
-
 class LoadWatch:
     """The 1-minute load average before and while a benchmark runs, against :data:`LOAD_SHARE`.
 
@@ -192,7 +186,7 @@ class LoadWatch:
 
     def __init__(self, own_threads: int | Callable[[], int], cores: int | None = None, share: float = LOAD_SHARE,
                  getloadavg: Callable[[], tuple[float, float, float]] | None = None):
-        self.cores = int(cores or _usable_cores())
+        self.cores = int(cores or usable_cores())
         self._own = own_threads
         self.share = float(share)
         self._getloadavg = getloadavg or os.getloadavg

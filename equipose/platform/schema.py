@@ -202,11 +202,9 @@ def on_gpu(accelerator) -> bool:
 def cpus(cap: int = 4) -> int:
     """``${equipose.cpus:4}``: DataLoader workers for this machine — its usable cores (CPU
     affinity) less one for the training process, at most ``cap``, at least 0."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(0, min(int(cap), cores - 1))
+    from .threads import usable_cores
+
+    return max(0, min(int(cap), usable_cores() - 1))
 
 
 # optimizer and scheduler keys that are not numbers (switches and names)
