@@ -48,6 +48,22 @@ class Table:
     # CPU sweeps that add seeds to some rows (complete overrides after experiment= and sweep=),
     # where two rows' gap was within their spread over three seeds; the report pools their folders
     more_seeds: tuple = ()
+    # instead of a sweep: one job of the experiment per (environment variables, threads), with
+    # ``cpu_extra``, each its own process in <runs/train/multirun/<experiment>-<sweep>/<i>
+    environments: tuple = ()
+
+
+def _capped(level: str) -> dict:
+    """The environment variables that make this CPU compute as one whose SIMD stops at ``level``
+    (``avx2``, or ``baseline``: no vector extension past SSE4.2) in torch's kernels, oneDNN's
+    convolutions and MKL's matrix products (:data:`equipose.platform.provenance.DISPATCH_VARIABLES`),
+    and at ``baseline`` numpy's dispatched targets too (``NPY_DISABLE_CPU_FEATURES``)."""
+    if level == "avx2":
+        return {"ATEN_CPU_CAPABILITY": "avx2", "ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_ENABLE_INSTRUCTIONS": "AVX2"}
+    from numpy._core._multiarray_umath import __cpu_dispatch__
+
+    return {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41", "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
+            "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
 
 
 # the evaluation tables on the CPU: the flat readout keeps the level-5 grid's Wigner matrix
@@ -80,6 +96,10 @@ TABLES = {
     # the CPU tier (experiment=cpu_tier): how long it trains, and the readings of eq. 1's degree weights
     "convergence": Table("convergence", cpu_experiment="cpu_tier", gpu_extra=()),
     "weights": Table("weights", cpu_experiment="cpu_tier"),
+    # one tier job (seed 0, 3 epochs) in the environments of other machines that this one can
+    # stand in for: its own SIMD, AVX2, no SIMD past SSE4.2, and 2 threads instead of 1
+    "spread": Table("spread", ("seed=0", "trainer.max_epochs=3"), gpu_extra=(), cpu_experiment="cpu_tier",
+                    environments=(((), 1), (tuple(_capped("avx2").items()), 1), ("baseline", 1), ((), 2))),
     "symsol1_methods": Table("methods", cpu_experiment="cpu_bench_symsol1", gpu_experiment="symsol1",
                              prepare=_SYMSOL_64),
     # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
@@ -100,7 +120,9 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
 def commands(table: str, gpu: bool = False, out: str | None = None) -> list[list[str]]:
     """The argument lists (after ``python``) that reproduce ``table``, the report last (and the
     README after it where ``out`` holds a ``README.template.md``). ``out``: where the table is
-    published (default ``results``, with ``gpu`` ``results/gpu``)."""
+    published (default ``results``, with ``gpu`` ``results/gpu``). A table of environments
+    (``spread``) starts each of its commands with the environment variables of its job
+    (``NAME=value``, as a shell writes them)."""
     if table not in TABLES:
         raise ValueError(f"unknown table {table!r}; choose one of {sorted(TABLES)}.")
     t = TABLES[table]
@@ -109,7 +131,16 @@ def commands(table: str, gpu: bool = False, out: str | None = None) -> list[list
     extra = [*(t.gpu_extra if gpu else t.cpu_extra), *device]
     target = out or ("results/gpu" if gpu else "results")
     out = [list(t.prepare)] if t.prepare and not gpu else []
-    if t.evaluation:
+    if t.environments:
+        if gpu:
+            raise ValueError(f"the table {table} runs on the CPU only: it measures how results move between CPUs.")
+        folder = os.path.join("runs", "train", "multirun", f"{experiment}-{t.sweep}")
+        for i, (variables, threads) in enumerate(t.environments):
+            variables = _capped(variables) if isinstance(variables, str) else dict(variables)
+            out.append([*(f"{k}={v}" for k, v in variables.items()), "train.py", f"experiment={experiment}", *extra,
+                        f"threads={threads}", f"hydra.run.dir={os.path.join(folder, str(i))}"])
+        folders = [folder]
+    elif t.evaluation:
         reference = os.path.join("runs", "train", f"{experiment}_reference")
         out.append(["train.py", f"experiment={experiment}", *device, f"hydra.run.dir={reference}"])
         evals = [f"ckpt_path={os.path.join(reference, 'checkpoints', 'last.ckpt')}", f"sweep={t.sweep}", *extra]
@@ -127,6 +158,12 @@ def commands(table: str, gpu: bool = False, out: str | None = None) -> list[list
     return out
 
 
+def _is_variable(arg: str) -> bool:
+    """An environment variable of a command (``NAME=value`` before the script, as a shell writes it)."""
+    name = arg.split("=", 1)[0]
+    return "=" in arg and name.isupper() and name.replace("_", "").isalnum()
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m equipose.reproduce", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -138,9 +175,13 @@ def main(argv=None) -> int:
     tables = sorted(TABLES) if a.table == "all" else [a.table]
     for table in tables:
         for cmd in commands(table, a.gpu, a.out):
-            print("$ python " + " ".join(cmd), flush=True)
+            variables = dict(c.split("=", 1) for c in cmd if _is_variable(c))
+            cmd = cmd[len(variables):]
+            shown = " ".join(f"{k}={v!r}" if " " in v else f"{k}={v}" for k, v in variables.items())
+            print("$ " + (shown + " " if shown else "") + "python " + " ".join(cmd), flush=True)
             if not a.dry_run:
-                subprocess.run([sys.executable, *cmd], cwd=ROOT, check=True, env={**os.environ, "EQUIPOSE_SWEEP_ID": ""})
+                subprocess.run([sys.executable, *cmd], cwd=ROOT, check=True,
+                               env={**os.environ, "EQUIPOSE_SWEEP_ID": "", **variables})
     return 0
 
 

@@ -24,11 +24,16 @@ import subprocess
 
 from omegaconf import DictConfig, OmegaConf
 
-__all__ = ["code_version", "environment", "data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS"]
+__all__ = ["code_version", "environment", "data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
+           "DISPATCH_VARIABLES"]
 
 ENVIRONMENT_KEYS = ("python", "torch", "numpy", "lightning", "e3nn", "cpu", "machine", "numpy_simd", "numpy_simd_baseline",
-                    "npy_disable_cpu_features", "torch_cpu_capability", "torch_threads", "torch_interop_threads", "cuda", "gpu")
+                    "npy_disable_cpu_features", "torch_cpu_capability", "torch_threads", "torch_interop_threads", "cuda", "gpu", "dispatch_variables")
 """The keys of :func:`environment`, in ``metrics.json["environment"]`` (stable)."""
+
+DISPATCH_VARIABLES = ("ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_ENABLE_INSTRUCTIONS")
+"""The environment variables that cap the SIMD level of torch's own kernels, of oneDNN (its CPU
+convolutions) and of MKL (its matrix products): what makes this CPU compute as an older one does."""
 
 
 def _git(*args: str) -> str | None:
@@ -89,7 +94,8 @@ def environment() -> dict:
         ``numpy_simd_baseline`` (the targets it was compiled for), ``npy_disable_cpu_features``
         (the environment variable, or None); ``torch_cpu_capability`` (the SIMD level of torch's
         CPU kernels), ``torch_threads`` and ``torch_interop_threads``; ``cuda`` (torch's CUDA
-        version, or None) and ``gpu`` (the first GPU's name, or None).
+        version, or None) and ``gpu`` (the first GPU's name, or None); ``dispatch_variables``
+        (those of :data:`DISPATCH_VARIABLES` that are set, ``{name: value}``).
     """
     import e3nn
     import lightning
@@ -107,7 +113,8 @@ def environment() -> dict:
             "numpy_simd": simd, "numpy_simd_baseline": baseline,
             "npy_disable_cpu_features": os.environ.get("NPY_DISABLE_CPU_FEATURES"), "torch_cpu_capability": capability,
             "torch_threads": torch.get_num_threads(), "torch_interop_threads": torch.get_num_interop_threads(),
-            "cuda": torch.version.cuda, "gpu": gpu}
+            "cuda": torch.version.cuda, "gpu": gpu,
+            "dispatch_variables": {v: os.environ[v] for v in DISPATCH_VARIABLES if os.environ.get(v)}}
 
 
 FULL_HASH_BYTES = 8 << 20  # files up to 8 MiB are hashed whole

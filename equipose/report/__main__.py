@@ -80,10 +80,11 @@ def _run(a, p) -> int:
         print(open(paths["md"]).read())
         print(f"[equipose] wrote {', '.join(paths.values())}")
         return 0
-    per_seed = bool(a.table and PAPER_TABLES[a.table].get("per_seed"))
-    jobs = load_folders(a.folders, per_seed=per_seed)
-    check_pooling(jobs, lambda j: _setting(j, per_seed), a.allow_mixed_data)
-    rows = aggregate(jobs, per_seed=per_seed)
+    ref = PAPER_TABLES[a.table] if a.table else {}
+    per_seed, environment = bool(ref.get("per_seed")), tuple(ref.get("environment", ()))
+    jobs = load_folders(a.folders, per_seed=per_seed, environment=environment)
+    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), a.allow_mixed_data)
+    rows = aggregate(jobs, per_seed=per_seed, environment=environment)
     text = format_markdown(rows, a.table)
     print(text)
     target = os.path.join(a.folders[0], "report.md")

@@ -15,10 +15,11 @@ from collections import defaultdict
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
-__all__ = ["load_jobs", "load_folders", "aggregate", "format_markdown", "write_csv", "write_seeds_csv",
+__all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "format_markdown", "write_csv", "write_seeds_csv",
            "job_wall_seconds", "read_json", "nan_notes"]
 
-_IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=")
+# overrides that say how or where a job ran, not what it computed (threads: equipose.platform.threads)
+_IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=", "threads=")
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:
@@ -112,15 +113,16 @@ def load_jobs(folder: str) -> list[dict]:
     return jobs
 
 
-def load_folders(folders: list[str], per_seed: bool = False) -> list[dict]:
+def load_folders(folders: list[str], per_seed: bool = False, environment: tuple = ()) -> list[dict]:
     """The jobs of several multirun folders of one table (:func:`load_jobs` of each): a sweep and
     the sweeps that added seeds to some of its rows. A finished (setting, seed) may come from one
-    folder only: two runs of it would be averaged as two seeds."""
+    folder only: two runs of it would be averaged as two seeds. ``per_seed``, ``environment``:
+    as :func:`_setting`."""
     jobs, seen = [], {}
     for folder in folders:
         for job in load_jobs(folder):
             if job["status"] == "done":
-                key = (_setting(job, per_seed), _seed(job))
+                key = (_setting(job, per_seed, environment), _seed(job))
                 if key in seen and not seen[key].startswith(os.path.join(folder, "")):
                     raise ReportError(f"seed {key[1]} of the setting {' '.join(key[0]) or '(defaults)'} is in both "
                                      f"{seen[key]} and {job['dir']}: report each (setting, seed) from one folder.")
@@ -142,11 +144,31 @@ def _seed_order(job: dict):
     return (0, int(seed), "") if seed.lstrip("-").isdigit() else (1, 0, seed)
 
 
-def _setting(job: dict, per_seed: bool = False) -> tuple:
+def environment_label(job: dict, fields: tuple) -> str:
+    """The job's environment as a row label: the values of ``fields`` of its
+    ``metrics.json["environment"]`` (:func:`equipose.platform.provenance.environment`) joined by
+    " · ", ``torch_threads`` as "N thread(s)"; "not recorded" for a job without one."""
+    env = job.get("environment")
+    if not isinstance(env, dict):
+        return "not recorded"
+    parts = []
+    for field in fields:
+        value = env.get(field)
+        parts.append(f"{value} thread{'' if value == 1 else 's'}" if field == "torch_threads" else str(value))
+    return " · ".join(parts)
+
+
+def _setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
+    """A job's row key: its overrides less the seed and those of :data:`_IGNORED`, sorted.
+    ``per_seed``: the seed kept (one row per seed, the 5-trial table); ``environment``: fields of
+    the job's recorded environment added as an ``environment=<label>`` entry
+    (:func:`environment_label`; one row per environment, the cross-environment table)."""
     ignored = _IGNORED if per_seed else (*_IGNORED, "seed=")
     overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
     if per_seed and not any(o.startswith("seed=") for o in overrides):
         overrides.append(f"seed={job.get('seed', 0)}")
+    if environment:
+        overrides.append(f"environment={environment_label(job, environment)}")
     return tuple(sorted(overrides))
 
 
@@ -179,16 +201,17 @@ def _mean_std(values):
     return m, s
 
 
-def aggregate(jobs: list[dict], columns=None, per_seed: bool = False) -> list[dict]:
+def aggregate(jobs: list[dict], columns=None, per_seed: bool = False, environment: tuple = ()) -> list[dict]:
     """One row per setting: mean ± std (sample standard deviation) over its finished jobs
     (seeds) of each test metric in ``columns`` (metrics.json test keys; default: every column
     of every paper table), with ``values`` (the per-seed numbers) and ``wall_s`` (summed).
-    ``per_seed``: one row per seed instead (the 5-trial table)."""
+    ``per_seed``: one row per seed instead (the 5-trial table); ``environment``: one row per
+    recorded environment too (:func:`_setting`)."""
     if columns is None:
         columns = sorted({k for t in [None, *PAPER_TABLES] for k in table_columns(t).values()})
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for job in jobs:
-        groups[_setting(job, per_seed)].append(job)
+        groups[_setting(job, per_seed, environment)].append(job)
     rows = []
     for setting, members in groups.items():
         done = sorted((j for j in members if j["status"] == "done"), key=_seed_order)  # values in the order of "seeds"
@@ -249,9 +272,10 @@ def _minutes_per_run(row: dict) -> float:
 
 
 def _with_trial_summary(rows: list[dict], ref: dict | None) -> list[dict]:
-    """A per-seed table's rows (the 5-trial table) and, after them, one ``μ ± σ`` row: the mean
-    and sample standard deviation over those rows of each metric, as the paper's μ and σ rows."""
-    if not (ref and ref.get("per_seed")) or len(rows) < 2:
+    """A per-seed table's rows (the 5-trial table) or a per-environment one's, and after them
+    one ``μ ± σ`` row: the mean and sample standard deviation over those rows of each metric, as
+    the paper's μ and σ rows."""
+    if not (ref and (ref.get("per_seed") or ref.get("environment"))) or len(rows) < 2:
         return rows
     summary = {"setting": ("μ ± σ",), "jobs": sum(r["jobs"] for r in rows), "done": sum(r["done"] for r in rows),
                "failed": sum(r["failed"] for r in rows), "seeds": sorted(s for r in rows for s in r["seeds"]), "values": {},

@@ -5,7 +5,10 @@ in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"
 (optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
 row per seed; ``curve`` draws the figure as lines over the row key (the few-shot views) instead
 of bars, one line per value of the ``series`` override (the method), which names the rows too;
-``wall`` adds a column of minutes per run; ``claims`` are the table's claims
+``wall`` adds a column of minutes per run; ``environment`` (fields of a job's recorded
+environment) makes one row per environment, followed by their ``μ ± σ`` (the key is then
+``environment``), and ``command`` states how the table's jobs are run where their folder is not a
+sweep; ``claims`` are the table's claims
 (:mod:`equipose.report.claims`: what the verdicts of ``results/README.md`` are computed from);
 ``yardstick`` (the evaluation tables, one checkpoint and no seed spread) names the row
 ``(table, label)`` whose standard deviation over seeds stands in for the spread of a row of one
@@ -171,6 +174,17 @@ PAPER_TABLES = {
     "convergence": {
         "caption": "The CPU tier's convergence: the same recipe trained for more epochs, each with its own cosine schedule (not a paper table)",
         "key": "trainer.max_epochs",
+        "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
+                    "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"},
+        "claims": [],
+        "rows": {},
+        "wall": True,
+    },
+    "spread": {
+        "caption": "One tier job (seed 0, 3 epochs) in the environments of other CPUs: this machine's SIMD, capped at AVX2, at SSE4.2 (no vector extension past it, numpy at its baseline too), and at 2 threads (not a paper table)",
+        "key": "environment",
+        "environment": ("torch_cpu_capability", "numpy_simd", "torch_threads"),
+        "command": "python -m equipose.reproduce spread",
         "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
                     "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [],

@@ -48,6 +48,10 @@ def sweep_command(folder: str) -> str:
     return " ".join([f"python {task}.py -m", *overrides])
 
 
+def _is_sweep(folder: str) -> bool:
+    return any(os.path.isfile(os.path.join(folder, name)) for name in ("sweep.json", "multirun.yaml"))
+
+
 def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.2f} h ({seconds / 60:.0f} min)"
 
@@ -90,17 +94,17 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     if table not in PAPER_TABLES:
         raise ReportError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     ref = PAPER_TABLES[table]
-    per_seed = ref.get("per_seed", False)
+    per_seed, environment = ref.get("per_seed", False), ref.get("environment", ())
     folders = [folders] if isinstance(folders, str) else list(folders)
-    jobs = load_folders(folders, per_seed=per_seed)
-    check_pooling(jobs, lambda j: _setting(j, per_seed), allow_mixed_data)
-    rows = aggregate(jobs, per_seed=per_seed)
+    jobs = load_folders(folders, per_seed=per_seed, environment=environment)
+    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data)
+    rows = aggregate(jobs, per_seed=per_seed, environment=environment)
     key, series = ref["key"], ref.get("series")
     label = lambda r: _label(r["setting"], key, series)  # noqa: E731
     check_labels(rows, label)
     rows.sort(key=lambda r: _order(label(r)))
     labels = [label(r) for r in rows]
-    commands = [sweep_command(folder) for folder in folders]
+    commands = [ref["command"] if "command" in ref and not _is_sweep(folder) else sweep_command(folder) for folder in folders]
     paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "seeds.csv", "png")}
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})

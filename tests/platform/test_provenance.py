@@ -31,6 +31,21 @@ def test_the_environment_names_the_versions_threads_and_simd_level():
     assert env["cpu"] and env["npy_disable_cpu_features"] == os.environ.get("NPY_DISABLE_CPU_FEATURES")
 
 
+def test_a_capped_dispatch_is_recorded_as_what_torch_runs_and_the_variables_that_set_it():
+    import json
+    import subprocess
+    import sys
+
+    code = "import json; from equipose.platform.provenance import environment; print(json.dumps(environment()))"
+    variables = {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41"}
+    env = {k: v for k, v in os.environ.items() if k not in ("ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_ENABLE_INSTRUCTIONS")}
+    out = subprocess.run([sys.executable, "-c", code], env={**env, **variables}, capture_output=True, text=True, check=True)
+    recorded = json.loads(out.stdout)
+    assert recorded["torch_cpu_capability"] == "DEFAULT"  # torch's kernels at their baseline, as on a CPU without AVX
+    assert recorded["dispatch_variables"] == variables
+    assert environment()["dispatch_variables"] == {k: os.environ[k] for k in variables if os.environ.get(k)}
+
+
 def test_the_code_version_is_read_when_recorded():
     version = code_version()
     assert set(version) == {"git_commit", "git_dirty"}

@@ -114,3 +114,31 @@ def test_a_job_being_run_again_is_running_not_failed(tmp_path):
         assert "| 1/2 (1 running) |" in format_markdown([row], None)
     (row,) = aggregate(load_jobs(str(tmp_path)))
     assert (row["failed"], row["running"]) == (1, 0)
+
+
+def test_a_table_of_environments_has_a_row_per_recorded_environment_and_their_spread(tmp_path):
+    """The cross-environment table: jobs of one setting and seed that differ only in where they
+    ran are one row per environment (threads= is how a job ran, not a setting), then μ ± σ."""
+    import json
+
+    from equipose.report.aggregate import environment_label
+
+    envs = [("AVX512", "X86_V4", 1, 30.0), ("AVX2", "X86_V4", 1, 31.0), ("DEFAULT", "X86_V2", 1, 35.0), ("AVX512", "X86_V4", 2, 32.0)]
+    for n, (cap, simd, threads, med) in enumerate(envs):
+        job(tmp_path, n, ["experiment=cpu_tier", "seed=0", f"threads={threads}"], metrics_of(60.0, asym=med))
+        f = tmp_path / str(n) / "metrics.json"
+        data = json.loads(f.read_text())
+        data["environment"] = {"torch_cpu_capability": cap, "numpy_simd": simd, "torch_threads": threads}
+        f.write_text(json.dumps(data))
+    jobs = load_jobs(str(tmp_path))
+    fields = ("torch_cpu_capability", "numpy_simd", "torch_threads")
+    assert environment_label(jobs[2], fields) == "DEFAULT · X86_V2 · 1 thread"
+    assert environment_label(jobs[3], fields) == "AVX512 · X86_V4 · 2 threads"
+    assert environment_label({"overrides": []}, fields) == "not recorded"
+    rows = aggregate(jobs, environment=fields)
+    assert len(rows) == 4 and all(r["done"] == 1 for r in rows)
+    text = format_markdown(rows, "spread")
+    assert "| AVX2 · X86_V4 · 1 thread | ours | 1/1 |" in text
+    mean, std = 32.0, (sum((m - 32.0) ** 2 for *_, m in envs) / 3) ** 0.5
+    assert f"| μ ± σ | ours | 4/4 |" in text and f"{mean:.2f}° ± {std:.2f}" in text
+    assert len(aggregate(jobs)) == 1  # without the environment: one setting of four runs

@@ -36,7 +36,8 @@ def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
 
 # every table's CPU jobs; the GPU jobs of one table (the others: make test-full)
 @pytest.mark.parametrize("table,gpu", [*((t, False) for t in sorted(TABLES)), ("methods", True),
-                                       *(pytest.param(t, True, marks=pytest.mark.slow) for t in sorted(TABLES) if t != "methods")])
+                                       *(pytest.param(t, True, marks=pytest.mark.slow) for t in sorted(TABLES)
+                                         if t != "methods" and not TABLES[t].environments)])
 def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
     cmds = commands(table, gpu)
     if not gpu:  # results/ has a README template: the README is rewritten after the table
@@ -113,3 +114,34 @@ def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_t
 def test_unknown_table_lists_the_choices():
     with pytest.raises(ValueError, match="choose one of"):
         commands("nope")
+
+
+def test_the_spread_table_runs_one_process_per_environment_with_its_variables(monkeypatch, capsys):
+    """Each job of the cross-environment table is its own process (torch reads its dispatch
+    variables once), in one folder the report reads; the variables reach the process's
+    environment, not its command line."""
+    import subprocess
+
+    from equipose import reproduce
+
+    cmds = commands("spread")
+    runs = [c for c in cmds if "train.py" in c]
+    assert len(runs) == len(TABLES["spread"].environments) == 4
+    folders = {c[-1] for c in runs}
+    assert folders == {f"hydra.run.dir=runs/train/multirun/cpu_tier-spread/{i}" for i in range(4)}
+    assert cmds[-2] == ["-m", "equipose.report", "runs/train/multirun/cpu_tier-spread", "--table", "spread", "--out", "results"]
+    variables = [c[:c.index("train.py")] for c in runs]
+    assert variables[0] == variables[3] == []  # this machine's own dispatch
+    assert variables[1] == ["ATEN_CPU_CAPABILITY=avx2", "ONEDNN_MAX_CPU_ISA=AVX2", "MKL_ENABLE_INSTRUCTIONS=AVX2"]
+    assert variables[2][:3] == ["ATEN_CPU_CAPABILITY=default", "ONEDNN_MAX_CPU_ISA=SSE41", "MKL_ENABLE_INSTRUCTIONS=SSE4_2"]
+    assert variables[2][3].startswith("NPY_DISABLE_CPU_FEATURES=")
+    assert [c for c in runs[3] if c.startswith("threads=")] == ["threads=2"]
+    with pytest.raises(ValueError, match="CPU only"):
+        commands("spread", gpu=True)
+    calls = []
+    monkeypatch.setattr(subprocess, "run", lambda cmd, **kw: calls.append((cmd, kw["env"])))
+    assert reproduce.main(["spread"]) == 0
+    (cmd, env), = [c for c in calls if "hydra.run.dir=runs/train/multirun/cpu_tier-spread/1" in c[0]]
+    assert cmd[1:3] == ["train.py", "experiment=cpu_tier"]  # no variable left on the command line
+    assert (env["ATEN_CPU_CAPABILITY"], env["ONEDNN_MAX_CPU_ISA"], env["MKL_ENABLE_INSTRUCTIONS"]) == ("avx2", "AVX2", "AVX2")
+    assert "$ ATEN_CPU_CAPABILITY=avx2 ONEDNN_MAX_CPU_ISA=AVX2 MKL_ENABLE_INSTRUCTIONS=AVX2 python train.py" in capsys.readouterr().out
