@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup lock real-meshes test test-full test-portable bench demo reproduce reproduce-all reproduce-gpu gpu-check clean
+.PHONY: help setup lock real-meshes test test-full test-portable bench demo reproduce reproduce-all reproduce-early reproduce-gpu gpu-check clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -62,11 +62,14 @@ real-meshes: setup ## Render the real-mesh check set: ten third-party meshes of 
 	$(PY) -m equipose.render meshes data/pybullet_meshes --out data/real_meshes_64 --image-size 64 --train-views 700 --test-views 100 --no-progress
 
 TABLE ?= methods
-reproduce: setup ## Re-run one published table on this machine and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
+reproduce: setup ## Re-run one table on the CPU tier and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
 	$(PY) -m equipose.reproduce $(TABLE)
 
-reproduce-all: setup ## Re-run every table of results/ (hours on 2 cores; each sweep resumes where it stopped)
+reproduce-all: setup ## Re-run every table of the CPU tier (days on 2 cores; each sweep resumes where it stopped)
 	$(PY) -m equipose.reproduce all
+
+reproduce-early: setup ## Re-run one table in the early-training regime (3 epochs of experiment=cpu_early), into results/early/
+	$(PY) -m equipose.reproduce $(TABLE) --early
 
 reproduce-gpu: setup ## The same table with the paper's recipe (ResNet-50, 224², 50 epochs) on a GPU machine, into results/gpu/
 	$(PY) -m equipose.reproduce $(TABLE) --gpu

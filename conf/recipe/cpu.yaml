@@ -7,7 +7,7 @@
 # images, batch 8, AdamW + cosine, the epochs (chosen by results/convergence.md), 256 channels,
 # a 6-point SO(3) activation grid and the hierarchical readout to level 4.
 # Used by experiment=cpu_tier (modelnet10-synth), cpu_tier_symsol1 (SYMSOL I), cpu_tier_meshes
-# (your meshes) and, with its departures, cpu_bench (results/early).
+# (your meshes) and, with its departures, cpu_early (results/early).
 defaults:
   - override /model/backbone: efficientnet_lite0
   - override /model/mapper: spherical

@@ -1,6 +1,6 @@
 # @package _global_
 # The peers on one backbone, data and metrics (paper Table 1 / SYMSOL rows as reference):
-#   python train.py -m experiment=cpu_bench sweep=methods        (add sweep=... seeds via seed=0,1,2)
+#   python train.py -m experiment=cpu_early sweep=methods        (add sweep=... seeds via seed=0,1,2)
 #   python -m equipose.report <multirun dir> --table methods
 hydra:
   sweeper:

@@ -1,6 +1,6 @@
 """Training-recipe levers: images/s of whole training steps, each lever against the recipe as it is.
 
-``python -m equipose.bench levers [--experiment cpu_bench] [--levers none,nchw,...]
+``python -m equipose.bench levers [--experiment cpu_early] [--levers none,nchw,...]
 [--steps 120] [--warmup 10] [--json]`` composes ``conf/train.yaml`` with ``experiment=<...>
 lever=<name>`` for each lever of ``conf/lever`` (as ``train.py`` would), builds its DataModule
 (the rendered set, rendered on first use as in training) and ``PoseModule``, and fits it with
@@ -14,7 +14,7 @@ are printed, images/s as a ratio of medians to the first lever's (``none``: the 
 is; :mod:`equipose.bench.timing`).
 
 What this does not measure is what a lever does to accuracy: ``python train.py -m
-experiment=cpu_bench sweep=levers`` trains each to the end (``results/levers.md``).
+experiment=cpu_early sweep=levers`` trains each to the end (``results/levers.md``).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ DEFAULT_LEVERS = ("none", "nchw", "compile", "batch32", "batch8", "activation4",
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--experiment", default="cpu_bench", help="experiment config whose recipe the levers change")
+    p.add_argument("--experiment", default="cpu_early", help="experiment config whose recipe the levers change")
     p.add_argument("--levers", default=",".join(DEFAULT_LEVERS),
                    help="comma-separated conf/lever choices, the first the reference (default: %(default)s)")
     p.add_argument("--override", nargs="*", default=[], help="more Hydra overrides for every lever")

@@ -24,7 +24,7 @@ appendix tables are named by their subject ("appendix table"). Not transcribed: 
 experiment (the main text's Fig. 5 and its finer-threshold twin in the appendix) is published as a
 plot only, without numbers; ``fewshot`` lays our sweep out by
 views per CAD model with no reference rows, and ``fewshot_steps`` the same sweep at equal
-optimizer steps (``experiment=cpu_bench_fewshot_steps``).
+optimizer steps (``experiment=cpu_early_fewshot_steps``).
 """
 
 from .claims import best, better, level, worst
@@ -202,7 +202,7 @@ PAPER_TABLES = {
         "rows": {},
     },
     "levers": {
-        "caption": "Training-recipe levers (conf/lever) at the CPU benchmark setting, equal epochs, with each run's wall time (not a paper table)",
+        "caption": "Training-recipe levers (conf/lever) in the early-training setting, equal epochs, with each run's wall time (not a paper table)",
         "key": "lever",
         "claims": [better("batch8", "none", "acc15", paper=None, note="not a paper claim"),
                    better("ema", "none", ASYMMETRIC, paper=None, note="not a paper claim")],

@@ -11,7 +11,7 @@
   (``metrics.json["data_fingerprint"]``; a job without one is of unknown data and pools with
   any). Two fingerprints in one table are refused unless ``allow_mixed_data``.
 - **Distinct rows.** Two rows that would print the same label (e.g. two folders of other
-  overrides: ``experiment=cpu_bench`` and ``experiment=demo``) are refused, naming the overrides
+  overrides: ``experiment=cpu_early`` and ``experiment=demo``) are refused, naming the overrides
   that differ.
 - **The environment** of each job (``metrics.json["environment"]``: library versions, CPU,
   SIMD level, threads) is summarised for the table's header (:func:`environments`).

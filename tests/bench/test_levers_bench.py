@@ -34,11 +34,11 @@ def test_a_lever_adds_only_its_own_callbacks(tmp_path):
     from equipose.bench.levers import _lever_callbacks
     from equipose.bench.train import _compose
 
-    base = set(_compose("cpu_bench", ["lever=none"]).callbacks)
-    batch32 = _compose("cpu_bench", ["lever=batch32"])
+    base = set(_compose("cpu_early", ["lever=none"]).callbacks)
+    batch32 = _compose("cpu_early", ["lever=batch32"])
     assert batch32.batch_size == 32 and batch32.dataset.datamodule.batch_size == 32  # over the recipe's 16
     assert _lever_callbacks(batch32, base) == []
-    (ema,) = _lever_callbacks(_compose("cpu_bench", ["lever=ema"]), base)
+    (ema,) = _lever_callbacks(_compose("cpu_early", ["lever=ema"]), base)
     assert isinstance(ema, EMAWeightAveraging)
 
 

@@ -115,7 +115,7 @@ def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
     OmegaConf.to_container(composed.readout, resolve=True)
 
 
-@pytest.mark.parametrize("experiment", ["symsol1", "symsol2", "cpu_bench_symsol1"])
+@pytest.mark.parametrize("experiment", ["symsol1", "symsol2", "cpu_early_symsol1"])
 def test_symsol_loss_sweep_runs_each_loss_on_each_symsol_experiment(experiment, tmp_path):
     cfg = compose_cfg("train", [f"experiment={experiment}", "sweep=symsol_loss"], tmp_path, tmp_path)
     losses = _sweep_values(cfg.hydra.sweeper.params["loss"])
@@ -172,7 +172,7 @@ def test_the_paper_readout_keeps_a_half_precision_grid_matrix_on_a_gpu(trainer, 
     assert (readout.method, readout.level, readout.cache_wigner, readout.cache_dtype) == ("flat", 5, cached, "float16")
 
 
-def test_cpu_bench_is_the_tiers_network_with_the_early_tables_departures(tmp_path):
+def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_path):
     """The early tables' recipe (results/early/) builds the tier's network — the same parameters,
     initialised alike at the same seed — and optimizer, and departs from it exactly where
     docs/fidelity.md says: the degree weights, the symmetric targets, every hemisphere point in
@@ -182,7 +182,7 @@ def test_cpu_bench_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
 
     tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
-    bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
+    bench = compose_cfg("train", ["experiment=cpu_early"], tmp_path, tmp_path)
     assert OmegaConf.to_container(demo.module, resolve=True) == OmegaConf.to_container(tier.module, resolve=True)
     assert (tier.batch_size, tier.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (8, 7, 16, 3)
     assert (tier.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
@@ -247,16 +247,16 @@ def test_a_symsol_set_is_rendered_on_first_use_and_a_folder_of_other_settings_re
         SymsolDataModule(root, shapes=["tet"], image_size=32, render={**render, "train_views": 5}).prepare_data()
 
 
-def test_cpu_bench_fewshot_steps_is_cpu_bench_at_the_recipes_optimizer_steps(tmp_path):
+def test_cpu_early_fewshot_steps_is_cpu_early_at_the_recipes_optimizer_steps(tmp_path):
     """The equal-steps few-shot setting (results/fewshot_steps.md) trains every views-per-model
-    for as many optimizer steps as cpu_bench trains on the full 50-view set — 3 epochs of its
+    for as many optimizer steps as cpu_early trains on the full 50-view set — 3 epochs of its
     training split (the images less the validation fraction) at batch 16 — with the cosine
     schedule over those steps and validation after every epoch's worth of the full set's steps;
-    everything else is cpu_bench."""
+    everything else is cpu_early."""
     import math
 
-    bench = compose_cfg("train", ["experiment=cpu_bench"], tmp_path, tmp_path)
-    steps = compose_cfg("train", ["experiment=cpu_bench_fewshot_steps", "dataset.datamodule.views_per_model=3"], tmp_path, tmp_path)
+    bench = compose_cfg("train", ["experiment=cpu_early"], tmp_path, tmp_path)
+    steps = compose_cfg("train", ["experiment=cpu_early_fewshot_steps", "dataset.datamodule.views_per_model=3"], tmp_path, tmp_path)
     dm, render = bench.dataset.datamodule, bench.dataset.datamodule.render
     images = len(bench.dataset.class_names) * render.models_per_class * render.train_views
     per_epoch = math.ceil(round(images * (1 - dm.val_fraction)) / bench.batch_size)
@@ -336,3 +336,16 @@ def test_experiments_pin_only_what_differs_from_their_recipe():
                 repeated = {k: v for k, v in own_keys.items() if k in base and base[k] == v}
                 assert not repeated, f"{path} repeats {repeated} of recipe/{name}"
     assert on_a_base >= 10
+
+
+@pytest.mark.parametrize("former,name", [("cpu_bench", "cpu_early"), ("cpu_bench_symsol1", "cpu_early_symsol1"),
+                                         ("cpu_bench_fewshot_steps", "cpu_early_fewshot_steps")])
+def test_the_early_recipes_former_names_still_run_them_as_the_published_records_did(former, name, tmp_path):
+    """results/early/'s records and commands name the early recipes by their former names: those
+    names compose the same job (their recorded name, and the logger's run named after it, aside)."""
+    old = OmegaConf.to_container(compose_cfg("train", [f"experiment={former}"], tmp_path, tmp_path), resolve=True)
+    new = OmegaConf.to_container(compose_cfg("train", [f"experiment={name}"], tmp_path, tmp_path), resolve=True)
+    assert (old.pop("name"), new.pop("name")) == (former, name)
+    for key in ("hydra", "logger"):
+        old.pop(key), new.pop(key)
+    assert old == new

@@ -16,7 +16,7 @@ def job(folder, n, overrides, test=None, failed=False):
 def write_sweep(folder, rows):
     """A finished multirun: multirun.yaml, and per job .hydra/config.yaml (start) and metrics.json (end)."""
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n    - sweep=methods\n")
+    (folder / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_early\n    - sweep=methods\n")
     for n, (method, seed, test) in enumerate(rows):
         job(folder, n, [f"method={method}", f"seed={seed}"], test)
         d = folder / str(n)

@@ -18,7 +18,7 @@ def metrics(med, acc15=0.4, acc3=0.1, asym=None, loglik=None):
 
 def config(key, value, seed, **extra):
     """A resolved configuration: the swept value decides the module's head, the seed the data order."""
-    cfg = {"seed": seed, "task": "train", "experiment": "cpu_bench",
+    cfg = {"seed": seed, "task": "train", "experiment": "cpu_early",
            "dataset": {"name": "modelnet10_synth", "datamodule": {"seed": seed, "render": {"models_version": 1}}},
            "module": {"head": f"head-of-{value}"}, key.replace("/", "_"): value,
            "paths": {"data_dir": "/machine/data"}}
@@ -31,7 +31,7 @@ def config(key, value, seed, **extra):
     return cfg
 
 
-def sweep(folder, jobs, key="method", command="experiment=cpu_bench sweep=methods", start=1000.0, data_dir="/x", **record):
+def sweep(folder, jobs, key="method", command="experiment=cpu_early sweep=methods", start=1000.0, data_dir="/x", **record):
     """Write a finished sweep: ``jobs`` = [(value, seed, test metrics)]; job n runs from
     ``start + 300 n`` to ``start + 300 n + 240``. ``record``: more metrics.json fields per job
     (a callable of (n, value, seed) or a value), e.g. ``environment``, ``data_fingerprint``,

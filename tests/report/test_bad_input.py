@@ -54,7 +54,7 @@ def test_one_setting_and_seed_in_two_folders_is_one_line(tmp_path, capsys):
 def test_a_nan_median_reads_n_a_with_a_note_naming_the_job_and_metric(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0, asym=18.0)), ("mse", 1, metrics(22.0, asym=float("nan")))],
-                   key="loss", command="experiment=cpu_bench sweep=loss")
+                   key="loss", command="experiment=cpu_early sweep=loss")
     assert report([str(folder), "--table", "loss", "--out", "results"]) == 0
     md = (tmp_path / "results" / "loss.md").read_text()
     row = next(line for line in md.splitlines() if line.startswith("| mse | ours |"))
@@ -63,15 +63,15 @@ def test_a_nan_median_reads_n_a_with_a_note_naming_the_job_and_metric(tmp_path, 
 
 
 def test_two_recipes_refuse_to_pool_naming_the_differing_keys(tmp_path, capsys):
-    a = sweep(tmp_path / "cpu_bench-methods", [("ours", 0, metrics(20.0)), ("i2s", 0, metrics(30.0))])
-    b = sweep(tmp_path / "cpu_bench-methods-x", [("ours", 1, metrics(21.0))],
+    a = sweep(tmp_path / "cpu_early-methods", [("ours", 0, metrics(20.0)), ("i2s", 0, metrics(30.0))])
+    b = sweep(tmp_path / "cpu_early-methods-x", [("ours", 1, metrics(21.0))],
               config=lambda n, v, s: {**_cfg(a, 0), "seed": s, "image_size": 96,
                                       "dataset": {"name": "modelnet10_synth", "datamodule": {"seed": s, "render": {"models_version": 2}}}})
     assert report([str(a), str(b), "--table", "methods"]) == 2
     _one_line(capsys, "ran different recipes", "dataset.datamodule.render.models_version: (absent or its default) against 2",
-               "image_size: (absent or its default) against 96", "cpu_bench-methods-x")
+               "image_size: (absent or its default) against 96", "cpu_early-methods-x")
     # the same recipe at another seed pools (the seed and what follows it are not a recipe)
-    c = sweep(tmp_path / "cpu_bench-methods-y", [("ours", 1, metrics(21.0))])
+    c = sweep(tmp_path / "cpu_early-methods-y", [("ours", 1, metrics(21.0))])
     assert report([str(a), str(c), "--table", "methods"]) == 0
 
 
@@ -95,7 +95,7 @@ def test_two_data_fingerprints_refuse_to_pool_unless_allowed_and_an_unknown_one_
     record = {"data_fingerprint": lambda n, v, s: prints[n],
               "environment": lambda n, v, s: {"torch": "2.5.1", "cpu": "Xeon", "simd": "AVX2" if n else "AVX512F", "threads": 2}}
     folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0)), ("mse", 1, metrics(22.0)), ("mse", 2, metrics(24.0))],
-                   key="loss", command="experiment=cpu_bench sweep=loss", **record)
+                   key="loss", command="experiment=cpu_early sweep=loss", **record)
     assert report([str(folder), "--table", "loss", "--out", "results"]) == 2
     _one_line(capsys, "2 different data sets", "aaaa1111", "bbbb2222", "--allow-mixed-data")
     assert report([str(folder), "--table", "loss", "--out", "results", "--allow-mixed-data"]) == 0
@@ -107,7 +107,7 @@ def test_two_data_fingerprints_refuse_to_pool_unless_allowed_and_an_unknown_one_
 def test_records_without_a_fingerprint_pool_with_any(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     folder = sweep(tmp_path / "s", [("mse", 0, metrics(20.0)), ("mse", 1, metrics(22.0))], key="loss",
-                   command="experiment=cpu_bench sweep=loss", data_fingerprint=lambda n, v, s: "aaaa1111" if n else None)
+                   command="experiment=cpu_early sweep=loss", data_fingerprint=lambda n, v, s: "aaaa1111" if n else None)
     assert report([str(folder), "--table", "loss", "--out", "results"]) == 0
     assert "- environment: not recorded (2 jobs)" in (tmp_path / "results" / "loss.md").read_text()
 

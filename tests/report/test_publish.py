@@ -11,21 +11,21 @@ from .jobs import job, metrics_of, write_sweep
 def test_the_published_command_leaves_out_where_the_machine_kept_data_and_runs(tmp_path):
     from equipose.report.publish import sweep_command
 
-    (tmp_path / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n"
+    (tmp_path / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_early\n"
                                             "    - paths.log_dir=/somewhere/runs\n    - +paths.extra=x\n    - sweep=loss\n"
                                             "    - loss.delta=0.5\n")
-    assert sweep_command(str(tmp_path)) == "python train.py -m experiment=cpu_bench sweep=loss loss.delta=0.5"
+    assert sweep_command(str(tmp_path)) == "python train.py -m experiment=cpu_early sweep=loss loss.delta=0.5"
 
 
 def test_publish_writes_the_table_its_provenance_and_a_figure_of_the_same_numbers(tmp_path):
     from equipose.report.publish import publish
 
-    sweep = tmp_path / "runs" / "cpu_bench-methods"
+    sweep = tmp_path / "runs" / "cpu_early-methods"
     write_sweep(sweep, [("ours", 0, metrics_of(20.0, 0.3, 18.0)), ("fisher", 0, metrics_of(40.0, 0.1, 35.0)),
                    ("ours", 1, metrics_of(24.0, 0.4, 22.0)), ("fisher", 1, metrics_of(44.0, 0.1, 39.0))])
     paths = publish(str(sweep), "methods", str(tmp_path / "results"))
     md = open(paths["md"]).read()
-    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
+    assert "- command: `python train.py -m experiment=cpu_early sweep=methods`" in md
     assert "abc123def456" in md and "seeds [0, 1]" in md and "4 finished of 4" in md
     assert "0.27 h (16 min) summed over the jobs" in md  # 4 × 240 s
     assert "| ours | ours | 2/2 | 0.3500 ± 0.0707 |" in md and "| asymmetric Acc@30 | asymmetric median |" in md
@@ -39,21 +39,21 @@ def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_p
     from equipose.report.aggregate import load_folders
     from equipose.report.publish import publish
 
-    base, more = tmp_path / "cpu_bench-methods", tmp_path / "cpu_bench-methods-1a2b3c4d"
+    base, more = tmp_path / "cpu_early-methods", tmp_path / "cpu_early-methods-1a2b3c4d"
     write_sweep(base, [("ours", 0, metrics_of(20.0)), ("fisher", 0, metrics_of(40.0)), ("ours", 1, metrics_of(24.0)), ("fisher", 1, metrics_of(44.0))])
     write_sweep(more, [("ours", 2, metrics_of(28.0))])
-    (more / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_bench\n"
+    (more / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_early\n"
                                         "    - sweep=methods\n    - method=ours\n    - seed=2\n    - paths.log_dir=/somewhere\n")
     rows = {r["setting"]: r for r in aggregate(load_folders([str(base), str(more)]))}
     assert rows[("method=ours",)]["seeds"] == [0, 1, 2] and rows[("method=ours",)]["median_deg"][0] == 24.0
     assert rows[("method=fisher",)]["seeds"] == [0, 1]
     md = open(publish([str(base), str(more)], "methods", str(tmp_path / "results"))["md"]).read()
-    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods`" in md
-    assert "- command: `python train.py -m experiment=cpu_bench sweep=methods method=ours seed=2`" in md
+    assert "- command: `python train.py -m experiment=cpu_early sweep=methods`" in md
+    assert "- command: `python train.py -m experiment=cpu_early sweep=methods method=ours seed=2`" in md
     assert "5 finished of 5, seeds [0, 1, 2]" in md and "| ours | ours | 3/3 |" in md
     # each sweep's own span (job n runs from 1000 + 300 n to 1240 + 300 n): 1140 s and 240 s
-    assert "0.32 h (19 min) from the first start to the last end of cpu_bench-methods; " \
-           "0.07 h (4 min) from the first start to the last end of cpu_bench-methods-1a2b3c4d" in md
+    assert "0.32 h (19 min) from the first start to the last end of cpu_early-methods; " \
+           "0.07 h (4 min) from the first start to the last end of cpu_early-methods-1a2b3c4d" in md
     assert "- ours: seed 0: 20.000, seed 1: 24.000, seed 2: 28.000" in md  # the figure's metric: median (no asymmetric here)
     assert report([str(base), str(more), "--table", "methods"]) == 0
     assert "| ours | ours | 3/3 |" in (base / "report.md").read_text()
@@ -67,7 +67,7 @@ def test_fewshot_rows_name_their_method_and_the_curves_are_the_means_per_method(
     key = "dataset.datamodule.views_per_model"
     jobs = [(10, "ours", 0, 60.0), (10, "i2s", 0, 50.0), (3, "ours", 0, 120.0), (3, "i2s", 0, 125.0), (3, "ours", 1, 110.0)]
     for n, (views, method, seed, med) in enumerate(jobs):
-        job(tmp_path / "s", n, [f"seed={seed}", f"{key}={views}", "experiment=cpu_bench", "sweep=fewshot", f"method={method}"],
+        job(tmp_path / "s", n, [f"seed={seed}", f"{key}={views}", "experiment=cpu_early", "sweep=fewshot", f"method={method}"],
              metrics_of(med))
     md = open(publish(str(tmp_path / "s"), "fewshot", str(tmp_path / "results"))["md"]).read()
     order = [line.split(" | ")[0][2:] for line in md.splitlines() if line.startswith("| ") and " | ours | " in line]

@@ -13,13 +13,13 @@ from .sweeps import metrics, sweep
 def _two_sweeps(tmp_path):
     data = str(tmp_path / "data")  # where this machine keeps the data: recorded by the job, not by the records
     kw = {"data_dir": data, "rendered_set": {"root": f"{data}/modelnet10_synth_64", "test_models_per_class": 3}}
-    base = sweep(tmp_path / "runs" / "cpu_bench-mapper", [("spherical_dense", 0, metrics(20.0, asym=18.0)),
+    base = sweep(tmp_path / "runs" / "cpu_early-mapper", [("spherical_dense", 0, metrics(20.0, asym=18.0)),
                                                         ("mlp", 0, metrics(40.0, asym=35.0)),
                                                         ("spherical_dense", 1, metrics(24.0, asym=22.5)),
                                                         ("mlp", 1, metrics(44.0, asym=39.0))],
-                 key="model/mapper", command="experiment=cpu_bench sweep=mapper", **kw)
-    more = sweep(tmp_path / "runs" / "cpu_bench-mapper-1a2b", [("spherical_dense", 2, metrics(28.0, asym=26.0))],
-                 key="model/mapper", command="experiment=cpu_bench sweep=mapper seed=2", start=9000.0, **kw)
+                 key="model/mapper", command="experiment=cpu_early sweep=mapper", **kw)
+    more = sweep(tmp_path / "runs" / "cpu_early-mapper-1a2b", [("spherical_dense", 2, metrics(28.0, asym=26.0))],
+                 key="model/mapper", command="experiment=cpu_early sweep=mapper seed=2", start=9000.0, **kw)
     return base, more
 
 
@@ -30,12 +30,12 @@ def test_publish_then_delete_the_runs_then_rebuild_from_the_records_gives_the_sa
     assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
     first = {ext: (out / f"mapper.{ext}").read_text() for ext in ("csv", "seeds.csv", "md")}
     records = out / "records" / "mapper"
-    assert sorted(os.listdir(records)) == ["cpu_bench-mapper", "cpu_bench-mapper-1a2b"]
-    assert sorted(os.listdir(records / "cpu_bench-mapper" / "0")) == ["config.yaml", "metrics.json", "times.json"]
+    assert sorted(os.listdir(records)) == ["cpu_early-mapper", "cpu_early-mapper-1a2b"]
+    assert sorted(os.listdir(records / "cpu_early-mapper" / "0")) == ["config.yaml", "metrics.json", "times.json"]
     for root, _, files in os.walk(records):  # no path of this machine in what is committed
         for f in files:
             assert str(tmp_path) not in open(os.path.join(root, f)).read()
-    recorded = json.load(open(records / "cpu_bench-mapper" / "0" / "metrics.json"))
+    recorded = json.load(open(records / "cpu_early-mapper" / "0" / "metrics.json"))
     assert recorded["output_dir"] == "<output_dir>" and recorded["rendered_set"]["root"] == "<data_dir>/modelnet10_synth_64"
     shutil.rmtree(tmp_path / "runs")
     for ext in ("csv", "seeds.csv", "md", "png"):
@@ -72,8 +72,8 @@ def test_the_seeds_csv_holds_every_metric_of_every_job(tmp_path, monkeypatch):
     assert report([str(base), str(more), "--table", "mapper", "--out", "results"]) == 0
     rows = list(csv.DictReader(open("results/mapper.seeds.csv")))
     assert [(r["setting"], r["seed"], r["job"]) for r in rows] == [  # the table's rows in order, each by seed
-        ("spherical_dense", "0", "cpu_bench-mapper/0"), ("spherical_dense", "1", "cpu_bench-mapper/2"),
-        ("spherical_dense", "2", "cpu_bench-mapper-1a2b/0"), ("mlp", "0", "cpu_bench-mapper/1"), ("mlp", "1", "cpu_bench-mapper/3")]
+        ("spherical_dense", "0", "cpu_early-mapper/0"), ("spherical_dense", "1", "cpu_early-mapper/2"),
+        ("spherical_dense", "2", "cpu_early-mapper-1a2b/0"), ("mlp", "0", "cpu_early-mapper/1"), ("mlp", "1", "cpu_early-mapper/3")]
     assert [float(r["asymmetric median"]) for r in rows] == [18.0, 22.5, 26.0, 35.0, 39.0]
     assert [float(r["median"]) for r in rows] == [20.0, 24.0, 28.0, 40.0, 44.0]
     table = {r["setting"]: r for r in csv.DictReader(open("results/mapper.csv")) if r["source"] == "ours"}

@@ -7,7 +7,7 @@ import pytest
 from hydra.utils import instantiate
 
 from equipose.platform.schema import check_values as _check_values
-from equipose.reproduce import TABLES, commands
+from equipose.reproduce import REGIMES, TABLES, commands
 
 from tests.platform.conftest import compose_cfg
 
@@ -34,17 +34,30 @@ def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
     return script, [[*base, *(f"{k}={v}" for k, v in zip(keys, combo))] for combo in itertools.product(*params.values())]
 
 
-# every table's CPU jobs; the GPU jobs of one table (the others: make test-full)
-@pytest.mark.parametrize("table,gpu", [*((t, False) for t in sorted(TABLES)), ("methods", True),
-                                       *(pytest.param(t, True, marks=pytest.mark.slow) for t in sorted(TABLES)
-                                         if t != "methods" and not TABLES[t].environments)])
-def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
-    cmds = commands(table, gpu)
+_EXPERIMENT = {"tier": "cpu_experiment", "early": "early_experiment", "gpu": "gpu_experiment"}
+
+
+def _regimes():
+    """Every table's tier jobs; the early regime's and the GPU jobs of one table (the others:
+    make test-full)."""
+    for regime in REGIMES:
+        for t in sorted(TABLES):
+            if getattr(TABLES[t], _EXPERIMENT[regime]):
+                slow = regime != "tier" and t != "methods"
+                yield pytest.param(t, regime, marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize("table,regime", list(_regimes()))
+def test_every_job_of_a_reproduce_table_composes(table, regime, tmp_path):
+    cmds = commands(table, regime)
+    gpu = regime == "gpu"
     if not gpu:  # results/ has a README template: the README is rewritten after the table
         assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
         cmds = cmds[:-1]
-    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", "results/gpu" if gpu else "results"]
-    runs = [c for c in cmds if c[0] in ("train.py", "eval.py")]
+    target = {"tier": "results", "early": "results/early", "gpu": "results/gpu"}[regime]
+    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", target]
+    assert all(f"experiment={getattr(TABLES[table], _EXPERIMENT[regime])}" in c for c in cmds if "train.py" in c)
+    runs = [c[next(i for i, a in enumerate(c) if a.endswith(".py")):] for c in cmds if "train.py" in c or "eval.py" in c]
     assert runs
     built = 0
     for cmd in runs:
@@ -62,8 +75,8 @@ def test_every_job_of_a_reproduce_table_composes(table, gpu, tmp_path):
                     built += 1
 
 
-def _first_job(table, tmp_path):
-    cmd = next(c for c in commands(table) if c[0] == "train.py")
+def _first_job(table, tmp_path, regime="tier"):
+    cmd = next(c for c in commands(table, regime) if c[0] == "train.py")
     script, jobs = _jobs(cmd, tmp_path)
     return compose_cfg(script, jobs[0], tmp_path, tmp_path)
 
@@ -82,7 +95,8 @@ def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp
     keys = ["optimizer", "batch_size", "image_size", "dataset.datamodule.render"]
     if table != "fewshot_steps":  # its cosine schedule runs over its steps
         keys += ["scheduler", "trainer.max_epochs", "trainer.max_steps"]
-    ref, cfg = _first_job("methods", tmp_path), _first_job(table, tmp_path)
+    regime = "tier" if TABLES[table].cpu_experiment else "early"  # the levers and equal-steps tables: early only
+    ref, cfg = _first_job("methods", tmp_path, regime), _first_job(table, tmp_path, regime)
     for key in keys:
         assert OmegaConf.select(cfg, key) == OmegaConf.select(ref, key), key
     if table == "fewshot_steps":
@@ -92,23 +106,31 @@ def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp
 def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
     cmds = commands("loss", out=str(tmp_path))
     assert cmds[-1][-2:] == ["--out", str(tmp_path)]  # no template there: no README step
-    assert commands("loss", gpu=True)[-1][-2:] == ["--out", "results/gpu"]
+    assert commands("loss", "gpu")[-1][-2:] == ["--out", "results/gpu"]
+    assert commands("loss", "early")[-2][-2:] == ["--out", "results/early"]
 
 
-@pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].more_seeds])
+def test_a_table_not_run_in_a_regime_says_where_it_runs():
+    with pytest.raises(ValueError, match=r"levers is not run in the CPU tier: it runs in the early-training regime \(--early\)"):
+        commands("levers")
+    with pytest.raises(ValueError, match="unknown regime"):
+        commands("loss", "cluster")
+
+
+@pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].early_more_seeds])
 def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, tmp_path):
-    cmds = commands(table)
+    cmds = commands(table, "early")
     base, *more = [c for c in cmds if c[0] == "train.py"]
-    assert len(more) == len(TABLES[table].more_seeds)
+    assert len(more) == len(TABLES[table].early_more_seeds)
     rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
     seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
-    folders = [c for c in cmds if c[-2:] == ["--out", "results"]][0][2:-4]
+    folders = [c for c in cmds if c[-2:] == ["--out", "results/early"]][0][2:-4]
     assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
     for cmd in more:
         jobs = _jobs(cmd, tmp_path)[1]
         assert jobs and {tuple(o for o in job if not o.startswith("seed=")) for job in jobs} <= rows
         assert not {o for job in jobs for o in job if o.startswith("seed=")} & seeds  # only new seeds
-    assert not commands(table, gpu=True)[-1][2:-4][1:]  # the GPU recipe: one sweep, its own seeds
+    assert not commands(table, "gpu")[-1][2:-4][1:]  # the GPU recipe: one sweep, its own seeds
 
 
 def test_unknown_table_lists_the_choices():
@@ -136,8 +158,8 @@ def test_the_spread_table_runs_one_process_per_environment_with_its_variables(mo
     assert variables[2][:3] == ["ATEN_CPU_CAPABILITY=default", "ONEDNN_MAX_CPU_ISA=SSE41", "MKL_ENABLE_INSTRUCTIONS=SSE4_2"]
     assert variables[2][3].startswith("NPY_DISABLE_CPU_FEATURES=")
     assert [c for c in runs[3] if c.startswith("threads=")] == ["threads=2"]
-    with pytest.raises(ValueError, match="CPU only"):
-        commands("spread", gpu=True)
+    with pytest.raises(ValueError, match="spread is not run in the paper's recipe"):
+        commands("spread", "gpu")
     calls = []
     monkeypatch.setattr(subprocess, "run", lambda cmd, **kw: calls.append((cmd, kw["env"])))
     assert reproduce.main(["spread"]) == 0

@@ -1,0 +1,28 @@
+# @package _global_
+# The early-training setting of results/early/ (every table before the CPU tier): 3 epochs on
+# version 1 of modelnet10-synth's models, with the two departures from the paper those tables
+# were measured with — the degree weights [1, 8, 4, 2, 1, 0.5, 0.25] on the per-degree mean errors
+# (loss.weights=degree1_heavy) and symmetric targets as the minimum over the set
+# (loss.symmetric=set) — and the spherical mapper on every hemisphere point in training. Kept to
+# re-run those tables; the findings are on experiment=cpu_tier (docs/fidelity.md).
+#   python train.py -m experiment=cpu_early sweep=parametrization|loss|methods|...
+defaults:
+  - /recipe/cpu
+  - override /dataset: modelnet10_synth
+  - override /model/mapper: spherical_dense   # every hemisphere point in training
+name: cpu_early
+batch_size: 16
+loss:
+  weights: degree1_heavy
+  symmetric: set
+trainer:
+  max_epochs: 3
+dataset:
+  datamodule:
+    root: ${paths.data_dir}/modelnet10_synth_${image_size}
+    render:
+      models_version: 1
+      models_per_class: 20
+      test_models_per_class: 3
+      train_views: 50
+      test_views: 20
