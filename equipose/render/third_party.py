@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 
 import trimesh
 
@@ -70,8 +71,23 @@ def copy_pybullet_meshes(out: str, data_path: str | None = None) -> list[str]:
     return sorted(written)
 
 
-if __name__ == "__main__":
-    import sys
+def main(argv=None) -> int:
+    """``python -m equipose.render.third_party [OUT] [--data-path DIR]``: copy the meshes, print
+    the files written."""
+    import argparse
 
-    folder = sys.argv[1] if len(sys.argv) > 1 else os.path.join("data", "pybullet_meshes")
-    print("\n".join(copy_pybullet_meshes(folder)))
+    p = argparse.ArgumentParser(prog="python -m equipose.render.third_party",
+                                description="Copy the real-mesh check's ten meshes out of pybullet_data, one file per class.")
+    p.add_argument("out", nargs="?", default=os.path.join("data", "pybullet_meshes"), help="folder to write (default: %(default)s)")
+    p.add_argument("--data-path", help="an unpacked pybullet_data folder (default: the installed package's)")
+    a = p.parse_args(argv)
+    try:
+        print("\n".join(copy_pybullet_meshes(a.out, a.data_path)))
+    except (ImportError, FileNotFoundError, ValueError) as e:
+        print(f"[equipose] error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -42,3 +42,20 @@ def test_a_symmetric_mesh_is_refused_by_name(tmp_path):
     trimesh.creation.box((1.0, 2.0, 3.0)).export(tmp_path / PYBULLET_MESHES["mug"])
     with pytest.raises(ValueError, match="mug.obj \\(mug\\) has a rotational symmetry"):
         copy_pybullet_meshes(str(tmp_path / "out"), str(tmp_path))
+
+
+def test_the_cli_copies_into_its_folder_and_answers_help_and_bad_folders_in_one_line(tmp_path, capsys):
+    from equipose.render.third_party import main
+
+    src = tmp_path / "pybullet_data"
+    _fake_pybullet_data(src)
+    assert main([str(tmp_path / "meshes"), "--data-path", str(src)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert printed == sorted(str(tmp_path / "meshes" / f"{name}.obj") for name in PYBULLET_MESHES)
+    assert all(os.path.isfile(f) for f in printed)
+    with pytest.raises(SystemExit) as done:
+        main(["--help"])  # the help, not a folder named --help
+    assert done.value.code == 0 and "usage: python -m equipose.render.third_party" in capsys.readouterr().out
+    assert not os.path.exists("--help")
+    assert main([str(tmp_path / "out"), "--data-path", str(tmp_path / "nowhere")]) == 2
+    assert "lacks" in capsys.readouterr().err
