@@ -22,7 +22,7 @@ model:
 readout:
   level: 4
 trainer:
-  max_epochs: 7
+  max_epochs: 14         # results/convergence.md: 13.4 ± 0.5° at 14 epochs, 23.1 ± 2.8° at 7
 dataset:
   datamodule:
     normalize: imagenet      # the pretrained backbone's input statistics (gray as three channels)

@@ -183,8 +183,13 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
     tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_early"], tmp_path, tmp_path)
-    assert OmegaConf.to_container(demo.module, resolve=True) == OmegaConf.to_container(tier.module, resolve=True)
-    assert (tier.batch_size, tier.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (8, 7, 16, 3)
+    # the tier trains the 14 epochs of results/convergence.md, the demo the 7-epoch row's (its
+    # cosine schedule over them): otherwise the same module
+    assert (tier.batch_size, tier.trainer.max_epochs, demo.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (
+        8, 14, 7, 16, 3)
+    demo_module, tier_module = (OmegaConf.to_container(c.module, resolve=True) for c in (demo, tier))
+    assert (demo_module["scheduler"].pop("T_max"), tier_module["scheduler"].pop("T_max")) == (7, 14)
+    assert demo_module == tier_module
     assert (tier.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
     assert tier.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
     assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the early tables' runs read it
@@ -217,10 +222,14 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
 def test_the_symsol_tier_is_the_tiers_recipe_on_symsol_i_rendered_on_first_use(tmp_path):
     """experiment=cpu_tier_symsol1 repeats cpu_tier's recipe keys (a dataset of another kind
     cannot inherit the tier's modelnet10-synth settings): every one of them agrees, and the module
-    differs from the tier's only by what the data decides (its classes, symmetric by nature)."""
+    differs from the tier's only by what the data decides (its classes, symmetric by nature) and
+    its 7 epochs (the tier's 14 were chosen on modelnet10-synth), its cosine schedule over them."""
     tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     sym = compose_cfg("train", ["experiment=cpu_tier_symsol1"], tmp_path, tmp_path)
     assert (sym.image_size, sym.batch_size) == (tier.image_size, tier.batch_size)
+    assert (sym.trainer.max_epochs, sym.scheduler.T_max, tier.trainer.max_epochs) == (7, 7, 14)
+    for cfg in (sym, tier):
+        cfg.trainer.max_epochs = cfg.scheduler.T_max = 0
     for key in ("model", "loss", "optimizer", "scheduler", "readout", "trainer"):
         assert OmegaConf.to_container(sym[key], resolve=True) == OmegaConf.to_container(tier[key], resolve=True), key
     a, b = (OmegaConf.to_container(c.module, resolve=True) for c in (sym, tier))

@@ -89,3 +89,26 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
 def test_a_placeholder_naming_what_does_not_exist_is_an_error_naming_it(placeholder, message):
     with pytest.raises(ReportError, match=re.escape(message)):
         fill(placeholder, "results")
+
+
+def test_the_front_pages_results_table_is_the_early_methods_csv():
+    """README.md's results table quotes results/early/methods.csv: each row's seeds, asymmetric
+    median and Acc@30 (mean ± std, as rounded there) and the paper's median and Acc@30."""
+    import re
+
+    ours, paper = _csv("results/early/methods.csv"), {r["setting"]: r for r in csv.DictReader(open("results/early/methods.csv"))
+                                                       if r["source"] == "paper"}
+    names = {"ours (Wigner-D regression)": ("ours", "ours (ResNet-50)"), "image2sphere": ("i2s", "i2s — Klee et al. (ResNet-50)"),
+             "IPDF": ("ipdf", "ipdf — Murphy et al. (ResNet-50)"), "matrix Fisher": ("fisher", "fisher — Mohlin et al. (ResNet-101)"),
+             "rotation Laplace": ("laplace", "laplace — Yin et al. (ResNet-101)")}
+    readme = open("README.md").read()
+    for name, (row, ref) in names.items():
+        line = next(line for line in readme.splitlines() if line.startswith(f"| {name} |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        r, p = ours[row], paper[ref]
+        assert cells[1] == r["jobs_done"], name
+        med, med_std = (float(x) for x in re.findall(r"[\d.]+", cells[2]))
+        acc, acc_std = (float(x) for x in re.findall(r"[\d.]+", cells[3]))
+        assert (med, med_std) == (round(float(r["asymmetric median_mean"]), 1), round(float(r["asymmetric median_std"]), 1)), name
+        assert (acc, acc_std) == (round(float(r["asymmetric Acc@30_mean"]), 3), round(float(r["asymmetric Acc@30_std"]), 3)), name
+        assert float(cells[4].rstrip("°")) == float(p["median_mean"]) and float(cells[5]) == float(p["Acc@30_mean"]), name
