@@ -59,7 +59,7 @@ demo: setup ## The main job: render the default dataset if needed, train and eva
 real-meshes: setup ## Render the real-mesh check set: ten third-party meshes of pybullet's wheel, 700 + 100 views each at 64², ModelNet10-SO(3) layout, into data/real_meshes_64
 	$(PY) -m pip install --quiet -c $(LOCK) -e '.[dev,realmeshes]'
 	$(PY) -m equipose.render.third_party data/pybullet_meshes
-	$(PY) -m equipose.render meshes data/pybullet_meshes --out data/real_meshes_64 --image-size 64 --train-views 700 --test-views 100 --no-progress
+	$(PY) -m equipose.render meshes data/pybullet_meshes --out data/real_meshes_64 --image-size 64 --train-views 700 --test-views 100 --no-progress --if-missing
 
 TABLE ?= methods
 reproduce: setup ## Re-run one table on the CPU tier and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)

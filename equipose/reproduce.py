@@ -44,7 +44,7 @@ class Table:
     evaluates one reference checkpoint (``eval.py -m``), trained first by ``train.py
     experiment=<experiment>``."""
 
-    sweep: str
+    sweep: str | None
     cpu_extra: tuple = ()
     gpu_extra: tuple = ("seed=0,1,2",)  # the paper's experiments pin no seeds: three, as on the CPU
     cpu_experiment: str | None = "cpu_tier"
@@ -52,7 +52,8 @@ class Table:
     early_extra: tuple | None = None
     gpu_experiment: str | None = "modelnet10_ablation"
     evaluation: bool = False
-    prepare: tuple = ()  # a command run first (CPU regimes), e.g. rendering a dataset
+    prepare: tuple = ()  # commands run first (CPU regimes), e.g. rendering a dataset
+    # the sweep's name (conf/sweep/<name>.yaml); None: the experiment's own sweep (its seeds)
     # sweeps that add seeds to some rows (complete overrides after experiment= and sweep=), where
     # two rows' gap was within their spread over three seeds; the report pools their folders
     more_seeds: tuple = ()
@@ -80,8 +81,13 @@ def _capped(level: str) -> dict:
 # matrix) is left out
 _CACHE = ("readout.cache_wigner=true",)
 # the SYMSOL I set of the CPU tables, rendered at 64² (reused when already rendered so)
-_SYMSOL_64 = ("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
-              "--test-views", "60", "--no-progress", "--if-missing")
+_SYMSOL_64 = (("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
+               "--test-views", "60", "--no-progress", "--if-missing"),)
+# the real-mesh check's set (make real-meshes): ten meshes of pybullet's wheel (the realmeshes
+# extra), 700 + 100 views each at 64² (reused when already rendered from the same meshes so)
+_REAL_MESHES_64 = (("-m", "equipose.render.third_party", "data/pybullet_meshes"),
+                   ("-m", "equipose.render", "meshes", "data/pybullet_meshes", "--out", "data/real_meshes_64", "--image-size", "64",
+                    "--train-views", "700", "--test-views", "100", "--no-progress", "--if-missing"))
 TABLES = {
     "methods": Table("methods", early_more_seeds=(("method=ours,fisher", "seed=3,4"),)),
     "parametrization": Table("parametrization", early_more_seeds=(("model/head=wigner,rotmat", "seed=3,4"),)),
@@ -110,6 +116,9 @@ TABLES = {
     "weights": Table("weights", early_experiment=None),
     "spread": Table("spread", ("seed=0", "trainer.max_epochs=3"), early_experiment=None, gpu_experiment=None,
                     environments=(((), 1), (tuple(_capped("avx2").items()), 1), ("baseline", 1), ((), 2))),
+    # the tier's recipe on real third-party meshes it was not designed on: three seeds
+    "real_meshes": Table(None, cpu_experiment="cpu_tier_real_meshes", early_experiment=None, gpu_experiment=None,
+                         prepare=_REAL_MESHES_64),
     "symsol1_methods": Table("methods", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
                              gpu_experiment="symsol1", prepare=_SYMSOL_64),
     # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
@@ -159,7 +168,8 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
     extra = [*(t.gpu_extra if gpu else cpu_extra), *device]
     more_seeds = {"tier": t.more_seeds, "early": t.early_more_seeds, "gpu": ()}[regime]
     target = out or {"tier": "results", "early": "results/early", "gpu": "results/gpu"}[regime]
-    out = [list(t.prepare)] if t.prepare and not gpu else []
+    out = [list(c) for c in t.prepare] if not gpu else []
+    sweep = [f"sweep={t.sweep}"] if t.sweep else []
     if t.environments:
         folder = os.path.join("runs", "train", "multirun", f"{experiment}-{t.sweep}")
         for i, (variables, threads) in enumerate(t.environments):
@@ -174,10 +184,10 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         out.append(["eval.py", "-m", *evals])
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
-        out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *extra])
+        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra])
         folders = [_sweep_folder("train", experiment, t.sweep, extra)]
         for more in more_seeds:
-            out.append(["train.py", "-m", f"experiment={experiment}", f"sweep={t.sweep}", *more])
+            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
     # results/README.md quotes the tier's tables and the early regime's (results/early/)

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from .jobs import (MANIFEST, manifest_differences, modelnet10_synth_settings, read_manifest, render_meshes,
+from .jobs import (MANIFEST, manifest_differences, meshes_settings, modelnet10_synth_settings, read_manifest, render_meshes,
                    render_modelnet10_synth, render_symsol, symsol_settings)
 from .renderer import BACKENDS
 from .shapes import MODEL_VERSIONS
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     common.add_argument("--backend", choices=BACKENDS, default="auto")
     common.add_argument("--no-progress", action="store_true")
     common.add_argument("--if-missing", action="store_true",
-                        help="modelnet10-synth, symsol: reuse --out when it is already rendered with these settings "
+                        help="reuse --out when it is already rendered with these settings "
                              "(a folder rendered otherwise is still an error)")
     p = sub.add_parser("modelnet10-synth", parents=[common], help="procedural ModelNet10 models, ModelNet10-SO(3) layout")
     p.add_argument("--models-per-class", type=int, default=20)
@@ -66,8 +66,12 @@ def main(argv=None) -> int:
     elif a.job == "symsol":
         job_kw = dict(shapes=tuple(a.shapes), train_views=a.train_views, test_views=a.test_views)
         settings, render = symsol_settings, render_symsol
-    if a.if_missing and a.job != "meshes":
-        code = _reuse(a.out, settings(image_size=a.image_size, seed=a.seed, **job_kw))
+    if a.if_missing:
+        if a.job == "meshes":
+            wanted = meshes_settings(a.folder, a.train_views, a.test_views, image_size=a.image_size, seed=a.seed)
+        else:
+            wanted = settings(image_size=a.image_size, seed=a.seed, **job_kw)
+        code = _reuse(a.out, wanted)
         if code is not None:
             return code
     if a.job == "meshes":

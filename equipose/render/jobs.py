@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import inspect
 import json
 import os
@@ -19,7 +20,7 @@ from .solids import make_solid
 from .symmetry import mesh_symmetries
 from .writers import ModelNetLmdbWriter, write_symsol_split
 
-__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings",
+__all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings", "meshes_settings",
            "read_manifest", "MANIFEST_DEFAULTS", "symsol_settings",
            "manifest_differences"]
 
@@ -191,14 +192,33 @@ def _subset_train_20v(out: str, views: int) -> None:
     writer.close()
 
 
+def _mesh_files(folder: str) -> list[str]:
+    files = sorted(f for f in os.listdir(folder) if f.lower().endswith((".obj", ".off", ".stl")))
+    if not files:
+        raise FileNotFoundError(f"no .obj/.off/.stl meshes in {folder}.")
+    return files
+
+
+def meshes_settings(folder: str, train_views: int = 100, test_views: int = 20, image_size: int = 224, seed: int = 0) -> dict:
+    """The settings that determine a meshes render's content: the mesh files (their names and a
+    SHA-256 of their bytes, ``content``: the same meshes wherever their folder is), the views,
+    the image size and the seed. The folder's path is recorded beside them, not compared."""
+    files = _mesh_files(folder)
+    digest = hashlib.sha256()
+    for f in files:
+        with open(os.path.join(folder, f), "rb") as fh:
+            digest.update(f.encode() + b"\0" + hashlib.sha256(fh.read()).digest())
+    return {"job": "meshes", "files": files, "content": digest.hexdigest()[:16], "train_views": train_views,
+            "test_views": test_views, "image_size": image_size, "seed": seed}
+
+
 def render_meshes(folder: str, out: str, train_views: int = 100, test_views: int = 20, image_size: int = 224,
                   seed: int = 0, backend: str = "auto", progress: bool = True) -> dict:
     """Render every ``.obj/.off/.stl`` file of ``folder`` into the ModelNet10-SO(3) layout,
     class = file name (keys ``<name>_0001.vNNN``); train and test views are different random
-    rotations of the same mesh."""
-    files = sorted(f for f in os.listdir(folder) if f.lower().endswith((".obj", ".off", ".stl")))
-    if not files:
-        raise FileNotFoundError(f"no .obj/.off/.stl meshes in {folder}.")
+    rotations of the same mesh. ``render.json`` records :func:`meshes_settings` and the folder."""
+    files = _mesh_files(folder)
+    settings = meshes_settings(folder, train_views, test_views, image_size, seed)
     renderer = Renderer(image_size, backend)
     models = []
     for f in files:
@@ -213,8 +233,7 @@ def render_meshes(folder: str, out: str, train_views: int = 100, test_views: int
             writer = ModelNetLmdbWriter(tmp, name)
             _render_split(renderer, models, views, s, writer, bar, task)
             counts[name] = writer.close()
-        _write_manifest(tmp, {"job": "meshes", "folder": os.path.abspath(folder), "files": files, "train_views": train_views,
-                              "test_views": test_views, "image_size": image_size, "seed": seed})
+        _write_manifest(tmp, {**settings, "folder": os.path.abspath(folder)})
     return {"backend": renderer.backend, "counts": counts, "classes": [m[0].rsplit("_", 1)[0] for m in models]}
 
 

@@ -191,6 +191,15 @@ PAPER_TABLES = {
         "rows": {},
         "wall": True,
     },
+    "real_meshes": {
+        "caption": "The CPU tier on ten real third-party meshes it was not designed on (pybullet's wheel, rendered in the ModelNet10-SO(3) layout, 700 training and 100 test views each; none has a rotational symmetry; not a paper table)",
+        "key": "experiment",
+        "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
+                    "median": "median_deg", "≥150°": "flip150"},
+        "claims": [],
+        "rows": {},
+        "wall": True,
+    },
     "weights": {
         "caption": "The degree weights w_l of eq. 1: the paper's reading (1/(2l+1)²) and the others (not a paper table: the paper gives no values)",
         "key": "loss.weights",

@@ -1,4 +1,5 @@
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +58,35 @@ def test_meshes_folder(tmp_path):
         ModelNet10SO3(str(tmp_path / "out"), "train")
     with pytest.raises(FileNotFoundError, match="no .obj"):
         render_meshes(str(tmp_path / "out"), str(tmp_path / "x"), progress=False)
+
+
+def test_a_meshes_render_is_reused_for_the_same_meshes_wherever_they_are_and_refused_for_others(tmp_path, capsys):
+    """--if-missing on a meshes render compares the mesh files' names and bytes, the views, the
+    size and the seed (not the folder's path): the same meshes copied elsewhere reuse it; one
+    changed mesh is named as a difference."""
+    import json
+    import shutil
+
+    from equipose.render.__main__ import main as render_main
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    trimesh.creation.box((1, 2, 0.5)).export(folder / "brick.stl")
+    trimesh.creation.annulus(0.3, 0.6, 0.4).export(folder / "ring.off")
+    args = ["--out", str(tmp_path / "out"), "--train-views", "2", "--test-views", "1", "--image-size", "16", "--no-progress",
+            "--if-missing"]
+    assert render_main(["meshes", str(folder), *args]) == 0
+    record = json.loads((tmp_path / "out" / "render.json").read_text())
+    assert record["files"] == ["brick.stl", "ring.off"] and record["folder"] == str(folder)
+    stamp = os.path.getmtime(tmp_path / "out" / "render.json")
+    shutil.copytree(folder, tmp_path / "elsewhere")
+    capsys.readouterr()
+    assert render_main(["meshes", str(tmp_path / "elsewhere"), *args]) == 0
+    assert "already rendered with these settings: reused" in capsys.readouterr().out
+    assert os.path.getmtime(tmp_path / "out" / "render.json") == stamp  # not rendered again
+    trimesh.creation.box((1, 2, 0.6)).export(tmp_path / "elsewhere" / "brick.stl")
+    assert render_main(["meshes", str(tmp_path / "elsewhere"), *args]) == 2
+    assert "rendered with other settings (content:" in capsys.readouterr().err
 
 
 def test_symsol_in_the_raw_layout(tmp_path):
