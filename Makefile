@@ -40,12 +40,14 @@ test: setup ## Run the default (fast) test suite
 test-full: setup ## Run every test, including those marked slow
 	$(PY) -m pytest -q -m ''
 
-# numpy's dispatched SIMD targets (X86_V3 X86_V4 … on numpy 2.4), all turned off: numpy runs its baseline
+# numpy's dispatched SIMD targets (X86_V3 X86_V4 … on numpy 2.4), all turned off: numpy runs its baseline;
+# torch's kernels, oneDNN's convolutions and MKL's matrix products capped at SSE4.2 (equipose.platform.provenance.DISPATCH_VARIABLES)
 NPY_DISPATCHED = $(shell $(PY) -c 'from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(" ".join(d))')
-test-portable: setup ## The default suite as on another machine: numpy at its baseline SIMD (NPY_DISABLE_CPU_FEATURES), with 1 thread, then 2
+PORTABLE_ENV = NPY_DISABLE_CPU_FEATURES='$(NPY_DISPATCHED)' ATEN_CPU_CAPABILITY=default ONEDNN_MAX_CPU_ISA=SSE41 MKL_ENABLE_INSTRUCTIONS=SSE4_2
+test-portable: setup ## The default suite as on another CPU: numpy at its baseline SIMD, torch/oneDNN/MKL at SSE4.2, with 1 thread, then 2
 	@for t in 1 2; do \
-	  echo "== NPY_DISABLE_CPU_FEATURES='$(NPY_DISPATCHED)', OMP_NUM_THREADS=$$t"; \
-	  NPY_DISABLE_CPU_FEATURES='$(NPY_DISPATCHED)' OMP_NUM_THREADS=$$t MKL_NUM_THREADS=$$t $(PY) -m pytest -q -p no:cacheprovider || exit 1; \
+	  echo "== $(PORTABLE_ENV) OMP_NUM_THREADS=$$t"; \
+	  $(PORTABLE_ENV) OMP_NUM_THREADS=$$t MKL_NUM_THREADS=$$t $(PY) -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile || exit 1; \
 	done
 
 bench: setup ## Run the benchmarks (prints ours vs baseline with ratios)

@@ -43,7 +43,9 @@ def test_a_capped_dispatch_is_recorded_as_what_torch_runs_and_the_variables_that
     recorded = json.loads(out.stdout)
     assert recorded["torch_cpu_capability"] == "DEFAULT"  # torch's kernels at their baseline, as on a CPU without AVX
     assert recorded["dispatch_variables"] == variables
-    assert environment()["dispatch_variables"] == {k: os.environ[k] for k in variables if os.environ.get(k)}
+    from equipose.platform.provenance import DISPATCH_VARIABLES
+
+    assert environment()["dispatch_variables"] == {k: os.environ[k] for k in DISPATCH_VARIABLES if os.environ.get(k)}
 
 
 def test_the_code_version_is_read_when_recorded():
