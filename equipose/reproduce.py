@@ -28,103 +28,18 @@ import argparse
 import os
 import subprocess
 import sys
-from dataclasses import dataclass
 
-__all__ = ["Table", "TABLES", "commands", "main"]
+from equipose.report.paper_tables import PAPER_TABLES
+from equipose.report.runs import Table, capped_dispatch
+
+__all__ = ["Table", "TABLES", "REGIMES", "commands", "main"]
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 
 
-@dataclass(frozen=True)
-class Table:
-    """How one published table is made: its sweep, and per regime its experiment and the
-    overrides added to the sweep's. ``cpu_*``: the CPU tier (``cpu_experiment`` None: not run on
-    the tier); ``early_*``: the early-training regime (``early_experiment`` None: not run there;
-    ``early_extra`` None: ``cpu_extra``); ``gpu_*``: the paper's recipe. ``evaluation``: the sweep
-    evaluates one reference checkpoint (``eval.py -m``), trained first by ``train.py
-    experiment=<experiment>``."""
-
-    sweep: str | None
-    cpu_extra: tuple = ()
-    gpu_extra: tuple = ("seed=0,1,2",)  # the paper's experiments pin no seeds: three, as on the CPU
-    cpu_experiment: str | None = "cpu_tier"
-    early_experiment: str | None = "cpu_early"
-    early_extra: tuple | None = None
-    gpu_experiment: str | None = "modelnet10_ablation"
-    evaluation: bool = False
-    prepare: tuple = ()  # commands run first (CPU regimes), e.g. rendering a dataset
-    # the sweep's name (conf/sweep/<name>.yaml); None: the experiment's own sweep (its seeds)
-    # sweeps that add seeds to some rows (complete overrides after experiment= and sweep=), where
-    # two rows' gap was within their spread over three seeds; the report pools their folders
-    more_seeds: tuple = ()
-    early_more_seeds: tuple = ()
-    # instead of a sweep: one job of the experiment per (environment variables, threads), with
-    # ``cpu_extra``, each its own process in <runs/train/multirun/<experiment>-<sweep>/<i>
-    environments: tuple = ()
-
-
-def _capped(level: str) -> dict:
-    """The environment variables that make this CPU compute as one whose SIMD stops at ``level``
-    (``avx2``, or ``baseline``: no vector extension past SSE4.2) in torch's kernels, oneDNN's
-    convolutions and MKL's matrix products (:data:`equipose.platform.provenance.DISPATCH_VARIABLES`),
-    and at ``baseline`` numpy's dispatched targets too (``NPY_DISABLE_CPU_FEATURES``)."""
-    if level == "avx2":
-        return {"ATEN_CPU_CAPABILITY": "avx2", "ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_ENABLE_INSTRUCTIONS": "AVX2"}
-    from numpy._core._multiarray_umath import __cpu_dispatch__
-
-    return {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41", "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
-            "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
-
-
-# the evaluation tables on the CPU: the flat readout keeps the level-5 grid's Wigner matrix
-# (4.3 GB) instead of recomputing it for every batch, and level 6 (18.9 M rotations, 34 GB as a
-# matrix) is left out
-_CACHE = ("readout.cache_wigner=true",)
-# the SYMSOL I set of the CPU tables, rendered at 64² (reused when already rendered so)
-_SYMSOL_64 = (("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
-               "--test-views", "60", "--no-progress", "--if-missing"),)
-# the real-mesh check's set (make real-meshes): ten meshes of pybullet's wheel (the realmeshes
-# extra), 700 + 100 views each at 64² (reused when already rendered from the same meshes so)
-_REAL_MESHES_64 = (("-m", "equipose.render.third_party", "data/pybullet_meshes"),
-                   ("-m", "equipose.render", "meshes", "data/pybullet_meshes", "--out", "data/real_meshes_64", "--image-size", "64",
-                    "--train-views", "700", "--test-views", "100", "--no-progress", "--if-missing"))
-TABLES = {
-    "methods": Table("methods", early_more_seeds=(("method=ours,fisher", "seed=3,4"),)),
-    "parametrization": Table("parametrization", early_more_seeds=(("model/head=wigner,rotmat", "seed=3,4"),)),
-    "loss": Table("loss"),
-    "equivariant": Table("equivariant"),
-    # the early recipe's per-degree loss weights have L + 1 = 7 entries: every L of its table uses
-    # uniform weights; the tier's (the paper's reading, 1/(2l+1)²) are defined for every L
-    "lmax": Table("lmax", ("lmax=1,2,4,6,8",), ("lmax=1,2,3,4,5,6,7,8", "seed=0,1,2"),
-                  early_extra=("lmax=1,2,4,6,8", "loss.weights=uniform")),
-    "mapper": Table("mapper", early_extra=("model/mapper=spherical_dense,mlp",),  # the early recipe's mapper against the MLP
-                    early_more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),)),
-    "seeds": Table("seeds", gpu_extra=()),  # its own five seeds
-    "levers": Table("levers", cpu_experiment=None, gpu_experiment=None),  # the early recipe's levers (conf/lever), not a paper table
-    "fewshot": Table("fewshot", ("dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"),
-                     ("method=ours,i2s", "seed=0,1,2"), gpu_experiment="modelnet10_fewshot"),
-    # the same at equal optimizer steps: every row trains the 50-view recipe's steps (not a paper table)
-    "fewshot_steps": Table("fewshot", ("dataset.datamodule.views_per_model=3,10,50", "method=ours,i2s"),
-                           ("method=ours,i2s", "seed=0,1,2"), cpu_experiment=None,
-                           early_experiment="cpu_early_fewshot_steps", gpu_experiment="modelnet10_fewshot"),
-    "grid_type": Table("grid_type", _CACHE, (), evaluation=True),
-    "grid_level": Table("grid_level", ("readout.level=range(0,6)", *_CACHE), (), evaluation=True),
-    "readout": Table("readout", _CACHE, (), evaluation=True),
-    # the CPU tier's own tables: how long it trains, the readings of eq. 1's degree weights, and
-    # one job in the environments of other CPUs (its own SIMD, AVX2, no SIMD past SSE4.2, 2 threads)
-    "convergence": Table("convergence", early_experiment=None, gpu_extra=()),
-    "weights": Table("weights", early_experiment=None),
-    "spread": Table("spread", ("seed=0", "trainer.max_epochs=3"), early_experiment=None, gpu_experiment=None,
-                    environments=(((), 1), (tuple(_capped("avx2").items()), 1), ("baseline", 1), ((), 2))),
-    # the tier's recipe on real third-party meshes it was not designed on: three seeds
-    "real_meshes": Table(None, cpu_experiment="cpu_tier_real_meshes", early_experiment=None, gpu_experiment=None,
-                         prepare=_REAL_MESHES_64),
-    "symsol1_methods": Table("methods", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
-                             gpu_experiment="symsol1", prepare=_SYMSOL_64),
-    # the paper's SYMSOL I table: the Wigner-D loss, the distribution loss and both (loss=mse,dist,joint)
-    "symsol1": Table("symsol_loss", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
-                     gpu_experiment="symsol1", prepare=_SYMSOL_64, early_more_seeds=(("loss=dist,joint", "seed=3,4"),)),
-}
+TABLES = {name: spec["run"] for name, spec in PAPER_TABLES.items() if "run" in spec}
+"""Every table ``make reproduce`` runs: its :class:`~equipose.report.runs.Table`, defined once
+beside its paper rows and claims (:data:`~equipose.report.paper_tables.PAPER_TABLES`)."""
 REGIMES = ("tier", "early", "gpu")
 
 
@@ -173,7 +88,7 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
     if t.environments:
         folder = os.path.join("runs", "train", "multirun", f"{experiment}-{t.sweep}")
         for i, (variables, threads) in enumerate(t.environments):
-            variables = _capped(variables) if isinstance(variables, str) else dict(variables)
+            variables = capped_dispatch(variables) if isinstance(variables, str) else dict(variables)
             out.append([*(f"{k}={v}" for k, v in variables.items()), "train.py", f"experiment={experiment}", *extra,
                         f"threads={threads}", f"hydra.run.dir={os.path.join(folder, str(i))}"])
         folders = [folder]

@@ -1,5 +1,7 @@
-"""Reference rows transcribed from the paper (Lee & Cho, NeurIPS 2024), for reports to print
-beside ours. Each table names the override that labels its rows (``key``), its columns as
+"""Every published table, defined once: how its jobs are run (``run``, a
+:class:`~equipose.report.runs.Table`: its sweep and each regime's experiment, what ``make
+reproduce`` runs), its claims, and the reference rows transcribed from the paper (Lee & Cho,
+NeurIPS 2024) for reports to print beside ours. Each table names the override that labels its rows (``key``), its columns as
 ``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
 in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
 (optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
@@ -28,6 +30,7 @@ optimizer steps (``experiment=cpu_early_fewshot_steps``).
 """
 
 from .claims import best, better, level, worst
+from .runs import CACHE_WIGNER, REAL_MESHES_64, SYMSOL_64, Table, capped_dispatch
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
            "median": "median_deg", "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": "asymmetric/median_deg"}
@@ -39,6 +42,7 @@ YARDSTICK = ("seeds", "μ ± σ")  # the recipe's seed spread: the yardstick of 
 
 PAPER_TABLES = {
     "parametrization": {
+        "run": Table("parametrization", early_more_seeds=(("model/head=wigner,rotmat", "seed=3,4"),)),
         "caption": "Table 3: output parametrizations",
         "key": "model/head",
         "claims": [best("wigner", ASYMMETRIC), best("wigner", "acc15"), best("wigner", "acc30"), worst("euler", ASYMMETRIC)],
@@ -46,6 +50,7 @@ PAPER_TABLES = {
                  "axis_angle": (0.0124, 0.0815, 88.66), "rotmat": (0.3909, 0.5682, 37.54)},
     },
     "loss": {
+        "run": Table("loss"),
         "caption": "Table 4: loss functions",
         "key": "loss",
         # the paper's text: "While Huber and L1 losses are alternatives, they do not perform as well as MSE" (on
@@ -56,12 +61,14 @@ PAPER_TABLES = {
                  "cosine": (0.4414, 0.4978, 64.29), "geodesic": (0.0009, 0.0071, 132.65)},
     },
     "equivariant": {
+        "run": Table("equivariant"),
         "caption": "Table 5 (first group): without the SO(3)-equivariant layers",
         "key": "model.equivariant",
         "claims": [better("true", "false", ASYMMETRIC), better("true", "false", "acc15")],
         "rows": {"true": (0.6807, 0.6956, 22.27), "false": (0.1056, 0.1308, 149.25)},
     },
     "grid_type": {
+        "run": Table("grid_type", CACHE_WIGNER, (), evaluation=True),
         "caption": "Table 5 (second group): SO(3) grid at inference",
         "key": "readout.grid",
         "yardstick": YARDSTICK,
@@ -69,6 +76,10 @@ PAPER_TABLES = {
         "rows": {"healpix": (0.6807, 0.6956, 22.27), "random": (0.6797, 0.6946, 22.16), "fibonacci": (0.6785, 0.6932, 22.15)},
     },
     "lmax": {
+        # the early recipe's per-degree loss weights have L + 1 = 7 entries: every L of its table uses
+        # uniform weights; the tier's (the paper's reading, 1/(2l+1)²) are defined for every L
+        "run": Table("lmax", ("lmax=1,2,4,6,8",), ("lmax=1,2,3,4,5,6,7,8", "seed=0,1,2"),
+                     early_extra=("lmax=1,2,4,6,8", "loss.weights=uniform")),
         "caption": "Appendix table: maximum frequency L",
         "key": "lmax",
         "claims": [better("2", "1", "acc15"), better("4", "2", "acc15"), level("6", "8", "acc15")],
@@ -79,6 +90,7 @@ PAPER_TABLES = {
                  "13": (0.5390, 0.5586, 55.53), "14": (0.5228, 0.5427, 58.38)},
     },
     "grid_level": {
+        "run": Table("grid_level", ("readout.level=range(0,6)", *CACHE_WIGNER), (), evaluation=True),
         "caption": "Appendix table: SO(3) HEALPix grid level at inference (full ModelNet10-SO(3), ResNet-50)",
         "key": "readout.level",
         "yardstick": YARDSTICK,
@@ -90,6 +102,7 @@ PAPER_TABLES = {
                  "6": (0.443, 0.646, 0.746, 0.759, 0.768, 15.0)},
     },
     "readout": {
+        "run": Table("readout", CACHE_WIGNER, (), evaluation=True),
         "caption": "Appendix table: argmax against gradient ascent at inference (full ModelNet10-SO(3))",
         "key": "readout.method",
         "yardstick": YARDSTICK,
@@ -102,6 +115,9 @@ PAPER_TABLES = {
         "rows": {"resnet50": (0.6807, 0.6956, 22.27), "vit_b_16": (0.6384, 0.6525, 40.66)},
     },
     "mapper": {
+        # the early recipe's spherical mapper (every hemisphere point) against the MLP
+        "run": Table("mapper", early_extra=("model/mapper=spherical_dense,mlp",),  # the early recipe's mapper against the MLP
+                     early_more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),)),
         "caption": "Appendix table: spherical against MLP mapper (paper rows: its 20-shot group, then its full-set group)",
         "key": "model/mapper",
         "claims": [better("spherical_dense", "mlp", ASYMMETRIC, paper=("spherical", "mlp")),
@@ -112,6 +128,7 @@ PAPER_TABLES = {
         "aliases": {"spherical_dense": "spherical"},  # the CPU recipe's spherical mapper (every hemisphere point)
     },
     "methods": {
+        "run": Table("methods", early_more_seeds=(("method=ours,fisher", "seed=3,4"),)),
         "caption": "Table 1 and the finer-threshold table (ModelNet10-SO(3)): the peers on their own backbones",
         "key": "method",
         "ref_columns": FINE,
@@ -139,6 +156,8 @@ PAPER_TABLES = {
                  "laplace — Yin et al.": (0.134, 0.292, 0.574, 0.714, 0.874, 9.3)},
     },
     "seeds": {
+        # its own five seeds
+        "run": Table("seeds", gpu_extra=()),
         "caption": "5-trial table (ModelNet10-SO(3) 20 views per model, ResNet-50): one row per seed",
         "key": "seed",
         "per_seed": True,
@@ -155,6 +174,8 @@ PAPER_TABLES = {
                  "PASCAL3D+ → ModelNet": (0.0015, 0.0086, 130.44), "PASCAL3D+ → PASCAL3D+": (0.7495, 0.8965, 8.92)},
     },
     "fewshot": {
+        "run": Table("fewshot", ("dataset.datamodule.views_per_model=3,5,10,20,50", "method=ours,i2s"),
+                     ("method=ours,i2s", "seed=0,1,2"), gpu_experiment="modelnet10_fewshot"),
         "caption": "Fig. 5: few-shot training views per CAD model (the paper gives a plot, no numbers)",
         "key": "dataset.datamodule.views_per_model",
         "claims": [better(f"{v} (ours)", f"{v} (i2s)", ASYMMETRIC, paper=None, note="plot only (Fig. 5)")
@@ -164,6 +185,10 @@ PAPER_TABLES = {
         "rows": {},
     },
     "fewshot_steps": {
+        # every row trains the 50-view recipe's steps
+        "run": Table("fewshot", ("dataset.datamodule.views_per_model=3,10,50", "method=ours,i2s"),
+                     ("method=ours,i2s", "seed=0,1,2"), cpu_experiment=None,
+                     early_experiment="cpu_early_fewshot_steps", gpu_experiment="modelnet10_fewshot"),
         "caption": "Fig. 5's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
         "key": "dataset.datamodule.views_per_model",
         "claims": [better(f"{v} (ours)", f"{v} (i2s)", ASYMMETRIC, paper=None, note="not a paper claim") for v in (3, 10, 50)],
@@ -172,6 +197,7 @@ PAPER_TABLES = {
         "rows": {},
     },
     "convergence": {
+        "run": Table("convergence", early_experiment=None, gpu_extra=()),
         "caption": "The CPU tier's convergence: the same recipe trained for more epochs, each with its own cosine schedule (not a paper table)",
         "key": "trainer.max_epochs",
         "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
@@ -181,6 +207,9 @@ PAPER_TABLES = {
         "wall": True,
     },
     "spread": {
+        # one job per environment (its own SIMD, AVX2, no SIMD past SSE4.2, 2 threads), each its own process
+        "run": Table("spread", ("seed=0", "trainer.max_epochs=3"), early_experiment=None, gpu_experiment=None,
+                     environments=(((), 1), (tuple(capped_dispatch("avx2").items()), 1), ("baseline", 1), ((), 2))),
         "caption": "One tier job (seed 0, 3 epochs) in the environments of other CPUs: this machine's SIMD, capped at AVX2, at SSE4.2 (no vector extension past it, numpy at its baseline too), and at 2 threads (not a paper table)",
         "key": "environment",
         "environment": ("torch_cpu_capability", "numpy_simd", "torch_threads"),
@@ -192,6 +221,9 @@ PAPER_TABLES = {
         "wall": True,
     },
     "real_meshes": {
+        # the experiment's own sweep: its three seeds
+        "run": Table(None, cpu_experiment="cpu_tier_real_meshes", early_experiment=None, gpu_experiment=None,
+                     prepare=REAL_MESHES_64),
         "caption": "The CPU tier on ten real third-party meshes it was not designed on (pybullet's wheel, rendered in the ModelNet10-SO(3) layout, 700 training and 100 test views each; none has a rotational symmetry; not a paper table)",
         "key": "experiment",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
@@ -201,6 +233,7 @@ PAPER_TABLES = {
         "wall": True,
     },
     "weights": {
+        "run": Table("weights", early_experiment=None),
         "caption": "The degree weights w_l of eq. 1: the paper's reading (1/(2l+1)²) and the others (not a paper table: the paper gives no values)",
         "key": "loss.weights",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
@@ -211,6 +244,8 @@ PAPER_TABLES = {
         "rows": {},
     },
     "levers": {
+        # the early recipe's levers (conf/lever)
+        "run": Table("levers", cpu_experiment=None, gpu_experiment=None),
         "caption": "Training-recipe levers (conf/lever) in the early-training setting, equal epochs, with each run's wall time (not a paper table)",
         "key": "lever",
         "claims": [better("batch8", "none", "acc15", paper=None, note="not a paper claim"),
@@ -219,6 +254,8 @@ PAPER_TABLES = {
         "wall": True,
     },
     "symsol1": {
+        "run": Table("symsol_loss", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
+                     gpu_experiment="symsol1", prepare=SYMSOL_64, early_more_seeds=(("loss=dist,joint", "seed=3,4"),)),
         "caption": "Table 6 (SYMSOL I): average log-likelihood per loss (mse = the Wigner-D loss)",
         "key": "loss",
         "claims": [better("joint", "dist", "loglik"), better("dist", "mse", "loglik")],
@@ -227,6 +264,8 @@ PAPER_TABLES = {
                  "joint": (4.11, 4.43, 3.76, 5.59, 3.93, 2.85)},
     },
     "symsol1_methods": {
+        "run": Table("methods", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
+                     gpu_experiment="symsol1", prepare=SYMSOL_64),
         "caption": "SYMSOL I: average log-likelihood per method (paper rows: its Table 6; the peers' own SYMSOL numbers are not in it)",
         "key": "method",
         "claims": [better("i2s", "ours", "loglik"), best("ipdf", "loglik", paper=None, note="not a paper claim")],
