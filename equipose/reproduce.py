@@ -138,8 +138,8 @@ def main(argv=None) -> int:
         except ValueError as e:
             p.error(str(e))
         for cmd in table_commands:
-            variables = dict(c.split("=", 1) for c in cmd if _is_variable(c))
-            cmd = cmd[len(variables):]
+            leading = next((i for i, c in enumerate(cmd) if not _is_variable(c)), len(cmd))
+            variables, cmd = dict(c.split("=", 1) for c in cmd[:leading]), cmd[leading:]
             shown = " ".join(f"{k}={v!r}" if " " in v else f"{k}={v}" for k, v in variables.items())
             print("$ " + (shown + " " if shown else "") + "python " + " ".join(cmd), flush=True)
             if not a.dry_run:
