@@ -44,18 +44,17 @@ def test_a_symmetric_mesh_is_refused_by_name(tmp_path):
         copy_pybullet_meshes(str(tmp_path / "out"), str(tmp_path))
 
 
-def test_the_cli_copies_into_its_folder_and_answers_help_and_bad_folders_in_one_line(tmp_path, capsys):
+def test_the_cli_answers_help_and_a_bad_folder_in_one_line(tmp_path, capsys, monkeypatch):
+    """``python -m equipose.render.third_party``: --help prints the help (it once copied the
+    meshes into a folder named --help); a folder that is not pybullet_data is one line, exit 2;
+    the copy itself is :func:`copy_pybullet_meshes`'s (tested above)."""
     from equipose.render.third_party import main
 
-    src = tmp_path / "pybullet_data"
-    _fake_pybullet_data(src)
-    assert main([str(tmp_path / "meshes"), "--data-path", str(src)]) == 0
-    printed = capsys.readouterr().out.split()
-    assert printed == sorted(str(tmp_path / "meshes" / f"{name}.obj") for name in PYBULLET_MESHES)
-    assert all(os.path.isfile(f) for f in printed)
+    monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as done:
-        main(["--help"])  # the help, not a folder named --help
+        main(["--help"])
     assert done.value.code == 0 and "usage: python -m equipose.render.third_party" in capsys.readouterr().out
-    assert not os.path.exists("--help")
+    assert os.listdir(tmp_path) == []  # no folder named --help
     assert main([str(tmp_path / "out"), "--data-path", str(tmp_path / "nowhere")]) == 2
-    assert "lacks" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("[equipose] error: ") and "lacks" in err and len(err.strip().splitlines()) == 1
