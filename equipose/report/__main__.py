@@ -32,10 +32,9 @@ import argparse
 import os
 import sys
 
-from .aggregate import _setting, aggregate, format_markdown, load_folders, write_csv
+from .aggregate import format_markdown, write_csv
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES
-from .pooling import check_pooling
 
 
 def _tables_with_records(out: str) -> list[str]:
@@ -50,7 +49,7 @@ def _run(a, p) -> int:
 
         print(f"[equipose] wrote {write_readme(a.readme)}")
         return 0
-    from .publish import publish, publish_from_records
+    from .publish import publish, publish_from_records, table_rows
     from .records import record_folders
 
     from_records = a.from_records
@@ -80,11 +79,7 @@ def _run(a, p) -> int:
         print(open(paths["md"]).read())
         print(f"[equipose] wrote {', '.join(paths.values())}")
         return 0
-    ref = PAPER_TABLES[a.table] if a.table else {}
-    per_seed, environment = bool(ref.get("per_seed")), tuple(ref.get("environment", ()))
-    jobs = load_folders(a.folders, per_seed=per_seed, environment=environment)
-    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), a.allow_mixed_data)
-    rows = aggregate(jobs, per_seed=per_seed, environment=environment)
+    _, rows = table_rows(a.folders, a.table, a.allow_mixed_data)
     text = format_markdown(rows, a.table)
     print(text)
     target = os.path.join(a.folders[0], "report.md")

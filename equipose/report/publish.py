@@ -48,6 +48,17 @@ def sweep_command(folder: str) -> str:
     return " ".join([f"python {task}.py -m", *overrides])
 
 
+def table_rows(folders: list[str], table: str | None, allow_mixed_data: bool = False) -> tuple[list[dict], list[dict]]:
+    """The jobs of ``folders`` (:func:`~equipose.report.aggregate.load_folders`, checked by
+    :func:`~equipose.report.pooling.check_pooling`) and their rows, grouped as ``table`` lays them
+    out (one per seed, per recorded environment, or per setting)."""
+    ref = PAPER_TABLES[table] if table else {}
+    per_seed, environment = bool(ref.get("per_seed")), tuple(ref.get("environment", ()))
+    jobs = load_folders(folders, per_seed=per_seed, environment=environment)
+    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data)
+    return jobs, aggregate(jobs, per_seed=per_seed, environment=environment)
+
+
 def _is_sweep(folder: str) -> bool:
     return any(os.path.isfile(os.path.join(folder, name)) for name in ("sweep.json", "multirun.yaml"))
 
@@ -94,11 +105,8 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     if table not in PAPER_TABLES:
         raise ReportError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     ref = PAPER_TABLES[table]
-    per_seed, environment = ref.get("per_seed", False), ref.get("environment", ())
     folders = [folders] if isinstance(folders, str) else list(folders)
-    jobs = load_folders(folders, per_seed=per_seed, environment=environment)
-    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data)
-    rows = aggregate(jobs, per_seed=per_seed, environment=environment)
+    jobs, rows = table_rows(folders, table, allow_mixed_data)
     key, series = ref["key"], ref.get("series")
     label = lambda r: _label(r["setting"], key, series)  # noqa: E731
     check_labels(rows, label)
