@@ -39,6 +39,9 @@ SYMSOL1_COLUMNS = {"avg": "loglik", **{shape: f"per_class/{shape}/loglik" for sh
 FINE = ("acc3", "acc5", "acc10", "acc15", "acc30", "median_deg")  # its finer-threshold tables
 ASYMMETRIC = "asymmetric/median_deg"  # the headline metric of ours: the median over the classes without rotational symmetry
 YARDSTICK = ("seeds", "μ ± σ")  # the recipe's seed spread: the yardstick of the evaluation tables' one checkpoint
+# the tier's own tables of one recipe (convergence, spread): accuracy, the median, and the share of half-turn flips
+TIER_COLUMNS = {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
+                "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"}
 
 PAPER_TABLES = {
     "parametrization": {
@@ -200,8 +203,7 @@ PAPER_TABLES = {
         "run": Table("convergence", early_experiment=None, gpu_extra=()),
         "caption": "The CPU tier's convergence: the same recipe trained for more epochs, each with its own cosine schedule (not a paper table)",
         "key": "trainer.max_epochs",
-        "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
-                    "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"},
+        "columns": TIER_COLUMNS,
         "claims": [],
         "rows": {},
         "wall": True,
@@ -214,8 +216,7 @@ PAPER_TABLES = {
         "key": "environment",
         "environment": ("torch_cpu_capability", "numpy_simd", "torch_threads"),
         "command": "python -m equipose.reproduce spread",
-        "columns": {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
-                    "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"},
+        "columns": TIER_COLUMNS,
         "claims": [],
         "rows": {},
         "wall": True,
