@@ -4,8 +4,16 @@ checkpoint:
   filename: "epoch{epoch:03d}"
   monitor: val/median_deg
   mode: min
-  save_last: true
+  save_last: false        # last.ckpt is last_checkpoint's: Lightning >= 2.6 writes save_last only beside a new best
   auto_insert_metric_name: false
+last_checkpoint:          # checkpoints/last.ckpt after every validation, whatever its score: what a killed run resumes from
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  filename: last
+  monitor: null
+  save_top_k: 1
+  save_on_train_epoch_end: false   # after the validation (and the best checkpoint's record of it)
+  enable_version_counter: false
 lr_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: epoch

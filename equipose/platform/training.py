@@ -132,11 +132,25 @@ def _recorded_differences(metrics_path: str, config: dict) -> dict:
     return config_differences(recorded, config) if isinstance(recorded, dict) else {}
 
 
+def _last_checkpoint(trainer: L.Trainer) -> ModelCheckpoint | None:
+    """The callback that writes ``checkpoints/last.ckpt``: conf/callbacks' ``last_checkpoint``
+    (``monitor=None``, ``filename=last``: every validation), or a ``save_last`` one."""
+    checkpoints = [c for c in trainer.callbacks if isinstance(c, ModelCheckpoint)]
+    return next((c for c in checkpoints if c.monitor is None and c.filename == "last"),
+                next((c for c in checkpoints if c.save_last), None))
+
+
+def _best_checkpoint(trainer: L.Trainer) -> str | None:
+    """The best checkpoint's path: that of the first ModelCheckpoint that monitors a metric."""
+    monitored = next((c for c in trainer.callbacks if isinstance(c, ModelCheckpoint) and c.monitor is not None), None)
+    return (monitored.best_model_path or None) if monitored is not None else None
+
+
 def _save_last(trainer: L.Trainer, out: str) -> None:
-    """``checkpoints/last.ckpt`` holds the end of fit: ModelCheckpoint saves at validation ends,
-    and a run stopped by ``max_steps`` between two of them would otherwise leave an earlier step
-    there (rank zero writes; every rank takes part, as Lightning's saving requires)."""
-    checkpoint = next((c for c in trainer.callbacks if isinstance(c, ModelCheckpoint) and c.save_last), None)
+    """``checkpoints/last.ckpt`` holds the end of fit: it is written at validation ends, and a run
+    stopped by ``max_steps`` between two of them would otherwise leave an earlier step there
+    (rank zero writes; every rank takes part, as Lightning's saving requires)."""
+    checkpoint = _last_checkpoint(trainer)
     if checkpoint is None or trainer.interrupted:
         return
     last = os.path.join(out, LAST) if checkpoint.dirpath is None else os.path.join(checkpoint.dirpath, "last.ckpt")
@@ -197,7 +211,7 @@ def train(cfg: DictConfig) -> dict | None:
             trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
         timing["fit_s"] = time.perf_counter() - start
         _save_last(trainer, out)
-        best = getattr(trainer.checkpoint_callback, "best_model_path", None) if trainer.checkpoint_callback else None
+        best = _best_checkpoint(trainer)
         if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
             # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
             # puts the raw ones back (for resuming); test the average, as eval.py and predict load it

@@ -85,3 +85,19 @@ def test_a_run_stopped_mid_epoch_resumes_to_the_weights_of_an_uninterrupted_one(
     import json
 
     assert result["val"] == json.load(open(full / "metrics.json"))["val"]  # the same step-4 validation
+
+
+def test_last_ckpt_follows_every_validation_not_only_a_new_best(tiny_data, tmp_path):
+    """Lightning >= 2.6 writes ``save_last`` only beside a new best; a killed run would resume
+    from its best validation and redo the steps after it. Monitoring ``epoch`` (constant within
+    the one epoch) makes step 2 the best and step 4 no better: last.ckpt must still hold step 4."""
+    out = tmp_path / "run"
+    out.mkdir()
+    with pytest.raises(Stopped):
+        train(_cfg(out, tiny_data, "trainer.max_steps=8", "callbacks.checkpoint.monitor=epoch", stop=4))
+    checkpoints = sorted(p.name for p in (out / "checkpoints").iterdir())
+    assert checkpoints == ["epoch000.ckpt", "last.ckpt"]
+    assert _weights(out / "checkpoints" / "epoch000.ckpt")["global_step"] == 2  # the best: the first validation
+    last = _weights(out / "checkpoints" / "last.ckpt")
+    assert last["global_step"] == 4
+    assert last["ModelNet10DataModule"]["train_position"] == {"epoch": 0, "start": 16}
