@@ -114,9 +114,15 @@ def _plain_eq(a, b) -> bool:
     return norm(a) == norm(b)
 
 
-def check_resume(path: str, module: PoseModule, optimizer_name: str) -> None:
+def check_resume(path: str, module: PoseModule, optimizer_name: str) -> dict:
     """Resuming continues the same training: the checkpoint's hyperparameters (model, loss,
-    readout, data, classes) and optimizer must be this run's."""
+    readout, data, classes) and optimizer must be this run's.
+
+    Returns
+    -------
+    dict
+        ``{"global_step", "epoch"}`` of the checkpoint: where the run resumes (its record lists
+        them under ``resumed``)."""
     ckpt = read_checkpoint(path)
     theirs, ours = ckpt["hyper_parameters"], dict(module.hparams)
     keys = ("model", "loss", "class_names", "loglik_level", "data")
@@ -131,3 +137,4 @@ def check_resume(path: str, module: PoseModule, optimizer_name: str) -> None:
         listed = "; ".join(f"{k}: {a!r} in the checkpoint, {b!r} now" for k, (a, b) in diff.items())
         raise ValueError(f"cannot resume {path} into another configuration ({listed}). Resume with the settings it was "
                          f"trained with, or start afresh elsewhere (resume=false, hydra.run.dir=...).")
+    return {"global_step": int(ckpt.get("global_step", 0)), "epoch": int(ckpt.get("epoch", 0))}

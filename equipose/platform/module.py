@@ -288,7 +288,7 @@ class PoseModule(L.LightningModule):
 
     # Random states travel with checkpoints, so that a run resumed from an epoch-end checkpoint
     # draws the same mapper subsets and augmentations as an uninterrupted one (mid-epoch:
-    # equipose.platform.resume.MidEpochResume restores them again at the first resumed batch).
+    # equipose.platform.resume.ExactResume restores them again where the uninterrupted run has them).
     def on_save_checkpoint(self, checkpoint: dict) -> None:
         checkpoint["rng_states"] = get_rng_states()
 

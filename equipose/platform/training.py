@@ -21,7 +21,7 @@ from .guard import guard_job
 from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finished, check_writable, config_differences,
                       config_fingerprint, write_hydra_files)
 from .provenance import data_fingerprint, environment, resolved_config, run_info
-from .resume import MidEpochResume
+from .resume import ExactResume
 from .schema import check_values
 from .threads import apply_threads
 from .summary import print_summary
@@ -97,7 +97,7 @@ def _callbacks(cfg: DictConfig, with_loggers: bool, info: dict, out: str) -> lis
         if c is None or (name == "lr_monitor" and not with_loggers):
             continue  # switched off (callbacks.<name>=null), or Lightning's LearningRateMonitor without a logger
         result.append(instantiate(c))
-    return [*result, MidEpochResume(), *output_callbacks(info, out)]
+    return [*result, ExactResume(), *output_callbacks(info, out)]
 
 
 def _check_unfinished(cfg: DictConfig, metrics_path: str, config: dict) -> None:
@@ -130,6 +130,16 @@ def _recorded_differences(metrics_path: str, config: dict) -> dict:
     except (OSError, ValueError, AttributeError):
         return {}
     return config_differences(recorded, config) if isinstance(recorded, dict) else {}
+
+
+def _recorded_resumes(metrics_path: str) -> list:
+    """The ``resumed`` list of an unfinished run's record (its earlier restarts), else []."""
+    try:
+        with open(metrics_path) as f:
+            recorded = json.load(f).get("resumed")
+    except (OSError, ValueError, AttributeError):
+        return []
+    return list(recorded) if isinstance(recorded, list) else []
 
 
 def _last_checkpoint(trainer: L.Trainer) -> ModelCheckpoint | None:
@@ -172,7 +182,8 @@ def train(cfg: DictConfig) -> dict | None:
         records this process's ``timing`` (seconds): ``data_s`` (preparing the data, rendering a
         missing set included), ``fit_s`` (training and validation; of the resumed part only, for
         a resumed run), ``test_s``; the ``environment`` and the ``data_fingerprint``
-        (:mod:`equipose.platform.provenance`).
+        (:mod:`equipose.platform.provenance`); and, for a run that was restarted, ``resumed``:
+        one ``{"global_step", "epoch", "git_commit"}`` per restart, where it resumed.
     """
     out = HydraConfig.get().runtime.output_dir
     check_writable(out)
@@ -192,8 +203,9 @@ def train(cfg: DictConfig) -> dict | None:
         datamodule, module = build_training(cfg)
         timing = {"data_s": time.perf_counter() - start}
         resume = resume_path(cfg.ckpt_path, cfg.resume, out, finished)
+        point = None
         if resume is not None:
-            check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
+            point = check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
         write_hydra_files(cfg, out)
         active = loggers(cfg)
         skipped = skipped_items(datamodule)
@@ -201,6 +213,8 @@ def train(cfg: DictConfig) -> dict | None:
             print(f"[equipose] {stage} split: skipped " + ", ".join(f"{n} ({reason})" for reason, n in counts.items()))
         info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config, "skipped": skipped,
                 "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule))}
+        if point is not None:  # every restart of this run: where it resumed, with which code
+            info["resumed"] = [*_recorded_resumes(metrics_path), {**point, "git_commit": info.get("git_commit")}]
         trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
                               plugins=[AtomicCheckpointIO()])
         start = time.perf_counter()

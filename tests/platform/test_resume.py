@@ -1,6 +1,6 @@
-"""Resume is exact mid-epoch: a run stopped after step 2 of 4 and resumed with ``ckpt_path=last``
-ends with the weights and the step-4 validation of an uninterrupted run, and ``last.ckpt``
-holds the end of fit."""
+"""Resume is exact mid-epoch and at an epoch boundary: a run stopped after step 2 of 4 (or after
+its first epoch) and resumed with ``ckpt_path=last`` ends with the weights and the last
+validation of an uninterrupted run, and ``last.ckpt`` holds the end of fit."""
 
 import lightning as L
 import pytest
@@ -101,3 +101,32 @@ def test_last_ckpt_follows_every_validation_not_only_a_new_best(tiny_data, tmp_p
     last = _weights(out / "checkpoints" / "last.ckpt")
     assert last["global_step"] == 4
     assert last["ModelNet10DataModule"]["train_position"] == {"epoch": 0, "start": 16}
+
+
+def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninterrupted_one(tiny_data, tmp_path):
+    """The checkpoint of an epoch's last validation, resumed under a per-epoch schedule: Lightning
+    opens that finished epoch's iterator again (a draw of the global generator), which moved every
+    random grid subset of the mapper after it until the states were restored at the next epoch's
+    start (``equipose.platform.resume.ExactResume``)."""
+    epochs = ["trainer.max_steps=-1", "trainer.val_check_interval=1.0", "trainer.max_epochs=2",
+              "trainer.limit_train_batches=3", "scheduler=cosine"]
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    full.mkdir(), cut.mkdir()
+    train(_cfg(full, tiny_data, *epochs))
+    end = _weights(full / "checkpoints" / "last.ckpt")
+    with pytest.raises(Stopped):
+        train(_cfg(cut, tiny_data, *epochs, stop=3))
+    stopped = _weights(cut / "checkpoints" / "last.ckpt")
+    assert stopped["global_step"] == 3 and stopped["ModelNet10DataModule"]["train_position"] == {"epoch": 1, "start": 0}
+    result = train(_cfg(cut, tiny_data, *epochs, "ckpt_path=last"))
+    import json
+
+    record = json.load(open(cut / "metrics.json"))
+    assert [(r["global_step"], r["epoch"]) for r in record["resumed"]] == [(3, 0)]  # the record says where it restarted
+    assert "resumed" not in json.load(open(full / "metrics.json"))
+    resumed = _weights(cut / "checkpoints" / "last.ckpt")
+    assert resumed["global_step"] == end["global_step"] == 6
+    assert resumed["lr_schedulers"] == end["lr_schedulers"]
+    for key, value in end["state_dict"].items():
+        assert torch.equal(resumed["state_dict"][key], value), key  # the same final weights, to the last bit
+    assert result["val"] == json.load(open(full / "metrics.json"))["val"]
