@@ -84,6 +84,21 @@ def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
     return [("median error (°)", "median_deg"), ("Acc@30°", "acc30"), ("Acc@15°", "acc15")]
 
 
+def restart_notes(jobs: list[dict]) -> list[str]:
+    """One line per finished job whose record lists restarts (``resumed``: the step and epoch of
+    each checkpoint it resumed from): its folder, its overrides and where it restarted. A job
+    restarted exactly equals an uninterrupted one (equipose.platform.resume); the line says which
+    rows rest on a restart all the same."""
+    out = []
+    for j in jobs:
+        points = j.get("resumed") if j["status"] == "done" else None
+        if isinstance(points, list) and points:
+            where = ", ".join(f"step {p.get('global_step')} (epoch {p.get('epoch')}, code {str(p.get('git_commit') or '?')[:12]})"
+                              for p in points if isinstance(p, dict))
+            out.append(f"job {j['job']} ({' '.join(j.get('overrides') or [])}) from {where}")
+    return out
+
+
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
             records: bool = True, invocation: str | None = None) -> dict:
     """Write ``<out_dir>/<table>.{md,csv,seeds.csv,png}`` from a multirun folder, or from several
@@ -129,6 +144,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
              *(f"- environment: {env}" for env in environments(jobs)),
+             *(f"- restarted: {note}" for note in restart_notes(jobs)),
              f"- wall time: {_hours(wall)} summed over the jobs"
              + "".join(f"; {_hours(span)} from the first start to the last end" + (f" of {os.path.basename(os.path.normpath(f))}" if len(folders) > 1 else "")
                        for f, span in zip(folders, spans) if span)

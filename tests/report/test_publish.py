@@ -79,3 +79,18 @@ def test_fewshot_rows_name_their_method_and_the_curves_are_the_means_per_method(
     lines = {c.get_label(): (list(c.lines[0].get_xdata()), list(c.lines[0].get_ydata())) for c in fig.axes[0].containers}
     assert lines == {"ours": ([3.0, 10.0], [115.0, 60.0]), "i2s": ([3.0, 10.0], [125.0, 50.0])}
     assert [t.get_text() for t in fig.axes[0].get_xticklabels()] == ["3", "10"]  # the swept views label the axis
+
+
+def test_a_table_names_the_jobs_that_were_restarted_and_where(tmp_path):
+    import json
+
+    from equipose.report.publish import publish
+
+    sweep = tmp_path / "runs" / "cpu_early-methods"
+    write_sweep(sweep, [("ours", 0, metrics_of(20.0, 0.3, 18.0)), ("fisher", 0, metrics_of(40.0, 0.1, 35.0))])
+    record = sweep / "1" / "metrics.json"
+    data = json.loads(record.read_text())
+    record.write_text(json.dumps({**data, "resumed": [{"global_step": 5625, "epoch": 4, "git_commit": "f9bf471aaaaabbbb"}]}))
+    md = open(publish(str(sweep), "methods", str(tmp_path / "results"))["md"]).read()
+    restarted = [line for line in md.splitlines() if line.startswith("- restarted:")]
+    assert restarted == ["- restarted: job 1 (method=fisher seed=0) from step 5625 (epoch 4, code f9bf471aaaaa)"]
