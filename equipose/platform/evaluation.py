@@ -56,6 +56,46 @@ def _rendered_record(cfg: DictConfig) -> dict | None:
     return None if record is None else {k: v for k, v in record.items() if k != "test_symmetries"}
 
 
+def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
+    """The dataset block of the training run the checkpoint comes from (its ``metrics.json``
+    beside ``checkpoints/``), with this command line's ``dataset.*`` overrides on top — or None
+    where there is no such record, or the command chose another dataset (``dataset=``).
+
+    A checkpoint is evaluated on the data it was trained on unless told otherwise: the default
+    ``dataset`` group names a family (``modelnet10_synth``), and a run of ``experiment=cpu_tier``
+    trained on another member of it (version 2 of the models, in its own folder). The recorded
+    root moves with the data folder (``<data_dir>`` of the record → this run's ``paths.data_dir``); the loader
+    workers and batch size stay this command's. Returns the block and the record's path."""
+    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), "metrics.json")
+    try:
+        with open(record) as f:
+            config = json.load(f).get("config") or {}
+    except (OSError, ValueError, AttributeError):
+        return None
+    trained = config.get("dataset") if config.get("task") == "train" else None
+    if not isinstance(trained, dict) or trained.get("name") != cfg.dataset.name:
+        return None
+    given = [o.split("=", 1)[0].lstrip("+~") for o in HydraConfig.get().overrides.task]
+    if "dataset" in given:
+        return None  # a dataset chosen on the command line is evaluated as chosen
+    trained = json.loads(json.dumps(trained))
+    node = trained.get("datamodule") or {}
+    root = node.get("root")
+    # a record writes the run's folders as <data_dir>, <root_dir>, ... (provenance.resolved_config)
+    folders = {f"<{k}>": str(cfg.paths[k]) for k in ("data_dir", "root_dir", "log_dir") if cfg.paths.get(k)}
+    folders["<output_dir>"] = os.path.dirname(record)
+    for placeholder, folder in folders.items():
+        if isinstance(root, str) and (root == placeholder or root.startswith(placeholder + "/")):
+            node["root"] = folder + root[len(placeholder):]
+    for key in ("num_workers", "batch_size"):  # how fast this machine reads, not which data
+        node.pop(key, None)
+    block = OmegaConf.merge(cfg.dataset, trained)
+    for key in given:
+        if key.startswith("dataset."):
+            OmegaConf.update(block, key[len("dataset."):], OmegaConf.select(cfg, key), force_add=True)
+    return block, record
+
+
 def _check_checkpoint_path(path: str) -> None:
     if path == "last":
         raise FileNotFoundError("ckpt_path=last names a training run's own folder (train.py resumes it); eval.py needs the "
@@ -95,8 +135,10 @@ def evaluate(cfg: DictConfig) -> dict | None:
     """Test a checkpoint on the configured dataset (also across datasets).
 
     Writes ``metrics.json`` and ``predictions.csv`` into the run folder and returns the test
-    metrics. The image size, normalisation and channels are the checkpoint's unless the command
-    line sets them; the readout and the log-likelihood level are this run's. A rendered set
+    metrics. The data are those the checkpoint was trained on where its training run's record
+    lies beside it (:func:`_trained_dataset`; ``dataset=`` chooses others, ``dataset.*`` overrides
+    apply on top); the image size, normalisation and channels are the checkpoint's unless the
+    command line sets them; the readout and the log-likelihood level are this run's. A rendered set
     already on disk is evaluated as rendered (its ``render.json``, recorded in metrics.json),
     whatever ``dataset.datamodule.render`` says; a missing one is rendered with those settings.
     A model with a class embedding is evaluated only on its own class list. In a multirun a
@@ -112,6 +154,13 @@ def evaluate(cfg: DictConfig) -> dict | None:
     if cfg.image_size is None:
         with open_dict(cfg):
             cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
+    trained = _trained_dataset(cfg)
+    if trained is not None:
+        block, record = trained
+        with open_dict(cfg):
+            cfg.dataset = block
+        print(f"[equipose] evaluating on the data the checkpoint was trained on ({record}): "
+              f"{cfg.dataset.datamodule.get('root')} (dataset=... or dataset.datamodule.root=... to choose other data)")
     config = resolved_config(cfg)
     _check_folder(out, config)
     check_data_root(OmegaConf.select(cfg, "dataset.datamodule.root"))

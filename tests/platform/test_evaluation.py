@@ -90,3 +90,32 @@ def test_a_failing_job_of_an_evaluation_sweep_is_reported_and_the_other_runs(emb
     done = json.load(open(sweep / "0" / "metrics.json"))
     assert done["test"]["count"] > 0 and not (sweep / "0" / "failed.json").exists()
     assert "job 1 failed" in proc.stdout
+
+
+def test_a_checkpoint_is_evaluated_on_the_data_it_was_trained_on(tiny_data, tmp_path):
+    """A run trained on another member of the dataset family (here: its own folder, as
+    experiment=cpu_tier's version 2 of the models) is evaluated there by a bare ``ckpt_path``,
+    its record's root moved with the data folder; a ``dataset.*`` override still applies."""
+    import shutil
+
+    other = tiny_data / "synth_elsewhere_32"
+    if not other.exists():
+        shutil.copytree(tiny_data / "modelnet10_synth_32", other)
+    run = tmp_path / "run"
+    run.mkdir()
+    train(compose_cfg("train", [*TINY, f"dataset.datamodule.root={other}"], run, tiny_data))
+    HydraConfig.instance().cfg = None
+    ckpt = run / "checkpoints" / "last.ckpt"
+    moved = tmp_path / "moved"  # the data folder on another machine: the record's root follows it
+    shutil.copytree(tiny_data, moved, ignore=shutil.ignore_patterns("modelnet10_synth_32"))
+    evaluate(_eval_cfg(tmp_path / "bare", moved, f"ckpt_path={ckpt}", render=False))
+    record = json.load(open(tmp_path / "bare" / "metrics.json"))
+    assert record["config"]["dataset"]["datamodule"]["root"] == "<data_dir>/synth_elsewhere_32"  # moved/, this run's data_dir
+    assert record["data_fingerprint"] == json.load(open(run / "metrics.json"))["data_fingerprint"]
+    assert record["config"]["dataset"]["datamodule"]["num_workers"] == 0  # this command's, not the record's
+    assert not (moved / "modelnet10_synth_32").exists()  # the default folder was neither read nor rendered
+    chosen = _eval_cfg(tmp_path / "chosen", tiny_data, f"ckpt_path={ckpt}",
+                       f"dataset.datamodule.root={tiny_data / 'modelnet10_synth_32'}", render=False)
+    evaluate(chosen)
+    assert json.load(open(tmp_path / "chosen" / "metrics.json"))["config"]["dataset"]["datamodule"]["root"] == \
+        "<data_dir>/modelnet10_synth_32"
