@@ -31,11 +31,12 @@ lock: ## Re-resolve every dependency (all extras) into a scratch venv and rewrit
 	mv $(LOCK).new $(LOCK) && rm -rf .venv-lock
 
 # the default suite on two pytest-xdist workers of one thread each, a test file per worker at a time
-# (module fixtures are built once); TEST_WORKERS=0 runs it in this process
+# (module fixtures are built once); TEST_WORKERS=0 runs it in this process. It lists its 15
+# slowest tests: the suite is kept under ~10 minutes on two cores (longer ones are marked slow)
 TEST_WORKERS ?= 2
 
 test: setup ## Run the default (fast) test suite
-	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 test-full: setup ## Run every test, including those marked slow
 	$(PY) -m pytest -q -m ''
