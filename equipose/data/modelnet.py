@@ -41,7 +41,8 @@ from equipose.so3._checks import check_rotations
 from .images import decode_image, to_tensor
 from .label_frame import check_label_frame, to_object_to_camera
 
-__all__ = ["ModelNet10SO3", "SplitIndex", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions"]
+__all__ = ["ModelNet10SO3", "SplitIndex", "CLASSES", "SPLITS", "FEW_SHOT_VIEWS", "prepare", "parse_key", "read_quaternions",
+           "close_lmdb_environments"]
 
 CLASSES = ("bathtub", "bed", "chair", "desk", "dresser", "monitor", "night_stand", "sofa", "table", "toilet")
 SPLITS = {"train": "train_100V", "train_20V": "train_20V", "test": "test_20V"}
@@ -171,7 +172,16 @@ class SplitIndex:
                  classes=np.array(self.classes), rots=self.rots)
 
 
-_ENVS: dict[tuple[str, int], object] = {}
+_ENVS: dict[tuple[str, int], object] = {}  # (LMDB path, process id) → its open read-only environment
+
+
+def close_lmdb_environments() -> None:
+    """Close this process's open LMDB environments (they reopen on the next read). Called before
+    DataLoader workers are forked: a child that inherits an open environment cannot open the
+    same LMDB again ("already open in this process")."""
+    pid = os.getpid()
+    for key in [k for k in _ENVS if k[1] == pid]:
+        _ENVS.pop(key).close()
 
 
 class _Lmdb:

@@ -103,13 +103,14 @@ def test_last_ckpt_follows_every_validation_not_only_a_new_best(tiny_data, tmp_p
     assert last["ModelNet10DataModule"]["train_position"] == {"epoch": 0, "start": 16}
 
 
-def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninterrupted_one(tiny_data, tmp_path):
+@pytest.mark.parametrize("workers", [0, 1])  # a new iterator per epoch; one persistent worker (the tier's)
+def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninterrupted_one(workers, tiny_data, tmp_path):
     """The checkpoint of an epoch's last validation, resumed under a per-epoch schedule: Lightning
     opens that finished epoch's iterator again (a draw of the global generator), which moved every
     random grid subset of the mapper after it until the states were restored at the next epoch's
     start (``equipose.platform.resume.ExactResume``)."""
     epochs = ["trainer.max_steps=-1", "trainer.val_check_interval=1.0", "trainer.max_epochs=2",
-              "trainer.limit_train_batches=3", "scheduler=cosine"]
+              "trainer.limit_train_batches=3", "scheduler=cosine", f"dataset.datamodule.num_workers={workers}"]
     full, cut = tmp_path / "full", tmp_path / "cut"
     full.mkdir(), cut.mkdir()
     train(_cfg(full, tiny_data, *epochs))
