@@ -36,23 +36,37 @@ DISPATCH_VARIABLES = ("ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_ENABLE_I
 convolutions) and of MKL (its matrix products): what makes this CPU compute as an older one does."""
 
 
-def _git(*args: str) -> str | None:
+def _git(*args: str, cwd: str | None = None) -> str | None:
     try:
         return subprocess.run(["git", *args], capture_output=True, text=True, check=True,
-                              cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip()
+                              cwd=cwd or os.path.dirname(os.path.abspath(__file__))).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return None
 
 
+# a checkout's outputs and data, not its code: a worktree whose runs/ or data/ is a link to
+# another checkout's (runs/README.md then reads as deleted) runs the committed code all the same
+NOT_CODE = ("runs", "data")
+
+
+def git_dirty(cwd: str | None = None) -> bool | None:
+    """Whether tracked files of the checkout holding ``cwd`` (default: this package's) differ from
+    its commit, outside :data:`NOT_CODE`; None outside a git checkout."""
+    out = _git("status", "--porcelain", "--untracked-files=no", "--", ":(top)",
+               *(f":(top,exclude){p}" for p in NOT_CODE), cwd=cwd)
+    return None if out is None else bool(out)
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> dict:
-    """``{"git_commit": sha or None, "git_dirty": bool or None}`` of this package's checkout.
+    """``{"git_commit": sha or None, "git_dirty": bool or None}`` of this package's checkout
+    (dirty: a tracked file other than under ``runs/`` and ``data/`` differs, :func:`git_dirty`).
 
     Read when a run first records it and kept for the process (the jobs of a sweep share one
     process and run the code it loaded); ``None`` outside a git checkout (an installed wheel).
     """
     commit = _git("rev-parse", "HEAD")
-    dirty = None if commit is None else bool(_git("status", "--porcelain", "--untracked-files=no"))
+    dirty = None if commit is None else git_dirty()
     return {"git_commit": commit, "git_dirty": dirty}
 
 

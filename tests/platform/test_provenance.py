@@ -54,6 +54,29 @@ def test_the_code_version_is_read_when_recorded():
     assert version["git_commit"] is None or len(version["git_commit"]) == 40
 
 
+def test_a_checkout_is_dirty_for_its_code_not_for_its_runs_or_data_folders(tmp_path):
+    import subprocess
+
+    from equipose.platform.provenance import git_dirty
+
+    def git(*args):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    for name in ("code.py", "runs/README.md", "data/README.md"):
+        _write(tmp_path / name, b"x")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "c")
+    sub = tmp_path / "runs"
+    assert git_dirty(str(tmp_path)) is False
+    (tmp_path / "runs" / "README.md").unlink()  # runs/ replaced by a link to another checkout's
+    (tmp_path / "data" / "README.md").write_bytes(b"y")
+    assert git_dirty(str(tmp_path)) is False and git_dirty(str(sub)) is False
+    (tmp_path / "code.py").write_bytes(b"changed")
+    assert git_dirty(str(sub)) is True  # from any folder of the checkout
+
+
 def _write(path, data: bytes):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(data)
