@@ -9,6 +9,7 @@ import os
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf.errors import ValidationError
 
 from .checkpoints import check_class_names, checkpoint_inputs, load_module, read_checkpoint
 from .folders import check_data_root
@@ -64,8 +65,15 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     A checkpoint is evaluated on the data it was trained on unless told otherwise: the default
     ``dataset`` group names a family (``modelnet10_synth``), and a run of ``experiment=cpu_tier``
     trained on another member of it (version 2 of the models, in its own folder). The recorded
-    root moves with the data folder (``<data_dir>`` of the record → this run's ``paths.data_dir``); the loader
-    workers and batch size stay this command's. Returns the block and the record's path."""
+    root moves with the data folder (``<data_dir>`` of the record → this run's
+    ``paths.data_dir``); the loader workers and batch size stay this command's. Returns the
+    block and the record's path.
+
+    Raises
+    ------
+    ValueError
+        The record's dataset block does not fit this version's dataset settings (a record of
+        older code): naming the record and the way to choose the data outright."""
     record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), "metrics.json")
     try:
         with open(record) as f:
@@ -89,7 +97,12 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
             node["root"] = folder + root[len(placeholder):]
     for key in ("num_workers", "batch_size"):  # how fast this machine reads, not which data
         node.pop(key, None)
-    block = OmegaConf.merge(cfg.dataset, trained)
+    try:
+        block = OmegaConf.merge(cfg.dataset, trained)
+    except (ValidationError, KeyError) as err:
+        raise ValueError(f"the dataset settings of {record} do not fit this version's ({type(err).__name__}: "
+                         f"{str(err).splitlines()[0]}); choose the data outright: dataset=<name> with "
+                         f"dataset.datamodule.root=<folder>.") from None
     for key in given:
         if key.startswith("dataset."):
             OmegaConf.update(block, key[len("dataset."):], OmegaConf.select(cfg, key), force_add=True)

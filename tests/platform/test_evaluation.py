@@ -119,3 +119,19 @@ def test_a_checkpoint_is_evaluated_on_the_data_it_was_trained_on(tiny_data, tmp_
     evaluate(chosen)
     assert json.load(open(tmp_path / "chosen" / "metrics.json"))["config"]["dataset"]["datamodule"]["root"] == \
         "<data_dir>/modelnet10_synth_32"
+
+
+def test_a_training_record_whose_dataset_settings_do_not_fit_is_one_clear_error(tiny_data, tmp_path):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    ckpt = run / "checkpoints" / "last.ckpt"
+    ckpt.write_bytes(b"")  # not read: the record is checked first
+    record = {"config": {"task": "train", "dataset": {"name": "modelnet10_synth", "datamodule": {"no_such_key": 1}},
+                         "paths": {}}}
+    (run / "metrics.json").write_text(json.dumps(record))
+    from equipose.platform.evaluation import _trained_dataset
+
+    with pytest.raises(ValueError) as err:
+        _trained_dataset(_eval_cfg(tmp_path / "e", tiny_data, f"ckpt_path={ckpt}", render=False))
+    message = str(err.value)
+    assert "\n" not in message and str(run / "metrics.json") in message and "dataset.datamodule.root=" in message
