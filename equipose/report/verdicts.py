@@ -19,7 +19,7 @@ from .claims import Claim, Outcome, Stat, evaluate, paper_gap
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
 
-__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder"]
+__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder", "declared_rows"]
 
 
 def _float(text: str) -> float:
@@ -106,6 +106,26 @@ def _yardstick(table: str, folder: str, header: str) -> float | None:
     return stat.std if stat.n >= 2 else None
 
 
+_CONF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")
+
+
+def declared_rows(table: str) -> set:
+    """The rows a table is to have: its paper rows, and the values its sweep file
+    (``conf/sweep/<sweep>.yaml``) lists for the table's key (``loss.weights: paper,wigner_d,...``)."""
+    from omegaconf import OmegaConf
+
+    spec = PAPER_TABLES[table]
+    rows = set(reference_rows(table))
+    run, key = spec.get("run"), spec.get("key")
+    path = os.path.join(_CONF, "sweep", f"{run.sweep}.yaml") if run is not None and run.sweep else None
+    if key and path and os.path.isfile(path):
+        params = OmegaConf.select(OmegaConf.load(path), "hydra.sweeper.params") or {}
+        value = params.get(key)
+        if isinstance(value, str) and "(" not in value:  # a plain list, not range(...) or choice(...)
+            rows.update(v.strip() for v in value.split(","))
+    return rows
+
+
 def decide(table: str, folder: str) -> list[Decided]:
     """Every claim of ``table`` decided from ``<folder>/<table>.csv`` (outcome None where the
     folder does not hold the table).
@@ -130,9 +150,11 @@ def decide(table: str, folder: str) -> list[Decided]:
                                   f"{published.path} has no column for: re-publish the table, or fix the claim in "
                                   f"equipose/report/paper_tables.py.")
             stats = {label: cols[header] for label, cols in published.ours.items()}
-            # a row of the table's paper rows that ours has not run yet (a sweep still landing):
-            # insufficient; a row the table does not know stays an error (a claim's typo)
-            not_yet = [r for r in (claim.rows[0], *claim.others(stats)) if r not in stats and r in refs]
+            # a row the table declares (a paper row, a value of its sweep) that ours has not run
+            # yet (a sweep still landing): insufficient; a row the table does not know stays an
+            # error (a claim's typo)
+            known = declared_rows(table)
+            not_yet = [r for r in (claim.rows[0], *claim.others(stats)) if r not in stats and r in known]
             if not_yet:
                 out.append(Decided(table, claim, header, Outcome("insufficient", why=f"{', '.join(not_yet)} not run yet"),
                                    gap, against))

@@ -35,9 +35,13 @@ def test_the_verdict_follows_the_csv_and_swapping_the_rows_flips_it(tmp_path):
     assert swapped.outcome.verdict == "does not hold"
 
 
-def test_claims_of_rows_a_sweep_did_not_run_are_an_error_naming_row_and_table(tmp_path):
-    with pytest.raises(ReportError, match=r"methods.csv \(table methods\): the claim 'ours < ipdf, asymmetric median' names the row 'ipdf'"):
-        _publish_methods(tmp_path, [40.0, 41.0], [50.0, 51.0], peers=("fisher", "laplace"))
+def test_claims_of_rows_the_sweep_has_not_run_yet_are_insufficient_naming_the_row(tmp_path):
+    """A methods table still landing (ipdf, a method of conf/sweep/methods.yaml, not run): its
+    claim is insufficient, the others are decided (a row no one declares: the test below)."""
+    decided = _publish_methods(tmp_path, [40.0, 41.0], [50.0, 51.0], peers=("fisher", "laplace"))
+    assert decided["ours < ipdf, asymmetric median"].outcome.verdict == "insufficient"
+    assert "ipdf not run yet" in decided["ours < ipdf, asymmetric median"].outcome.why
+    assert decided["ours < i2s, asymmetric median"].outcome.verdict == "holds"
 
 
 def test_a_claim_naming_a_metric_its_table_lacks_is_an_error_naming_both(tmp_path, monkeypatch):
@@ -98,3 +102,32 @@ def test_a_claim_on_a_paper_row_that_ours_has_not_run_yet_is_insufficient(tmp_pa
     decided = {d.claim.name(d.header): d.outcome for d in decide("symsol1", str(tmp_path / "out"))}
     assert decided["joint > dist, avg"].verdict == decided["dist > mse, avg"].verdict == "insufficient"
     assert "not run yet" in decided["dist > mse, avg"].why
+
+
+
+def test_a_claim_on_a_row_of_the_sweep_not_run_yet_is_insufficient_and_a_typo_an_error(tmp_path, monkeypatch):
+    """The weights table has no paper rows; its rows are the values conf/sweep/weights.yaml lists.
+    With only `paper` run, the claims against `degree1_heavy` are insufficient; a claim naming a
+    row that neither the paper nor the sweep has stays an error."""
+    import pytest
+
+    from equipose.report import paper_tables
+    from equipose.report.__main__ import main as report
+    from equipose.report.claims import better
+    from equipose.report.errors import ReportError
+    from equipose.report.verdicts import decide, declared_rows
+
+    from .jobs import job
+
+    assert declared_rows("weights") == {"paper", "wigner_d", "uniform", "degree1_heavy"}
+    runs = tmp_path / "runs"
+    for n, seed in enumerate((0, 1)):
+        job(runs, n, ["loss.weights=paper", f"seed={seed}", "experiment=cpu_tier"],
+            {"acc15": 0.5 + seed / 10, "asymmetric/median_deg": 18.0 + seed})
+    assert report([str(runs), "--table", "weights", "--out", str(tmp_path / "out")]) == 0
+    decided = decide("weights", str(tmp_path / "out"))
+    assert {d.outcome.verdict for d in decided} == {"insufficient"} and all("degree1_heavy" in d.outcome.why for d in decided)
+    claims = [better("paper", "degree_one_heavy", "acc15", paper=None)]
+    monkeypatch.setitem(paper_tables.PAPER_TABLES, "weights", {**paper_tables.PAPER_TABLES["weights"], "claims": claims})
+    with pytest.raises(ReportError, match="degree_one_heavy"):
+        decide("weights", str(tmp_path / "out"))
