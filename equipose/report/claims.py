@@ -25,7 +25,9 @@ deviations. Then:
   declares a ``yardstick`` (the evaluation tables: one checkpoint read out several ways), a row
   ``(table, label)`` of the same regime whose standard deviation over seeds stands in for the
   spread of every row of one seed;
-- a row whose mean is not a number (a NaN median) makes the verdict **insufficient**.
+- a row whose mean is not a number (a NaN median) makes the verdict **insufficient**, and so
+  does a row that the table declares (a paper row, or a value its sweep file lists) but has not
+  run yet — a table still landing; a row that nothing declares is an error naming it.
 
 The paper's gap is the same difference on the paper's rows (``paper``: their labels; by default
 the paper rows that match ours, :func:`~equipose.report.figures.matching_reference`) on
