@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import inspect
 import json
 import os
@@ -15,7 +16,7 @@ from .checkpoints import check_class_names, checkpoint_inputs, load_module, read
 from .folders import check_data_root
 from .guard import guard_job
 from .module import PoseModule
-from .outputs import FinishedRunError, RunLock, check_writable, config_differences, write_hydra_files
+from .outputs import FinishedRunError, RunLock, check_writable, config_differences, read_record, write_hydra_files
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .summary import print_summary
 from .threads import apply_threads
@@ -75,18 +76,15 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
         The record's dataset block does not fit this version's dataset settings (a record of
         older code): naming the record and the way to choose the data outright."""
     record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), "metrics.json")
-    try:
-        with open(record) as f:
-            config = json.load(f).get("config") or {}
-    except (OSError, ValueError, AttributeError):
-        return None
+    config = read_record(record).get("config")
+    config = config if isinstance(config, dict) else {}
     trained = config.get("dataset") if config.get("task") == "train" else None
     if not isinstance(trained, dict) or trained.get("name") != cfg.dataset.name:
         return None
     given = [o.split("=", 1)[0].lstrip("+~") for o in HydraConfig.get().overrides.task]
     if "dataset" in given:
         return None  # a dataset chosen on the command line is evaluated as chosen
-    trained = json.loads(json.dumps(trained))
+    trained = copy.deepcopy(trained)
     node = trained.get("datamodule") or {}
     root = node.get("root")
     # a record writes the run's folders as <data_dir>, <root_dir>, ... (provenance.resolved_config)

@@ -29,7 +29,7 @@ from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
            "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
-           "check_writable"]
+           "check_writable", "read_record"]
 
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger",
                 "threads")  # how fast a job runs (equipose.platform.threads), not what it computes
@@ -49,6 +49,17 @@ NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",
 # them skips them instead of refusing their folders
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
                     ("dataset.datamodule.render.models_version", 1))
+
+
+def read_record(path: str) -> dict:
+    """A run's ``metrics.json`` as a dict, or ``{}`` where it is missing, unreadable or not an
+    object (the callers read one field of an earlier attempt's record, and go on without it)."""
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
 
 
 def atomic_write_text(path: str, text: str) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import warnings
@@ -19,7 +18,7 @@ from .folders import check_data_root
 from .checkpoints import LAST, check_resume, resume_path
 from .guard import guard_job
 from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finished, check_writable, config_differences,
-                      config_fingerprint, write_hydra_files)
+                      config_fingerprint, read_record, write_hydra_files)
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .resume import ExactResume
 from .schema import check_values
@@ -124,21 +123,13 @@ def _check_unfinished(cfg: DictConfig, metrics_path: str, config: dict) -> None:
 
 
 def _recorded_differences(metrics_path: str, config: dict) -> dict:
-    try:
-        with open(metrics_path) as f:
-            recorded = json.load(f).get("config")
-    except (OSError, ValueError, AttributeError):
-        return {}
+    recorded = read_record(metrics_path).get("config")
     return config_differences(recorded, config) if isinstance(recorded, dict) else {}
 
 
 def _recorded_resumes(metrics_path: str) -> list:
     """The ``resumed`` list of an unfinished run's record (its earlier restarts), else []."""
-    try:
-        with open(metrics_path) as f:
-            recorded = json.load(f).get("resumed")
-    except (OSError, ValueError, AttributeError):
-        return []
+    recorded = read_record(metrics_path).get("resumed")
     return list(recorded) if isinstance(recorded, list) else []
 
 

@@ -138,7 +138,7 @@ def decide(table: str, folder: str) -> list[Decided]:
     """
     published = read_table(folder, table)
     refs = reference_rows(table)
-    out = []
+    out, known = [], None
     for claim in table_claims(table):
         header = _header(table, claim)
         metric_paper = claim.paper_metric or claim.metric.removeprefix("asymmetric/")
@@ -153,7 +153,7 @@ def decide(table: str, folder: str) -> list[Decided]:
             # a row the table declares (a paper row, a value of its sweep) that ours has not run
             # yet (a sweep still landing): insufficient; a row the table does not know stays an
             # error (a claim's typo)
-            known = declared_rows(table)
+            known = known if known is not None else declared_rows(table)  # read once per table
             not_yet = [r for r in (claim.rows[0], *claim.others(stats)) if r not in stats and r in known]
             if not_yet:
                 out.append(Decided(table, claim, header, Outcome("insufficient", why=f"{', '.join(not_yet)} not run yet"),
