@@ -6,6 +6,7 @@ checkpoint:
   mode: min
   save_last: false        # last.ckpt is last_checkpoint's: Lightning >= 2.6 writes save_last only beside a new best
   auto_insert_metric_name: false
+  save_on_train_epoch_end: false   # after each validation, where its score is: not at the end of an epoch a restart reopens
 last_checkpoint:          # checkpoints/last.ckpt after every validation, whatever its score: what a killed run resumes from
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${paths.output_dir}/checkpoints

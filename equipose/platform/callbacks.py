@@ -200,12 +200,15 @@ class EpochProgressLine(L.Callback):
     The training loss is the mean of the epoch's per-step losses (rank zero's batches); the
     validation median is the last value of ``monitor`` in ``trainer.callback_metrics`` (this
     epoch's validation, which Lightning runs before ``on_train_epoch_end``); "—" where no
-    validation has run yet. Only rank zero prints.
+    validation has run yet. Only rank zero prints. An epoch in which this process ran no
+    training batch prints nothing: on a restart from an epoch's last checkpoint, Lightning opens
+    that finished epoch again and ends it at once.
     """
 
     def __init__(self, always: bool = False, stream=None, monitor: str = "val/median_deg"):
         self.always, self._stream, self.monitor = bool(always), stream, monitor
         self._losses: list[float] = []
+        self._batches = 0
         self._fit_start = self._epoch_start = None
 
     @property
@@ -222,9 +225,10 @@ class EpochProgressLine(L.Callback):
         self._fit_start = time.perf_counter()
 
     def on_train_epoch_start(self, trainer, pl_module):
-        self._losses, self._epoch_start = [], time.perf_counter()
+        self._losses, self._batches, self._epoch_start = [], 0, time.perf_counter()
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        self._batches += 1
         loss = outputs.get("loss") if isinstance(outputs, dict) else outputs
         if torch.is_tensor(loss):
             self._losses.append(float(loss.detach()))
@@ -242,5 +246,5 @@ class EpochProgressLine(L.Callback):
                 f"val median {val}  {took:.1f} s (total {total / 60:.1f} min)")
 
     def on_train_epoch_end(self, trainer, pl_module):
-        if self._active(trainer):
+        if self._batches and self._active(trainer):
             print(self.line(trainer), file=self.stream, flush=True)

@@ -39,8 +39,10 @@ NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), (
 # loader processes (${equipose.cpus:N}, resolved per machine): how fast batches come, not what they hold
 NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",
                      # which checkpoint files a run keeps, not what it computes: last.ckpt moved from
-                     # the best checkpoint's save_last to a callback of its own (Lightning 2.6)
-                     "callbacks.checkpoint.save_last", "callbacks.last_checkpoint")
+                     # the best checkpoint's save_last to a callback of its own (Lightning 2.6), and
+                     # the best one is now chosen after each validation, not at the epoch's end
+                     "callbacks.checkpoint.save_last", "callbacks.checkpoint.save_on_train_epoch_end",
+                     "callbacks.last_checkpoint")
 # keys added after runs were recorded: at their default they are left out of the comparison, so a
 # record without them (an older run) and one with the default value are the same settings. Kept:
 # it protects published results — the reference run of results/{grid_type,grid_level,readout}.md

@@ -2,6 +2,8 @@
 its first epoch) and resumed with ``ckpt_path=last`` ends with the weights and the last
 validation of an uninterrupted run, and ``last.ckpt`` holds the end of fit."""
 
+import warnings
+
 import lightning as L
 import pytest
 import torch
@@ -104,7 +106,8 @@ def test_last_ckpt_follows_every_validation_not_only_a_new_best(tiny_data, tmp_p
 
 
 @pytest.mark.parametrize("workers", [0, 1])  # a new iterator per epoch; one persistent worker (the tier's)
-def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninterrupted_one(workers, tiny_data, tmp_path):
+def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninterrupted_one(workers, tiny_data, tmp_path,
+                                                                                          capsys):
     """The checkpoint of an epoch's last validation, resumed under a per-epoch schedule: Lightning
     opens that finished epoch's iterator again (a draw of the global generator), which moved every
     random grid subset of the mapper after it until the states were restored at the next epoch's
@@ -119,7 +122,15 @@ def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninter
         train(_cfg(cut, tiny_data, *epochs, stop=3))
     stopped = _weights(cut / "checkpoints" / "last.ckpt")
     assert stopped["global_step"] == 3 and stopped["ModelNet10DataModule"]["train_position"] == {"epoch": 1, "start": 0}
-    result = train(_cfg(cut, tiny_data, *epochs, "ckpt_path=last"))
+    capsys.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = train(_cfg(cut, tiny_data, *epochs, "ckpt_path=last"))
+    # the finished epoch Lightning reopens (and ends at once) prints no progress line, and the
+    # best checkpoint does not look for a validation score at its end
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("[equipose] epoch ")]
+    assert [line.split("  ")[0] for line in lines] == ["[equipose] epoch 2/2"]
+    assert not [w for w in caught if "could not find the monitored key" in str(w.message)]
     import json
 
     record = json.load(open(cut / "metrics.json"))

@@ -312,7 +312,8 @@ def test_num_workers_default_to_the_machines_cores_less_one_capped(cores, cap, w
 
 def test_a_run_recorded_with_other_loader_workers_or_progress_line_is_the_same_settings(tmp_path):
     """num_workers now resolves per machine, the epoch line is new, and last.ckpt moved from the
-    best checkpoint's ``save_last`` to a callback of its own: none changes what a run computes, so
+    best checkpoint's ``save_last`` to a callback of its own (the best one now chosen after each
+    validation, ``save_on_train_epoch_end: false``): none changes what a run computes, so
     a finished run recorded with ``num_workers: 4``, no epoch line and the former checkpoint
     callbacks is still skipped (and resumed) as the same settings."""
     from equipose.platform.outputs import config_differences, config_fingerprint
@@ -321,7 +322,8 @@ def test_a_run_recorded_with_other_loader_workers_or_progress_line_is_the_same_s
     here = OmegaConf.to_container(cfg, resolve=True)
     here.pop("hydra")
     former = {k: v for k, v in here["callbacks"].items() if k not in ("epoch_line", "last_checkpoint")}
-    former["checkpoint"] = {**former["checkpoint"], "save_last": True}
+    former["checkpoint"] = {**{k: v for k, v in former["checkpoint"].items() if k != "save_on_train_epoch_end"},
+                            "save_last": True}
     older = {**here, "callbacks": former,
              "dataset": {**here["dataset"], "datamodule": {**here["dataset"]["datamodule"], "num_workers": 4}}}
     assert config_fingerprint(older) == config_fingerprint(here) and config_differences(older, here) == {}
