@@ -122,6 +122,10 @@ def test_a_run_stopped_at_an_epoch_boundary_resumes_to_the_weights_of_an_uninter
         train(_cfg(cut, tiny_data, *epochs, stop=3))
     stopped = _weights(cut / "checkpoints" / "last.ckpt")
     assert stopped["global_step"] == 3 and stopped["ModelNet10DataModule"]["train_position"] == {"epoch": 1, "start": 0}
+    # last.ckpt carries the best checkpoint's record of the validation it follows: a restart knows
+    # that validation's score (it was one validation behind while the best was chosen at the epoch's end)
+    best = next(v for k, v in stopped["callbacks"].items() if "val/median_deg" in k)
+    assert best["best_model_path"].endswith("epoch000.ckpt") and best["current_score"] is not None
     capsys.readouterr()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
