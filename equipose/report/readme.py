@@ -191,12 +191,19 @@ def glance_table(results: str) -> tuple[str, list]:
                for name, folder in REGIMES]
     lines = ["| claim | paper's gap | early: our gap | early: verdict | tier: our gap | tier: verdict |", "|---|---|---|---|---|---|"]
     (_, early), (_, tier) = decided
+    (_, early_folder), (_, tier_folder) = REGIMES
+
+    def verdict_cell(d, folder):
+        """The verdict, linked to the table it was computed from (where that table's page exists)."""
+        if d.outcome is None:
+            return _NOT_RUN
+        page = os.path.join(folder, f"{d.table}.md")
+        verdict = f"**{d.outcome.verdict}**"
+        return f"[{verdict}]({page})" if os.path.isfile(os.path.join(results, page)) else verdict
+
     for e, t in zip(early, tier):
-        link = f"[{e.table}](early/{e.table}.md)"
-        cells = [f"{link}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e), e.outcome.verdict if e.outcome else _NOT_RUN,
-                 _gap_cell(t), f"**{t.outcome.verdict}**" if t.outcome else _NOT_RUN]
-        if e.outcome:
-            cells[3] = f"**{e.outcome.verdict}**"
+        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e), verdict_cell(e, early_folder),
+                 _gap_cell(t), verdict_cell(t, tier_folder)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines), decided
 

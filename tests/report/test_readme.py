@@ -66,13 +66,17 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     shutil.copytree("results/early", results / "early")
     table, _ = glance_table(str(results))
     line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
-    assert line.endswith("| **does not hold** | not yet run | not yet run |")
+    assert line.endswith("| [**does not hold**](early/methods.md) | not yet run | not yet run |")
     jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
                                                                 ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
     publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
     table, _ = glance_table(str(results))
     line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
-    assert line.endswith("| **does not hold** | +20.0° (noise 1.0°) | **holds** |")  # 40 + s against 20 + s: std 1
+    # 40 + s against 20 + s: std 1; each verdict links the table it was computed from
+    assert line.endswith("| [**does not hold**](early/methods.md) | +20.0° (noise 1.0°) | [**holds**](methods.md) |")
+    (results / "early" / "methods.md").unlink()  # a verdict whose table has no page links nothing
+    assert next(row for row in glance_table(str(results))[0].splitlines()
+                if "ours < i2s, asymmetric median" in row).endswith("| **does not hold** | +20.0° (noise 1.0°) | [**holds**](methods.md) |")
     assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
