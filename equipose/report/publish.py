@@ -157,7 +157,8 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
               f"[{table}.seeds.csv]({table}.seeds.csv)):", ""]
     first = _plot_metrics(table, rows)[0][1]
     for lab, r in zip(labels, rows):
-        lines.append(f"- {lab}: " + ", ".join(f"seed {s}: {v:.3f}" for s, v in zip(r["seeds"], r["values"].get(first, []))))
+        per_seed = ", ".join(f"seed {s}: {v:.3f}" for s, v in zip(r["seeds"], r["values"].get(first, [])))
+        lines.append(f"- {lab}: " + (per_seed or "no finished job yet"))
     try:
         os.makedirs(out_dir, exist_ok=True)
         with open(paths["md"], "w") as f:

@@ -94,3 +94,19 @@ def test_a_table_names_the_jobs_that_were_restarted_and_where(tmp_path):
     md = open(publish(str(sweep), "methods", str(tmp_path / "results"))["md"]).read()
     restarted = [line for line in md.splitlines() if line.startswith("- restarted:")]
     assert restarted == ["- restarted: job 1 (method=fisher seed=0) from step 5625 (epoch 4, code f9bf471aaaaa)"]
+
+
+def test_a_row_whose_only_job_is_running_says_so_among_the_per_seed_values(tmp_path):
+    import json
+
+    from equipose.platform.outputs import RunLock
+    from equipose.report.publish import publish
+
+    sweep = tmp_path / "runs" / "cpu_early-methods"
+    write_sweep(sweep, [("ours", 0, metrics_of(20.0, 0.3, 18.0)), ("fisher", 0, metrics_of(40.0, 0.1, 35.0))])
+    running = sweep / "1"  # fisher's job, started again: its record has no test metrics yet
+    (running / "metrics.json").write_text(json.dumps({"overrides": ["method=fisher", "seed=0"], "val": {"median_deg": 50.0}}))
+    with RunLock(str(running)):
+        md = open(publish(str(sweep), "methods", str(tmp_path / "results"), records=False)["md"]).read()
+    assert "| fisher | ours | 0/1 (1 running) |" in md
+    assert "- ours: seed 0: 18.000\n- fisher: no finished job yet" in md
