@@ -116,3 +116,19 @@ def test_the_front_pages_results_table_is_the_early_methods_csv():
         assert (med, med_std) == (round(float(r["asymmetric median_mean"]), 1), round(float(r["asymmetric median_std"]), 1)), name
         assert (acc, acc_std) == (round(float(r["asymmetric Acc@30_mean"]), 3), round(float(r["asymmetric Acc@30_std"]), 3)), name
         assert float(cells[4].rstrip("°")) == float(p["median_mean"]) and float(cells[5]) == float(p["Acc@30_mean"]), name
+
+
+def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
+    """README.md's paragraph on the tier quotes the 14-epoch row of results/convergence.csv and
+    the row of results/real_meshes.csv (mean ± std as rounded there, and how many seeds)."""
+    readme = " ".join(open("README.md").read().split())
+    conv = _csv("results/convergence.csv")["14"]
+    real = next(iter(_csv("results/real_meshes.csv").values()))
+    m = re.search(r"asymmetric median of ([\d.]+) ± ([\d.]+)° and Acc@15 ([\d.]+) \((\d+) seeds", readme)
+    assert m, "the tier's sentence is missing from README.md"
+    assert (float(m[1]), float(m[2])) == (round(float(conv["asymmetric median_mean"]), 1), round(float(conv["asymmetric median_std"]), 1))
+    assert float(m[3]) == round(float(conv["asymmetric Acc@15_mean"]), 3) and m[4] == conv["jobs_done"]
+    m = re.search(r"class-mean median of ([\d.]+) ± ([\d.]+)° with Acc@15 ([\d.]+) .*?\((\d+) of (\d+) seeds", readme)
+    assert m, "the real-mesh sentence is missing from README.md"
+    assert (float(m[1]), float(m[2])) == (round(float(real["median_mean"]), 1), round(float(real["median_std"]), 1))
+    assert float(m[3]) == round(float(real["Acc@15_mean"]), 3) and (m[4], m[5]) == (real["jobs_done"], real["jobs"])
