@@ -36,4 +36,5 @@ batch_size: 64
 ckpt_path: null          # "last" resumes the run in this output directory (also automatic, see `resume`)
 resume: true             # an unfinished run whose folder has checkpoints/last.ckpt continues from it
 skip_if_done: true       # a job whose metrics.json holds test metrics is not run again
+reuse_runs: false        # true: a job whose settings a finished run under paths.log_dir trained is copied from it, not trained again
 sweep_tag: ""            # appended to the multirun folder name (it is otherwise the same for the same command)

@@ -52,6 +52,12 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
     return os.path.join("runs", task, "multirun", name)
 
 
+# the tables share runs: a table's default row (and the 5-trial table's seeds, the evaluation
+# tables' reference) is one configuration, trained once and copied into each table's sweep
+# (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name)
+REUSE = "reuse_runs=true"
+
+
 def commands(table: str, regime: str = "tier", out: str | None = None) -> list[list[str]]:
     """The argument lists (after ``python``) that reproduce ``table`` in ``regime`` (one of
     :data:`REGIMES`: the CPU tier, the early-training regime, the paper's recipe on a GPU), the
@@ -94,15 +100,15 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         folders = [folder]
     elif t.evaluation:
         reference = os.path.join("runs", "train", f"{experiment}_reference")
-        out.append(["train.py", f"experiment={experiment}", *device, f"hydra.run.dir={reference}"])
+        out.append(["train.py", f"experiment={experiment}", *device, REUSE, f"hydra.run.dir={reference}"])
         evals = [f"ckpt_path={os.path.join(reference, 'checkpoints', 'last.ckpt')}", f"sweep={t.sweep}", *extra]
         out.append(["eval.py", "-m", *evals])
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
-        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra])
+        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE])
         folders = [_sweep_folder("train", experiment, t.sweep, extra)]
         for more in more_seeds:
-            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more])
+            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
     # results/README.md quotes the tier's tables and the early regime's (results/early/)

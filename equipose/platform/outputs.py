@@ -31,7 +31,7 @@ __all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprin
            "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
            "check_writable", "read_record"]
 
-NOT_COMPARED = ("paths", "hydra", "skip_if_done", "resume", "ckpt_path", "sweep_tag", "logger",
+NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "sweep_tag", "logger",
                 "threads")  # how fast a job runs (equipose.platform.threads), not what it computes
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),
                        ("trainer", "default_root_dir"),

@@ -150,6 +150,7 @@ class TrainSchema(_Common):
     ckpt_path: Optional[str] = None
     resume: bool = True  # an unfinished run with checkpoints/last.ckpt continues from it
     skip_if_done: bool = True
+    reuse_runs: bool = False
     model: Any = MISSING
     loss: LossSchema = field(default_factory=LossSchema)
     optimizer: Any = MISSING
@@ -162,7 +163,7 @@ class EvalSchema(_Common):
     ckpt_path: str = MISSING
 
 
-_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "resume", "ckpt_path", "experiment", "sweep", "threads=")
+_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "experiment", "sweep", "threads=")
 
 
 _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"
@@ -171,7 +172,7 @@ _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"
 def sweep_id(experiment, sweep, overrides, task: str = "train") -> str:
     """The folder name of a multirun: ``<experiment>-<sweep>`` and, when other overrides were
     given on the command line, 8 hex digits of their hash (sorted, so their order does not
-    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``resume`` and — for training,
+    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``reuse_runs``, ``resume`` and — for training,
     where ``ckpt_path=last`` means "resume" — ``ckpt_path`` excluded; an evaluation sweep's
     checkpoint is part of its name). The same command gives the same folder — the basis of skip
     and resume.

@@ -22,6 +22,7 @@ from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finis
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .resume import ExactResume
 from .schema import check_values
+from .shared_runs import copy_finished_run, find_finished_run
 from .threads import apply_threads
 from .summary import print_summary
 
@@ -174,7 +175,10 @@ def train(cfg: DictConfig) -> dict | None:
         missing set included), ``fit_s`` (training and validation; of the resumed part only, for
         a resumed run), ``test_s``; the ``environment`` and the ``data_fingerprint``
         (:mod:`equipose.platform.provenance`); and, for a run that was restarted, ``resumed``:
-        one ``{"global_step", "epoch", "git_commit"}`` per restart, where it resumed.
+        one ``{"global_step", "epoch", "git_commit"}`` per restart, where it resumed. With
+        ``reuse_runs=true``, a finished run of the same settings elsewhere under
+        ``paths.log_dir`` is copied here instead (:mod:`equipose.platform.shared_runs`; its
+        record gains ``shared_from``).
     """
     out = HydraConfig.get().runtime.output_dir
     check_writable(out)
@@ -188,6 +192,13 @@ def train(cfg: DictConfig) -> dict | None:
         if not finished:
             _check_unfinished(cfg, metrics_path, config)
         check_values(cfg)
+        if cfg.reuse_runs and not finished and not os.path.isfile(os.path.join(out, LAST)):
+            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out)
+            if shared is not None:
+                write_hydra_files(cfg, out)
+                info = run_info(cfg)
+                return copy_finished_run(shared, out, cfg.paths.log_dir,
+                                         {"overrides": info["overrides"], "output_dir": info["output_dir"]})
         apply_threads(cfg)
         L.seed_everything(cfg.seed, workers=True)
         start = time.perf_counter()

@@ -19,7 +19,7 @@ __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "forma
            "job_wall_seconds", "read_json", "nan_notes"]
 
 # overrides that say how or where a job ran, not what it computed (threads: equipose.platform.threads)
-_IGNORED = ("paths.", "hydra.", "skip_if_done=", "resume=", "sweep_tag=", "threads=")
+_IGNORED = ("paths.", "hydra.", "skip_if_done=", "reuse_runs=", "resume=", "sweep_tag=", "threads=")
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:

@@ -110,3 +110,17 @@ def test_a_row_whose_only_job_is_running_says_so_among_the_per_seed_values(tmp_p
         md = open(publish(str(sweep), "methods", str(tmp_path / "results"), records=False)["md"]).read()
     assert "| fisher | ours | 0/1 (1 running) |" in md
     assert "- ours: seed 0: 18.000\n- fisher: no finished job yet" in md
+
+
+def test_a_job_copied_from_a_run_of_the_same_settings_is_named_with_that_run(tmp_path):
+    from equipose.report.publish import publish
+
+    from .sweeps import metrics, sweep
+
+    jobs = [("ours", 0, metrics(20.0)), ("fisher", 0, metrics(40.0))]
+    folder = sweep(tmp_path / "runs" / "cpu_tier-methods", jobs,
+                   shared_from=lambda n, value, seed: "train/multirun/cpu_tier-seeds/0" if value == "ours" else None)
+    md = open(publish(str(folder), "methods", str(tmp_path / "results"), records=False)["md"]).read()
+    shared = [line for line in md.splitlines() if line.startswith("- shared: ")]
+    assert shared == ["- shared: job 0 (method=ours seed=0 paths.data_dir=/x) is the run of train/multirun/cpu_tier-seeds/0 "
+                      "(the same settings)"]

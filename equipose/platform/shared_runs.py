@@ -1,0 +1,125 @@
+"""One training per setting across tables: with ``reuse_runs=true`` a job whose settings some
+finished run under ``paths.log_dir`` already trained is not trained again — that run is
+copied into the job's folder, and its record says where from.
+
+Several tables hold the same run: the default row of the methods, parametrization, loss,
+mapper, lmax and equivariant tables, the weights table's ``paper`` row, the 5-trial table's
+seeds and the convergence table's longest schedule are, seed by seed, one configuration.
+
+- :func:`find_finished_run` — the finished run of a configuration under a log folder.
+- :func:`copy_finished_run` — that run copied into a job's folder (``metrics.json`` with
+  ``shared_from``, its predictions, plots and checkpoints; ``times.json`` its run time).
+
+"Finished" and "the same settings" are what a re-run's skip means (:func:`check_finished`):
+test metrics in ``metrics.json``, and the same fingerprint or the same comparable configuration.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shutil
+
+from .outputs import atomic_write_text, config_differences
+
+__all__ = ["find_finished_run", "copy_finished_run", "PATTERNS"]
+
+# run folders under paths.log_dir: single runs (train/<name>/<time>, or a hydra.run.dir such as
+# reproduce's train/<experiment>_reference) and sweep jobs (train/multirun/<sweep>/<job>)
+PATTERNS = ("train/*/metrics.json", "train/*/*/metrics.json", "train/multirun/*/*/metrics.json")
+COPIED = ("predictions.csv", "error_histograms.png", "train.log", "plots", "checkpoints")
+
+
+def _record(path: str) -> dict | None:
+    try:
+        with open(path) as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        return None  # a record being written, or not one of ours: not a candidate
+    return record if isinstance(record, dict) and "test" in record and isinstance(record.get("config"), dict) else None
+
+
+def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str | None = None) -> str | None:
+    """The folder of a finished run of ``config`` under ``log_dir``, or None.
+
+    Parameters
+    ----------
+    log_dir : str
+        ``paths.log_dir``; searched with :data:`PATTERNS`.
+    fingerprint, config : str, dict
+        :func:`config_fingerprint` and the resolved configuration of the job asked for.
+    exclude : str, optional
+        The job's own folder.
+
+    Returns
+    -------
+    str or None
+        Of several, a run that was never restarted first, then the earliest finished; a copy
+        is followed to the run it copies (its ``shared_from``), so that every table that shares
+        a run shares the same one.
+    """
+    found = []
+    for pattern in PATTERNS:
+        for path in glob.glob(os.path.join(log_dir, pattern)):
+            folder = os.path.dirname(path)
+            if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
+                continue
+            record = _record(path)
+            if record is None or "shared_from" in record:
+                continue
+            if record.get("config_fingerprint") == fingerprint or config_differences(record["config"], config) == {}:
+                found.append((bool(record.get("resumed")), os.path.getmtime(path), os.path.realpath(folder)))
+    return min(found)[2] if found else None
+
+
+def _times(folder: str) -> dict:
+    """A run's (start, end): its records' ``times.json`` where it is a published record, else
+    when ``.hydra/config.yaml`` (start) and ``metrics.json`` (end) were last written."""
+    recorded = os.path.join(folder, "times.json")
+    if os.path.isfile(recorded):
+        with open(recorded) as f:
+            return json.load(f)
+    start = os.path.join(folder, ".hydra", "config.yaml")
+    end = os.path.join(folder, "metrics.json")
+    return {"start": os.path.getmtime(start if os.path.isfile(start) else end), "end": os.path.getmtime(end)}
+
+
+def _link_or_copy(src: str, dst: str) -> None:
+    if os.path.isdir(src):
+        shutil.copytree(src, dst, copy_function=_link_or_copy, dirs_exist_ok=True)
+        return
+    try:
+        os.link(src, dst)  # checkpoints: one file on disk for both folders
+    except OSError:
+        shutil.copy2(src, dst)
+
+
+def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> dict:
+    """Copy the finished run ``src`` into the job folder ``dst``.
+
+    Parameters
+    ----------
+    src, dst : str
+        The finished run's folder and the job's.
+    log_dir : str
+        ``shared_from`` is written relative to it (the folders move with ``runs/``).
+    record_fields : dict
+        Fields of the job's own ``metrics.json`` that replace the copied run's (``output_dir``,
+        ``overrides``: what this job was asked as).
+
+    Returns
+    -------
+    dict
+        ``{"val", "test"}`` of the copied run (what :func:`train` returns).
+    """
+    with open(os.path.join(src, "metrics.json")) as f:
+        record = json.load(f)
+    for name in COPIED:
+        if os.path.exists(os.path.join(src, name)):
+            _link_or_copy(os.path.join(src, name), os.path.join(dst, name))
+    atomic_write_text(os.path.join(dst, "times.json"), json.dumps(_times(src)))
+    record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
+    atomic_write_text(os.path.join(dst, "metrics.json"), json.dumps(record, indent=2, default=str))
+    print(f"[equipose] the same settings finished in {src}: copied here instead of training again (reuse_runs=false trains)")
+    return {"val": record.get("val", {}), "test": record["test"]}

@@ -1,0 +1,86 @@
+"""``reuse_runs=true``: a job whose settings a finished run under ``paths.log_dir`` trained is
+that run, copied (metrics, predictions, checkpoints) with ``shared_from``; other settings train."""
+
+import json
+import os
+
+
+from equipose.platform.outputs import config_fingerprint
+from equipose.platform.shared_runs import find_finished_run
+from equipose.platform.training import train
+
+from .conftest import compose_cfg
+from .test_resume import STEPS
+
+SHORT = [*STEPS, "trainer.max_steps=2"]
+
+
+def _job(log, sweep, tiny_data, *extra):
+    out = log / "train" / "multirun" / sweep / "0"
+    out.mkdir(parents=True)
+    return out, compose_cfg("train", [*SHORT, f"paths.log_dir={log}", *extra], out, tiny_data)
+
+
+def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(tiny_data, tmp_path):
+    log = tmp_path / "runs"
+    first, cfg = _job(log, "tier-convergence", tiny_data)
+    trained = train(cfg)
+    shared, cfg = _job(log, "tier-seeds", tiny_data, "reuse_runs=true")
+    result = train(cfg)
+    record = json.load(open(shared / "metrics.json"))
+    original = json.load(open(first / "metrics.json"))
+    assert result["test"] == trained["test"] == record["test"] and record["shared_from"] == "train/multirun/tier-convergence/0"
+    assert record["output_dir"] == str(shared) and record["config_fingerprint"] == original["config_fingerprint"]
+    assert record["timing"] == original["timing"]  # the time it took is the original run's
+    times = json.load(open(shared / "times.json"))
+    assert times["start"] == os.path.getmtime(first / ".hydra" / "config.yaml") and times["end"] == os.path.getmtime(first / "metrics.json")
+    assert os.path.samefile(shared / "checkpoints" / "last.ckpt", first / "checkpoints" / "last.ckpt")  # linked, not copied
+    assert (shared / "predictions.csv").read_text() == (first / "predictions.csv").read_text()
+    assert (shared / ".hydra" / "config.yaml").is_file()
+    assert train(cfg)["test"] == trained["test"]  # run again: a finished job of its folder, skipped
+    other, cfg = _job(log, "tier-seeds-1", tiny_data, "reuse_runs=true", "seed=1")
+    train(cfg)
+    assert "shared_from" not in json.load(open(other / "metrics.json"))  # another seed: trained
+    # without reuse_runs the same settings train again
+    again, cfg = _job(log, "tier-weights", tiny_data)
+    train(cfg)
+    assert "shared_from" not in json.load(open(again / "metrics.json"))
+
+
+def _record(folder, fingerprint, resumed=None, mtime=1000.0):
+    folder.mkdir(parents=True)
+    data = {"test": {"median_deg": 1.0}, "config": {"seed": 0}, "config_fingerprint": fingerprint}
+    if resumed:
+        data["resumed"] = resumed
+    (folder / "metrics.json").write_text(json.dumps(data))
+    os.utime(folder / "metrics.json", (mtime, mtime))
+
+
+def test_the_run_found_is_a_never_restarted_one_then_the_earliest_and_never_a_copy(tmp_path):
+    log = tmp_path / "runs"
+    runs = log / "train" / "multirun"
+    config = {"seed": 0}
+    fp = config_fingerprint(config)
+    assert find_finished_run(str(log), fp, config) is None
+    _record(runs / "a" / "0", fp, resumed=[{"global_step": 3}], mtime=1000.0)
+    assert find_finished_run(str(log), fp, config) == os.path.realpath(runs / "a" / "0")
+    _record(runs / "b" / "0", fp, mtime=3000.0)
+    _record(runs / "c" / "0", fp, mtime=2000.0)
+    assert find_finished_run(str(log), fp, config) == os.path.realpath(runs / "c" / "0")  # not restarted, earliest
+    assert find_finished_run(str(log), fp, config, exclude=str(runs / "c" / "0")) == os.path.realpath(runs / "b" / "0")
+    _record(log / "train" / "cpu_tier" / "2026-01-01_00-00-00", fp, mtime=500.0)  # a single run counts too
+    assert find_finished_run(str(log), fp, config).endswith("2026-01-01_00-00-00")
+    _record(log / "train" / "cpu_tier_reference", fp, mtime=400.0)  # and one in a folder of its own (hydra.run.dir)
+    assert find_finished_run(str(log), fp, config).endswith("cpu_tier_reference")
+    copy = runs / "d" / "0"
+    _record(copy, fp, mtime=100.0)
+    data = json.load(open(copy / "metrics.json"))
+    (copy / "metrics.json").write_text(json.dumps({**data, "shared_from": "train/multirun/c/0"}))
+    os.utime(copy / "metrics.json", (100.0, 100.0))
+    assert not find_finished_run(str(log), fp, config).endswith("d/0")  # a copy is not a run of its own
+    other = {"seed": 1}
+    assert find_finished_run(str(log), config_fingerprint(other), other) is None
+    (runs / "e" / "0").mkdir(parents=True)
+    (runs / "e" / "0" / "metrics.json").write_text('{"val": {}, "conf')  # being written: not a candidate
+    assert find_finished_run(str(log), config_fingerprint(other), other) is None
+
