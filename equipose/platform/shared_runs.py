@@ -69,7 +69,7 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
             if record is None or "shared_from" in record:
                 continue
             if record.get("config_fingerprint") == fingerprint or config_differences(record["config"], config) == {}:
-                found.append((bool(record.get("resumed")), os.path.getmtime(path), os.path.realpath(folder)))
+                found.append((bool(record.get("resumed")), os.path.getmtime(path), folder))  # as under log_dir
     return min(found)[2] if found else None
 
 

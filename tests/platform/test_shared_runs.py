@@ -57,17 +57,19 @@ def _record(folder, fingerprint, resumed=None, mtime=1000.0):
 
 
 def test_the_run_found_is_a_never_restarted_one_then_the_earliest_and_never_a_copy(tmp_path):
+    (tmp_path / "elsewhere").mkdir()
     log = tmp_path / "runs"
+    log.symlink_to(tmp_path / "elsewhere")  # a worktree's runs/ linked to another checkout's: paths stay under log_dir
     runs = log / "train" / "multirun"
     config = {"seed": 0}
     fp = config_fingerprint(config)
     assert find_finished_run(str(log), fp, config) is None
     _record(runs / "a" / "0", fp, resumed=[{"global_step": 3}], mtime=1000.0)
-    assert find_finished_run(str(log), fp, config) == os.path.realpath(runs / "a" / "0")
+    assert find_finished_run(str(log), fp, config) == str(runs / "a" / "0")
     _record(runs / "b" / "0", fp, mtime=3000.0)
     _record(runs / "c" / "0", fp, mtime=2000.0)
-    assert find_finished_run(str(log), fp, config) == os.path.realpath(runs / "c" / "0")  # not restarted, earliest
-    assert find_finished_run(str(log), fp, config, exclude=str(runs / "c" / "0")) == os.path.realpath(runs / "b" / "0")
+    assert find_finished_run(str(log), fp, config) == str(runs / "c" / "0")  # not restarted, earliest
+    assert find_finished_run(str(log), fp, config, exclude=str(runs / "c" / "0")) == str(runs / "b" / "0")
     _record(log / "train" / "cpu_tier" / "2026-01-01_00-00-00", fp, mtime=500.0)  # a single run counts too
     assert find_finished_run(str(log), fp, config).endswith("2026-01-01_00-00-00")
     _record(log / "train" / "cpu_tier_reference", fp, mtime=400.0)  # and one in a folder of its own (hydra.run.dir)
