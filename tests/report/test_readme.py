@@ -128,7 +128,8 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert m, "the tier's sentence is missing from README.md"
     assert (float(m[1]), float(m[2])) == (round(float(conv["asymmetric median_mean"]), 1), round(float(conv["asymmetric median_std"]), 1))
     assert float(m[3]) == round(float(conv["asymmetric Acc@15_mean"]), 3) and m[4] == conv["jobs_done"]
-    m = re.search(r"class-mean median of ([\d.]+) ± ([\d.]+)° with Acc@15 ([\d.]+) .*?\((\d+) of (\d+) seeds", readme)
+    m = re.search(r"class-mean median of ([\d.]+) ± ([\d.]+)° with Acc@15 ([\d.]+) .*?\((\d+)(?: of (\d+))? seeds", readme)
     assert m, "the real-mesh sentence is missing from README.md"
     assert (float(m[1]), float(m[2])) == (round(float(real["median_mean"]), 1), round(float(real["median_std"]), 1))
-    assert float(m[3]) == round(float(real["Acc@15_mean"]), 3) and (m[4], m[5]) == (real["jobs_done"], real["jobs"])
+    assert float(m[3]) == round(float(real["Acc@15_mean"]), 3)
+    assert (m[4], m[5] or m[4]) == (real["jobs_done"], real["jobs"])  # "2 of 3 seeds" while one runs, "3 seeds" when done
