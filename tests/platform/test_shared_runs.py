@@ -1,5 +1,6 @@
 """``reuse_runs=true``: a job whose settings a finished run under ``paths.log_dir`` trained is
-that run, copied (metrics, predictions, checkpoints) with ``shared_from``; other settings train."""
+that run, copied (metrics, predictions, checkpoints) with ``shared_from``; other settings train.
+(Without it, the default, a job trains whatever ran elsewhere: every other training test.)"""
 
 import json
 import os
@@ -41,10 +42,6 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
     other, cfg = _job(log, "tier-seeds-1", tiny_data, "reuse_runs=true", "seed=1")
     train(cfg)
     assert "shared_from" not in json.load(open(other / "metrics.json"))  # another seed: trained
-    # without reuse_runs the same settings train again
-    again, cfg = _job(log, "tier-weights", tiny_data)
-    train(cfg)
-    assert "shared_from" not in json.load(open(again / "metrics.json"))
 
 
 def _record(folder, fingerprint, resumed=None, mtime=1000.0):
