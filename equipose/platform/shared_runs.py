@@ -89,6 +89,8 @@ def _link_or_copy(src: str, dst: str) -> None:
     if os.path.isdir(src):
         shutil.copytree(src, dst, copy_function=_link_or_copy, dirs_exist_ok=True)
         return
+    if os.path.exists(dst):
+        return  # copied already (an earlier attempt of this job)
     try:
         os.link(src, dst)  # checkpoints: one file on disk for both folders
     except OSError:
@@ -113,8 +115,12 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
     dict
         ``{"val", "test"}`` of the copied run (what :func:`train` returns).
     """
+    from lightning.pytorch.utilities.rank_zero import rank_zero_only
+
     with open(os.path.join(src, "metrics.json")) as f:
         record = json.load(f)
+    if getattr(rank_zero_only, "rank", 0) != 0:  # the other processes of a multi-process run write nothing
+        return {"val": record.get("val", {}), "test": record["test"]}
     for name in COPIED:
         if os.path.exists(os.path.join(src, name)):
             _link_or_copy(os.path.join(src, name), os.path.join(dst, name))

@@ -83,3 +83,22 @@ def test_the_run_found_is_a_never_restarted_one_then_the_earliest_and_never_a_co
     (runs / "e" / "0" / "metrics.json").write_text('{"val": {}, "conf')  # being written: not a candidate
     assert find_finished_run(str(log), config_fingerprint(other), other) is None
 
+
+
+def test_a_copy_interrupted_and_made_again_completes(tmp_path):
+    from equipose.platform.shared_runs import copy_finished_run
+
+    log = tmp_path / "runs"
+    src, dst = log / "train" / "multirun" / "a" / "0", log / "train" / "multirun" / "b" / "0"
+    (src / "checkpoints").mkdir(parents=True)
+    (src / "checkpoints" / "last.ckpt").write_bytes(b"weights")
+    (src / "predictions.csv").write_text("image,error\n")
+    (src / "metrics.json").write_text(json.dumps({"test": {"median_deg": 3.0}, "val": {}, "overrides": ["seed=0"]}))
+    (dst / "checkpoints").mkdir(parents=True)
+    os.link(src / "checkpoints" / "last.ckpt", dst / "checkpoints" / "last.ckpt")  # where the first attempt stopped
+    for _ in range(2):
+        result = copy_finished_run(str(src), str(dst), str(log), {"overrides": ["seed=0", "sweep=seeds"]})
+    assert result["test"] == {"median_deg": 3.0}
+    record = json.load(open(dst / "metrics.json"))
+    assert record["shared_from"] == "train/multirun/a/0" and record["overrides"] == ["seed=0", "sweep=seeds"]
+    assert (dst / "predictions.csv").read_text() == "image,error\n" and (dst / "checkpoints" / "last.ckpt").read_bytes() == b"weights"
