@@ -23,7 +23,7 @@ import shutil
 
 from .outputs import atomic_write_text, config_differences
 
-__all__ = ["find_finished_run", "copy_finished_run", "PATTERNS"]
+__all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS"]
 
 # run folders under paths.log_dir: single runs (train/<name>/<time>, or a hydra.run.dir such as
 # reproduce's train/<experiment>_reference) and sweep jobs (train/multirun/<sweep>/<job>)
@@ -97,6 +97,12 @@ def _link_or_copy(src: str, dst: str) -> None:
         shutil.copy2(src, dst)
 
 
+def copy_in_progress(folder: str) -> bool:
+    """Whether ``folder`` holds the start of a copy (:func:`copy_finished_run`'s ``times.json``)
+    and no finished record: a job stopped while it was copied."""
+    return os.path.isfile(os.path.join(folder, "times.json"))
+
+
 def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> dict:
     """Copy the finished run ``src`` into the job folder ``dst``.
 
@@ -121,10 +127,12 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
         record = json.load(f)
     if getattr(rank_zero_only, "rank", 0) != 0:  # the other processes of a multi-process run write nothing
         return {"val": record.get("val", {}), "test": record["test"]}
+    # times.json first: it marks the folder as a copy in progress (a training writes none), so that
+    # a copy stopped after the checkpoints is made again rather than resumed from them
+    atomic_write_text(os.path.join(dst, "times.json"), json.dumps(_times(src)))
     for name in COPIED:
         if os.path.exists(os.path.join(src, name)):
             _link_or_copy(os.path.join(src, name), os.path.join(dst, name))
-    atomic_write_text(os.path.join(dst, "times.json"), json.dumps(_times(src)))
     record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
     atomic_write_text(os.path.join(dst, "metrics.json"), json.dumps(record, indent=2, default=str))
     print(f"[equipose] the same settings finished in {src}: copied here instead of training again (reuse_runs=false trains)")

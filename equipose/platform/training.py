@@ -22,7 +22,7 @@ from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finis
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .resume import ExactResume
 from .schema import check_values
-from .shared_runs import copy_finished_run, find_finished_run
+from .shared_runs import copy_finished_run, copy_in_progress, find_finished_run
 from .threads import apply_threads
 from .summary import print_summary
 
@@ -192,7 +192,7 @@ def train(cfg: DictConfig) -> dict | None:
         if not finished:
             _check_unfinished(cfg, metrics_path, config)
         check_values(cfg)
-        if cfg.reuse_runs and not finished and not os.path.isfile(os.path.join(out, LAST)):
+        if cfg.reuse_runs and not finished and (not os.path.isfile(os.path.join(out, LAST)) or copy_in_progress(out)):
             shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out)
             if shared is not None:
                 write_hydra_files(cfg, out)

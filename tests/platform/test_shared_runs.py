@@ -39,6 +39,9 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
     assert (shared / "predictions.csv").read_text() == (first / "predictions.csv").read_text()
     assert (shared / ".hydra" / "config.yaml").is_file()
     assert train(cfg)["test"] == trained["test"]  # run again: a finished job of its folder, skipped
+    (shared / "metrics.json").unlink()  # a copy stopped after its checkpoints: made again, not resumed from them
+    assert train(cfg)["test"] == trained["test"] and "resumed" not in json.load(open(shared / "metrics.json"))
+    assert json.load(open(shared / "metrics.json"))["shared_from"] == "train/multirun/tier-convergence/0"
     other, cfg = _job(log, "tier-seeds-1", tiny_data, "reuse_runs=true", "seed=1")
     train(cfg)
     assert "shared_from" not in json.load(open(other / "metrics.json"))  # another seed: trained
