@@ -55,9 +55,9 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
     Returns
     -------
     str or None
-        Of several, a run that was never restarted first, then the earliest finished; a copy
-        is followed to the run it copies (its ``shared_from``), so that every table that shares
-        a run shares the same one.
+        Of several, a run that was never restarted first, then the earliest finished. A copy
+        (a record with ``shared_from``) is never a candidate, only the run it copies, so that
+        every table that shares a run shares the same one.
     """
     found = []
     for pattern in PATTERNS:
@@ -98,8 +98,9 @@ def _link_or_copy(src: str, dst: str) -> None:
 
 
 def copy_in_progress(folder: str) -> bool:
-    """Whether ``folder`` holds the start of a copy (:func:`copy_finished_run`'s ``times.json``)
-    and no finished record: a job stopped while it was copied."""
+    """Whether ``folder`` holds the start of a copy (:func:`copy_finished_run`'s ``times.json``,
+    which no training writes into its own folder): without a finished record beside it, a job
+    stopped while it was copied."""
     return os.path.isfile(os.path.join(folder, "times.json"))
 
 
