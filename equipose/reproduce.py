@@ -54,7 +54,8 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
 
 # the tables share runs: a table's default row (and the 5-trial table's seeds, the evaluation
 # tables' reference) is one configuration, trained once and copied into each table's sweep
-# (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name)
+# (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name). Not the spread:
+# its jobs are one setting trained again in each environment on purpose
 REUSE = "reuse_runs=true"
 
 

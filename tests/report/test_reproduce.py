@@ -167,3 +167,14 @@ def test_the_spread_table_runs_one_process_per_environment_with_its_variables(mo
     assert cmd[1:3] == ["train.py", "experiment=cpu_tier"]  # no variable left on the command line
     assert (env["ATEN_CPU_CAPABILITY"], env["ONEDNN_MAX_CPU_ISA"], env["MKL_ENABLE_INSTRUCTIONS"]) == ("avx2", "AVX2", "AVX2")
     assert "$ ATEN_CPU_CAPABILITY=avx2 ONEDNN_MAX_CPU_ISA=AVX2 MKL_ENABLE_INSTRUCTIONS=AVX2 python train.py" in capsys.readouterr().out
+
+
+def test_tables_share_the_runs_of_their_settings_but_the_spread_trains_each_environment():
+    """reuse_runs=true on every training of a sweep table and on an evaluation table's reference
+    (one training per setting across tables); never on the spread, whose jobs are one setting
+    trained again in each environment on purpose."""
+    for table in ("methods", "weights", "seeds", "grid_level"):
+        trains = [c for c in commands(table) if "train.py" in c]
+        assert trains and all("reuse_runs=true" in c for c in trains), table
+    spread = [c for c in commands("spread") if "train.py" in c]
+    assert len(spread) > 1 and not any("reuse_runs=true" in c for c in spread)
