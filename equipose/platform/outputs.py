@@ -27,10 +27,14 @@ import tempfile
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
-__all__ = ["AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
+__all__ = ["HOW_A_JOB_RUNS", "AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
            "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
            "check_writable", "read_record"]
 
+# command-line overrides that say how or where a job runs, not what it computes (prefixes): a
+# sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
+# table's row labels (equipose.report) leave them out
+HOW_A_JOB_RUNS = ("paths.", "hydra.", "skip_if_done", "reuse_runs", "resume", "sweep_tag", "threads=")
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "sweep_tag", "logger",
                 "threads")  # how fast a job runs (equipose.platform.threads), not what it computes
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),

@@ -27,6 +27,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from equipose.data.label_frame import LabelFrame
+from equipose.platform.outputs import HOW_A_JOB_RUNS
 
 __all__ = ["register_configs", "sweep_id", "check_values", "cuda_accelerator", "TrainSchema", "EvalSchema", "ModelSchema",
            "ReadoutSchema", "DatasetSchema", "LossSchema", "LabelFrame", "ReadoutMethod", "GridKind", "LossName",
@@ -163,7 +164,7 @@ class EvalSchema(_Common):
     ckpt_path: str = MISSING
 
 
-_NOT_IN_ID = ("paths.", "hydra.", "sweep_tag", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "experiment", "sweep", "threads=")
+_NOT_IN_ID = (*HOW_A_JOB_RUNS, "ckpt_path", "experiment", "sweep")  # experiment and sweep: the name's first part
 
 
 _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"

@@ -12,6 +12,8 @@ import math
 import os
 from collections import defaultdict
 
+from equipose.platform.outputs import HOW_A_JOB_RUNS
+
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
@@ -19,7 +21,7 @@ __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "forma
            "job_wall_seconds", "read_json", "nan_notes"]
 
 # overrides that say how or where a job ran, not what it computed (threads: equipose.platform.threads)
-_IGNORED = ("paths.", "hydra.", "skip_if_done=", "reuse_runs=", "resume=", "sweep_tag=", "threads=")
+_IGNORED = HOW_A_JOB_RUNS
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:

@@ -22,8 +22,9 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
 from equipose.platform.folders import exit_with, output_folder_problem
+from equipose.platform.outputs import HOW_A_JOB_RUNS
 
-_IGNORED = ("paths.", "hydra.", "skip_if_done", "resume", "sweep_tag", "ckpt_path", "threads=")
+_IGNORED = (*HOW_A_JOB_RUNS, "ckpt_path")
 
 
 @dataclass

@@ -137,3 +137,20 @@ def test_reproduce_goes_on_past_a_failing_job_and_reports_it(tiny_data, tmp_path
     assert "cosine" in failed["error"] and "loss=cosine" in failed["overrides"]
     assert "test" in json.load(open(sweep / "1" / "metrics.json")) and not (sweep / "1" / "failed.json").exists()
     assert "1 failed" in (sweep / "report.md").read_text()
+
+
+def test_how_a_job_runs_does_not_make_another_sweep():
+    """The sweep guard compares what a sweep computes: the same sweep run again with
+    ``reuse_runs=true``, other threads or another log folder is the same sweep (its folder is
+    not refused); another loss is not."""
+    from omegaconf import OmegaConf
+
+    from hydra_plugins.equipose_sweeper.guarded_sweeper import _signature
+
+    def sig(*overrides):
+        return _signature(OmegaConf.create({"task": "train", "hydra": {"overrides": {"task": list(overrides)},
+                                                                        "sweeper": {"params": {"seed": "0,1"}}}}))
+
+    first = sig("experiment=cpu_tier", "sweep=weights")
+    assert sig("experiment=cpu_tier", "sweep=weights", "reuse_runs=true", "threads=1", "paths.log_dir=/x") == first
+    assert sig("experiment=cpu_tier", "sweep=weights", "loss=l1") != first
