@@ -21,7 +21,7 @@ import json
 import os
 import shutil
 
-from .outputs import atomic_write_text, config_differences
+from .outputs import atomic_write_text, config_differences, read_record
 
 __all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS"]
 
@@ -31,13 +31,11 @@ PATTERNS = ("train/*/metrics.json", "train/*/*/metrics.json", "train/multirun/*/
 COPIED = ("predictions.csv", "error_histograms.png", "train.log", "plots", "checkpoints")
 
 
-def _record(path: str) -> dict | None:
-    try:
-        with open(path) as f:
-            record = json.load(f)
-    except (OSError, ValueError):
-        return None  # a record being written, or not one of ours: not a candidate
-    return record if isinstance(record, dict) and "test" in record and isinstance(record.get("config"), dict) else None
+def _finished_record(path: str) -> dict | None:
+    """The record at ``path`` where it is a finished run's with its configuration (one being
+    written, or not one of ours, is not a candidate)."""
+    record = read_record(path)
+    return record if "test" in record and isinstance(record.get("config"), dict) else None
 
 
 def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str | None = None) -> str | None:
@@ -65,7 +63,7 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
             folder = os.path.dirname(path)
             if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
                 continue
-            record = _record(path)
+            record = _finished_record(path)
             if record is None or "shared_from" in record:
                 continue
             if record.get("config_fingerprint") == fingerprint or config_differences(record["config"], config) == {}:

@@ -20,8 +20,6 @@ from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "format_markdown", "write_csv", "write_seeds_csv",
            "job_wall_seconds", "read_json", "nan_notes"]
 
-# overrides that say how or where a job ran, not what it computed (threads: equipose.platform.threads)
-_IGNORED = HOW_A_JOB_RUNS
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:
@@ -161,11 +159,11 @@ def environment_label(job: dict, fields: tuple) -> str:
 
 
 def _setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
-    """A job's row key: its overrides less the seed and those of :data:`_IGNORED`, sorted.
-    ``per_seed``: the seed kept (one row per seed, the 5-trial table); ``environment``: fields of
+    """A job's row key: its overrides less the seed and those that say how it ran
+    (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted. ``per_seed``: the seed kept (one row per seed, the 5-trial table); ``environment``: fields of
     the job's recorded environment added as an ``environment=<label>`` entry
     (:func:`environment_label`; one row per environment, the cross-environment table)."""
-    ignored = _IGNORED if per_seed else (*_IGNORED, "seed=")
+    ignored = HOW_A_JOB_RUNS if per_seed else (*HOW_A_JOB_RUNS, "seed=")
     overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
     if per_seed and not any(o.startswith("seed=") for o in overrides):
         overrides.append(f"seed={job.get('seed', 0)}")
