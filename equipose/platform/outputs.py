@@ -27,7 +27,7 @@ import tempfile
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
-__all__ = ["HOW_A_JOB_RUNS", "AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
+__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
            "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
            "check_writable", "read_record"]
 
@@ -66,6 +66,47 @@ def read_record(path: str) -> dict:
     except (OSError, ValueError):
         return {}
     return data if isinstance(data, dict) else {}
+
+
+def run_times(folder: str) -> tuple[float | None, float | None]:
+    """(start, end) of a run in seconds since the epoch.
+
+    ``times.json`` (``{"start", "end"}``) where the folder has one — a published record, or a
+    copy of a shared run, which keep the time of the training they hold — else the modification
+    times of ``.hydra/config.yaml`` (written when the run starts, after its checks) and
+    ``metrics.json`` (written when its test ends); ``(None, None)`` where either is missing.
+
+    Raises
+    ------
+    ValueError
+        ``times.json`` cannot be read, or is not ``{"start": number, "end": number}`` (named).
+    """
+    recorded = os.path.join(folder, "times.json")
+    if os.path.isfile(recorded):
+        try:
+            with open(recorded) as f:
+                data = json.load(f)
+        except (OSError, ValueError) as err:
+            raise ValueError(f"{recorded} cannot be read ({type(err).__name__}: {err}): it holds the run's start and "
+                             f"end; re-run the job, or move its folder out of the sweep.") from None
+        if not (isinstance(data, dict) and all(isinstance(data.get(k), (int, float, type(None))) for k in ("start", "end"))):
+            raise ValueError(f"{recorded} is not {{\"start\": seconds, \"end\": seconds}}: re-run the job, or move its "
+                             f"folder out of the sweep.")
+        return data.get("start"), data.get("end")
+    start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, "metrics.json")
+    if not (os.path.isfile(start) and os.path.isfile(end)):
+        return None, None
+    return os.path.getmtime(start), os.path.getmtime(end)
+
+
+def ran_these_settings(record: dict, fingerprint: str, config: dict) -> bool:
+    """Whether a run's record (``metrics.json``) is of the settings ``fingerprint`` / ``config``:
+    the same fingerprint, or the same comparable configuration (a record whose fingerprint
+    predates a key of :data:`NEW_KEY_DEFAULTS`, or left out fewer keys, holds another fingerprint
+    for the same settings). What a re-run's skip and a shared run both mean by "the same"."""
+    if record.get("config_fingerprint") == fingerprint:
+        return True
+    return isinstance(record.get("config"), dict) and config_differences(record["config"], config) == {}
 
 
 def atomic_write_text(path: str, text: str) -> None:
@@ -247,16 +288,13 @@ def check_finished(skip_if_done: bool, metrics_path: str, fingerprint: str, conf
     if not skip_if_done:
         print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
         return True, None
-    diff = config_differences(done["config"], config) if isinstance(done.get("config"), dict) else None
-    # the recorded configuration decides; the fingerprint is its shortcut. Kept for the runs of the
-    # published tables (as NEW_KEY_DEFAULTS): those recorded when the fingerprint left out fewer
-    # keys (module.channels_last, NEW_KEY_DEFAULTS) hold another fingerprint for the same settings
-    if done.get("config_fingerprint") == fingerprint or diff == {}:
+    if ran_these_settings(done, fingerprint, config):
         print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
         return True, {"val": done.get("val", {}), "test": done["test"]}
-    if diff is None:
+    if not isinstance(done.get("config"), dict):
         raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
                          f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
+    diff = config_differences(done["config"], config)
     listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
     raise FinishedRunError(f"{os.path.dirname(metrics_path)} holds a finished run with other settings ({listed}). Nothing was "
                            f"changed there. Run elsewhere (hydra.run.dir=..., or sweep_tag=... for a sweep) or pass "

@@ -21,7 +21,7 @@ import json
 import os
 import shutil
 
-from .outputs import atomic_write_text, config_differences, read_record
+from .outputs import atomic_write_text, ran_these_settings, read_record, run_times
 
 __all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS"]
 
@@ -66,21 +66,9 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
             record = _finished_record(path)
             if record is None or "shared_from" in record:
                 continue
-            if record.get("config_fingerprint") == fingerprint or config_differences(record["config"], config) == {}:
+            if ran_these_settings(record, fingerprint, config):
                 found.append((bool(record.get("resumed")), os.path.getmtime(path), folder))  # as under log_dir
     return min(found)[2] if found else None
-
-
-def _times(folder: str) -> dict:
-    """A run's (start, end): its records' ``times.json`` where it is a published record, else
-    when ``.hydra/config.yaml`` (start) and ``metrics.json`` (end) were last written."""
-    recorded = os.path.join(folder, "times.json")
-    if os.path.isfile(recorded):
-        with open(recorded) as f:
-            return json.load(f)
-    start = os.path.join(folder, ".hydra", "config.yaml")
-    end = os.path.join(folder, "metrics.json")
-    return {"start": os.path.getmtime(start if os.path.isfile(start) else end), "end": os.path.getmtime(end)}
 
 
 def _link_or_copy(src: str, dst: str) -> None:
@@ -128,7 +116,8 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
         return {"val": record.get("val", {}), "test": record["test"]}
     # times.json first: it marks the folder as a copy in progress (a training writes none), so that
     # a copy stopped after the checkpoints is made again rather than resumed from them
-    atomic_write_text(os.path.join(dst, "times.json"), json.dumps(_times(src)))
+    start, end = run_times(src)
+    atomic_write_text(os.path.join(dst, "times.json"), json.dumps({"start": start, "end": end}))
     for name in COPIED:
         if os.path.exists(os.path.join(src, name)):
             _link_or_copy(os.path.join(src, name), os.path.join(dst, name))

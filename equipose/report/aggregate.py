@@ -12,7 +12,7 @@ import math
 import os
 from collections import defaultdict
 
-from equipose.platform.outputs import HOW_A_JOB_RUNS
+from equipose.platform.outputs import HOW_A_JOB_RUNS, run_times
 
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
@@ -23,18 +23,13 @@ __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "forma
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:
-    """(start, end) of a job in seconds since the epoch: ``times.json`` of a record
-    (:mod:`equipose.report.records`), else the modification times of ``.hydra/config.yaml``
-    (written when the run starts, after its checks) and ``metrics.json`` (written when its test
-    ends)."""
-    recorded = os.path.join(folder, "times.json")
-    if os.path.isfile(recorded):
-        data = read_json(recorded)
-        return data.get("start"), data.get("end")
-    start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, "metrics.json")
-    if not (os.path.isfile(start) and os.path.isfile(end)):
-        return None, None
-    return os.path.getmtime(start), os.path.getmtime(end)
+    """(start, end) of a job (:func:`equipose.platform.outputs.run_times`: a record's or a shared
+    copy's ``times.json``, else its files' modification times); a bad ``times.json`` is a
+    :class:`ReportError` naming it."""
+    try:
+        return run_times(folder)
+    except ValueError as e:
+        raise ReportError(str(e)) from None
 
 
 def job_wall_seconds(folder: str) -> float | None:

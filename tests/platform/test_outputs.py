@@ -205,3 +205,40 @@ def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(
     other = {**config, "seed": 1}
     with pytest.raises(FinishedRunError, match=r"seed: 0 there, 1 now"):
         check_finished(cfg.skip_if_done, str(path), config_fingerprint(other), other)
+
+
+def test_the_same_settings_are_the_same_fingerprint_or_the_same_configuration():
+    from equipose.platform.outputs import ran_these_settings
+
+    config = {"task": "train", "seed": 0, "module": {"loss": {"name": "mse"}}}
+    other = {**config, "seed": 1}
+    assert ran_these_settings({"config_fingerprint": config_fingerprint(config)}, config_fingerprint(config), config)
+    assert ran_these_settings({"config_fingerprint": "old", "config": config}, config_fingerprint(config), config)
+    assert not ran_these_settings({"config_fingerprint": "old", "config": config}, config_fingerprint(other), other)
+    assert not ran_these_settings({"config_fingerprint": "old"}, config_fingerprint(config), config)  # nothing to compare
+
+
+def test_a_runs_times_are_its_times_json_else_its_files_modification_times(tmp_path):
+    from equipose.platform.outputs import run_times
+    from equipose.report.aggregate import job_wall_seconds
+    from equipose.report.errors import ReportError
+
+    (tmp_path / ".hydra").mkdir()
+    (tmp_path / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    assert run_times(str(tmp_path)) == (None, None)  # not finished: no metrics.json
+    (tmp_path / "metrics.json").write_text("{}")
+    os.utime(tmp_path / ".hydra" / "config.yaml", (1000.0, 1000.0))
+    os.utime(tmp_path / "metrics.json", (4600.0, 4600.0))
+    assert run_times(str(tmp_path)) == (1000.0, 4600.0)
+    assert job_wall_seconds(str(tmp_path)) == 3600.0
+    (tmp_path / "times.json").write_text(json.dumps({"start": 10.0, "end": 70.0}))  # a record's or a shared copy's
+    assert run_times(str(tmp_path)) == (10.0, 70.0)
+    assert job_wall_seconds(str(tmp_path)) == 60.0
+    (tmp_path / "times.json").write_text('{"start": 10.0, "end"')  # cut while written
+    with pytest.raises(ValueError, match=r"times\.json cannot be read"):
+        run_times(str(tmp_path))
+    with pytest.raises(ReportError, match=r"times\.json cannot be read"):
+        job_wall_seconds(str(tmp_path))
+    (tmp_path / "times.json").write_text(json.dumps({"start": "noon", "end": 70.0}))
+    with pytest.raises(ValueError, match=r"times\.json is not"):
+        run_times(str(tmp_path))
