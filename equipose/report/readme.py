@@ -7,6 +7,9 @@ fills from a CSV, so that no number of the README is typed by hand:
   (``glance.png``: each claim's gap in units of its noise, per regime) and a table with, per claim,
   the paper's gap and ours with the verdict in each regime — the early-training regime
   (``results/early/``) and the tier (``results/``: "not yet run" until its CSV exists);
+- ``<!-- changed -->`` (a line of its own) becomes "which verdicts changed between the regimes":
+  of the claims decided in both (a verdict other than insufficient in each), how many changed,
+  a table of them with both gaps, and how many are decided in one regime only;
 - ``{early/methods:ours:asymmetric median}`` — a row's mean ± std over seeds in a column of a
   published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
@@ -29,7 +32,7 @@ from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .verdicts import decide, read_table
 
-__all__ = ["render_readme", "write_readme", "fill", "glance_table", "REGIMES"]
+__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "REGIMES"]
 
 REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
@@ -208,6 +211,32 @@ def glance_table(results: str) -> tuple[str, list]:
     return "\n".join(lines), decided
 
 
+def _decided(d) -> bool:
+    return d.outcome is not None and d.outcome.verdict != "insufficient"
+
+
+def changed_verdicts(decided: list) -> str:
+    """"Which verdicts changed between the regimes" (markdown) from :func:`glance_table`'s decided
+    claims: the claims decided in both regimes (a verdict other than insufficient in each), each
+    with both verdicts and gaps and whether it changed, and how many are decided in one only."""
+    (_, early), (_, tier) = decided
+    both = [(e, t) for e, t in zip(early, tier) if _decided(e) and _decided(t)]
+    only_early = sum(_decided(e) and not _decided(t) for e, t in zip(early, tier))
+    only_tier = sum(_decided(t) and not _decided(e) for e, t in zip(early, tier))
+    changed = [(e, t) for e, t in both if e.outcome.verdict != t.outcome.verdict]
+    one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in the early regime only and "
+           f"{only_tier} in the tier only (a table not published there yet, or a row with fewer than 2 seeds).")
+    if not both:
+        return f"No claim is decided in both regimes yet: {one}"
+    lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "
+             f"verdict. {one}", "",
+             "| claim | early: our gap | early: verdict | tier: our gap | tier: verdict | changed |", "|---|---|---|---|---|---|"]
+    for e, t in both:
+        lines.append(f"| {e.table}: {e.claim.name(e.header)} | {_gap_cell(e)} | **{e.outcome.verdict}** | {_gap_cell(t)} | "
+                     f"**{t.outcome.verdict}** | {'yes' if e.outcome.verdict != t.outcome.verdict else '—'} |")
+    return "\n".join(lines)
+
+
 def render_readme(results: str, template: str | None = None, figure: str | None = "glance.png") -> str:
     """The README's text from ``template`` (default ``<results>/README.template.md``); with
     ``figure`` the at-a-glance figure is written to ``<results>/<figure>``."""
@@ -217,8 +246,10 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
             text = f.read()
     except OSError as e:
         raise ReportError(f"{template} cannot be read ({e.strerror}): the README is written from it.") from None
-    if "<!-- glance -->" in text:
+    if "<!-- glance -->" in text or "<!-- changed -->" in text:
         table, decided = glance_table(results)
+        text = text.replace("<!-- changed -->", changed_verdicts(decided))
+    if "<!-- glance -->" in text:
         block = table
         if figure:
             from .figures import glance_chart

@@ -10,7 +10,7 @@ import pytest
 
 from equipose.report.errors import ReportError
 from equipose.report.publish import publish
-from equipose.report.readme import fill, glance_table, render_readme
+from equipose.report.readme import changed_verdicts, fill, glance_table, render_readme
 
 from .sweeps import metrics, sweep
 
@@ -80,6 +80,32 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
+
+
+def test_the_changed_verdicts_are_the_claims_whose_two_regimes_disagree(tmp_path):
+    results = tmp_path / "results"
+    shutil.copytree("results/early", results / "early")
+    _, decided = glance_table(str(results))
+    early = [d for d in decided[0][1] if d.outcome is not None and d.outcome.verdict != "insufficient"]
+    assert changed_verdicts(decided).startswith(f"No claim is decided in both regimes yet: {len(early)} claims are decided "
+                                                f"in the early regime only and 0 in the tier only")
+    # the tier's methods: ours 20 + s against i2s 40 + s (early: does not hold), ipdf 80 + s (early: holds)
+    jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
+                                                                ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
+    publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
+    _, decided = glance_table(str(results))
+    text = changed_verdicts(decided)
+    both = [(e, t) for e, t in zip(*(claims for _, claims in decided))
+            if t.outcome is not None and t.outcome.verdict != "insufficient"]
+    flipped = [e.claim.name(e.header) for e, t in both if e.outcome.verdict != t.outcome.verdict]
+    assert "ours < i2s, asymmetric median" in flipped and "ours < ipdf, asymmetric median" not in flipped
+    assert text.startswith(f"Of the {len(both)} claims decided in both regimes, {len(flipped)} changed verdict. "
+                           f"{len(early) - len(both)} claims are decided in the early regime only and 0 in the tier only")
+    rows = {line.split(" | ")[0].removeprefix("| "): line for line in text.splitlines() if line.startswith("| methods")}
+    assert rows["methods: ours < i2s, asymmetric median"].endswith(
+        "| **does not hold** | +20.0° (noise 1.0°) | **holds** | yes |")
+    assert rows["methods: ours < ipdf, asymmetric median"].endswith("| **holds** | +60.0° (noise 1.0°) | **holds** | — |")
+    assert len(rows) == len(both)
 
 
 @pytest.mark.parametrize("placeholder, message", [
