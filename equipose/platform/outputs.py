@@ -68,6 +68,15 @@ def read_record(path: str) -> dict:
     return data if isinstance(data, dict) else {}
 
 
+def _read_json(path: str, fix: str):
+    """The JSON at ``path``, or a ValueError naming it, why it cannot be read, and ``fix``."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{path} cannot be read ({type(err).__name__}: {err}): {fix}") from None
+
+
 def run_times(folder: str) -> tuple[float | None, float | None]:
     """(start, end) of a run in seconds since the epoch.
 
@@ -83,12 +92,7 @@ def run_times(folder: str) -> tuple[float | None, float | None]:
     """
     recorded = os.path.join(folder, "times.json")
     if os.path.isfile(recorded):
-        try:
-            with open(recorded) as f:
-                data = json.load(f)
-        except (OSError, ValueError) as err:
-            raise ValueError(f"{recorded} cannot be read ({type(err).__name__}: {err}): it holds the run's start and "
-                             f"end; re-run the job, or move its folder out of the sweep.") from None
+        data = _read_json(recorded, "it holds the run's start and end; re-run the job, or move its folder out of the sweep.")
         if not (isinstance(data, dict) and all(isinstance(data.get(k), (int, float, type(None))) for k in ("start", "end"))):
             raise ValueError(f"{recorded} is not {{\"start\": seconds, \"end\": seconds}}: re-run the job, or move its "
                              f"folder out of the sweep.")
@@ -277,12 +281,8 @@ def check_finished(skip_if_done: bool, metrics_path: str, fingerprint: str, conf
     """
     if not os.path.isfile(metrics_path):
         return False, None
-    try:
-        with open(metrics_path) as f:
-            done = json.load(f)
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{metrics_path} cannot be read ({type(err).__name__}: {err}); it is not a run record this "
-                         f"code wrote. Move it away, or choose another folder (hydra.run.dir=...).") from err
+    done = _read_json(metrics_path, "it is not a run record this code wrote. Move it away, or choose another folder "
+                                    "(hydra.run.dir=...).")
     if not isinstance(done, dict) or "test" not in done:
         return False, None
     if not skip_if_done:

@@ -242,3 +242,14 @@ def test_a_runs_times_are_its_times_json_else_its_files_modification_times(tmp_p
     (tmp_path / "times.json").write_text(json.dumps({"start": "noon", "end": 70.0}))
     with pytest.raises(ValueError, match=r"times\.json is not"):
         run_times(str(tmp_path))
+
+
+def test_a_cut_metrics_json_in_the_run_folder_is_named_not_skipped_or_overwritten(tmp_path):
+    from equipose.platform.outputs import check_finished
+
+    path = tmp_path / "metrics.json"
+    path.write_text('{"test": {"median_deg": 12.0}, "con')  # a job stopped while writing it
+    config = {"task": "train", "seed": 0}
+    with pytest.raises(ValueError, match=r"metrics\.json cannot be read \(JSONDecodeError.*not a run record this code wrote"):
+        check_finished(True, str(path), config_fingerprint(config), config)
+    assert path.read_text().endswith('"con')
