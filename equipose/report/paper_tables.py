@@ -241,7 +241,9 @@ PAPER_TABLES = {
                     "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15", "asymmetric median": ASYMMETRIC,
                     "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [better("paper", "degree1_heavy", "acc15", paper=None, note="not a paper claim: the earlier recipe's list"),
-                   better("paper", "degree1_heavy", ASYMMETRIC, paper=None, note="not a paper claim: the earlier recipe's list")],
+                   better("paper", "degree1_heavy", ASYMMETRIC, paper=None, note="not a paper claim: the earlier recipe's list"),
+                   best("paper", ASYMMETRIC, paper=None, note="not a paper claim: the default's reading against the others"),
+                   best("paper", "acc15", paper=None, note="not a paper claim: the default's reading against the others")],
         "rows": {},
     },
     "levers": {
