@@ -180,6 +180,8 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
     """
     a = claim.rows[0]
     others = claim.others(stats)
+    if not others:
+        return Outcome("insufficient", why=f"no row besides {a}")
     for label in (a, *others):
         if label not in stats:
             raise ReportError(f"the claim '{claim.name(header)}' names the row '{label}', which is not a row of ours "

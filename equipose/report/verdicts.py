@@ -19,7 +19,7 @@ from .claims import Claim, Outcome, Stat, evaluate, paper_gap
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
 
-__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder", "declared_rows"]
+__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder", "declared_rows", "sweep_rows"]
 
 
 def _float(text: str) -> float:
@@ -109,21 +109,26 @@ def _yardstick(table: str, folder: str, header: str) -> float | None:
 _CONF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")
 
 
-def declared_rows(table: str) -> set:
-    """The rows a table is to have: its paper rows, and the values its sweep file
-    (``conf/sweep/<sweep>.yaml``) lists for the table's key (``loss.weights: paper,wigner_d,...``)."""
+def sweep_rows(table: str) -> list:
+    """The values the table's sweep file (``conf/sweep/<sweep>.yaml``) lists for the table's key
+    (``loss.weights: paper,wigner_d,...``), in its order; empty where it lists none plainly."""
     from omegaconf import OmegaConf
 
     spec = PAPER_TABLES[table]
-    rows = set(reference_rows(table))
     run, key = spec.get("run"), spec.get("key")
     path = os.path.join(_CONF, "sweep", f"{run.sweep}.yaml") if run is not None and run.sweep else None
     if key and path and os.path.isfile(path):
         params = OmegaConf.select(OmegaConf.load(path), "hydra.sweeper.params") or {}
         value = params.get(key)
         if isinstance(value, str) and "(" not in value:  # a plain list, not range(...) or choice(...)
-            rows.update(v.strip() for v in value.split(","))
-    return rows
+            return [v.strip() for v in value.split(",")]
+    return []
+
+
+def declared_rows(table: str) -> set:
+    """The rows a table is to have: its paper rows, and the values its sweep file lists for the
+    table's key (:func:`sweep_rows`)."""
+    return set(reference_rows(table)) | set(sweep_rows(table))
 
 
 def decide(table: str, folder: str) -> list[Decided]:
@@ -154,7 +159,10 @@ def decide(table: str, folder: str) -> list[Decided]:
             # yet (a sweep still landing): insufficient; a row the table does not know stays an
             # error (a claim's typo)
             known = known if known is not None else declared_rows(table)  # read once per table
-            not_yet = [r for r in (claim.rows[0], *claim.others(stats)) if r not in stats and r in known]
+            # "best of" every row: every row of ours and every value of the sweep, so that a best
+            # is not decided before the sweep's last row has landed
+            labels = [*stats, *(r for r in sweep_rows(table) if r not in stats)]
+            not_yet = [r for r in (claim.rows[0], *claim.others(labels)) if r not in stats and r in known]
             if not_yet:
                 out.append(Decided(table, claim, header, Outcome("insufficient", why=f"{', '.join(not_yet)} not run yet"),
                                    gap, against))

@@ -131,3 +131,34 @@ def test_a_claim_on_a_row_of_the_sweep_not_run_yet_is_insufficient_and_a_typo_an
     monkeypatch.setitem(paper_tables.PAPER_TABLES, "weights", {**paper_tables.PAPER_TABLES["weights"], "claims": claims})
     with pytest.raises(ReportError, match="degree_one_heavy"):
         decide("weights", str(tmp_path / "out"))
+
+
+def test_a_best_of_waits_for_every_row_of_its_sweep_and_follows_the_rows(tmp_path):
+    """The weights table's 'paper best': with two of the sweep's four rows run it is not decided
+    (it names the rows still to come); with all four it follows the numbers, and swapping the
+    best row's numbers with another's flips it."""
+    from .jobs import job
+
+    def decided(values, out):
+        runs = tmp_path / out / "runs"
+        n = 0
+        for row, medians in values.items():
+            for seed, m in enumerate(medians):
+                job(runs, n, [f"loss.weights={row}", f"seed={seed}", "experiment=cpu_tier"],
+                    {"acc15": 0.9 - m / 100, "asymmetric/median_deg": m})
+                n += 1
+        from equipose.report.__main__ import main as report
+
+        assert report([str(runs), "--table", "weights", "--out", str(tmp_path / out / "results")]) == 0
+        return {d.claim.name(d.header): d.outcome for d in decide("weights", str(tmp_path / out / "results"))}
+
+    two = decided({"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0)}, "two")["paper best, asymmetric median"]
+    assert two.verdict == "insufficient" and two.why == "uniform, degree1_heavy not run yet"
+    rows = {"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0), "uniform": (15.0, 16.0), "degree1_heavy": (40.0, 41.0)}
+    four = decided(rows, "four")
+    assert four["paper best, asymmetric median"].verdict == "holds"
+    assert four["paper best, asymmetric median"].against == "uniform" and four["paper best, asymmetric median"].gap == pytest.approx(5.0)
+    assert four["paper best, Acc@15"].verdict == "holds"
+    swapped = decided({**rows, "paper": rows["uniform"], "uniform": rows["paper"]}, "swapped")
+    assert swapped["paper best, asymmetric median"].verdict == "does not hold"
+    assert swapped["paper best, Acc@15"].verdict == "does not hold"
