@@ -8,6 +8,7 @@ callbacks:
     mode: min
     monitor: val/median_deg
     save_last: false
+    save_on_train_epoch_end: false
   epoch_line:
     _target_: equipose.platform.callbacks.EpochProgressLine
     always: false
@@ -203,6 +204,7 @@ readout:
   refine_steps: 10
   top_k: 8
 resume: true
+reuse_runs: true
 scheduler:
   T_max: 14
   _partial_: true
