@@ -27,7 +27,9 @@ deviations. Then:
   spread of every row of one seed;
 - a row whose mean is not a number (a NaN median) makes the verdict **insufficient**, and so
   does a row that the table declares (a paper row, or a value its sweep file lists) but has not
-  run yet — a table still landing; a row that nothing declares is an error naming it.
+  run yet — a table still landing; a row that nothing declares is an error naming it. The one
+  exception: a "best of" that does not hold against a row with a spread does not hold, whatever
+  the rows still insufficient would say (one refuting row settles it).
 
 The paper's gap is the same difference on the paper's rows (``paper``: their labels; by default
 the paper rows that match ours, :func:`~equipose.report.figures.matching_reference`) on
@@ -193,11 +195,21 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
             return s.std
         return yardstick if yardstick is not None and not math.isnan(yardstick) else None
 
-    for label in (a, *others):
-        if math.isnan(stats[label].mean):
-            return Outcome("insufficient", why=f"{label} has no value")
+    def lacking(label):
+        """Why ``label`` cannot be compared yet, or None."""
+        s = stats[label]
+        if s.n == 0 and math.isnan(s.mean):
+            return f"{label} not run yet"
+        if math.isnan(s.mean):
+            return f"{label} has no value"
         if spread(label) is None:
-            return Outcome("insufficient", why=f"{label} has {stats[label].n} seed" + ("s" if stats[label].n != 1 else ""))
+            return f"{label} has {s.n} seed" + ("s" if s.n != 1 else "")
+        return None
+
+    missing = {label: lacking(label) for label in (a, *others) if lacking(label)}
+    if a in missing or (missing and claim.kind not in ("best", "worst")):
+        return Outcome("insufficient", why=next(iter(missing.values())))
+    others = [b for b in others if b not in missing]
     sa = stats[a]
     if claim.kind == "equal":
         b = others[0]
@@ -210,6 +222,8 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
         noise = max(spread(a), spread(b))
         pairs[b] = (gap, noise, "holds" if gap > noise else "does not hold" if -gap > noise else "inconclusive")
     verdicts = {p[2] for p in pairs.values()}
+    if missing and "does not hold" not in verdicts:  # a best of rows not all decided yet
+        return Outcome("insufficient", why=", ".join(missing.values()), pairs=pairs)
     verdict = "does not hold" if "does not hold" in verdicts else "inconclusive" if "inconclusive" in verdicts else "holds"
     against = min(pairs, key=lambda b: pairs[b][0] - pairs[b][1])  # the closest row: smallest margin over its noise
     return Outcome(verdict, pairs[against][0], pairs[against][1], against, pairs=pairs)

@@ -163,6 +163,10 @@ def decide(table: str, folder: str) -> list[Decided]:
             # is not decided before the sweep's last row has landed
             labels = [*stats, *(r for r in sweep_rows(table) if r not in stats)]
             not_yet = [r for r in (claim.rows[0], *claim.others(labels)) if r not in stats and r in known]
+            if not_yet and claim.kind in ("best", "worst") and claim.rows[0] in stats:
+                # a best of rows still landing: one refuting row of those run settles it (claims.evaluate)
+                stats = {**stats, **{r: Stat(math.nan, math.nan, 0) for r in not_yet}}
+                not_yet = []
             if not_yet:
                 out.append(Decided(table, claim, header, Outcome("insufficient", why=f"{', '.join(not_yet)} not run yet"),
                                    gap, against))

@@ -153,7 +153,13 @@ def test_a_best_of_waits_for_every_row_of_its_sweep_and_follows_the_rows(tmp_pat
         return {d.claim.name(d.header): d.outcome for d in decide("weights", str(tmp_path / out / "results"))}
 
     two = decided({"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0)}, "two")["paper best, asymmetric median"]
-    assert two.verdict == "insufficient" and two.why == "uniform, degree1_heavy not run yet"
+    assert two.verdict == "insufficient" and two.why == "uniform not run yet, degree1_heavy not run yet"
+    # one row that beats it beyond the noise settles it, whatever the rows still to come
+    beaten = decided({"paper": (20.0, 21.0), "wigner_d": (10.0, 11.0), "uniform": (5.0,)}, "beaten")
+    assert beaten["paper best, asymmetric median"].verdict == "does not hold"
+    assert beaten["paper best, asymmetric median"].against == "wigner_d"
+    level = decided({"paper": (10.0, 12.0), "wigner_d": (11.0, 13.0)}, "level")["paper best, asymmetric median"]
+    assert level.verdict == "insufficient"  # inconclusive against wigner_d, two rows to come
     rows = {"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0), "uniform": (15.0, 16.0), "degree1_heavy": (40.0, 41.0)}
     four = decided(rows, "four")
     assert four["paper best, asymmetric median"].verdict == "holds"
