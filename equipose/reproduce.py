@@ -18,7 +18,8 @@ A table runs in one of three regimes, and where it goes says which:
   is absent; ``trainer=gpu``).
 
 The evaluation tables (grid type, grid level, readout) train one reference model and evaluate
-its checkpoint under each setting. Sweeps resume: an interrupted command, run again, skips
+its checkpoint under each setting. On the CPU a table's training sweep runs two jobs at a time
+with one thread each (``hydra/launcher=parallel``, the faster in ``docs/benchmarks.md``). Sweeps resume: an interrupted command, run again, skips
 finished jobs and resumes the unfinished one.
 """
 
@@ -57,6 +58,12 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
 # (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name). Not the spread:
 # its jobs are one setting trained again in each environment on purpose
 REUSE = "reuse_runs=true"
+# a CPU regime's training sweeps run two jobs at a time, one thread each (Hydra's joblib
+# launcher, conf/hydra/launcher/parallel.yaml): docs/benchmarks.md measured more jobs an hour
+# so than one job at a time with both cores. Not the evaluation sweeps (each holds a grid's
+# Wigner matrix of gigabytes) nor the GPU's (one device). How a sweep runs, not what it computes:
+# the sweep's folder and its jobs' records are the same under either launcher
+PARALLEL = "hydra/launcher=parallel"
 
 
 def commands(table: str, regime: str = "tier", out: str | None = None) -> list[list[str]]:
@@ -106,10 +113,11 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         out.append(["eval.py", "-m", *evals])
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
-        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE])
+        launcher = [] if gpu else [PARALLEL]
+        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE, *launcher])
         folders = [_sweep_folder("train", experiment, t.sweep, extra)]
         for more in more_seeds:
-            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE])
+            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, *launcher])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
     # results/README.md quotes the tier's tables and the early regime's (results/early/)

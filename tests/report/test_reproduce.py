@@ -178,3 +178,25 @@ def test_tables_share_the_runs_of_their_settings_but_the_spread_trains_each_envi
         assert trains and all("reuse_runs=true" in c for c in trains), table
     spread = [c for c in commands("spread") if "train.py" in c]
     assert len(spread) > 1 and not any("reuse_runs=true" in c for c in spread)
+
+
+def test_the_cpu_training_sweeps_run_two_jobs_at_a_time_and_the_launcher_leaves_the_folder_alone():
+    """The tier's and the early regime's training sweeps run under hydra/launcher=parallel (the
+    faster in docs/benchmarks.md); the GPU's and the evaluation sweeps do not. The launcher is how
+    a sweep runs: the folder the report reads is the sweep's name without it."""
+    from equipose.platform.schema import sweep_id
+    from equipose.reproduce import PARALLEL
+
+    for regime in ("tier", "early", "gpu"):
+        cmds = commands("methods", regime)
+        sweeps = [c for c in cmds if c[:2] == ["train.py", "-m"]]
+        assert sweeps and all((PARALLEL in c) == (regime != "gpu") for c in sweeps), (regime, sweeps)
+    assert not any(PARALLEL in c for c in commands("grid_type", "tier"))  # the reference and its evaluation
+    import os
+
+    cmd = next(c for c in commands("methods", "tier") if c[:2] == ["train.py", "-m"])
+    folder = next(c for c in commands("methods", "tier") if c[:2] == ["-m", "equipose.report"])[2]
+    os.environ.pop("EQUIPOSE_SWEEP_ID", None)
+    named = sweep_id("cpu_tier", "methods", [a for a in cmd[2:] if not a.startswith(("experiment=", "sweep="))])
+    os.environ.pop("EQUIPOSE_SWEEP_ID", None)
+    assert folder.endswith(named) and named == "cpu_tier-methods"
