@@ -225,7 +225,7 @@ def changed_verdicts(decided: list) -> str:
     only_tier = sum(_decided(t) and not _decided(e) for e, t in zip(early, tier))
     changed = [(e, t) for e, t in both if e.outcome.verdict != t.outcome.verdict]
     one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in the early regime only and "
-           f"{only_tier} in the tier only (a table not published there yet, or a row with fewer than 2 seeds).")
+           f"{only_tier} in the tier only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
     if not both:
         return f"No claim is decided in both regimes yet: {one}"
     lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "
