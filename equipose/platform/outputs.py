@@ -36,7 +36,8 @@ __all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpoin
 # table's row labels (equipose.report) leave them out
 HOW_A_JOB_RUNS = ("paths.", "hydra.", "hydra/", "skip_if_done", "reuse_runs", "resume", "sweep_tag", "threads=")
 NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "sweep_tag", "logger",
-                "threads")  # how fast a job runs (equipose.platform.threads), not what it computes
+                "threads",  # how fast a job runs (equipose.platform.threads), not what it computes
+                "method")  # the name of the conf/method choice: what it sets (head, loss) is compared
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),
                        ("trainer", "default_root_dir"),
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)

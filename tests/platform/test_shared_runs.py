@@ -105,3 +105,22 @@ def test_a_copy_interrupted_and_made_again_completes(tmp_path):
     record = json.load(open(dst / "metrics.json"))
     assert record["shared_from"] == "train/multirun/a/0" and record["overrides"] == ["seed=0", "sweep=seeds"]
     assert (dst / "predictions.csv").read_text() == "image,error\n" and (dst / "checkpoints" / "last.ckpt").read_bytes() == b"weights"
+
+
+def test_the_methods_tables_ours_row_is_the_same_settings_as_the_tiers_default(tmp_path):
+    """`method=ours` names the paper's method; what it sets (head, loss) is the default, so the
+    methods table's `ours` job is the same settings as the tier's default run and shares it.
+    Another method's differences are what it sets, not its name."""
+    from equipose.platform.outputs import config_differences, config_fingerprint
+    from equipose.platform.provenance import resolved_config
+
+    from .conftest import compose_cfg
+
+    def config(*overrides):
+        return resolved_config(compose_cfg("train", ["experiment=cpu_tier", *overrides], tmp_path, tmp_path))
+
+    default, ours, i2s = config(), config("method=ours"), config("method=i2s")
+    assert ours["method"] == "ours" and default["method"] is None
+    assert config_differences(default, ours) == {} and config_fingerprint(default) == config_fingerprint(ours)
+    differs = config_differences(default, i2s)
+    assert "method" not in differs and any(k.startswith(("module.loss", "model.head", "loss")) for k in differs), differs
