@@ -19,8 +19,8 @@ A table runs in one of three regimes, and where it goes says which:
 
 The evaluation tables (grid type, grid level, readout) train one reference model and evaluate
 its checkpoint under each setting. On the CPU a table's training sweep runs two jobs at a time
-with one thread each (``hydra/launcher=parallel``, the faster in ``docs/benchmarks.md``). Sweeps resume: an interrupted command, run again, skips
-finished jobs and resumes the unfinished one.
+with one thread each (``hydra/launcher=parallel``, the faster in ``docs/benchmarks.md``). Sweeps
+resume: an interrupted command, run again, skips finished jobs and resumes the unfinished one.
 """
 
 from __future__ import annotations
