@@ -27,8 +27,8 @@ import tempfile
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
-__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpointIO", "RunLock", "RunLockedError", "config_fingerprint", "config_differences",
-           "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
+__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpointIO", "RunLock", "RunLockedError",
+           "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
            "check_writable", "read_record"]
 
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a

@@ -21,7 +21,6 @@ __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "forma
            "job_wall_seconds", "read_json", "nan_notes"]
 
 
-
 def _times(folder: str) -> tuple[float | None, float | None]:
     """(start, end) of a job (:func:`equipose.platform.outputs.run_times`: a record's or a shared
     copy's ``times.json``, else its files' modification times); a bad ``times.json`` is a
@@ -155,9 +154,10 @@ def environment_label(job: dict, fields: tuple) -> str:
 
 def _setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
     """A job's row key: its overrides less the seed and those that say how it ran
-    (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted. ``per_seed``: the seed kept (one row per seed, the 5-trial table); ``environment``: fields of
-    the job's recorded environment added as an ``environment=<label>`` entry
-    (:func:`environment_label`; one row per environment, the cross-environment table)."""
+    (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted. ``per_seed``: the seed kept (one
+    row per seed, the 5-trial table); ``environment``: fields of the job's recorded environment
+    added as an ``environment=<label>`` entry (:func:`environment_label`; one row per
+    environment, the cross-environment table)."""
     ignored = HOW_A_JOB_RUNS if per_seed else (*HOW_A_JOB_RUNS, "seed=")
     overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
     if per_seed and not any(o.startswith("seed=") for o in overrides):

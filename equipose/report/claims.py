@@ -206,7 +206,7 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
             return f"{label} has {s.n} seed" + ("s" if s.n != 1 else "")
         return None
 
-    missing = {label: lacking(label) for label in (a, *others) if lacking(label)}
+    missing = {label: why for label in (a, *others) if (why := lacking(label))}
     if a in missing or (missing and claim.kind not in ("best", "worst")):
         return Outcome("insufficient", why=next(iter(missing.values())))
     others = [b for b in others if b not in missing]

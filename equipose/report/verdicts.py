@@ -143,7 +143,7 @@ def decide(table: str, folder: str) -> list[Decided]:
     """
     published = read_table(folder, table)
     refs = reference_rows(table)
-    out, known = [], None
+    out, swept, known = [], None, None
     for claim in table_claims(table):
         header = _header(table, claim)
         metric_paper = claim.paper_metric or claim.metric.removeprefix("asymmetric/")
@@ -158,10 +158,11 @@ def decide(table: str, folder: str) -> list[Decided]:
             # a row the table declares (a paper row, a value of its sweep) that ours has not run
             # yet (a sweep still landing): insufficient; a row the table does not know stays an
             # error (a claim's typo)
-            known = known if known is not None else declared_rows(table)  # read once per table
+            if swept is None:  # read once per table
+                swept, known = sweep_rows(table), declared_rows(table)
             # "best of" every row: every row of ours and every value of the sweep, so that a best
             # is not decided before the sweep's last row has landed
-            labels = [*stats, *(r for r in sweep_rows(table) if r not in stats)]
+            labels = [*stats, *(r for r in swept if r not in stats)]
             not_yet = [r for r in (claim.rows[0], *claim.others(labels)) if r not in stats and r in known]
             if not_yet and claim.kind in ("best", "worst") and claim.rows[0] in stats:
                 # a best of rows still landing: one refuting row of those run settles it (claims.evaluate)
