@@ -145,8 +145,9 @@ def test_the_front_pages_results_table_is_the_early_methods_csv():
 
 
 def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
-    """README.md's paragraph on the tier quotes the 14-epoch row of results/convergence.csv and
-    the row of results/real_meshes.csv (mean ± std as rounded there, and how many seeds)."""
+    """README.md's paragraph on the tier quotes the 14-epoch row of results/convergence.csv, the
+    μ ± σ row of results/seeds.csv and the row of results/real_meshes.csv (mean ± std as rounded
+    there, and how many seeds)."""
     readme = " ".join(open("README.md").read().split())
     conv = _csv("results/convergence.csv")["14"]
     real = next(iter(_csv("results/real_meshes.csv").values()))
@@ -154,6 +155,12 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert m, "the tier's sentence is missing from README.md"
     assert (float(m[1]), float(m[2])) == (round(float(conv["asymmetric median_mean"]), 1), round(float(conv["asymmetric median_std"]), 1))
     assert float(m[3]) == round(float(conv["asymmetric Acc@15_mean"]), 3) and m[4] == conv["jobs_done"]
+    trials = _csv("results/seeds.csv")["μ ± σ"]
+    m = re.search(r"over the 5-trial table's seeds, ([\d.]+) ± ([\d.]+)° with (\d+)(?: of (\d+))? seeds landed", readme)
+    assert m, "the 5-trial sentence is missing from README.md"
+    assert (float(m[1]), float(m[2])) == (round(float(trials["asymmetric median_mean"]), 1),
+                                          round(float(trials["asymmetric median_std"]), 1))
+    assert (m[3], m[4] or m[3]) == (trials["jobs_done"], trials["jobs"])
     m = re.search(r"class-mean median of ([\d.]+) ± ([\d.]+)° with Acc@15 ([\d.]+) .*?\((\d+)(?: of (\d+))? seeds", readme)
     assert m, "the real-mesh sentence is missing from README.md"
     assert (float(m[1]), float(m[2])) == (round(float(real["median_mean"]), 1), round(float(real["median_std"]), 1))
