@@ -166,3 +166,18 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert (float(m[1]), float(m[2])) == (round(float(real["median_mean"]), 1), round(float(real["median_std"]), 1))
     assert float(m[3]) == round(float(real["Acc@15_mean"]), 3)
     assert (m[4], m[5] or m[4]) == (real["jobs_done"], real["jobs"])  # "2 of 3 seeds" while one runs, "3 seeds" when done
+
+
+def test_the_fidelity_documents_convergence_figures_are_the_convergence_csv():
+    """docs/fidelity.md's epochs row quotes results/convergence.csv: each schedule's asymmetric
+    median, mean ± std as rounded there, and the number of seeds."""
+    doc = " ".join(open("docs/fidelity.md").read().split())
+    conv = _csv("results/convergence.csv")
+    m = re.search(r"`results/convergence.md`, (\d+) seeds: asymmetric median ([\d.]+) ± ([\d.]+)° at (\d+) epochs, "
+                  r"([\d.]+) ± ([\d.]+)° at (\d+), ([\d.]+) ± ([\d.]+)° at (\d+)", doc)
+    assert m, "the epochs row's convergence figures are missing from docs/fidelity.md"
+    for i in (2, 5, 8):
+        row = conv[m[i + 2]]
+        assert (float(m[i]), float(m[i + 1])) == (round(float(row["asymmetric median_mean"]), 1),
+                                                  round(float(row["asymmetric median_std"]), 1)), m[i + 2]
+        assert row["jobs_done"] == m[1], m[i + 2]
