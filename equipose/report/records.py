@@ -9,8 +9,8 @@ Layout of one table's records::
     records/<table>/<sweep folder name>/<job>/times.json     {"start": ..., "end": ...}: its run time
 
 Machine paths are not kept: the job's folder, the folders its ``paths.*=`` overrides named, the
-working directory and the home directory in the copied files read ``<output_dir>``,
-``<data_dir>`` (etc.), ``<root_dir>`` and ``<home>``. A records folder has the
+checkout it ran from, the working directory and the home directory in the copied files read
+``<output_dir>``, ``<data_dir>`` (etc.), ``<root_dir>`` and ``<home>``. A records folder has the
 layout of a multirun folder, so :func:`~equipose.report.aggregate.load_jobs` reads it as one, and
 the table rebuilt from it (``python -m equipose.report --from-records``) has the same CSV.
 """
@@ -57,15 +57,30 @@ def _recorded_output_dir(text: str) -> str | None:
     return value if isinstance(value, str) and value.startswith(os.sep) else None
 
 
+def _recorded_root(recorded: str, job_dir: str) -> str | None:
+    """The checkout a job ran from, as it saw it: its recorded folder less the trailing path
+    components it shares with the folder the report reads (``/a/runs/train/multirun/s/1`` read
+    as ``/b/runs/train/multirun/s/1`` ran from ``/a``). None when nothing is left or nothing is
+    shared."""
+    seen, here = recorded.rstrip(os.sep).split(os.sep), os.path.abspath(job_dir).rstrip(os.sep).split(os.sep)
+    shared = 0
+    while shared < min(len(seen), len(here)) - 1 and seen[-1 - shared] == here[-1 - shared]:
+        shared += 1
+    root = os.sep.join(seen[:len(seen) - shared])
+    return root if shared and root and root != os.sep else None
+
+
 def _scrub(text: str, job_dir: str, overrides=()) -> str:
     """``text`` with this machine's paths replaced: the folders a job's ``paths.*=`` overrides
     named (``<data_dir>``, ``<log_dir>``...), the job's folder (as read and as the job recorded
-    it), the working and home directories."""
+    it), the checkout it ran from (its relative paths resolved there, a checkpoint's for one:
+    ``<root_dir>`` as the working directory), the working and home directories."""
     named = [(o.split("=", 1)[1], f"<{o.split('=', 1)[0].lstrip('+~').removeprefix('paths.')}>") for o in overrides
              if o.lstrip("+~").startswith("paths.") and "=" in o and o.split("=", 1)[1].startswith(os.sep)]
     recorded = _recorded_output_dir(text)
+    root = _recorded_root(recorded, job_dir) if recorded else None
     pairs = [(os.path.abspath(job_dir), "<output_dir>"), *([(recorded, "<output_dir>")] if recorded else []), *named,
-             (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")]
+             *([(root, "<root_dir>")] if root else []), (os.getcwd(), "<root_dir>"), (os.path.expanduser("~"), "<home>")]
     for path, token in sorted(pairs, key=lambda p: -len(p[0])):  # the longest first: a folder inside another
         if path and path != os.sep:
             text = text.replace(json.dumps(path)[1:-1], token).replace(path, token)

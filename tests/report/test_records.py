@@ -89,3 +89,48 @@ def test_a_job_folder_recorded_under_another_checkout_is_scrubbed_too():
     text = json.dumps({"output_dir": seen, "note": f"checkpoint at {seen}/checkpoints/last.ckpt"})
     out = json.loads(_scrub(text, os.path.join("runs", "train", "multirun", "s", "1")))
     assert out == {"output_dir": "<output_dir>", "note": "checkpoint at <output_dir>/checkpoints/last.ckpt"}
+
+
+def test_a_path_under_the_checkout_a_job_ran_from_is_scrubbed_to_the_root():
+    """An evaluation job run from another checkout records the checkpoint it read as an absolute
+    path there; the record holds <root_dir>/..., the path relative to that checkout."""
+    from equipose.report.records import _scrub
+
+    checkout = os.path.join(os.sep, "elsewhere", "checkout")
+    seen = os.path.join(checkout, "runs", "eval", "multirun", "g", "2")
+    ckpt = os.path.join(checkout, "runs", "train", "multirun", "t", "2", "checkpoints", "last.ckpt")
+    text = json.dumps({"output_dir": seen, "ckpt_path": ckpt, "other": os.path.join(os.sep, "elsewhere", "x")})
+    out = json.loads(_scrub(text, os.path.join("runs", "eval", "multirun", "g", "2")))
+    assert out["output_dir"] == "<output_dir>"
+    assert out["ckpt_path"] == "<root_dir>/runs/train/multirun/t/2/checkpoints/last.ckpt"
+    assert out["other"] == os.path.join(os.sep, "elsewhere", "x")  # above the checkout: not a path the job's root explains
+    # a job folder read where it was recorded: no root beyond the working directory's
+    here = os.path.abspath(os.path.join("runs", "eval", "multirun", "g", "2"))
+    text = json.dumps({"output_dir": here, "ckpt_path": os.path.abspath("runs/t/last.ckpt")})
+    assert json.loads(_scrub(text, here)) == {"output_dir": "<output_dir>", "ckpt_path": "<root_dir>/runs/t/last.ckpt"}
+
+
+def test_the_committed_records_hold_no_absolute_path():
+    """What results/ commits names no folder of the machine that made it: every string in every
+    record (metrics.json, failed.json, sweep.json, times.json, config.yaml) is free of absolute
+    paths (they read <output_dir>, <root_dir>, ...)."""
+    import glob
+
+    import yaml
+
+    def strings(o):
+        if isinstance(o, dict):
+            for v in o.values():
+                yield from strings(v)
+        elif isinstance(o, list):
+            for v in o:
+                yield from strings(v)
+        elif isinstance(o, str):
+            yield o
+
+    files = glob.glob("results/**/records/**/*.json", recursive=True) + glob.glob("results/**/records/**/config.yaml", recursive=True)
+    assert files, "no committed records under results/"
+    for f in files:
+        data = json.load(open(f)) if f.endswith(".json") else yaml.safe_load(open(f))
+        absolute = [s for s in strings(data) if s.startswith(os.sep) or f"={os.sep}" in s]
+        assert not absolute, f"{f}: {absolute[:3]}"
