@@ -103,7 +103,7 @@ def test_a_path_under_the_checkout_a_job_ran_from_is_scrubbed_to_the_root():
     out = json.loads(_scrub(text, os.path.join("runs", "eval", "multirun", "g", "2")))
     assert out["output_dir"] == "<output_dir>"
     assert out["ckpt_path"] == "<root_dir>/runs/train/multirun/t/2/checkpoints/last.ckpt"
-    assert out["other"] == os.path.join(os.sep, "elsewhere", "x")  # above the checkout: not a path the job's root explains
+    assert out["other"] == os.path.join(os.sep, "elsewhere", "x")  # outside the checkout: left as it is
     # a job folder read where it was recorded: no root beyond the working directory's
     here = os.path.abspath(os.path.join("runs", "eval", "multirun", "g", "2"))
     text = json.dumps({"output_dir": here, "ckpt_path": os.path.abspath("runs/t/last.ckpt")})
