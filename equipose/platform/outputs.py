@@ -28,8 +28,8 @@ import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 __all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpointIO", "RunLock", "RunLockedError",
-           "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError", "check_finished", "write_hydra_files",
-           "check_writable", "read_record"]
+           "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError",
+           "check_finished", "write_hydra_files", "check_writable", "read_record"]
 
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a
 # sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
