@@ -14,9 +14,13 @@ fills from a CSV, so that no number of the README is typed by hand:
   published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
   ``mean``, ``std``, ``n`` (seeds), ``seed S`` (one seed's value, from ``<table>.seeds.csv``),
+  ``seeds`` (every seed's value, in seed order: "13.8°, 13.1° and 12.2°"),
   a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means;
 - ``{verdict:early/methods:ours < i2s, asymmetric median}`` — a claim's verdict (its name as
-  :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header).
+  :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header);
+- ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
+  its rows are the values its sweep file lists, its seeds those of ``<table>.seeds.csv``, so that
+  the state of a table still landing is never typed by hand.
 
 A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
 that names a table, row, column, seed or claim that does not exist is an error naming it.
@@ -30,9 +34,9 @@ import re
 
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
-from .verdicts import decide, read_table
+from .verdicts import decide, read_table, sweep_rows
 
-__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "REGIMES"]
+__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "REGIMES"]
 
 REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
@@ -135,6 +139,12 @@ def _value(results: str, body: str, source: str) -> str:
             raise ReportError(f"{source}: the placeholder {{{body}}}: no seed {seed} of row {row!r}, column {header!r} in "
                               f"{published.path[:-4]}.seeds.csv (seeds: {', '.join(values) or 'none'}).")
         return number(header, values[seed], digits=digits)
+    if "seeds" in opts:
+        values = published.seeds.get(row, {}).get(header, {})
+        if not values:
+            raise ReportError(f"{source}: the placeholder {{{body}}}: row {row!r}, column {header!r} has no per-seed values in "
+                              f"{published.path[:-4]}.seeds.csv: re-publish the table.")
+        return _and([number(header, values[k], digits=digits) for k in sorted(values, key=int)])
     if "n" in opts:
         return str(s.n)
     if "std" in opts:
@@ -160,12 +170,64 @@ def _verdict(results: str, body: str, source: str) -> str:
     return f"**{outcome.verdict}**"
 
 
+def _and(items: list) -> str:
+    items = [str(i) for i in items]
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} and {items[-1]}"
+
+
+def still_to_run(results: str, table: str, seeds: int) -> str:
+    """What the tier table ``<results>/<table>.csv`` lacks for ``seeds`` seeds a row, in words:
+    e.g. "fisher and laplace (every seed), and seeds 1 and 2 of ours, i2s and ipdf"; "nothing"
+    when every row has them.
+
+    The rows are the values the table's sweep file lists (:func:`~equipose.report.verdicts.sweep_rows`;
+    the published rows where it lists none), in its order; a row's landed seeds are those of
+    ``<table>.seeds.csv`` (any column), and a row lacking ``k`` seeds is missing the ``k`` lowest
+    seeds from 0 up that it has not run.
+    """
+    published = read_table(results, table)
+    planned = sweep_rows(table) or (list(published.ours) if published is not None else [])
+    if not planned:
+        raise ReportError(f"{{still to run:{table}|{seeds}}}: the table {table} names no rows (its sweep file lists none and "
+                          f"{os.path.join(results, table)}.csv does not exist).")
+    landed = {row: set().union(*cols.values()) for row, cols in (published.seeds.items() if published else [])}
+    groups: dict = {}
+    for row in planned:
+        have = landed.get(row, set())
+        lack = [s for s in range(seeds + len(have)) if str(s) not in have][: max(0, seeds - len(have))]
+        if lack:
+            groups.setdefault(tuple(lack), []).append(row)
+    if not groups:
+        return f"nothing (every row has {seeds} seeds)"
+    parts = []
+    for lack, rows in sorted(groups.items(), key=lambda g: -len(g[0])):
+        who = "every row" if len(rows) == len(planned) else _and(rows)
+        if len(lack) == seeds and not any(landed.get(r) for r in rows):
+            parts.append(f"{who} (every seed)")
+        else:
+            parts.append(f"seed{'s' if len(lack) > 1 else ''} {_and(lack)} of {who}")
+    return parts[0] if len(parts) == 1 else f"{', '.join(parts[:-1])}, and {parts[-1]}"
+
+
+def _still(results: str, body: str, source: str) -> str:
+    ref, _, opt = body.removeprefix("still to run:").partition("|")
+    folder, table = _table_ref(ref.strip(), body, source)
+    if folder or not opt.strip().isdigit():
+        raise ReportError(f"{source}: the placeholder {{{body}}} is not {{still to run:<tier table>|<seeds>}} "
+                          f"(e.g. {{still to run:methods|3}}).")
+    return still_to_run(results, table, int(opt))
+
+
 def fill(text: str, results: str, source: str = "README.template.md") -> str:
     """Every placeholder of ``text`` (module docstring) filled from the tables under ``results``."""
 
     def one(m):
         body = m.group(1)
-        return _verdict(results, body, source) if body.startswith("verdict:") else _value(results, body, source)
+        if body.startswith("verdict:"):
+            return _verdict(results, body, source)
+        if body.startswith("still to run:"):
+            return _still(results, body, source)
+        return _value(results, body, source)
 
     return _PLACEHOLDER.sub(one, text)
 

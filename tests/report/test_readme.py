@@ -181,3 +181,27 @@ def test_the_fidelity_documents_convergence_figures_are_the_convergence_csv():
         assert (float(m[i]), float(m[i + 1])) == (round(float(row["asymmetric median_mean"]), 1),
                                                   round(float(row["asymmetric median_std"]), 1)), m[i + 2]
         assert row["jobs_done"] == m[1], m[i + 2]
+
+
+def test_what_a_tier_table_still_lacks_is_computed_from_its_sweep_and_seeds(tmp_path):
+    """{still to run:<table>|n}: the rows are the sweep file's values (methods: ours, i2s, ipdf,
+    fisher, laplace), the landed seeds those of <table>.seeds.csv; the words follow both."""
+    results = tmp_path / "results"
+    results.mkdir()
+    # ours seeds 0-2, i2s seeds 0 and 2, ipdf seed 0; fisher and laplace not run
+    jobs = [("ours", 0), ("ours", 1), ("ours", 2), ("i2s", 0), ("i2s", 2), ("ipdf", 0)]
+    publish(str(sweep(tmp_path / "runs" / "tier-methods", [(m, s, metrics(60.0, asym=20.0 + s)) for m, s in jobs])),
+            "methods", str(results), records=False)
+    assert fill("{still to run:methods|3}", str(results)) == (
+        "fisher and laplace (every seed), seeds 1 and 2 of ipdf, and seed 1 of i2s")
+    assert fill("{still to run:methods|1}", str(results)) == "fisher and laplace (every seed)"
+    assert fill("{still to run:loss|3}", str(results)) == "every row (every seed)"  # not published
+    more = [(m, s) for m in ("fisher", "laplace") for s in range(3)] + [("i2s", 1), ("ipdf", 1), ("ipdf", 2)]
+    publish(str(sweep(tmp_path / "runs" / "tier-methods-2", [(m, s, metrics(60.0, asym=20.0 + s)) for m, s in jobs + more])),
+            "methods", str(results), records=False)
+    assert fill("{still to run:methods|3}", str(results)) == "nothing (every row has 3 seeds)"
+    assert fill("{still to run:methods|4}", str(results)) == "seed 3 of every row"
+    # every seed's value of a row, in seed order
+    assert fill("{methods:ours:asymmetric median|seeds}", str(results)) == "20.0°, 21.0° and 22.0°"
+    with pytest.raises(ReportError, match=re.escape("is not {still to run:<tier table>|<seeds>}")):
+        fill("{still to run:early/methods|3}", str(results))
