@@ -1,21 +1,57 @@
-"""Checkpoints: reading them with a clear error, loading a :class:`PoseModule` from one, and
-choosing and checking the checkpoint a training run resumes from."""
+"""Checkpoints: writing them atomically, reading them with a clear error, loading a
+:class:`PoseModule` from one, and choosing and checking the checkpoint a training run resumes
+from.
+
+:class:`AtomicCheckpointIO` is the Lightning ``CheckpointIO`` of every training run: it writes a
+checkpoint to a temporary file *in the checkpoint's folder*, flushes it to disk and
+``os.replace``s it, so that a kill or a full disk leaves the previous file intact (Lightning's
+own save goes through a temporary file in the system temp folder, whose final move is a copy
+when that is another filesystem).
+"""
 
 from __future__ import annotations
 
+import errno
 import inspect
 import json
 import os
+import tempfile
 
 import torch
+from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from .module import DATA_DEFAULTS, PoseModule
 
-__all__ = ["read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume", "check_class_names",
+__all__ = ["AtomicCheckpointIO", "read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume", "check_class_names",
            "LAST"]
 
 LAST = os.path.join("checkpoints", "last.ckpt")
 """A run folder's latest checkpoint, relative to the folder."""
+
+
+class AtomicCheckpointIO(TorchCheckpointIO):
+    """``torch.save`` into ``<folder>/.tmp-*``, ``fsync``, then ``os.replace`` onto the target."""
+
+    def save_checkpoint(self, checkpoint: dict, path, storage_options=None) -> None:
+        if storage_options is not None:
+            raise TypeError("AtomicCheckpointIO.save_checkpoint takes no storage_options.")
+        folder = os.path.dirname(os.path.abspath(str(path)))
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".ckpt", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                torch.save(checkpoint, f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, str(path))
+        except BaseException as err:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            if isinstance(err, OSError) and err.errno == errno.ENOSPC:
+                raise OSError(errno.ENOSPC, f"no space left to save {path}; the previous checkpoint there is "
+                                            f"unchanged. Free space and resume with ckpt_path=last.") from err
+            raise
+
 
 
 def read_checkpoint(path: str) -> dict:

@@ -1,10 +1,8 @@
 """Run folders that never lose or misstate work: atomic checkpoint writes, one run per folder,
 and a fingerprint of each run's configuration so that a re-run skips only what it would redo.
 
-- :class:`AtomicCheckpointIO` — Lightning ``CheckpointIO`` that writes a checkpoint to a
-  temporary file *in the checkpoint's folder*, flushes it to disk and ``os.replace``s it: a kill
-  or a full disk leaves the previous file intact (Lightning's own save goes through a temporary
-  file in the system temp folder, whose final move is a copy when that is another filesystem).
+- :func:`atomic_write_text` — a text file written through a temporary file beside it and
+  ``os.replace`` (checkpoints: :class:`~equipose.platform.checkpoints.AtomicCheckpointIO`).
 - :class:`RunLock` — an exclusive ``flock`` on ``<run>/.lock`` holding the owner's PID; a second
   run in the same folder stops naming that PID.
 - :func:`config_fingerprint` / :func:`config_differences` — a hash of the resolved configuration
@@ -17,17 +15,13 @@ and a fingerprint of each run's configuration so that a re-run skips only what i
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import hashlib
 import json
 import os
 import tempfile
 
-import torch
-from lightning.pytorch.plugins.io import TorchCheckpointIO
-
-__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "AtomicCheckpointIO", "RunLock", "RunLockedError",
+__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
            "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError",
            "check_finished", "write_hydra_files", "check_writable", "read_record"]
 
@@ -129,30 +123,6 @@ def atomic_write_text(path: str, text: str) -> None:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
-
-
-class AtomicCheckpointIO(TorchCheckpointIO):
-    """``torch.save`` into ``<folder>/.tmp-*``, ``fsync``, then ``os.replace`` onto the target."""
-
-    def save_checkpoint(self, checkpoint: dict, path, storage_options=None) -> None:
-        if storage_options is not None:
-            raise TypeError("AtomicCheckpointIO.save_checkpoint takes no storage_options.")
-        folder = os.path.dirname(os.path.abspath(str(path)))
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".ckpt", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                torch.save(checkpoint, f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, str(path))
-        except BaseException as err:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            if isinstance(err, OSError) and err.errno == errno.ENOSPC:
-                raise OSError(errno.ENOSPC, f"no space left to save {path}; the previous checkpoint there is "
-                                            f"unchanged. Free space and resume with ckpt_path=last.") from err
-            raise
 
 
 class RunLockedError(RuntimeError):

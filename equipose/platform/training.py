@@ -15,9 +15,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from .callbacks import MetricsJson, PredictionsCsv
 from .folders import check_data_root
-from .checkpoints import LAST, check_resume, resume_path
+from .checkpoints import LAST, AtomicCheckpointIO, check_resume, resume_path
 from .guard import guard_job
-from .outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, check_finished, check_writable, config_differences,
+from .outputs import (FinishedRunError, RunLock, check_finished, check_writable, config_differences,
                       config_fingerprint, read_record, write_hydra_files)
 from .provenance import data_fingerprint, environment, resolved_config, run_info
 from .resume import ExactResume

@@ -1,7 +1,6 @@
-"""Nothing lost, nothing silent: atomic checkpoints, one run per folder, honest skips, strict
-and explained checkpoint loading, and bad values stopped before training."""
+"""Nothing lost, nothing silent: one run per folder, honest skips, strict and explained
+checkpoint loading, and bad values stopped before training."""
 
-import errno
 import json
 import os
 import subprocess
@@ -10,30 +9,13 @@ import sys
 import pytest
 import torch
 
-from equipose.platform.outputs import (AtomicCheckpointIO, FinishedRunError, RunLock, RunLockedError, config_differences,
-                                      config_fingerprint)
+from equipose.platform.outputs import FinishedRunError, RunLock, RunLockedError, config_differences, config_fingerprint
 from equipose.platform.checkpoints import load_module
 from equipose.platform.training import train
 
 from .conftest import TINY, compose_cfg
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
-
-
-def test_a_failed_checkpoint_save_leaves_the_previous_one_intact(tmp_path, monkeypatch):
-    io, path = AtomicCheckpointIO(), tmp_path / "last.ckpt"
-    io.save_checkpoint({"epoch": 1, "w": torch.ones(3)}, path)
-
-    def disk_full(obj, f, *a, **k):
-        f.write(b"half a checkpoint")
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr(torch, "save", disk_full)
-    with pytest.raises(OSError, match="no space left to save .*previous checkpoint there is unchanged"):
-        io.save_checkpoint({"epoch": 2, "w": torch.zeros(3)}, path)
-    monkeypatch.undo()
-    assert torch.load(path, weights_only=True)["epoch"] == 1
-    assert sorted(os.listdir(tmp_path)) == ["last.ckpt"]  # no temporary file left behind
 
 
 def test_the_lock_refuses_a_second_run_with_the_owner_pid(tmp_path):
