@@ -22,8 +22,8 @@ from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from .module import DATA_DEFAULTS, PoseModule
 
-__all__ = ["AtomicCheckpointIO", "read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume", "check_class_names",
-           "LAST"]
+__all__ = ["AtomicCheckpointIO", "read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume",
+           "check_class_names", "LAST"]
 
 LAST = os.path.join("checkpoints", "last.ckpt")
 """A run folder's latest checkpoint, relative to the folder."""
@@ -51,7 +51,6 @@ class AtomicCheckpointIO(TorchCheckpointIO):
                 raise OSError(errno.ENOSPC, f"no space left to save {path}; the previous checkpoint there is "
                                             f"unchanged. Free space and resume with ckpt_path=last.") from err
             raise
-
 
 
 def read_checkpoint(path: str) -> dict:

@@ -1,5 +1,5 @@
-"""Run folders that never lose or misstate work: atomic checkpoint writes, one run per folder,
-and a fingerprint of each run's configuration so that a re-run skips only what it would redo.
+"""Run folders that never lose or misstate work: atomic writes, one run per folder, and a
+fingerprint of each run's configuration so that a re-run skips only what it would redo.
 
 - :func:`atomic_write_text` — a text file written through a temporary file beside it and
   ``os.replace`` (checkpoints: :class:`~equipose.platform.checkpoints.AtomicCheckpointIO`).
