@@ -205,3 +205,27 @@ def test_what_a_tier_table_still_lacks_is_computed_from_its_sweep_and_seeds(tmp_
     assert fill("{methods:ours:asymmetric median|seeds}", str(results)) == "20.0°, 21.0° and 22.0°"
     with pytest.raises(ReportError, match=re.escape("is not {still to run:<tier table>|<seeds>}")):
         fill("{still to run:early/methods|3}", str(results))
+
+
+def test_the_fidelity_documents_early_figures_are_the_early_csvs():
+    """docs/fidelity.md quotes frozen early tables: the readout row (results/early/readout.csv),
+    the degree weights' effect (the lmax table's L = 6 row against the recipe's row of the
+    levers table) and the collapsed SYMSOL I log-likelihoods — each as rounded in its CSV."""
+    doc = " ".join(open("docs/fidelity.md").read().split())
+    r1 = lambda x: round(float(x), 1)  # noqa: E731
+    r3 = lambda x: round(float(x), 3)  # noqa: E731
+    readout = _csv("results/early/readout.csv")
+    m = re.search(r"asymmetric median ([\d.]+)° hierarchical against ([\d.]+)° flat", doc)
+    assert m and (float(m[1]), float(m[2])) == (r1(readout["hierarchical"]["asymmetric median_mean"]),
+                                                r1(readout["flat"]["asymmetric median_mean"]))
+    lmax, recipe = _csv("results/early/lmax.csv")["6"], _csv("results/early/levers.csv")["none"]
+    m = re.search(r"has Acc@15 ([\d.]+) ± ([\d.]+) and asymmetric median ([\d.]+) ± ([\d.]+)° against the recipe's "
+                  r"([\d.]+) ± ([\d.]+) and ([\d.]+) ± ([\d.]+)° \(`results/early/levers.md`, row `none`\)", doc)
+    assert m, "the degree weights' early figures are missing from docs/fidelity.md"
+    for row, (acc, acc_sd, med, med_sd) in ((lmax, m.groups()[:4]), (recipe, m.groups()[4:])):
+        assert (float(acc), float(acc_sd)) == (r3(row["Acc@15_mean"]), r3(row["Acc@15_std"]))
+        assert (float(med), float(med_sd)) == (r1(row["asymmetric median_mean"]), r1(row["asymmetric median_std"]))
+    m = re.search(r"score −([\d.]+) \(`results/early/symsol1.md`, Wigner-D loss\) and −([\d.]+) "
+                  r"\(`results/early/symsol1_methods.md`, ours\)", doc)
+    assert m and (-float(m[1]), -float(m[2])) == (r1(_csv("results/early/symsol1.csv")["mse"]["avg_mean"]),
+                                                  r1(_csv("results/early/symsol1_methods.csv")["ours"]["avg_mean"]))
