@@ -190,6 +190,10 @@ def still_to_run(results: str, table: str, seeds: int) -> str:
     if not planned:
         raise ReportError(f"{{still to run:{table}|{seeds}}}: the table {table} names no rows (its sweep file lists none and "
                           f"{os.path.join(results, table)}.csv does not exist).")
+    if published is not None and published.ours and not set(planned) & set(published.ours):
+        raise ReportError(f"{{still to run:{table}|{seeds}}}: the values its sweep file lists ({', '.join(planned)}) are not "
+                          f"the rows of {published.path} ({', '.join(published.ours)}): this placeholder serves tables whose "
+                          f"rows are the swept values.")
     landed = {row: set().union(*cols.values()) for row, cols in (published.seeds.items() if published else [])}
     groups: dict = {}
     for row in planned:

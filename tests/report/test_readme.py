@@ -205,6 +205,10 @@ def test_what_a_tier_table_still_lacks_is_computed_from_its_sweep_and_seeds(tmp_
     assert fill("{methods:ours:asymmetric median|seeds}", str(results)) == "20.0°, 21.0° and 22.0°"
     with pytest.raises(ReportError, match=re.escape("is not {still to run:<tier table>|<seeds>}")):
         fill("{still to run:early/methods|3}", str(results))
+    # the few-shot table's rows ("20 (ours)") are not its sweep's values (20): refused, not miscounted
+    shutil.copy("results/early/fewshot.csv", results / "fewshot.csv")
+    with pytest.raises(ReportError, match=r"the values its sweep file lists \(3, 5, .*\) are not the rows of .*fewshot.csv"):
+        fill("{still to run:fewshot|3}", str(results))
 
 
 def test_the_fidelity_documents_early_figures_are_the_early_csvs():
