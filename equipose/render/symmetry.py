@@ -118,18 +118,18 @@ def mesh_symmetries(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndar
     cands = canonical_candidates() if candidates is None else np.asarray(candidates, dtype=np.float64)
     floor = dense.query(points)[0].mean()  # the sampling noise: the identity's distance
     both = np.concatenate([cands, cands.transpose(0, 2, 1)])  # S and Sᵀ
-    moved = np.einsum("gij,nj->gni", both, points)  # (2G, n, 3)
+    moved = np.einsum("gij,nj->gni", both, points).reshape(2, len(cands), len(points), 3)  # (S or Sᵀ, G, n, 3)
 
     def mean_distance(pts, bound=np.inf):
+        """(..., n, 3) → (...): the mean distance of the points to the dense samples."""
         d = dense.query(pts.reshape(-1, 3), distance_upper_bound=bound)[0]
-        return np.minimum(d, bound).reshape(len(pts), -1).mean(-1)
+        return np.minimum(d, bound).reshape(pts.shape[:-1]).mean(-1)
 
     # A search bounded at 10·tol is several times faster (a rotated sample far from the surface
     # ends the search early); its distances, clipped to the bound, are at most the true ones, so
     # a candidate it rejects is rejected, and the candidates it keeps are measured exactly.
-    dist = mean_distance(moved, 10 * tol).reshape(2, len(cands)).max(0)  # (G,)
+    dist = mean_distance(moved, 10 * tol).max(0)  # (G,)
     keep = np.flatnonzero(dist - floor < tol)
     if len(keep):
-        dist[keep] = mean_distance(moved.reshape(2, len(cands), -1, 3)[:, keep].reshape(-1, len(points), 3)
-                                   ).reshape(2, len(keep)).max(0)
+        dist[keep] = mean_distance(moved[:, keep]).max(0)
     return cands[dist - floor < tol]
