@@ -170,9 +170,10 @@ def _verdict(results: str, body: str, source: str) -> str:
     return f"**{outcome.verdict}**"
 
 
-def _and(items: list) -> str:
+def _and(items: list, last: str = " and ") -> str:
+    """``a, b and c`` (``last=", and "``: ``a, b, and c``)."""
     items = [str(i) for i in items]
-    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} and {items[-1]}"
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])}{last}{items[-1]}"
 
 
 def still_to_run(results: str, table: str, seeds: int) -> str:
@@ -206,11 +207,11 @@ def still_to_run(results: str, table: str, seeds: int) -> str:
     parts = []
     for lack, rows in sorted(groups.items(), key=lambda g: -len(g[0])):
         who = "every row" if len(rows) == len(planned) else _and(rows)
-        if len(lack) == seeds and not any(landed.get(r) for r in rows):
+        if len(lack) == seeds:  # none landed
             parts.append(f"{who} (every seed)")
         else:
             parts.append(f"seed{'s' if len(lack) > 1 else ''} {_and(lack)} of {who}")
-    return parts[0] if len(parts) == 1 else f"{', '.join(parts[:-1])}, and {parts[-1]}"
+    return _and(parts, last=", and ")
 
 
 def _still(results: str, body: str, source: str) -> str:
