@@ -67,8 +67,10 @@ def test_every_job_of_a_reproduce_table_composes(table, regime, tmp_path):
         assert len(jobs) >= (3 if script == "train" and "-m" in cmd and table != "seeds" else 1)
         # jobs that differ only in their seed compose alike: one seed of each setting is composed
         # (the seeds table's jobs differ in nothing else, so each of its seeds is)
-        settings = {tuple(o for o in job if not o.startswith("seed=")): job for job in reversed(jobs)}
-        for job in (jobs if table == "seeds" else [j for j in jobs if j in settings.values()]):
+        first = {}
+        for job in jobs:
+            first.setdefault(tuple(o for o in job if not o.startswith("seed=")), job)
+        for job in (jobs if table == "seeds" else first.values()):
             cfg = compose_cfg(script, job, tmp_path, tmp_path)
             if script == "train":
                 _check_values(cfg)
