@@ -37,4 +37,5 @@ ckpt_path: null          # "last" resumes the run in this output directory (also
 resume: true             # an unfinished run whose folder has checkpoints/last.ckpt continues from it
 skip_if_done: true       # a job whose metrics.json holds test metrics is not run again
 reuse_runs: false        # true: a job whose settings a finished run under paths.log_dir trained is copied from it, not trained again
+reuse_records: false     # true: as reuse_runs, and where runs/ has no such run, its published record under paths.records_dir (metrics only)
 sweep_tag: ""            # appended to the multirun folder name (it is otherwise the same for the same command)

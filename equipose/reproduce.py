@@ -58,6 +58,10 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
 # (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name). Not the spread:
 # its jobs are one setting trained again in each environment on purpose
 REUSE = "reuse_runs=true"
+# a training sweep's job also takes its settings' published record (results/records) where runs/
+# has no run of them: on a fresh clone a table's new seeds share the rows other tables published.
+# Not an evaluation table's reference, which needs the checkpoint a record does not hold
+RECORDS = "reuse_records=true"
 # a CPU regime's training sweeps run two jobs at a time, one thread each (Hydra's joblib
 # launcher, conf/hydra/launcher/parallel.yaml): docs/benchmarks.md measured more jobs an hour
 # so than one job at a time with both cores. Not the evaluation sweeps (each holds a grid's
@@ -114,10 +118,10 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
         launcher = [] if gpu else [PARALLEL]
-        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE, *launcher])
+        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE, RECORDS, *launcher])
         folders = [_sweep_folder("train", experiment, t.sweep, extra)]
         for more in more_seeds:
-            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, *launcher])
+            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, RECORDS, *launcher])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
     # results/README.md quotes the tier's tables and the early regime's (results/early/)

@@ -28,8 +28,8 @@ __all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunL
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a
 # sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
 # table's row labels (equipose.report) leave them out
-HOW_A_JOB_RUNS = ("paths.", "hydra.", "hydra/", "skip_if_done", "reuse_runs", "resume", "sweep_tag", "threads=")
-NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "resume", "ckpt_path", "sweep_tag", "logger",
+HOW_A_JOB_RUNS = ("paths.", "hydra.", "hydra/", "skip_if_done", "reuse_runs", "reuse_records", "resume", "sweep_tag", "threads=")
+NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "reuse_records", "resume", "ckpt_path", "sweep_tag", "logger",
                 "threads",  # how fast a job runs (equipose.platform.threads), not what it computes
                 "method")  # the name of the conf/method choice: what it sets (head, loss) is compared
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),

@@ -152,6 +152,7 @@ class TrainSchema(_Common):
     resume: bool = True  # an unfinished run with checkpoints/last.ckpt continues from it
     skip_if_done: bool = True
     reuse_runs: bool = False
+    reuse_records: bool = False  # also the published records under paths.records_dir (equipose.platform.shared_runs)
     model: Any = MISSING
     loss: LossSchema = field(default_factory=LossSchema)
     optimizer: Any = MISSING
@@ -173,7 +174,7 @@ _SWEEP_ENV = "EQUIPOSE_SWEEP_ID"
 def sweep_id(experiment, sweep, overrides, task: str = "train") -> str:
     """The folder name of a multirun: ``<experiment>-<sweep>`` and, when other overrides were
     given on the command line, 8 hex digits of their hash (sorted, so their order does not
-    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``reuse_runs``, ``resume`` and — for training,
+    matter; paths, ``hydra.*``, ``sweep_tag``, ``skip_if_done``, ``reuse_runs``, ``reuse_records``, ``resume`` and — for training,
     where ``ckpt_path=last`` means "resume" — ``ckpt_path`` excluded; an evaluation sweep's
     checkpoint is part of its name). The same command gives the same folder — the basis of skip
     and resume.

@@ -1,6 +1,12 @@
 """One training per setting across tables: with ``reuse_runs=true`` a job whose settings some
 finished run under ``paths.log_dir`` already trained is not trained again — that run is
-copied into the job's folder, and its record says where from.
+copied into the job's folder, and its record says where from. With ``reuse_records=true`` the
+published records (``paths.records_dir``: ``results/records/<table>/<sweep>/<job>/``, committed
+with the tables) are searched too, after ``paths.log_dir``: on a fresh clone, where ``runs/`` is
+empty, a table's new seeds then share the rows other tables published instead of training
+them again. A record holds the metrics, the configuration and the run time only, so such a copy
+has no checkpoint, predictions or plots (an evaluation table's reference, which needs the
+checkpoint, does not take one).
 
 Several tables hold the same run: the default row of the methods, parametrization, loss,
 mapper, lmax and equivariant tables, the weights table's ``paper`` row, the 5-trial table's
@@ -23,11 +29,13 @@ import shutil
 
 from .outputs import atomic_write_text, ran_these_settings, read_record, run_times
 
-__all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS"]
+__all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS", "RECORD_PATTERN"]
 
 # run folders under paths.log_dir: single runs (train/<name>/<time>, or a hydra.run.dir such as
 # reproduce's train/<experiment>_reference) and sweep jobs (train/multirun/<sweep>/<job>)
 PATTERNS = ("train/*/metrics.json", "train/*/*/metrics.json", "train/multirun/*/*/metrics.json")
+# published records under paths.records_dir: <table>/<sweep folder>/<job>/metrics.json (equipose.report.records)
+RECORD_PATTERN = "*/*/*/metrics.json"
 COPIED = ("predictions.csv", "error_histograms.png", "train.log", "plots", "checkpoints")
 
 
@@ -38,8 +46,26 @@ def _finished_record(path: str) -> dict | None:
     return record if "test" in record and isinstance(record.get("config"), dict) else None
 
 
-def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str | None = None) -> str | None:
-    """The folder of a finished run of ``config`` under ``log_dir``, or None.
+def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None) -> list[tuple]:
+    """(restarted, mtime, folder) of every finished, original run of these settings under ``root``."""
+    found = []
+    for pattern in patterns:
+        for path in glob.glob(os.path.join(root, pattern)):
+            folder = os.path.dirname(path)
+            if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
+                continue
+            record = _finished_record(path)
+            if record is None or "shared_from" in record:
+                continue
+            if ran_these_settings(record, fingerprint, config):
+                found.append((bool(record.get("resumed")), os.path.getmtime(path), folder))  # as under root
+    return found
+
+
+def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str | None = None,
+                      records_dir: str | None = None) -> str | None:
+    """The folder of a finished run of ``config`` under ``log_dir`` — or, where there is none and
+    ``records_dir`` is given, its published record there — or None.
 
     Parameters
     ----------
@@ -49,6 +75,9 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
         :func:`config_fingerprint` and the resolved configuration of the job asked for.
     exclude : str, optional
         The job's own folder.
+    records_dir : str, optional
+        ``paths.records_dir`` (``reuse_records=true``); searched with :data:`RECORD_PATTERN`,
+        only when ``log_dir`` holds no such run (a run there has its checkpoints).
 
     Returns
     -------
@@ -57,17 +86,9 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
         (a record with ``shared_from``) is never a candidate, only the run it copies, so that
         every table that shares a run shares the same one.
     """
-    found = []
-    for pattern in PATTERNS:
-        for path in glob.glob(os.path.join(log_dir, pattern)):
-            folder = os.path.dirname(path)
-            if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
-                continue
-            record = _finished_record(path)
-            if record is None or "shared_from" in record:
-                continue
-            if ran_these_settings(record, fingerprint, config):
-                found.append((bool(record.get("resumed")), os.path.getmtime(path), folder))  # as under log_dir
+    found = _candidates(log_dir, PATTERNS, fingerprint, config, exclude)
+    if not found and records_dir is not None:
+        found = _candidates(records_dir, (RECORD_PATTERN,), fingerprint, config, exclude)
     return min(found)[2] if found else None
 
 

@@ -162,6 +162,15 @@ def _save_last(trainer: L.Trainer, out: str) -> None:
     checkpoint.last_model_path = last
 
 
+def _records_dir(cfg: DictConfig) -> str:
+    """``paths.records_dir``, or a ValueError naming the key where the paths config has none."""
+    records = cfg.paths.get("records_dir")
+    if not records:
+        raise ValueError("reuse_records=true needs paths.records_dir (the published records, e.g. "
+                         "paths.records_dir=results/records): add it to your paths config, or set reuse_records=false.")
+    return records
+
+
 @guard_job
 def train(cfg: DictConfig) -> dict | None:
     """Train, then test the best checkpoint.
@@ -178,7 +187,8 @@ def train(cfg: DictConfig) -> dict | None:
         one ``{"global_step", "epoch", "git_commit"}`` per restart, where it resumed. With
         ``reuse_runs=true``, a finished run of the same settings elsewhere under
         ``paths.log_dir`` is copied here instead (:mod:`equipose.platform.shared_runs`; its
-        record gains ``shared_from``).
+        record gains ``shared_from``); with ``reuse_records=true`` also a published record
+        under ``paths.records_dir`` (its metrics only).
     """
     out = HydraConfig.get().runtime.output_dir
     check_writable(out)
@@ -192,8 +202,9 @@ def train(cfg: DictConfig) -> dict | None:
         if not finished:
             _check_unfinished(cfg, metrics_path, config)
         check_values(cfg)
-        if cfg.reuse_runs and not finished and (not os.path.isfile(os.path.join(out, LAST)) or copy_in_progress(out)):
-            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out)
+        if (cfg.reuse_runs or cfg.reuse_records) and not finished and (not os.path.isfile(os.path.join(out, LAST)) or copy_in_progress(out)):
+            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out,
+                                       records_dir=_records_dir(cfg) if cfg.reuse_records else None)
             if shared is not None:
                 write_hydra_files(cfg, out)
                 info = run_info(cfg)

@@ -4,6 +4,9 @@ that run, copied (metrics, predictions, checkpoints) with ``shared_from``; other
 
 import json
 import os
+import shutil
+
+import pytest
 
 
 from equipose.platform.outputs import config_fingerprint
@@ -86,6 +89,55 @@ def test_the_run_found_is_a_never_restarted_one_then_the_earliest_and_never_a_co
     (runs / "e" / "0" / "metrics.json").write_text('{"val": {}, "conf')  # being written: not a candidate
     assert find_finished_run(str(log), config_fingerprint(other), other) is None
 
+
+
+def test_reuse_records_copies_a_published_record_where_runs_has_none(tiny_data, tmp_path):
+    """``reuse_records=true`` on a fresh clone (an empty ``runs/``): the job is the published
+    record of its settings (written by the report's own :func:`write_records`), copied with its
+    metrics and run time; ``reuse_runs=true`` alone trains; a run under ``runs/`` comes first."""
+    from equipose.report.aggregate import load_jobs
+    from equipose.report.records import write_records
+
+    before = tmp_path / "other_machine" / "runs"
+    first, cfg = _job(before, "tier-convergence", tiny_data)
+    trained = train(cfg)
+    results = tmp_path / "results"
+    sweep = str(first.parent)
+    write_records(load_jobs(sweep), [sweep], ["python train.py -m ..."], str(results), "convergence")
+    record_dir = results / "records" / "convergence" / "tier-convergence" / "0"
+    published = json.load(open(record_dir / "metrics.json"))
+    assert published["output_dir"] == "<output_dir>"  # scrubbed of this machine's paths
+    records = f"paths.records_dir={results / 'records'}"
+
+    log = tmp_path / "runs"  # the fresh clone's
+    alone, cfg = _job(log, "tier-seeds", tiny_data, "reuse_runs=true", records)
+    train(cfg)
+    assert "shared_from" not in json.load(open(alone / "metrics.json"))  # records are not read without reuse_records
+    shutil.rmtree(log)
+    copied, cfg = _job(log, "tier-seeds", tiny_data, "reuse_records=true", records)
+    result = train(cfg)
+    record = json.load(open(copied / "metrics.json"))
+    assert result["test"] == trained["test"] == record["test"]
+    assert os.path.realpath(log / record["shared_from"]) == os.path.realpath(record_dir)
+    assert record["config_fingerprint"] == published["config_fingerprint"] and record["output_dir"] == str(copied)
+    assert json.load(open(copied / "times.json")) == json.load(open(record_dir / "times.json"))
+    assert not (copied / "checkpoints").exists()  # a record has none
+
+    run = log / "train" / "multirun" / "tier-convergence" / "0"  # a run of the settings under runs/: it, not the record
+    shutil.copytree(first, run)
+    later, cfg = _job(log, "tier-methods", tiny_data, "reuse_records=true", records)
+    train(cfg)
+    assert json.load(open(later / "metrics.json"))["shared_from"] == "train/multirun/tier-convergence/0"
+
+
+def test_reuse_records_without_a_records_folder_in_the_paths_config_names_the_key(tiny_data, tmp_path):
+    from omegaconf import open_dict
+
+    out, cfg = _job(tmp_path / "runs", "tier-seeds", tiny_data, "reuse_records=true")
+    with open_dict(cfg):
+        del cfg.paths["records_dir"]
+    with pytest.raises(ValueError, match="paths.records_dir"):
+        train(cfg)
 
 
 def test_a_copy_interrupted_and_made_again_completes(tmp_path):

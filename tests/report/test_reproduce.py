@@ -176,11 +176,13 @@ def test_the_spread_table_runs_one_process_per_environment_with_its_variables(mo
 
 def test_tables_share_the_runs_of_their_settings_but_the_spread_trains_each_environment():
     """reuse_runs=true on every training of a sweep table and on an evaluation table's reference
-    (one training per setting across tables); never on the spread, whose jobs are one setting
+    (one training per setting across tables), reuse_records=true on the sweeps only; never on the spread, whose jobs are one setting
     trained again in each environment on purpose."""
     for table in ("methods", "weights", "seeds", "grid_level"):
         trains = [c for c in commands(table) if "train.py" in c]
         assert trains and all("reuse_runs=true" in c for c in trains), table
+        # a sweep's jobs also take published records (metrics only); a reference, whose checkpoint is evaluated, not
+        assert all(("reuse_records=true" in c) == ("-m" in c) for c in trains), table
     spread = [c for c in commands("spread") if "train.py" in c]
     assert len(spread) > 1 and not any("reuse_runs=true" in c for c in spread)
 
