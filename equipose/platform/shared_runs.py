@@ -104,6 +104,11 @@ def _link_or_copy(src: str, dst: str) -> None:
         shutil.copy2(src, dst)
 
 
+def _is_record(src: str, log_dir: str) -> bool:
+    """Whether ``src`` lies outside ``log_dir`` (a published record, ``reuse_records=true``)."""
+    return os.path.relpath(os.path.realpath(src), os.path.realpath(log_dir)).startswith("..")
+
+
 def copy_in_progress(folder: str) -> bool:
     """Whether ``folder`` holds the start of a copy (:func:`copy_finished_run`'s ``times.json``,
     which no training writes into its own folder): without a finished record beside it, a job
@@ -144,5 +149,6 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
             _link_or_copy(os.path.join(src, name), os.path.join(dst, name))
     record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
     atomic_write_text(os.path.join(dst, "metrics.json"), json.dumps(record, indent=2, default=str))
-    print(f"[equipose] the same settings finished in {src}: copied here instead of training again (reuse_runs=false trains)")
+    print(f"[equipose] the same settings finished in {src}: copied here instead of training again "
+          f"(reuse_runs=false{' reuse_records=false' if _is_record(src, log_dir) else ''} trains)")
     return {"val": record.get("val", {}), "test": record["test"]}
