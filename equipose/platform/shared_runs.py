@@ -46,8 +46,12 @@ def _finished_record(path: str) -> dict | None:
     return record if "test" in record and isinstance(record.get("config"), dict) else None
 
 
-def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None) -> list[tuple]:
-    """(restarted, mtime, folder) of every finished, original run of these settings under ``root``."""
+def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None,
+                recorded_time: bool = False) -> list[tuple]:
+    """(restarted, finished at, folder) of every finished, original run of these settings under
+    ``root``: finished at the modification time of its ``metrics.json``, or with
+    ``recorded_time`` (published records, whose files are as old as the checkout) the end its
+    ``times.json`` recorded."""
     found = []
     for pattern in patterns:
         for path in glob.glob(os.path.join(root, pattern)):
@@ -58,7 +62,8 @@ def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: st
             if record is None or "shared_from" in record:
                 continue
             if ran_these_settings(record, fingerprint, config):
-                found.append((bool(record.get("resumed")), os.path.getmtime(path), folder))  # as under root
+                end = run_times(folder)[1] if recorded_time else None
+                found.append((bool(record.get("resumed")), os.path.getmtime(path) if end is None else end, folder))
     return found
 
 
@@ -82,13 +87,14 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
     Returns
     -------
     str or None
-        Of several, a run that was never restarted first, then the earliest finished. A copy
+        Of several, a run that was never restarted first, then the earliest finished (of records,
+        by the end their ``times.json`` recorded). A copy
         (a record with ``shared_from``) is never a candidate, only the run it copies, so that
         every table that shares a run shares the same one.
     """
     found = _candidates(log_dir, PATTERNS, fingerprint, config, exclude)
     if not found and records_dir is not None:
-        found = _candidates(records_dir, (RECORD_PATTERN,), fingerprint, config, exclude)
+        found = _candidates(records_dir, (RECORD_PATTERN,), fingerprint, config, exclude, recorded_time=True)
     return min(found)[2] if found else None
 
 

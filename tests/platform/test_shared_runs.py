@@ -140,6 +140,22 @@ def test_reuse_records_without_a_records_folder_in_the_paths_config_names_the_ke
         train(cfg)
 
 
+def test_of_two_published_records_the_one_that_finished_first_is_found_whatever_the_files_age(tmp_path):
+    """A fresh clone's record files are all as old as the checkout: records are ordered by the
+    end their times.json recorded, and only where runs/ holds no run of the settings."""
+    records, log = tmp_path / "results" / "records", tmp_path / "runs"
+    config = {"seed": 0}
+    fp = config_fingerprint(config)
+    for table, end, mtime in (("weights", 2000.0, 100.0), ("convergence", 1000.0, 900.0)):
+        folder = records / table / f"tier-{table}" / "0"
+        _record(folder, fp, mtime=mtime)
+        (folder / "times.json").write_text(json.dumps({"start": end - 500.0, "end": end}))
+    assert find_finished_run(str(log), fp, config) is None  # records only when asked for
+    assert find_finished_run(str(log), fp, config, records_dir=str(records)) == str(records / "convergence" / "tier-convergence" / "0")
+    _record(log / "train" / "multirun" / "tier-seeds" / "0", fp, mtime=5000.0)
+    assert find_finished_run(str(log), fp, config, records_dir=str(records)) == str(log / "train" / "multirun" / "tier-seeds" / "0")
+
+
 def test_a_copy_interrupted_and_made_again_completes(tmp_path):
     from equipose.platform.shared_runs import copy_finished_run
 
