@@ -110,9 +110,9 @@ def _link_or_copy(src: str, dst: str) -> None:
         shutil.copy2(src, dst)
 
 
-def _is_record(src: str, log_dir: str) -> bool:
-    """Whether ``src`` lies outside ``log_dir`` (a published record, ``reuse_records=true``)."""
-    return os.path.relpath(os.path.realpath(src), os.path.realpath(log_dir)).startswith("..")
+def _outside(path: str, root: str) -> bool:
+    """Whether ``path`` lies outside the folder ``root`` (links resolved)."""
+    return os.path.relpath(os.path.realpath(path), os.path.realpath(root)).startswith("..")
 
 
 def copy_in_progress(folder: str) -> bool:
@@ -122,7 +122,7 @@ def copy_in_progress(folder: str) -> bool:
     return os.path.isfile(os.path.join(folder, "times.json"))
 
 
-def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> dict:
+def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict, records_dir: str | None = None) -> dict:
     """Copy the finished run ``src`` into the job folder ``dst``.
 
     Parameters
@@ -134,6 +134,11 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
     record_fields : dict
         Fields of the job's own ``metrics.json`` that replace the copied run's (``output_dir``,
         ``overrides``: what this job was asked as).
+    records_dir : str, optional
+        ``paths.records_dir``: where ``src`` is a published record under it, the copy's record
+        also gains ``shared_record`` (``<table>/<sweep>/<job>``, relative to it), so that a table
+        published again from copies of its own records keeps them as its own runs
+        (:func:`equipose.report.records.write_records`).
 
     Returns
     -------
@@ -154,7 +159,9 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict) -> 
         if os.path.exists(os.path.join(src, name)):
             _link_or_copy(os.path.join(src, name), os.path.join(dst, name))
     record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
+    if records_dir is not None and not _outside(src, records_dir):
+        record["shared_record"] = os.path.relpath(os.path.realpath(src), os.path.realpath(records_dir))
     atomic_write_text(os.path.join(dst, "metrics.json"), json.dumps(record, indent=2, default=str))
     print(f"[equipose] the same settings finished in {src}: copied here instead of training again "
-          f"(reuse_runs=false{' reuse_records=false' if _is_record(src, log_dir) else ''} trains)")
+          f"(reuse_runs=false{' reuse_records=false' if _outside(src, log_dir) else ''} trains)")
     return {"val": record.get("val", {}), "test": record["test"]}

@@ -203,13 +203,13 @@ def train(cfg: DictConfig) -> dict | None:
             _check_unfinished(cfg, metrics_path, config)
         check_values(cfg)
         if (cfg.reuse_runs or cfg.reuse_records) and not finished and (not os.path.isfile(os.path.join(out, LAST)) or copy_in_progress(out)):
-            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out,
-                                       records_dir=_records_dir(cfg) if cfg.reuse_records else None)
+            records = _records_dir(cfg) if cfg.reuse_records else None
+            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out, records_dir=records)
             if shared is not None:
                 write_hydra_files(cfg, out)
                 info = run_info(cfg)
                 return copy_finished_run(shared, out, cfg.paths.log_dir,
-                                         {"overrides": info["overrides"], "output_dir": info["output_dir"]})
+                                         {"overrides": info["overrides"], "output_dir": info["output_dir"]}, records)
         apply_threads(cfg)
         L.seed_everything(cfg.seed, workers=True)
         start = time.perf_counter()

@@ -99,11 +99,16 @@ def restart_notes(jobs: list[dict]) -> list[str]:
     return out
 
 
-def shared_notes(jobs: list[dict]) -> list[str]:
+def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
     """One line per finished job copied from a run of the same settings (``reuse_runs=true``:
-    its record's ``shared_from``, relative to ``paths.log_dir``): the row's seed is that run."""
+    its record's ``shared_from``, relative to ``paths.log_dir``): the row's seed is that run.
+    Not a copy of ``table``'s own published record (``shared_record``), which its records keep
+    as the table's own run (:func:`~equipose.report.records.write_records`)."""
+    def own(j):
+        return table is not None and str(j.get("shared_record", "")).split("/")[0] == table
+
     return [f"job {j['job']} ({' '.join(j.get('overrides') or [])}) is the run of {j['shared_from']} (the same settings)"
-            for j in jobs if j["status"] == "done" and j.get("shared_from")]
+            for j in jobs if j["status"] == "done" and j.get("shared_from") and not own(j)]
 
 
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
@@ -152,7 +157,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
              f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
              *(f"- environment: {env}" for env in environments(jobs)),
              *(f"- restarted: {note}" for note in restart_notes(jobs)),
-             *(f"- shared: {note}" for note in shared_notes(jobs)),
+             *(f"- shared: {note}" for note in shared_notes(jobs, table)),
              f"- wall time: {_hours(wall)} summed over the jobs"
              + "".join(f"; {_hours(span)} from the first start to the last end" + (f" of {os.path.basename(os.path.normpath(f))}" if len(folders) > 1 else "")
                        for f, span in zip(folders, spans) if span)

@@ -13,6 +13,11 @@ checkout it ran from, the working directory and the home directory in the copied
 ``<output_dir>``, ``<data_dir>`` (etc.), ``<root_dir>`` and ``<home>``. A records folder has the
 layout of a multirun folder, so :func:`~equipose.report.aggregate.load_jobs` reads it as one, and
 the table rebuilt from it (``python -m equipose.report --from-records``) has the same CSV.
+
+Training jobs with ``reuse_records=true`` read these records back (``paths.records_dir``,
+:mod:`equipose.platform.shared_runs`): on a fresh clone a sweep's job whose settings a record
+holds is that record, copied. A job so copied from the same table's own record is written back
+as that record, unchanged (:func:`write_records`).
 """
 
 from __future__ import annotations
@@ -87,9 +92,23 @@ def _scrub(text: str, job_dir: str, overrides=()) -> str:
     return text
 
 
+def _own_record(job: dict, root: str, table: str) -> str | None:
+    """The folder of this table's record that ``job`` is a copy of (its ``shared_record``,
+    :func:`equipose.platform.shared_runs.copy_finished_run`), where it is still under ``root``."""
+    origin = job.get("shared_record")
+    if job["status"] != "done" or not isinstance(origin, str) or origin.split("/")[0] != table:
+        return None
+    folder = os.path.normpath(os.path.join(os.path.dirname(root), origin))
+    inside = not os.path.relpath(folder, root).startswith("..")
+    return folder if inside and os.path.isfile(os.path.join(folder, "metrics.json")) else None
+
+
 def write_records(jobs: list[dict], folders: list[str], commands: list[str], out_dir: str, table: str) -> str:
     """Replace ``<out_dir>/records/<table>`` with the records of ``jobs`` (module docstring);
-    return its path. ``commands``: the sweep command of each folder."""
+    return its path. ``commands``: the sweep command of each folder. A job that is a copy of one
+    of this table's own records (``shared_record``: a sweep re-run on a fresh clone with
+    ``reuse_records=true``) is written as that record, unchanged, so that the table keeps its
+    runs as its own (a copy of a copy would leave no original for the next clone to share)."""
     root = records_dir(out_dir, table)
     parent = os.path.dirname(root)
     try:
@@ -109,6 +128,10 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
     for j in jobs:
         src = j["dir"]
         dst = os.path.join(tmp, names[os.path.normpath(os.path.dirname(src))], j["job"])
+        own = _own_record(j, root, table)
+        if own is not None:  # a copy of this table's own record (reuse_records=true): that record, as it was
+            shutil.copytree(own, dst)
+            continue
         os.makedirs(dst)
         fname = j.get("file") or ("failed.json" if j["status"] == "failed" else "metrics.json")
         with open(os.path.join(src, fname)) as f:

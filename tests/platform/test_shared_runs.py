@@ -130,6 +130,31 @@ def test_reuse_records_copies_a_published_record_where_runs_has_none(tiny_data, 
     assert json.load(open(later / "metrics.json"))["shared_from"] == "train/multirun/tier-convergence/0"
 
 
+def test_a_table_published_again_from_copies_of_its_own_records_keeps_them_as_its_own(tiny_data, tmp_path):
+    """``make reproduce`` on a fresh clone: the table's sweep copies its seeds from the table's
+    own records; published again, those jobs are the records as they were (no ``shared_from``
+    pointing at a folder the publish replaces), still originals that the next clone can share."""
+    from equipose.report.aggregate import load_jobs
+    from equipose.report.records import write_records
+
+    first, cfg = _job(tmp_path / "other_machine" / "runs", "tier-methods-42792869", tiny_data)
+    train(cfg)
+    results = tmp_path / "results"
+    write_records(load_jobs(str(first.parent)), [str(first.parent)], ["python train.py -m ..."], str(results), "methods")
+    original = results / "records" / "methods" / "tier-methods-42792869" / "0"
+    texts = {f: (original / f).read_text() for f in ("metrics.json", "config.yaml", "times.json")}
+    records = f"paths.records_dir={results / 'records'}"
+    copied, cfg = _job(tmp_path / "runs", "tier-methods", tiny_data, "reuse_records=true", records)
+    train(cfg)
+    assert json.load(open(copied / "metrics.json"))["shared_record"] == "methods/tier-methods-42792869/0"
+    write_records(load_jobs(str(copied.parent)), [str(copied.parent)], ["python train.py -m ..."], str(results), "methods")
+    kept = results / "records" / "methods" / "tier-methods" / "0"
+    assert not original.exists() and {f: (kept / f).read_text() for f in texts} == texts
+    fp = json.loads(texts["metrics.json"])["config_fingerprint"]
+    config = json.loads(texts["metrics.json"])["config"]
+    assert find_finished_run(str(tmp_path / "fresh"), fp, config, records_dir=str(results / "records")) == str(kept)
+
+
 def test_reuse_records_without_a_records_folder_in_the_paths_config_names_the_key(tiny_data, tmp_path):
     from omegaconf import open_dict
 
