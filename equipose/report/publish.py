@@ -68,8 +68,11 @@ def _hours(seconds: float) -> str:
 
 
 def _span(jobs: list[dict]) -> float | None:
-    """First start to last end of the finished jobs (their ``start`` and ``end``)."""
-    times = [(j["start"], j["end"]) for j in jobs if j["status"] == "done" and j.get("start") is not None and j.get("end") is not None]
+    """First start to last end of the finished jobs the sweep trained (their ``start`` and
+    ``end``): not a shared job, whose times are those of the run it copies (days earlier, in
+    another table's sweep)."""
+    times = [(j["start"], j["end"]) for j in jobs if j["status"] == "done" and not j.get("shared_from")
+             and j.get("start") is not None and j.get("end") is not None]
     return max(e for _, e in times) - min(s for s, _ in times) if times else None
 
 

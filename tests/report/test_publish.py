@@ -124,3 +124,22 @@ def test_a_job_copied_from_a_run_of_the_same_settings_is_named_with_that_run(tmp
     shared = [line for line in md.splitlines() if line.startswith("- shared: ")]
     assert shared == ["- shared: job 0 (method=ours seed=0 paths.data_dir=/x) is the run of train/multirun/cpu_tier-seeds/0 "
                       "(the same settings)"]
+
+
+def test_a_sweeps_span_is_of_the_jobs_it_trained_not_of_the_runs_it_shares(tmp_path):
+    """A shared job keeps the run time of the run it copies (summed into the rows' wall time),
+    but the sweep's first-start-to-last-end is of its own trainings."""
+    import json
+
+    from equipose.report.publish import publish
+
+    sweep = tmp_path / "cpu_early-methods"
+    write_sweep(sweep, [("ours", 0, metrics_of(20.0)), ("fisher", 0, metrics_of(40.0)), ("ipdf", 0, metrics_of(50.0))])
+    shared = sweep / "0"
+    (shared / "metrics.json").write_text(json.dumps({**json.loads((shared / "metrics.json").read_text()),
+                                                     "shared_from": "train/multirun/cpu_early-seeds/0"}))
+    (shared / "times.json").write_text(json.dumps({"start": 0.0, "end": 240.0}))  # trained long before
+    md = open(publish(str(sweep), "methods", str(tmp_path / "results"), records=False)["md"]).read()
+    assert "0.20 h (12 min) summed over the jobs" in md  # 3 × 240 s: the shared run's time is the row's cost
+    # jobs 1 and 2 run from 1300 to 1840 s: 540 s (with the shared run's times: 1840 s)
+    assert "; 0.15 h (9 min) from the first start to the last end; " in md
