@@ -161,10 +161,16 @@ def test_each_head_learns_a_fixed_rotation_and_reads_it_out(name):
     fmap = torch.randn(2, 8, 1, 1)
     target = so3.random_rotations(2, generator=torch.Generator().manual_seed(3))
     opt = torch.optim.Adam(head.parameters(), lr=3e-3)
-    # the Laplace NLL's ½ log t term is unbounded at the mode: its steps are noisy and it needs more of them
-    for _ in range(1000 if name == "laplace" else 300):
+    # the Laplace density is singular at its mode (its NLL's ½ log t term is unbounded there), so its
+    # gradient grows without bound as the mode nears the target: unclipped, where the mode ends
+    # depends on the last bits of the arithmetic (2–11° over seeds and CPUs), clipped it settles
+    # (≤ 1.2° over 8 seeds)
+    clip = name == "laplace"
+    for _ in range(600 if name == "laplace" else 300):
         opt.zero_grad()
         loss(head(fmap), target).loss.backward()
+        if clip:
+            torch.nn.utils.clip_grad_norm_(head.parameters(), 1.0)
         opt.step()
     raw = head(fmap).detach()
     rot = head.rotations(raw, so3.Readout("hierarchical", 4)) if name == "ipdf" else head.to_rotation(raw)

@@ -168,6 +168,31 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert (m[4], m[5] or m[4]) == (real["jobs_done"], real["jobs"])  # "2 of 3 seeds" while one runs, "3 seeds" when done
 
 
+def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdicts():
+    """README.md's sentence on the tier's peers quotes results/methods.csv (each row's asymmetric
+    median, mean ± std as rounded there, and the fewest seeds a row has), and says ours is ahead
+    of exactly the peers for which the table's claim "ours < peer" holds and behind exactly those
+    for which it does not hold."""
+    readme = " ".join(open("README.md").read().split())
+    rows = _csv("results/methods.csv")
+    names = {"image2sphere": "i2s", "IPDF": "ipdf", "matrix Fisher": "fisher", "rotation Laplace": "laplace"}
+    m = re.search(r"the peers of Table 1 on the tier \(at least (\d+) seeds a row; (.*?)\): (.*?)\.", readme)
+    assert m, "the tier's methods sentence is missing from README.md"
+    assert int(m[1]) == min(int(r["jobs_done"]) for r in rows.values())
+    quoted = dict(re.findall(r"(ours|image2sphere|IPDF|matrix Fisher|rotation Laplace) ([\d.]+ ± [\d.]+)°", m[2]))
+    assert set(quoted) == {"ours", *names}
+    for name, value in quoted.items():
+        r = rows["ours" if name == "ours" else names[name]]
+        assert value == f"{float(r['asymmetric median_mean']):.1f} ± {float(r['asymmetric median_std']):.1f}", name
+    ahead = re.search(r"ours is ahead of (.*?)(?:, and| and behind|$)", m[3])
+    behind = re.search(r"behind (.*?)(?: —|,|$)", m[3])
+    listed = lambda text: {n for n in names if text and n in text}  # noqa: E731
+    for name, row in names.items():
+        verdict = fill(f"{{verdict:methods:ours < {row}, asymmetric median}}", "results")
+        where = "ahead" if name in listed(ahead and ahead[1]) else "behind" if name in listed(behind and behind[1]) else "neither"
+        assert where == {"**holds**": "ahead", "**does not hold**": "behind"}.get(verdict, "neither"), (name, verdict)
+
+
 def test_the_fidelity_documents_convergence_figures_are_the_convergence_csv():
     """docs/fidelity.md's epochs row quotes results/convergence.csv: each schedule's asymmetric
     median, mean ± std as rounded there, and the number of seeds."""
