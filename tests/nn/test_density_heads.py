@@ -164,9 +164,9 @@ def test_each_head_learns_a_fixed_rotation_and_reads_it_out(name):
     # the Laplace density is singular at its mode (its NLL's ½ log t term is unbounded there), so its
     # gradient grows without bound as the mode nears the target: unclipped, where the mode ends
     # depends on the last bits of the arithmetic (2–11° over seeds and CPUs), clipped it settles
-    # (≤ 1.2° over 8 seeds)
+    # (≤ 1.2° over 8 seeds). IPDF's 300 steps left one of 6 seeds on the opposite mode (171°); 600 ≤ 4.7°
     clip = name == "laplace"
-    for _ in range(600 if name == "laplace" else 300):
+    for _ in range(300 if name == "fisher" else 600):
         opt.zero_grad()
         loss(head(fmap), target).loss.backward()
         if clip:
