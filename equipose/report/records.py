@@ -92,6 +92,17 @@ def _scrub(text: str, job_dir: str, overrides=()) -> str:
     return text
 
 
+def _ran_in(folder: str) -> str:
+    """Where a sweep ran: a records folder (published again with new seeds) keeps the folder its
+    ``sweep.json`` recorded, a run folder is shown as it is read."""
+    try:
+        with open(os.path.join(folder, "sweep.json")) as f:
+            recorded = json.load(f).get("folder")
+    except (OSError, ValueError, AttributeError):
+        recorded = None
+    return recorded if isinstance(recorded, str) and recorded else _display(folder)
+
+
 def _own_record(job: dict, root: str, table: str) -> str | None:
     """The folder of this table's record that ``job`` is a copy of (its ``shared_record``,
     :func:`equipose.platform.shared_runs.copy_finished_run`), where it is still under ``root``."""
@@ -124,7 +135,7 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
         names[os.path.normpath(folder)] = name
         os.makedirs(os.path.join(tmp, name))
         with open(os.path.join(tmp, name, "sweep.json"), "w") as f:
-            json.dump({"command": command, "folder": _display(folder)}, f, indent=1)
+            json.dump({"command": command, "folder": _ran_in(folder)}, f, indent=1)
     for j in jobs:
         src = j["dir"]
         dst = os.path.join(tmp, names[os.path.normpath(os.path.dirname(src))], j["job"])

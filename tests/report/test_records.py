@@ -49,6 +49,12 @@ def test_publish_then_delete_the_runs_then_rebuild_from_the_records_gives_the_sa
     assert [line for line in md.splitlines() if not line.startswith("- written")] == keep
     assert "0.33 h (20 min) summed over the jobs" in md  # 5 × 240 s
     assert "- written" in md and "--from-records --table mapper --out results" in md
+    ran_in = json.load(open(records / "cpu_early-mapper" / "sweep.json"))["folder"]
+    assert ran_in.endswith(os.path.join("runs", "cpu_early-mapper")), ran_in
+    # a records folder published again beside a new sweep keeps the folder its sweep ran in
+    assert report([str(records / "cpu_early-mapper"), str(records / "cpu_early-mapper-1a2b"), "--table", "mapper",
+                   "--out", str(out)]) == 0
+    assert json.load(open(records / "cpu_early-mapper" / "sweep.json"))["folder"] == ran_in
 
 
 def test_a_publish_command_whose_runs_are_gone_rebuilds_from_the_records(tmp_path, monkeypatch, capsys):
