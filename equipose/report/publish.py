@@ -26,7 +26,7 @@ from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .pooling import check_labels, check_pooling, environments
-from .records import record_folders, records_dir, write_records
+from .records import copies_own_record, record_folders, records_dir, write_records
 
 __all__ = ["publish", "publish_from_records", "sweep_command"]
 
@@ -107,11 +107,9 @@ def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
     its record's ``shared_from``, relative to ``paths.log_dir``): the row's seed is that run.
     Not a copy of ``table``'s own published record (``shared_record``), which its records keep
     as the table's own run (:func:`~equipose.report.records.write_records`)."""
-    def own(j):
-        return table is not None and str(j.get("shared_record", "")).split("/")[0] == table
-
     return [f"job {j['job']} ({' '.join(j.get('overrides') or [])}) is the run of {j['shared_from']} (the same settings)"
-            for j in jobs if j["status"] == "done" and j.get("shared_from") and not own(j)]
+            for j in jobs if j["status"] == "done" and j.get("shared_from")
+            and not (table is not None and copies_own_record(j, table))]
 
 
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,

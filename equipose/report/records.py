@@ -31,7 +31,7 @@ import yaml
 
 from .errors import ReportError
 
-__all__ = ["write_records", "record_folders", "records_dir"]
+__all__ = ["write_records", "record_folders", "records_dir", "copies_own_record"]
 
 
 def records_dir(out_dir: str, table: str) -> str:
@@ -103,13 +103,19 @@ def _ran_in(folder: str) -> str:
     return recorded if isinstance(recorded, str) and recorded else _display(folder)
 
 
-def _own_record(job: dict, root: str, table: str) -> str | None:
-    """The folder of this table's record that ``job`` is a copy of (its ``shared_record``,
-    :func:`equipose.platform.shared_runs.copy_finished_run`), where it is still under ``root``."""
+def copies_own_record(job: dict, table: str) -> bool:
+    """Whether ``job`` finished as a copy of one of ``table``'s own published records (its
+    ``shared_record``, ``<table>/<sweep>/<job>``: :func:`equipose.platform.shared_runs.copy_finished_run`)."""
     origin = job.get("shared_record")
-    if job["status"] != "done" or not isinstance(origin, str) or origin.split("/")[0] != table:
+    return job["status"] == "done" and isinstance(origin, str) and origin.split("/")[0] == table
+
+
+def _own_record(job: dict, root: str, table: str) -> str | None:
+    """The folder of this table's record that ``job`` is a copy of (:func:`copies_own_record`),
+    where it is still under ``root``."""
+    if not copies_own_record(job, table):
         return None
-    folder = os.path.normpath(os.path.join(os.path.dirname(root), origin))
+    folder = os.path.normpath(os.path.join(os.path.dirname(root), job["shared_record"]))
     inside = not os.path.relpath(folder, root).startswith("..")
     return folder if inside and os.path.isfile(os.path.join(folder, "metrics.json")) else None
 
