@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import random
 import time
 import warnings
 
 import lightning as L
+import numpy as np
 import torch
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import get_class, instantiate
@@ -66,12 +68,33 @@ def _class_names(cfg: DictConfig, datamodule) -> tuple:
     return tuple(names)
 
 
+def _check_module(cfg: DictConfig) -> None:
+    """Build the ``PoseModule`` of ``cfg`` once before any data is prepared, and drop it: a
+    model, loss or readout value its constructors refuse (``loss.weights=foo``, a weights list
+    of the wrong length, ``readout.level=-1``) is then refused in a second, not after minutes of
+    rendering. The class names are the configuration's, or placeholders where they come from
+    the data (``class_names: auto``); building the module costs about a second. The random
+    states (torch, numpy, Python) are restored afterwards, so that the module trained draws the
+    same initial weights as without the check."""
+    names = cfg.dataset.class_names
+    names = ("class",) if names == "auto" else tuple(names)
+    python_state, numpy_state = random.getstate(), np.random.get_state()
+    try:
+        with torch.random.fork_rng(devices=[]):
+            instantiate(cfg.module, class_names=names, _convert_="all")
+    finally:
+        random.setstate(python_state)
+        np.random.set_state(numpy_state)
+
+
 def build_training(cfg: DictConfig) -> tuple:
     """The DataModule (its data prepared — a missing rendered set is rendered, and its record
     names the symmetric classes — and its splits checked) and the ``PoseModule`` of a training
-    configuration, as ``train.py`` builds them."""
+    configuration, as ``train.py`` builds them. The module's values are checked before the data
+    are prepared (:func:`_check_module`)."""
     datamodule = instantiate(cfg.dataset.datamodule)
     check_data_root(getattr(datamodule, "root", None))
+    _check_module(cfg)
     datamodule.prepare_data()
     _check_splits(cfg, datamodule)
     data = {**OmegaConf.to_container(cfg.module.data, resolve=True, enum_to_str=True),

@@ -1,13 +1,14 @@
 import math
 import json
 import os
+import re
 import subprocess
 import sys
 import time
 
 import numpy as np
 import pytest
-from hydra.errors import ConfigCompositionException
+from hydra.errors import ConfigCompositionException, InstantiationException
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from omegaconf.errors import ValidationError
@@ -67,6 +68,40 @@ def test_typos_and_wrong_types_fail_clearly(tmp_path):
         compose_cfg("train", ["lmax=abc"], tmp_path, tmp_path)
     with pytest.raises((ValidationError, ConfigCompositionException), match="equivariant|maybe"):
         compose_cfg("train", ["model.equivariant=maybe"], tmp_path, tmp_path)
+
+
+@pytest.mark.parametrize("override, message", [("loss.weights=foo", r"loss.weights must be one of \('paper'"),
+                                               ("loss.weights=[1,2]", r"lmax \+ 1 = 3 entries"),
+                                               ("readout.level=-1", "readout.level")])
+def test_a_bad_module_value_is_refused_before_the_data_is_rendered(override, message, tmp_path):
+    data = tmp_path / "data"  # empty: a training job would render modelnet10_synth_32 here
+    data.mkdir()
+    cfg = compose_cfg("train", [*TINY, "lmax=2", override], tmp_path, data)
+    with pytest.raises(InstantiationException) as raised:  # what train.py prints: its cause, one line
+        train(cfg)
+    assert isinstance(raised.value.__cause__, ValueError)
+    assert re.search(message, str(raised.value.__cause__))
+    assert os.listdir(data) == []
+
+
+def test_checking_the_module_first_leaves_the_initial_weights_and_the_random_stream_as_they_were(
+        tiny_data, tmp_path, monkeypatch):
+    import lightning as L
+    import torch
+
+    from equipose.platform import training
+
+    cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
+    built = []
+    for check in (training._check_module, lambda cfg: None):
+        monkeypatch.setattr(training, "_check_module", check)
+        L.seed_everything(0)
+        _, module = training.build_training(cfg)
+        built.append((module.state_dict(), torch.rand(4), np.random.rand(4)))
+    (weights, t, n), (weights_unchecked, t_unchecked, n_unchecked) = built
+    assert weights.keys() == weights_unchecked.keys()
+    assert all(torch.equal(weights[k], weights_unchecked[k]) for k in weights)
+    assert torch.equal(t, t_unchecked) and np.array_equal(n, n_unchecked)
 
 
 @pytest.mark.parametrize("overrides", [[f"model/head={h}"] for h in ("wigner", "euler", "quaternion", "axis_angle", "rotmat", "rot6d")]
