@@ -68,7 +68,7 @@ TABLE ?= methods
 reproduce: setup ## Re-run one table on the CPU tier and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
 	$(PY) -m equipose.reproduce $(TABLE)
 
-reproduce-all: setup ## Re-run every table of the CPU tier (days on 2 cores; each sweep resumes where it stopped)
+reproduce-all: setup ## Re-run every table of the CPU tier, in the order of the claims' weight (days on 2 cores; each sweep resumes where it stopped)
 	$(PY) -m equipose.reproduce all
 
 reproduce-early: setup ## Re-run one table in the early-training regime (3 epochs of experiment=cpu_early), into results/early/

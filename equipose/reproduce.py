@@ -33,7 +33,7 @@ import sys
 from equipose.report.paper_tables import PAPER_TABLES
 from equipose.report.runs import Table, capped_dispatch
 
-__all__ = ["Table", "TABLES", "REGIMES", "commands", "main"]
+__all__ = ["Table", "TABLES", "REGIMES", "ORDER", "commands", "main"]
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 
@@ -42,6 +42,15 @@ TABLES = {name: spec["run"] for name, spec in PAPER_TABLES.items() if "run" in s
 """Every table ``make reproduce`` runs: its :class:`~equipose.report.runs.Table`, defined once
 beside its paper rows and claims (:data:`~equipose.report.paper_tables.PAPER_TABLES`)."""
 REGIMES = ("tier", "early", "gpu")
+ORDER = ("convergence", "seeds", "methods", "parametrization", "loss", "symsol1", "symsol1_methods",
+         "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "real_meshes", "levers",
+         "grid_type", "grid_level", "readout", "spread")
+"""The order in which ``python -m equipose.reproduce all`` runs the tables: first the
+convergence table, which chooses the tier's schedule and trains the default's first seeds,
+then the 5-trial table (the default's seeds, which every table's default row shares), then
+the paper's claims by their weight — Table 1, 3, 4, 6, 5, the mapper, L, the few-shot figure —
+and last what measures the platform rather than the paper (every table of :data:`TABLES` is
+here: a new table must be given its place)."""
 
 
 def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str]) -> str:
@@ -140,7 +149,8 @@ def _is_variable(arg: str) -> bool:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m equipose.reproduce", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("table", choices=sorted(TABLES) + ["all"])
+    p.add_argument("table", choices=sorted(TABLES) + ["all"],
+                   help="a table, or all of them in the order of the claims' weight (equipose.reproduce.ORDER)")
     regime = p.add_mutually_exclusive_group()
     regime.add_argument("--early", action="store_true", help="the early-training regime (3 epochs of experiment=cpu_early)")
     regime.add_argument("--gpu", action="store_true", help="the paper's recipe (a machine with a GPU)")
@@ -150,7 +160,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     regime = "gpu" if a.gpu else "early" if a.early else "tier"
     field = {"tier": "cpu_experiment", "early": "early_experiment", "gpu": "gpu_experiment"}[regime]
-    tables = sorted(t for t in TABLES if getattr(TABLES[t], field)) if a.table == "all" else [a.table]
+    tables = [t for t in ORDER if getattr(TABLES[t], field)] if a.table == "all" else [a.table]
     for table in tables:
         try:
             table_commands = commands(table, regime, a.out)

@@ -207,3 +207,20 @@ def test_the_cpu_training_sweeps_run_two_jobs_at_a_time_and_the_launcher_leaves_
     named = sweep_id("cpu_tier", "methods", [a for a in cmd[2:] if not a.startswith(("experiment=", "sweep="))])
     os.environ.pop("EQUIPOSE_SWEEP_ID", None)
     assert folder.endswith(named) and named == "cpu_tier-methods"
+
+
+def test_all_runs_every_table_once_in_the_order_of_the_claims_weight(monkeypatch, capsys):
+    import subprocess
+
+    from equipose import reproduce
+
+    assert sorted(reproduce.ORDER) == sorted(TABLES)  # a new table must be given its place
+    calls = []
+    monkeypatch.setattr(subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    assert reproduce.main(["all"]) == 0
+    published = [c[c.index("--table") + 1] for c in calls if "--table" in c]
+    tier = [t for t in reproduce.ORDER if TABLES[t].cpu_experiment]
+    assert published == tier
+    assert published[:3] == ["convergence", "seeds", "methods"]  # the default's seeds first: every table shares them
+    assert published.index("parametrization") < published.index("loss") < published.index("lmax")
+    assert "fewshot_steps" not in published  # not run on the tier
