@@ -145,6 +145,9 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
+    # a shared job's run time is that of the run it copies, trained once for another table or sweep
+    shared = [j for j in jobs if j["status"] == "done" and j.get("shared_from")]
+    shared_wall = sum(j["wall_s"] or 0.0 for j in shared)
     # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
     spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]
     seeds = sorted({s for r in rows for s in r["seeds"]})
@@ -160,6 +163,9 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
              *(f"- restarted: {note}" for note in restart_notes(jobs)),
              *(f"- shared: {note}" for note in shared_notes(jobs, table)),
              f"- wall time: {_hours(wall)} summed over the jobs"
+             + ((f" ({_hours(shared_wall)} of it in 1 shared job, the run time of the run it copies)" if len(shared) == 1
+                 else f" ({_hours(shared_wall)} of it in {len(shared)} shared jobs, the run times of the runs they copy)")
+                if shared else "")
              + "".join(f"; {_hours(span)} from the first start to the last end" + (f" of {os.path.basename(os.path.normpath(f))}" if len(folders) > 1 else "")
                        for f, span in zip(folders, spans) if span)
              + f"; {os.cpu_count()} CPU cores",

@@ -140,6 +140,8 @@ def test_a_sweeps_span_is_of_the_jobs_it_trained_not_of_the_runs_it_shares(tmp_p
                                                      "shared_from": "train/multirun/cpu_early-seeds/0"}))
     (shared / "times.json").write_text(json.dumps({"start": 0.0, "end": 240.0}))  # trained long before
     md = open(publish(str(sweep), "methods", str(tmp_path / "results"), records=False)["md"]).read()
-    assert "0.20 h (12 min) summed over the jobs" in md  # 3 × 240 s: the shared run's time is the row's cost
+    # 3 × 240 s: the shared run's time is the row's cost, and the line says how much of it is shared
+    assert "0.20 h (12 min) summed over the jobs (0.07 h (4 min) of it in 1 shared job, the run time of the " \
+           "run it copies); " in md
     # jobs 1 and 2 run from 1300 to 1840 s: 540 s (with the shared run's times: 1840 s)
     assert "; 0.15 h (9 min) from the first start to the last end; " in md
