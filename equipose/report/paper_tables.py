@@ -132,7 +132,8 @@ PAPER_TABLES = {
     },
     "methods": {
         "run": Table("methods", early_more_seeds=(("method=ours,fisher", "seed=3,4"),)),
-        "caption": "Table 1 and the finer-threshold table (ModelNet10-SO(3)): the peers on their own backbones",
+        "caption": ("Table 1 and the finer-threshold table (ModelNet10-SO(3)): ours and the peers on one backbone, data and "
+                    "schedule (the paper's rows: each on its own backbone, named)"),
         "key": "method",
         "ref_columns": FINE,
         # fisher and laplace report ResNet-101 only: ours against them is the paper's ResNet-101 row

@@ -121,17 +121,19 @@ def test_a_placeholder_naming_what_does_not_exist_is_an_error_naming_it(placehol
         fill(placeholder, "results")
 
 
-def test_the_front_pages_results_table_is_the_early_methods_csv():
-    """README.md's results table quotes results/early/methods.csv: each row's seeds, asymmetric
-    median and Acc@30 (mean ± std, as rounded there) and the paper's median and Acc@30."""
+def test_the_front_pages_results_table_is_the_tier_methods_csv():
+    """README.md's results table quotes results/methods.csv (the tier's Table 1): each row's
+    seeds, asymmetric median and Acc@30 (mean ± std, as rounded there) and the paper's median
+    and Acc@30."""
     import re
 
-    ours, paper = _csv("results/early/methods.csv"), {r["setting"]: r for r in csv.DictReader(open("results/early/methods.csv"))
-                                                       if r["source"] == "paper"}
+    ours, paper = _csv("results/methods.csv"), {r["setting"]: r for r in csv.DictReader(open("results/methods.csv"))
+                                                 if r["source"] == "paper"}
     names = {"ours (Wigner-D regression)": ("ours", "ours (ResNet-50)"), "image2sphere": ("i2s", "i2s — Klee et al. (ResNet-50)"),
              "IPDF": ("ipdf", "ipdf — Murphy et al. (ResNet-50)"), "matrix Fisher": ("fisher", "fisher — Mohlin et al. (ResNet-101)"),
              "rotation Laplace": ("laplace", "laplace — Yin et al. (ResNet-101)")}
     readme = open("README.md").read()
+    assert "![the methods table on the CPU tier" in readme and "(results/methods.png)" in readme
     for name, (row, ref) in names.items():
         line = next(line for line in readme.splitlines() if line.startswith(f"| {name} |"))
         cells = [c.strip() for c in line.strip("|").split("|")]
@@ -169,23 +171,18 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
 
 
 def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdicts():
-    """README.md's sentence on the tier's peers quotes results/methods.csv (each row's asymmetric
-    median, mean ± std as rounded there, and the fewest seeds a row has), and says ours is ahead
-    of exactly the peers for which the table's claim "ours < peer" holds and behind exactly those
-    for which it does not hold."""
+    """README.md's sentence under the results table gives the fewest seeds a row of
+    results/methods.csv has, and says ours is ahead of exactly the peers for which the table's
+    claim "ours < peer" (asymmetric median) holds and behind exactly those for which it does not
+    hold."""
     readme = " ".join(open("README.md").read().split())
     rows = _csv("results/methods.csv")
     names = {"image2sphere": "i2s", "IPDF": "ipdf", "matrix Fisher": "fisher", "rotation Laplace": "laplace"}
-    m = re.search(r"The peers of Table 1 on the tier\*\* \(at least (\d+) seeds a row; (.*?)\): (.*?)\.", readme)
+    m = re.search(r"On the asymmetric median \(at least (\d+) seeds a row; .*?\), \*\*(.*?)\*\*", readme)
     assert m, "the tier's methods sentence is missing from README.md"
-    assert int(m[1]) == min(int(r["jobs_done"]) for r in rows.values())
-    quoted = dict(re.findall(r"(ours|image2sphere|IPDF|matrix Fisher|rotation Laplace) ([\d.]+ ± [\d.]+)°", m[2]))
-    assert set(quoted) == {"ours", *names}
-    for name, value in quoted.items():
-        r = rows["ours" if name == "ours" else names[name]]
-        assert value == f"{float(r['asymmetric median_mean']):.1f} ± {float(r['asymmetric median_std']):.1f}", name
-    ahead = re.search(r"ours is ahead of (.*?)(?:, and| and behind|$)", m[3])
-    behind = re.search(r"behind (.*?)(?: —|,|$)", m[3])
+    assert int(m[1]) == min(int(r["jobs_done"]) for r in rows.values() if r["source"] == "ours")
+    ahead = re.search(r"ours is ahead of (.*?)(?:, and| and behind|$)", m[2])
+    behind = re.search(r"behind (.*?)(?: —|,|$)", m[2])
     listed = lambda text: {n for n in names if text and n in text}  # noqa: E731
     for name, row in names.items():
         verdict = fill(f"{{verdict:methods:ours < {row}, asymmetric median}}", "results")
