@@ -178,7 +178,7 @@ def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdic
     readme = " ".join(open("README.md").read().split())
     rows = _csv("results/methods.csv")
     names = {"image2sphere": "i2s", "IPDF": "ipdf", "matrix Fisher": "fisher", "rotation Laplace": "laplace"}
-    m = re.search(r"On the asymmetric median \(at least (\d+) seeds a row; .*?\), \*\*(.*?)\*\*", readme)
+    m = re.search(r"On the asymmetric median \((?:at least )?(\d+) seeds a row; .*?\), \*\*(.*?)\*\*", readme)
     assert m, "the tier's methods sentence is missing from README.md"
     assert int(m[1]) == min(int(r["jobs_done"]) for r in rows.values() if r["source"] == "ours")
     ahead = re.search(r"ours is ahead of (.*?)(?:, and| and behind|$)", m[2])
