@@ -5,8 +5,11 @@
   :func:`equipose.platform.outputs.config_differences` compares a re-run: paths, loggers and
   the like left out), the *swept keys* are those that take more than one value within one folder
   (a sweep varies only its own settings and seeds) and those that hold a job's seed. Two folders
-  are of one recipe when their jobs of a shared row (else their first finished jobs) differ in
-  no other key; otherwise the table is refused, naming the differing keys and both folders.
+  are of one recipe when their jobs of a shared row differ in no other key; two folders that
+  share no row (a sweep of some methods and a later one of the others) compare their first
+  finished jobs on the keys both hold, since a setting may bring options of its own (the density
+  heads' ``head_options``). Otherwise the table is refused, naming the differing keys and both
+  folders.
 - **One data set.** Jobs record the fingerprint of the rendered set they ran on
   (``metrics.json["data_fingerprint"]``; a job without one is of unknown data and pools with
   any). Two fingerprints in one table are refused unless ``allow_mixed_data``.
@@ -78,9 +81,12 @@ def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False) -> 
     for i, fa in enumerate(folders):
         for fb in folders[i + 1:]:
             rows_b = {setting(j): j for j in by_folder[fb]}
-            pair = next(((ja, rows_b[setting(ja)]) for ja in by_folder[fa] if setting(ja) in rows_b),
-                        (by_folder[fa][0], by_folder[fb][0]))
+            pair = next(((ja, rows_b[setting(ja)]) for ja in by_folder[fa] if setting(ja) in rows_b), None)
+            shared_row = pair is not None
+            pair = pair or (by_folder[fa][0], by_folder[fb][0])
             diff = {k: v for k, v in _differences(pair[0]["config"], pair[1]["config"]).items() if k not in swept}
+            if not shared_row:  # two settings: a key one of them alone holds is its own option (a head's), not a recipe
+                diff = {k: (a, b) for k, (a, b) in diff.items() if "<absent>" not in (a, b)}
             if diff:
                 shown = "; ".join(f"{k}: {_shown(a)} against {_shown(b)}" for k, (a, b) in list(diff.items())[:4])
                 more = f" (and {len(diff) - 4} more keys)" if len(diff) > 4 else ""

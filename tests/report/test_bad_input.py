@@ -7,7 +7,7 @@ import pytest
 
 from equipose.report.__main__ import main as report
 
-from .sweeps import metrics, sweep
+from .sweeps import config, metrics, sweep
 
 
 def _one_line(capsys, *needles):
@@ -73,6 +73,23 @@ def test_two_recipes_refuse_to_pool_naming_the_differing_keys(tmp_path, capsys):
     # the same recipe at another seed pools (the seed and what follows it are not a recipe)
     c = sweep(tmp_path / "cpu_early-methods-y", [("ours", 1, metrics(21.0))])
     assert report([str(a), str(c), "--table", "methods"]) == 0
+
+
+def test_sweeps_of_other_rows_pool_though_a_row_brings_options_of_its_own(tmp_path, capsys):
+    """Two folders that share no row (ours and i2s, then fisher and laplace) are compared on the
+    keys both hold: a density head's own options (absent from the Wigner rows) are not a recipe,
+    a value both hold and differ in is."""
+    a = sweep(tmp_path / "cpu_early-methods", [("ours", 0, metrics(20.0)), ("i2s", 0, metrics(30.0))])
+    heads = lambda n, v, s: {**config("method", v, s), "model": {"head_options": {"hidden": 256}}}  # noqa: E731
+    b = sweep(tmp_path / "cpu_early-methods-x", [("fisher", 0, metrics(40.0)), ("laplace", 0, metrics(41.0))], config=heads)
+    assert report([str(a), str(b), "--table", "methods"]) == 0
+    c = sweep(tmp_path / "cpu_early-methods-y", [("fisher", 1, metrics(40.0)), ("laplace", 1, metrics(41.0))],
+              config=lambda n, v, s: {**heads(n, v, s), "image_size": 96})
+    capsys.readouterr()
+    d = sweep(tmp_path / "cpu_early-methods-z", [("ours", 1, metrics(20.0))],
+              config=lambda n, v, s: {**config("method", v, s), "image_size": 64})
+    assert report([str(d), str(c), "--table", "methods"]) == 2
+    _one_line(capsys, "ran different recipes", "image_size: 64 against 96")
 
 
 def _cfg(folder, n):
