@@ -102,14 +102,19 @@ def restart_notes(jobs: list[dict]) -> list[str]:
     return out
 
 
-def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
-    """One line per finished job copied from a run of the same settings (``reuse_runs=true``:
-    its record's ``shared_from``, relative to ``paths.log_dir``): the row's seed is that run.
-    Not a copy of ``table``'s own published record (``shared_record``), which its records keep
-    as the table's own run (:func:`~equipose.report.records.write_records`)."""
-    return [f"job {j['job']} ({' '.join(j.get('overrides') or [])}) is the run of {j['shared_from']} (the same settings)"
-            for j in jobs if j["status"] == "done" and j.get("shared_from")
+def shared_jobs(jobs: list[dict], table: str | None = None) -> list[dict]:
+    """The finished jobs copied from a run of the same settings (``reuse_runs=true``: their
+    record's ``shared_from``, relative to ``paths.log_dir``) trained for another sweep. Not a copy
+    of ``table``'s own published record (``shared_record``), which its records keep as the table's
+    own run (:func:`~equipose.report.records.write_records`)."""
+    return [j for j in jobs if j["status"] == "done" and j.get("shared_from")
             and not (table is not None and copies_own_record(j, table))]
+
+
+def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
+    """One line per job of :func:`shared_jobs`: the row's seed is that run."""
+    return [f"job {j['job']} ({' '.join(j.get('overrides') or [])}) is the run of {j['shared_from']} (the same settings)"
+            for j in shared_jobs(jobs, table)]
 
 
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
@@ -146,7 +151,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
                       for j in jobs if j["status"] == "done"})
     wall = sum(r["wall_s"] for r in rows)
     # a shared job's run time is that of the run it copies, trained once for another table or sweep
-    shared = [j for j in jobs if j["status"] == "done" and j.get("shared_from")]
+    shared = shared_jobs(jobs, table)
     shared_wall = sum(j["wall_s"] or 0.0 for j in shared)
     # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
     spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]

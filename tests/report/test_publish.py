@@ -145,3 +145,25 @@ def test_a_sweeps_span_is_of_the_jobs_it_trained_not_of_the_runs_it_shares(tmp_p
            "run it copies); " in md
     # jobs 1 and 2 run from 1300 to 1840 s: 540 s (with the shared run's times: 1840 s)
     assert "; 0.15 h (9 min) from the first start to the last end; " in md
+
+
+def test_a_copy_of_the_tables_own_record_is_not_counted_as_shared_time(tmp_path):
+    """A job copied from this table's own published record (``shared_record`` naming the table:
+    a fresh clone re-publishing it) is the table's own run: neither a "shared:" line nor shared
+    wall time; a copy of another table's run is both."""
+    import json
+
+    from equipose.report.publish import publish
+
+    sweep = tmp_path / "cpu_early-methods"
+    write_sweep(sweep, [("ours", 0, metrics_of(20.0)), ("fisher", 0, metrics_of(40.0)), ("ipdf", 0, metrics_of(50.0))])
+    for job, origin in (("0", "seeds/cpu_early-seeds/0"), ("1", "methods/cpu_early-methods/1")):
+        path = sweep / job / "metrics.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), "shared_from": f"../results/records/{origin}",
+                                    "shared_record": origin}))
+        (sweep / job / "times.json").write_text(json.dumps({"start": 0.0, "end": 240.0}))  # the copied run's times
+    md = open(publish(str(sweep), "methods", str(tmp_path / "results"), records=False)["md"]).read()
+    assert "0.20 h (12 min) summed over the jobs (0.07 h (4 min) of it in 1 shared job, the run time of the run it " \
+           "copies)" in md
+    assert [line for line in md.splitlines() if line.startswith("- shared:")] == [
+        "- shared: job 0 (method=ours seed=0) is the run of ../results/records/seeds/cpu_early-seeds/0 (the same settings)"]
