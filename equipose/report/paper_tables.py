@@ -259,7 +259,9 @@ PAPER_TABLES = {
     },
     "symsol1": {
         "run": Table("symsol_loss", cpu_experiment="cpu_tier_symsol1", early_experiment="cpu_early_symsol1",
-                     gpu_experiment="symsol1", prepare=SYMSOL_64, early_more_seeds=(("loss=dist,joint", "seed=3,4"),)),
+                     gpu_experiment="symsol1", prepare=SYMSOL_64, early_more_seeds=(("loss=dist,joint", "seed=3,4"),),
+                     # tier: dist and joint level within their spread over 3 seeds (+0.02 ± 0.22)
+                     more_seeds=(("loss=dist,joint", "seed=3,4"),)),
         "caption": "Table 6 (SYMSOL I): average log-likelihood per loss (mse = the Wigner-D loss)",
         "key": "loss",
         "claims": [better("joint", "dist", "loglik"), better("dist", "mse", "loglik")],

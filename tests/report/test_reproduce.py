@@ -122,14 +122,16 @@ def test_a_table_not_run_in_a_regime_says_where_it_runs():
         commands("loss", "cluster")
 
 
-@pytest.mark.parametrize("table", [t for t in sorted(TABLES) if TABLES[t].early_more_seeds])
-def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, tmp_path):
-    cmds = commands(table, "early")
+@pytest.mark.parametrize("table,regime", [(t, "early") for t in sorted(TABLES) if TABLES[t].early_more_seeds]
+                         + [(t, "tier") for t in sorted(TABLES) if TABLES[t].more_seeds])
+def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, regime, tmp_path):
+    cmds = commands(table, regime)
+    out = {"early": "results/early", "tier": "results"}[regime]
     base, *more = [c for c in cmds if c[0] == "train.py"]
-    assert len(more) == len(TABLES[table].early_more_seeds)
+    assert len(more) == len({"early": TABLES[table].early_more_seeds, "tier": TABLES[table].more_seeds}[regime])
     rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
     seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
-    folders = [c for c in cmds if c[-2:] == ["--out", "results/early"]][0][2:-4]
+    folders = [c for c in cmds if c[-2:] == ["--out", out]][0][2:-4]
     assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
     for cmd in more:
         jobs = _jobs(cmd, tmp_path)[1]
