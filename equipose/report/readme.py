@@ -15,7 +15,8 @@ fills from a CSV, so that no number of the README is typed by hand:
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
   ``mean``, ``std``, ``n`` (seeds), ``seed S`` (one seed's value, from ``<table>.seeds.csv``),
   ``seeds`` (every seed's value, in seed order: "13.8°, 13.1° and 12.2°"),
-  a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means;
+  a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means (with
+  ``seed S``: of the two rows' values at that seed);
 - ``{verdict:early/methods:ours < i2s, asymmetric median}`` — a claim's verdict (its name as
   :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header);
 - ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
@@ -127,18 +128,24 @@ def _value(results: str, body: str, source: str) -> str:
                               f"have (columns: {', '.join(published.headers)}).")
         return published.ours[label][header]
 
+    seed = next((o.split()[1] for o in opts if o.startswith("seed ")), None)
+
+    def seed_value(label):
+        stat(label)
+        values = published.seeds.get(label, {}).get(header, {})
+        if seed not in values:
+            raise ReportError(f"{source}: the placeholder {{{body}}}: no seed {seed} of row {label!r}, column {header!r} in "
+                              f"{published.path[:-4]}.seeds.csv (seeds: {', '.join(values) or 'none'}).")
+        return values[seed]
+
     if " minus " in row:
-        a, b = (stat(x.strip()) for x in row.split(" minus ", 1))
-        diff = a.mean - b.mean
+        a, b = (x.strip() for x in row.split(" minus ", 1))
+        # one seed's difference (the same seed of both rows), else the difference of the means
+        diff = seed_value(a) - seed_value(b) if seed is not None else stat(a).mean - stat(b).mean
         return number(header, abs(diff) if "abs" in opts else diff, digits=digits)
     s = stat(row)
-    seed = next((o.split()[1] for o in opts if o.startswith("seed ")), None)
     if seed is not None:
-        values = published.seeds.get(row, {}).get(header, {})
-        if seed not in values:
-            raise ReportError(f"{source}: the placeholder {{{body}}}: no seed {seed} of row {row!r}, column {header!r} in "
-                              f"{published.path[:-4]}.seeds.csv (seeds: {', '.join(values) or 'none'}).")
-        return number(header, values[seed], digits=digits)
+        return number(header, seed_value(row), digits=digits)
     if "seeds" in opts:
         values = published.seeds.get(row, {}).get(header, {})
         if not values:

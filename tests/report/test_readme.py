@@ -45,6 +45,10 @@ def test_the_filled_numbers_are_the_csvs(tmp_path):
     diff = fill("{early/fewshot:20 (ours) minus 50 (ours):asymmetric median}", "results")
     expected = float(rows["20 (ours)"]["asymmetric median_mean"]) - float(rows["50 (ours)"]["asymmetric median_mean"])
     assert _parse(diff)[0] == pytest.approx(expected, abs=0.051)
+    one_seed = fill("{early/methods:ours minus fisher:asymmetric median|seed 1}", "results")
+    assert _parse(one_seed)[0] == pytest.approx(seeds[("ours", "1")] - seeds[("fisher", "1")], abs=0.051)
+    with pytest.raises(ReportError, match=r"no seed 7 of row 'ours'"):
+        fill("{early/methods:ours minus fisher:asymmetric median|seed 7}", "results")
     assert fill("{early/methods:ours:asymmetric median|n}", "results") == rows_n("results/early/methods.csv", "ours")
     assert fill("{paper/mapper:mlp (full set):median}", "results") == "14.98°"
 
