@@ -21,7 +21,9 @@ fills from a CSV, so that no number of the README is typed by hand:
   :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header);
 - ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
   its rows are the values its sweep file lists, its seeds those of ``<table>.seeds.csv``, so that
-  the state of a table still landing is never typed by hand.
+  the state of a table still landing is never typed by hand;
+- ``{tier tables not yet run}`` — the tables the tier runs that are not published yet
+  (:func:`tier_not_yet_run`).
 
 A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
 that names a table, row, column, seed or claim that does not exist is an error naming it.
@@ -37,7 +39,8 @@ from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .verdicts import decide, read_table, sweep_rows
 
-__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "REGIMES"]
+__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "tier_not_yet_run",
+           "REGIMES"]
 
 REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
@@ -221,6 +224,16 @@ def still_to_run(results: str, table: str, seeds: int) -> str:
     return _and(parts, last=", and ")
 
 
+def tier_not_yet_run(results: str) -> str:
+    """The tables the CPU tier runs (their ``run``'s ``cpu_experiment``) that ``results`` has not
+    published (no ``<table>.csv``), in words and in the glance table's order: e.g. "loss, lmax
+    and fewshot"; "none" when every one is published."""
+    order = [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
+    missing = [t for t in order if "run" in PAPER_TABLES[t] and PAPER_TABLES[t]["run"].cpu_experiment
+               and read_table(results, t) is None]
+    return _and(missing) if missing else "none"
+
+
 def _still(results: str, body: str, source: str) -> str:
     ref, _, opt = body.removeprefix("still to run:").partition("|")
     folder, table = _table_ref(ref.strip(), body, source)
@@ -239,6 +252,8 @@ def fill(text: str, results: str, source: str = "README.template.md") -> str:
             return _verdict(results, body, source)
         if body.startswith("still to run:"):
             return _still(results, body, source)
+        if body == "tier tables not yet run":
+            return tier_not_yet_run(results)
         return _value(results, body, source)
 
     return _PLACEHOLDER.sub(one, text)

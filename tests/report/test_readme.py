@@ -259,3 +259,22 @@ def test_the_fidelity_documents_early_figures_are_the_early_csvs():
                   r"\(`results/early/symsol1_methods.md`, ours\)", doc)
     assert m and (-float(m[1]), -float(m[2])) == (r1(_csv("results/early/symsol1.csv")["mse"]["avg_mean"]),
                                                   r1(_csv("results/early/symsol1_methods.csv")["ours"]["avg_mean"]))
+
+
+def test_the_tier_tables_not_yet_run_are_those_without_a_csv(tmp_path):
+    from equipose.report.paper_tables import PAPER_TABLES
+    from equipose.report.readme import tier_not_yet_run
+
+    results = tmp_path / "results"
+    shutil.copytree("results", results, ignore=shutil.ignore_patterns("records", "*.png"))
+    tier = [t for t, ref in PAPER_TABLES.items() if "run" in ref and ref["run"].cpu_experiment]
+    missing = {t for t in tier if not (results / f"{t}.csv").exists()}
+    named = set(re.split(r", | and ", tier_not_yet_run(str(results)))) - {"none"}
+    assert named == missing
+    (results / "methods.csv").unlink()  # an unpublished table is named, first in the glance order
+    assert tier_not_yet_run(str(results)).startswith("methods, ")
+    assert fill("{tier tables not yet run}", str(results)) == tier_not_yet_run(str(results))
+    for t in tier:
+        (results / f"{t}.csv").unlink(missing_ok=True)
+        shutil.copy("results/methods.csv" if t != "methods" else "results/seeds.csv", results / f"{t}.csv")
+    assert tier_not_yet_run(str(results)) == "none"
