@@ -16,7 +16,8 @@ fills from a CSV, so that no number of the README is typed by hand:
   ``mean``, ``std``, ``n`` (seeds), ``seed S`` (one seed's value, from ``<table>.seeds.csv``),
   ``seeds`` (every seed's value, in seed order: "13.8°, 13.1° and 12.2°"),
   a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means (with
-  ``seed S``: of the two rows' values at that seed);
+  ``seed S``: of the two rows' values at that seed; with ``within X``, followed by "(within X)"
+  or "(more than X)": whether its size is at most X, a rule's bound judged from the numbers);
 - ``{verdict:early/methods:ours < i2s, asymmetric median}`` — a claim's verdict (its name as
   :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header);
 - ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
@@ -145,7 +146,16 @@ def _value(results: str, body: str, source: str) -> str:
         a, b = (x.strip() for x in row.split(" minus ", 1))
         # one seed's difference (the same seed of both rows), else the difference of the means
         diff = seed_value(a) - seed_value(b) if seed is not None else stat(a).mean - stat(b).mean
-        return number(header, abs(diff) if "abs" in opts else diff, digits=digits)
+        text = number(header, abs(diff) if "abs" in opts else diff, digits=digits)
+        bound = next((o.split()[1] for o in opts if o.startswith("within ")), None)
+        if bound is not None:  # a rule's bound on the size of the difference, judged here
+            try:
+                limit = float(bound)
+            except ValueError:
+                raise ReportError(f"{source}: the placeholder {{{body}}}: 'within {bound}' is not a number.") from None
+            word = "n/a" if math.isnan(diff) else ("within" if abs(diff) <= limit else "more than")
+            text += f" ({word} {number(header, limit, digits=digits)})" if word != "n/a" else ""
+        return text
     s = stat(row)
     if seed is not None:
         return number(header, seed_value(row), digits=digits)

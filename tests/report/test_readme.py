@@ -47,6 +47,12 @@ def test_the_filled_numbers_are_the_csvs(tmp_path):
     assert _parse(diff)[0] == pytest.approx(expected, abs=0.051)
     one_seed = fill("{early/methods:ours minus fisher:asymmetric median|seed 1}", "results")
     assert _parse(one_seed)[0] == pytest.approx(seeds[("ours", "1")] - seeds[("fisher", "1")], abs=0.051)
+    gap = abs(seeds[("ours", "1")] - seeds[("fisher", "1")])
+    for bound in (gap - 0.5, gap + 0.5):
+        judged = fill(f"{{early/methods:ours minus fisher:asymmetric median|seed 1|abs|within {bound:.2f}}}", "results")
+        assert judged.endswith(f"({'within' if gap <= bound else 'more than'} {bound:.1f}°)"), judged
+    with pytest.raises(ReportError, match="'within two' is not a number"):
+        fill("{early/methods:ours minus fisher:asymmetric median|within two}", "results")
     with pytest.raises(ReportError, match=r"no seed 7 of row 'ours'"):
         fill("{early/methods:ours minus fisher:asymmetric median|seed 7}", "results")
     assert fill("{early/methods:ours:asymmetric median|n}", "results") == rows_n("results/early/methods.csv", "ours")
