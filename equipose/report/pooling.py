@@ -7,9 +7,10 @@
   (a sweep varies only its own settings and seeds) and those that hold a job's seed. Two folders
   are of one recipe when their jobs of a shared row differ in no other key; two folders that
   share no row (a sweep of some methods and a later one of the others) compare their first
-  finished jobs on the keys both hold, since a setting may bring options of its own (the density
-  heads' ``head_options``). Otherwise the table is refused, naming the differing keys and both
-  folders.
+  finished jobs on every key but those the two rows' settings determine — found by composing both
+  rows from the first job's overrides (:func:`setting_keys`: ``method=ipdf`` brings its loss's
+  ``samples`` and its head's options) or, where they cannot be composed, on the keys both hold.
+  Otherwise the table is refused, naming the differing keys and both folders.
 - **One data set.** Jobs record the fingerprint of the rendered set they ran on
   (``metrics.json["data_fingerprint"]``; a job without one is of unknown data and pools with
   any). Two fingerprints in one table are refused unless ``allow_mixed_data``.
@@ -29,7 +30,7 @@ from equipose.platform.outputs import flatten_config
 
 from .errors import ReportError
 
-__all__ = ["check_pooling", "check_labels", "environments", "swept_keys"]
+__all__ = ["check_pooling", "check_labels", "environments", "setting_keys", "swept_keys"]
 
 
 def _differences(a: dict, b: dict) -> dict:
@@ -59,9 +60,36 @@ def swept_keys(jobs: list[dict]) -> set[str]:
     return keys
 
 
-def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False) -> None:
+def setting_keys(job_a: dict, job_b: dict, row_key: str | None) -> set[str] | None:
+    """The configuration keys that the two jobs' row settings determine: both rows composed from
+    ``job_a``'s recorded overrides (less its seed), the second with the ``row_key`` override
+    (e.g. ``method=ours``) replaced by ``job_b``'s (``method=ipdf``); the keys in which the two
+    differ (:func:`~equipose.platform.compose.compose_config`). None where that cannot be told: no
+    ``row_key``, a job without it among its overrides, or overrides that no longer compose with
+    this checkout's ``conf/``."""
+    if not row_key:
+        return None
+    pick = lambda j: next((o for o in j.get("overrides") or () if o.lstrip("+~").split("=", 1)[0] == row_key), None)  # noqa: E731
+    a, b = pick(job_a), pick(job_b)
+    if a is None or b is None:
+        return None
+    base = [o for o in job_a["overrides"] if o != a and not o.startswith(("seed=", "hydra"))]
+    task = "eval" if (job_a.get("config") or {}).get("task") == "eval" else "train"
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from equipose.platform.compose import compose_config
+
+    try:
+        return set(_differences(compose_config([*base, a], task), compose_config([*base, b], task)))
+    except (HydraException, OmegaConfBaseException, ValueError):
+        return None
+
+
+def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False, row_key: str | None = None) -> None:
     """Refuse (:class:`ReportError`, one line) jobs of two data sets or of two recipes (module
-    docstring). ``setting``: the function giving a job's row key (overrides less the seed)."""
+    docstring). ``setting``: the function giving a job's row key (overrides less the seed);
+    ``row_key``: the override the table's rows are labelled by (``method``, ``model/head``)."""
     done = [j for j in jobs if j["status"] == "done"]
     prints = defaultdict(list)
     for j in done:
@@ -85,8 +113,10 @@ def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False) -> 
             shared_row = pair is not None
             pair = pair or (by_folder[fa][0], by_folder[fb][0])
             diff = {k: v for k, v in _differences(pair[0]["config"], pair[1]["config"]).items() if k not in swept}
-            if not shared_row:  # two settings: a key one of them alone holds is its own option (a head's), not a recipe
-                diff = {k: (a, b) for k, (a, b) in diff.items() if "<absent>" not in (a, b)}
+            if not shared_row:  # two settings: the keys a setting determines (its loss's, its head's) are not the recipe
+                own = setting_keys(*pair, row_key)
+                diff = ({k: v for k, v in diff.items() if k not in own} if own is not None
+                        else {k: (a, b) for k, (a, b) in diff.items() if "<absent>" not in (a, b)})
             if diff:
                 shown = "; ".join(f"{k}: {_shown(a)} against {_shown(b)}" for k, (a, b) in list(diff.items())[:4])
                 more = f" (and {len(diff) - 4} more keys)" if len(diff) > 4 else ""
