@@ -7,7 +7,8 @@ A table runs in one of three regimes, and where it goes says which:
 
 - the **CPU tier** (the default; ``results/``): the CPU recipe on version 2 of modelnet10-synth
   (``experiment=cpu_tier``; SYMSOL: ``cpu_tier_symsol1``), the paper's method with the departures
-  the CPU forces (``docs/fidelity.md``), three seeds per row;
+  the CPU forces (``docs/fidelity.md``), three seeds per row, five for the rows whose gap was
+  within their spread over three (a second sweep, ``Table.more_seeds``, pooled by the report);
 - the **early-training regime** (``--early``; ``results/early/``): the tables as first measured —
   3 epochs of ``experiment=cpu_early`` (SYMSOL: ``cpu_early_symsol1``) on version 1 of the models,
   with the two departures from the paper named in ``results/early/README.md``; three seeds per
