@@ -41,15 +41,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _compose(experiment: str, overrides: list[str]):
-    from hydra import compose, initialize_config_dir
+    from equipose.platform.compose import compose_cfg
 
-    from equipose.platform.schema import register_configs
-
-    register_configs()
-    conf = os.path.join(os.path.dirname(__file__), "..", "..", "conf")
     extra = [] if experiment in ("none", "", None) else [f"experiment={experiment}"]
-    with initialize_config_dir(config_dir=os.path.abspath(conf), version_base="1.3"):
-        return compose("train", overrides=[*extra, *overrides, "paths.root_dir=.", "paths.output_dir=/tmp"])
+    return compose_cfg([*extra, *overrides])
 
 
 _SYNC = {"cuda": False}

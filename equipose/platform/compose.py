@@ -1,8 +1,9 @@
-"""A job's resolved configuration composed from its command-line overrides, outside a run.
+"""A job's configuration composed from its command-line overrides, outside a run.
 
-The report uses it to tell which configuration keys a table's row setting determines
-(:func:`equipose.report.pooling.check_pooling`): the keys in which two rows composed from the
-same overrides differ are those of the setting, not of the recipe.
+The benchmarks compose the configuration they time (:func:`compose_cfg`); the report composes
+two rows' resolved configurations to tell which keys a table's row setting determines
+(:func:`compose_config`, :func:`equipose.report.pooling.setting_keys`): the keys in which two
+rows composed from the same overrides differ are those of the setting, not of the recipe.
 """
 
 from __future__ import annotations
@@ -11,9 +12,28 @@ import os
 
 from .provenance import resolved_config
 
-__all__ = ["CONF_DIR", "compose_config"]
+__all__ = ["CONF_DIR", "compose_cfg", "compose_config"]
 
 CONF_DIR = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "conf"))
+
+
+def compose_cfg(overrides: list[str], task: str = "train", root_dir: str = ".", output_dir: str = "/tmp"):
+    """The configuration (a ``DictConfig``, unresolved) of ``python <task>.py <overrides>``
+    outside a run: ``conf/<task>.yaml`` composed with Hydra's compose API, the structured
+    schemas registered, ``paths.root_dir`` and ``paths.output_dir`` given (no Hydra run sets them).
+
+    Raises
+    ------
+    hydra.errors.HydraException, omegaconf.errors.OmegaConfBaseException
+        Overrides that do not compose with this checkout's ``conf/`` (an option removed since).
+    """
+    from hydra import compose, initialize_config_dir
+
+    from .schema import register_configs
+
+    register_configs()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose(task, overrides=[*overrides, f"paths.root_dir={root_dir}", f"paths.output_dir={output_dir}"])
 
 
 def compose_config(overrides: list[str], task: str = "train", root_dir: str | None = None) -> dict:
@@ -32,14 +52,8 @@ def compose_config(overrides: list[str], task: str = "train", root_dir: str | No
     Raises
     ------
     hydra.errors.HydraException, omegaconf.errors.OmegaConfBaseException
-        Overrides that no longer compose with this checkout's ``conf/`` (an option removed since).
+        As :func:`compose_cfg`.
     """
-    from hydra import compose, initialize_config_dir
-
-    from .schema import register_configs
-
-    register_configs()
     root = os.path.abspath(root_dir or os.getcwd())
-    fixed = [f"paths.root_dir={root}", f"paths.output_dir={os.path.join(root, 'runs', 'compose')}"]  # recorded as <output_dir>
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return resolved_config(compose(task, overrides=[*overrides, *fixed]))
+    # absolute folders, which resolved_config records as <root_dir> and <output_dir>
+    return resolved_config(compose_cfg(overrides, task, root_dir=root, output_dir=os.path.join(root, "runs", "compose")))

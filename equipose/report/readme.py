@@ -153,8 +153,8 @@ def _value(results: str, body: str, source: str) -> str:
                 limit = float(bound)
             except ValueError:
                 raise ReportError(f"{source}: the placeholder {{{body}}}: 'within {bound}' is not a number.") from None
-            word = "n/a" if math.isnan(diff) else ("within" if abs(diff) <= limit else "more than")
-            text += f" ({word} {number(header, limit, digits=digits)})" if word != "n/a" else ""
+            if not math.isnan(diff):
+                text += f" ({'within' if abs(diff) <= limit else 'more than'} {number(header, limit, digits=digits)})"
         return text
     s = stat(row)
     if seed is not None:
@@ -234,12 +234,16 @@ def still_to_run(results: str, table: str, seeds: int) -> str:
     return _and(parts, last=", and ")
 
 
+def _table_order() -> list[str]:
+    """Every table: the glance order first, then the rest in ``PAPER_TABLES``' order."""
+    return [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
+
+
 def tier_not_yet_run(results: str) -> str:
     """The tables the CPU tier runs (their ``run``'s ``cpu_experiment``) that ``results`` has not
     published (no ``<table>.csv``), in words and in the glance table's order: e.g. "loss, lmax
     and fewshot"; "none" when every one is published."""
-    order = [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
-    missing = [t for t in order if "run" in PAPER_TABLES[t] and PAPER_TABLES[t]["run"].cpu_experiment
+    missing = [t for t in _table_order() if "run" in PAPER_TABLES[t] and PAPER_TABLES[t]["run"].cpu_experiment
                and read_table(results, t) is None]
     return _and(missing) if missing else "none"
 
@@ -288,8 +292,7 @@ def _paper_cell(d) -> str:
 def glance_table(results: str) -> tuple[str, list]:
     """The at-a-glance table (markdown) and the decided claims of every regime
     ``[(regime, [Decided, ...]), ...]``."""
-    order = [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
-    decided = [(name, [d for t in order if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
+    decided = [(name, [d for t in _table_order() if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
                for name, folder in REGIMES]
     lines = ["| claim | paper's gap | early: our gap | early: verdict | tier: our gap | tier: verdict |", "|---|---|---|---|---|---|"]
     (_, early), (_, tier) = decided

@@ -100,21 +100,14 @@ def test_sweeps_of_other_rows_pool_though_a_rows_setting_changes_a_value_both_ho
 
     base = ["experiment=cpu_tier_symsol1", "sweep=methods", "threads=1"]
     real = lambda n, v, s: compose_config([*base, f"method={v}", f"seed={s}"])  # noqa: E731
-    ours = sweep(tmp_path / "cpu_tier_symsol1-methods", [("ours", 0, metrics(20.0)), ("fisher", 0, metrics(30.0))],
-                 command=" ".join(base), config=real)
-    ipdf = sweep(tmp_path / "cpu_tier_symsol1-methods-x", [("ipdf", 0, metrics(40.0))], command=" ".join(base), config=real)
-    for folder in (ours, ipdf):  # the jobs' recorded overrides, as train.py -m writes them
-        for job in folder.iterdir():
-            if job.is_dir():
-                data = json.loads((job / "metrics.json").read_text())
-                data["overrides"] = [*data["overrides"][:2], *base]
-                (job / "metrics.json").write_text(json.dumps(data))
+    recorded = {"command": " ".join(base), "config": real,  # the jobs' overrides, as train.py -m records them
+                "overrides": lambda n, v, s: [f"method={v}", f"seed={s}", *base]}
+    ours = sweep(tmp_path / "cpu_tier_symsol1-methods", [("ours", 0, metrics(20.0)), ("fisher", 0, metrics(30.0))], **recorded)
+    ipdf = sweep(tmp_path / "cpu_tier_symsol1-methods-x", [("ipdf", 0, metrics(40.0))], **recorded)
     assert _cfg(ours, 1)["loss"]["samples"] != _cfg(ipdf, 0)["loss"]["samples"]  # a value both hold, and differ in
     assert report([str(ours), str(ipdf), "--table", "symsol1_methods", "--out", str(tmp_path / "r")]) == 0
-    longer = sweep(tmp_path / "cpu_tier_symsol1-methods-y", [("ipdf", 1, metrics(40.0))], command=" ".join(base),
-                   config=lambda n, v, s: {**real(n, v, s), "trainer": {**real(n, v, s)["trainer"], "max_epochs": 9}})
-    data = json.loads((longer / "0" / "metrics.json").read_text())
-    (longer / "0" / "metrics.json").write_text(json.dumps({**data, "overrides": [*data["overrides"][:2], *base]}))
+    longer = sweep(tmp_path / "cpu_tier_symsol1-methods-y", [("ipdf", 1, metrics(40.0))],
+                   **{**recorded, "config": lambda n, v, s: {**real(n, v, s), "trainer": {**real(n, v, s)["trainer"], "max_epochs": 9}}})
     capsys.readouterr()
     assert report([str(ours), str(longer), "--table", "symsol1_methods", "--out", str(tmp_path / "r")]) == 2
     _one_line(capsys, "ran different recipes", "trainer.max_epochs: 7 against 9")
