@@ -4,7 +4,8 @@ reproduce`` runs), its claims, and the reference rows transcribed from the paper
 NeurIPS 2024) for reports to print beside ours. Each table names the override that labels its rows (``key``), its columns as
 ``{header: metrics.json test key}`` and its reference rows as ``{label: values}``, the values
 in the order of ``ref_columns`` (the paper's own columns; the others print "n/a"); ``aliases``
-(optional) names the paper's row of a row of ours labelled otherwise; ``per_seed`` makes one
+(optional) names the paper's row of a row of ours labelled otherwise, for the figure and for the
+claims, which name the paper's rows (:func:`~equipose.report.verdicts.decide`); ``per_seed`` makes one
 row per seed; ``curve`` draws the figure as lines over the row key (the few-shot views) instead
 of bars, one line per value of the ``series`` override (the method), which names the rows too;
 ``wall`` adds a column of minutes per run; ``environment`` (fields of a job's recorded
@@ -123,8 +124,9 @@ PAPER_TABLES = {
                      early_more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),)),
         "caption": "Appendix table: spherical against MLP mapper (paper rows: its 20-shot group, then its full-set group)",
         "key": "model/mapper",
-        "claims": [better("spherical_dense", "mlp", ASYMMETRIC, paper=("spherical", "mlp")),
-                   better("spherical_dense", "mlp", "acc15", paper=("spherical", "mlp"))],
+        # the claims name the paper's rows: the early recipe's spherical_dense row meets them through
+        # the aliases below, the tier's spherical row (20 random points, the paper's) is itself
+        "claims": [better("spherical", "mlp", ASYMMETRIC), better("spherical", "mlp", "acc15")],
         # the 20-shot group (the ablations' setting) first: a row of ours meets its first match
         "rows": {"spherical": (0.6807, 0.6956, 22.27), "mlp": (0.6446, 0.6567, 44.52),
                  "spherical (full set)": (0.7590, 0.7800, 15.11), "mlp (full set)": (0.7396, 0.7457, 14.98)},

@@ -131,6 +131,16 @@ def declared_rows(table: str) -> set:
     return set(reference_rows(table)) | set(sweep_rows(table))
 
 
+def _stats_under_claim_names(table: str, stats: dict) -> dict:
+    """``stats`` with each row of ours also under the paper's name its table's ``aliases`` give
+    it, where no row of ours has that name: a claim names the paper's row (``spherical``), which
+    one regime runs as the recipe's variant (the early recipe's ``spherical_dense``) and another
+    as itself (the tier's ``spherical``)."""
+    aliases = PAPER_TABLES.get(table, {}).get("aliases", {})
+    extra = {aliases[label]: stat for label, stat in stats.items() if label in aliases and aliases[label] not in stats}
+    return {**stats, **extra}
+
+
 def decide(table: str, folder: str) -> list[Decided]:
     """Every claim of ``table`` decided from ``<folder>/<table>.csv`` (outcome None where the
     folder does not hold the table).
@@ -154,7 +164,7 @@ def decide(table: str, folder: str) -> list[Decided]:
                 raise ReportError(f"the claim '{claim.name(header)}' names the metric '{header}' ({claim.metric}), which "
                                   f"{published.path} has no column for: re-publish the table, or fix the claim in "
                                   f"equipose/report/paper_tables.py.")
-            stats = {label: cols[header] for label, cols in published.ours.items()}
+            stats = _stats_under_claim_names(table, {label: cols[header] for label, cols in published.ours.items()})
             # a row the table declares (a paper row, a value of its sweep) that ours has not run
             # yet (a sweep still landing): insufficient; a row the table does not know stays an
             # error (a claim's typo)

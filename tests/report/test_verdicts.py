@@ -66,6 +66,8 @@ def test_the_early_tables_verdicts_follow_their_csvs():
     assert {"methods", "loss", "parametrization", "lmax", "symsol1", "symsol1_methods"} <= set(early)
     for table in early:
         rows = {r["setting"]: r for r in csv.DictReader(open(f"results/early/{table}.csv")) if r["source"] == "ours"}
+        rows.update({paper: rows[ours] for ours, paper in PAPER_TABLES[table].get("aliases", {}).items()
+                     if ours in rows and paper not in rows})  # a claim names the paper's row (mapper: spherical)
         for d in decide(table, "results/early"):
             a, b = d.claim.rows[0], d.outcome.against
             mean = {k: float(rows[k][f"{d.header}_mean"]) for k in (a, b)}
@@ -168,3 +170,25 @@ def test_a_best_of_waits_for_every_row_of_its_sweep_and_follows_the_rows(tmp_pat
     swapped = decided({**rows, "paper": rows["uniform"], "uniform": rows["paper"]}, "swapped")
     assert swapped["paper best, asymmetric median"].verdict == "does not hold"
     assert swapped["paper best, Acc@15"].verdict == "does not hold"
+
+
+def test_a_claim_names_the_papers_row_which_each_regime_runs_under_its_own_label(tmp_path):
+    """The mapper claims name the paper's `spherical`: the early recipe ran it as `spherical_dense`
+    (every hemisphere point; the table's aliases name it the paper's row), the tier as `spherical`
+    itself. Both tables are decided on their own numbers; where both labels are rows, the one
+    named `spherical` is the claim's."""
+    def decided(rows, out):
+        jobs = [(label, seed, metrics(60.0, acc15=acc, asym=asym)) for label, (asym, acc) in rows.items() for seed in range(3)
+                for asym, acc in [(asym + seed, acc)]]
+        publish(str(sweep(tmp_path / out / "runs", jobs, key="model/mapper", command="experiment=cpu_tier sweep=mapper")),
+                "mapper", str(tmp_path / out / "results"), records=False)
+        return {d.claim.name(d.header): d.outcome for d in decide("mapper", str(tmp_path / out / "results"))}
+
+    early = decided({"spherical_dense": (20.0, 0.5), "mlp": (40.0, 0.2)}, "early")
+    assert early["spherical < mlp, asymmetric median"].verdict == "holds"
+    assert early["spherical < mlp, asymmetric median"].gap == pytest.approx(20.0)
+    tier = decided({"spherical": (40.0, 0.2), "mlp": (20.0, 0.5)}, "tier")
+    assert tier["spherical < mlp, asymmetric median"].verdict == "does not hold"
+    assert tier["spherical > mlp, Acc@15"].verdict == "does not hold"
+    both = decided({"spherical": (40.0, 0.2), "spherical_dense": (10.0, 0.6), "mlp": (20.0, 0.5)}, "both")
+    assert both["spherical < mlp, asymmetric median"].gap == pytest.approx(-20.0)
