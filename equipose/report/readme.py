@@ -17,7 +17,9 @@ fills from a CSV, so that no number of the README is typed by hand:
   ``seeds`` (every seed's value, in seed order: "13.8°, 13.1° and 12.2°"),
   a number (decimals), ``abs``. A row ``A minus B`` is the difference of the two means (with
   ``seed S``: of the two rows' values at that seed; with ``within X``, followed by "(within X)"
-  or "(more than X)": whether its size is at most X, a rule's bound judged from the numbers);
+  or "(more than X)": whether its size is at most X, a rule's bound judged from the numbers;
+  with ``within X|says A / B`` as well, the text A where it is, B where it is not, in place of
+  the number: the rule's conclusion in words, never typed);
 - ``{verdict:early/methods:ours < i2s, asymmetric median}`` — a claim's verdict (its name as
   :meth:`~equipose.report.claims.Claim.name` writes it, the metric by its column header);
 - ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
@@ -148,11 +150,20 @@ def _value(results: str, body: str, source: str) -> str:
         diff = seed_value(a) - seed_value(b) if seed is not None else stat(a).mean - stat(b).mean
         text = number(header, abs(diff) if "abs" in opts else diff, digits=digits)
         bound = next((o.split()[1] for o in opts if o.startswith("within ")), None)
+        says = next((o.removeprefix("says ").split(" / ") for o in opts if o.startswith("says ")), None)
+        if says is not None and (bound is None or len(says) != 2):
+            raise ReportError(f"{source}: the placeholder {{{body}}}: 'says' takes two texts, 'says <within> / <more than>', "
+                              f"after 'within X'.")
         if bound is not None:  # a rule's bound on the size of the difference, judged here
             try:
                 limit = float(bound)
             except ValueError:
                 raise ReportError(f"{source}: the placeholder {{{body}}}: 'within {bound}' is not a number.") from None
+            if says is not None:  # the rule's conclusion in words, in place of the number
+                if math.isnan(diff):
+                    raise ReportError(f"{source}: the placeholder {{{body}}}: the difference is not a number (a row without "
+                                      f"that column's value).")
+                return says[0] if abs(diff) <= limit else says[1]
             if not math.isnan(diff):
                 text += f" ({'within' if abs(diff) <= limit else 'more than'} {number(header, limit, digits=digits)})"
         return text

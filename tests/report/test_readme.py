@@ -51,8 +51,12 @@ def test_the_filled_numbers_are_the_csvs(tmp_path):
     for bound in (gap - 0.5, gap + 0.5):
         judged = fill(f"{{early/methods:ours minus fisher:asymmetric median|seed 1|abs|within {bound:.2f}}}", "results")
         assert judged.endswith(f"({'within' if gap <= bound else 'more than'} {bound:.1f}°)"), judged
+        said = fill(f"{{early/methods:ours minus fisher:asymmetric median|seed 1|within {bound:.2f}|says close / far}}", "results")
+        assert said == ("close" if gap <= bound else "far"), (bound, said)
     with pytest.raises(ReportError, match="'within two' is not a number"):
         fill("{early/methods:ours minus fisher:asymmetric median|within two}", "results")
+    with pytest.raises(ReportError, match="'says' takes two texts"):
+        fill("{early/methods:ours minus fisher:asymmetric median|says close / far}", "results")
     with pytest.raises(ReportError, match=r"no seed 7 of row 'ours'"):
         fill("{early/methods:ours minus fisher:asymmetric median|seed 7}", "results")
     assert fill("{early/methods:ours:asymmetric median|n}", "results") == rows_n("results/early/methods.csv", "ours")
