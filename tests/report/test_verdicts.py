@@ -178,8 +178,7 @@ def test_a_claim_names_the_papers_row_which_each_regime_runs_under_its_own_label
     itself. Both tables are decided on their own numbers; where both labels are rows, the one
     named `spherical` is the claim's."""
     def decided(rows, out):
-        jobs = [(label, seed, metrics(60.0, acc15=acc, asym=asym)) for label, (asym, acc) in rows.items() for seed in range(3)
-                for asym, acc in [(asym + seed, acc)]]
+        jobs = [(label, seed, metrics(60.0, acc15=acc, asym=asym + seed)) for label, (asym, acc) in rows.items() for seed in range(3)]
         publish(str(sweep(tmp_path / out / "runs", jobs, key="model/mapper", command="experiment=cpu_tier sweep=mapper")),
                 "mapper", str(tmp_path / out / "results"), records=False)
         return {d.claim.name(d.header): d.outcome for d in decide("mapper", str(tmp_path / out / "results"))}
