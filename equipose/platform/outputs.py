@@ -180,12 +180,29 @@ def comparable_config(cfg: dict) -> dict:
             out[parent] = {k: v for k, v in out[parent].items() if k != key}
     for dotted, default in NEW_KEY_DEFAULTS:
         out = _without_default(out, dotted.split("."), default)
+    out = _without_every_view(out)
     for dotted in NOT_COMPARED_DEEP:
         out = _without_default(out, dotted.split("."), _ANY)
     return out
 
 
 _ANY = object()  # _without_default: drop the key whatever it holds
+
+
+def _without_every_view(cfg: dict) -> dict:
+    """``cfg`` without ``dataset.datamodule.views_per_model`` where it selects every training view
+    of a rendered folder (the value of ``dataset.datamodule.render.train_views``, the views the
+    folder holds of each model): the first N of N views of every model is the whole training
+    set, index for index (:meth:`equipose.data.ModelNet10SO3._few_shot`), so the few-shot sweep's
+    full-data row and the default run are the same settings (copies along the path only)."""
+    datamodule = cfg.get("dataset", {}).get("datamodule") if isinstance(cfg.get("dataset"), dict) else None
+    if not isinstance(datamodule, dict) or not isinstance(datamodule.get("render"), dict):
+        return cfg
+    views = datamodule.get("views_per_model")
+    if views is None or isinstance(views, bool) or views != datamodule["render"].get("train_views"):
+        return cfg
+    trimmed = {k: v for k, v in datamodule.items() if k != "views_per_model"}
+    return {**cfg, "dataset": {**cfg["dataset"], "datamodule": trimmed}}
 
 
 def _without_default(d: dict, path: list[str], default) -> dict:

@@ -36,6 +36,13 @@ def test_modelnet_validation_by_cad_model(tmp_path):
     few = ModelNet10DataModule(str(tmp_path), views_per_model=2, val_fraction=0.2, seed=1)
     few.setup("fit")
     assert len(few.train_set) + len(few.val_set) == 20
+    # every view of every model selected: the same split, item for item, as no selection (what
+    # lets the few-shot sweep's full-data row share the default's run, outputs._without_every_view)
+    most = max(sum(c == cad for c in base.cad_ids) for cad in set(base.cad_ids))
+    every = ModelNet10DataModule(str(tmp_path), image_size=8, views_per_model=most, val_fraction=0.2, seed=1)
+    every.setup("fit")
+    assert np.array_equal(every.train_set.dataset.indices, base.indices)
+    assert list(every.train_set.indices) == list(dm.train_set.indices) and list(every.val_set.indices) == list(dm.val_set.indices)
 
 
 def test_modelnet_validation_by_view_keeps_every_model_in_training(tmp_path):

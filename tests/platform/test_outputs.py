@@ -173,6 +173,20 @@ def test_a_key_added_later_at_its_default_keeps_older_runs_the_same_settings():
     assert config_differences(v1, v2) == {"dataset.datamodule.render.models_version": ("<absent>", 2)}
 
 
+def test_every_view_of_a_rendered_folder_is_the_same_settings_as_no_selection():
+    # the few-shot sweep's 50-view row on a folder rendered with 50 views a model is the default's run
+    base = {"task": "train", "seed": 0, "dataset": {"datamodule": {"root": "x", "render": {"train_views": 50}}}}
+    every = {**base, "dataset": {"datamodule": {**base["dataset"]["datamodule"], "views_per_model": 50}}}
+    fewer = {**base, "dataset": {"datamodule": {**base["dataset"]["datamodule"], "views_per_model": 20}}}
+    assert config_fingerprint(every) == config_fingerprint(base) and config_differences(base, every) == {}
+    assert config_differences(base, fewer) == {"dataset.datamodule.views_per_model": ("<absent>", 20)}
+    # without a render record the folder's views per model are unknown: 50 stays a selection
+    official = {"task": "train", "seed": 0, "dataset": {"datamodule": {"root": "x", "views_per_model": 50}}}
+    assert config_differences({**official, "dataset": {"datamodule": {"root": "x"}}}, official) == {
+        "dataset.datamodule.views_per_model": ("<absent>", 50)}
+    assert every["dataset"]["datamodule"]["views_per_model"] == 50  # the caller's config is left as it was
+
+
 def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(tmp_path):
     from omegaconf import OmegaConf
 
