@@ -10,7 +10,9 @@ checkpoint, does not take one).
 
 Several tables hold the same run: the default row of the methods, parametrization, loss,
 mapper, lmax and equivariant tables, the weights table's ``paper`` row, the 5-trial table's
-seeds and the convergence table's longest schedule are, seed by seed, one configuration.
+seeds, the convergence table's longest schedule and the few-shot table's full-data rows (every
+view of a rendered folder, :func:`equipose.platform.outputs.comparable_config`) are, seed by
+seed, one configuration.
 
 - :func:`find_finished_run` — the finished run of a configuration under a log folder.
 - :func:`copy_finished_run` — that run copied into a job's folder (``metrics.json`` with
