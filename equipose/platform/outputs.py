@@ -172,7 +172,9 @@ class RunLock:
 
 
 def comparable_config(cfg: dict) -> dict:
-    """The resolved configuration (a plain dict) without the keys that do not change results."""
+    """The resolved configuration (a plain dict) without the keys that do not change results
+    (:data:`NOT_COMPARED` and its nested and deep lists, :data:`NEW_KEY_DEFAULTS` at their
+    defaults, a ``views_per_model`` that selects every view of a rendered folder)."""
     skip = NOT_COMPARED if cfg.get("task") != "eval" else tuple(k for k in NOT_COMPARED if k != "ckpt_path")
     out = {k: v for k, v in cfg.items() if k not in skip}  # an evaluation's checkpoint is what it measures
     for parent, key in NOT_COMPARED_NESTED:
