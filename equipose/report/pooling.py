@@ -60,20 +60,23 @@ def swept_keys(jobs: list[dict]) -> set[str]:
     return keys
 
 
-def setting_keys(job_a: dict, job_b: dict, row_key: str | None) -> set[str] | None:
+def setting_keys(job_a: dict, job_b: dict, row_keys) -> set[str] | None:
     """The configuration keys that the two jobs' row settings determine: both rows composed from
-    ``job_a``'s recorded overrides (less its seed), the second with the ``row_key`` override
-    (e.g. ``method=ours``) replaced by ``job_b``'s (``method=ipdf``); the keys in which the two
-    differ (:func:`~equipose.platform.compose.compose_config`). None where that cannot be told: no
-    ``row_key``, a job without it among its overrides, or overrides that no longer compose with
-    this checkout's ``conf/``."""
-    if not row_key:
+    ``job_a``'s recorded overrides (less its seed), the second with each ``row_keys`` override
+    (e.g. ``method=ours``; a table with a series, such as the few-shot one, has two:
+    ``dataset.datamodule.views_per_model=3`` and ``method=ours``) replaced by ``job_b``'s
+    (``method=ipdf``); the keys in which the two differ
+    (:func:`~equipose.platform.compose.compose_config`). None where that cannot be told: no
+    ``row_keys``, a job without one of them among its overrides, or overrides that no longer
+    compose with this checkout's ``conf/``."""
+    row_keys = (row_keys,) if isinstance(row_keys, str) else tuple(k for k in (row_keys or ()) if k)
+    if not row_keys:
         return None
-    pick = lambda j: next((o for o in j.get("overrides") or () if o.lstrip("+~").split("=", 1)[0] == row_key), None)  # noqa: E731
-    a, b = pick(job_a), pick(job_b)
-    if a is None or b is None:
+    pick = lambda j, key: next((o for o in j.get("overrides") or () if o.lstrip("+~").split("=", 1)[0] == key), None)  # noqa: E731
+    a, b = [pick(job_a, k) for k in row_keys], [pick(job_b, k) for k in row_keys]
+    if None in a or None in b:
         return None
-    base = [o for o in job_a["overrides"] if o != a and not o.startswith(("seed=", "hydra"))]
+    base = [o for o in job_a["overrides"] if o not in a and not o.startswith(("seed=", "hydra"))]
     task = "eval" if (job_a.get("config") or {}).get("task") == "eval" else "train"
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
@@ -81,15 +84,16 @@ def setting_keys(job_a: dict, job_b: dict, row_key: str | None) -> set[str] | No
     from equipose.platform.compose import compose_config
 
     try:
-        return set(_differences(compose_config([*base, a], task), compose_config([*base, b], task)))
+        return set(_differences(compose_config([*base, *a], task), compose_config([*base, *b], task)))
     except (HydraException, OmegaConfBaseException, ValueError):
         return None
 
 
-def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False, row_key: str | None = None) -> None:
+def check_pooling(jobs: list[dict], setting, allow_mixed_data: bool = False, row_key=None) -> None:
     """Refuse (:class:`ReportError`, one line) jobs of two data sets or of two recipes (module
     docstring). ``setting``: the function giving a job's row key (overrides less the seed);
-    ``row_key``: the override the table's rows are labelled by (``method``, ``model/head``)."""
+    ``row_key``: the override the table's rows are labelled by (``method``, ``model/head``), or a
+    tuple of them (the table's key and its series)."""
     done = [j for j in jobs if j["status"] == "done"]
     prints = defaultdict(list)
     for j in done:

@@ -55,7 +55,8 @@ def table_rows(folders: list[str], table: str | None, allow_mixed_data: bool = F
     ref = PAPER_TABLES[table] if table else {}
     per_seed, environment = bool(ref.get("per_seed")), tuple(ref.get("environment", ()))
     jobs = load_folders(folders, per_seed=per_seed, environment=environment)
-    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data, row_key=ref.get("key"))
+    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data,
+                  row_key=(ref.get("key"), ref.get("series")))
     return jobs, aggregate(jobs, per_seed=per_seed, environment=environment)
 
 

@@ -113,6 +113,34 @@ def test_sweeps_of_other_rows_pool_though_a_rows_setting_changes_a_value_both_ho
     _one_line(capsys, "ran different recipes", "trainer.max_epochs: 7 against 9")
 
 
+def test_a_table_with_a_series_pools_one_folder_per_series_value(tmp_path, capsys):
+    """The few-shot table's rows are (views, method): a sweep of ours and one of i2s share no row,
+    and what ``method=i2s`` sets (its head, its loss) is the row's setting, not a recipe — composed
+    with both of the row's overrides, not the table's key alone; a recipe key is still refused."""
+    from equipose.platform.compose import compose_config
+
+    base = ["experiment=cpu_tier", "sweep=fewshot", "threads=1"]
+
+    def recorded(method, **change):
+        def real(n, v, s):
+            cfg = compose_config([*base, f"dataset.datamodule.views_per_model={v}", f"method={method}", f"seed={s}"])
+            return {**cfg, **change}
+        return {"key": "dataset.datamodule.views_per_model", "command": " ".join(base), "config": real,
+                "overrides": lambda n, v, s: [f"dataset.datamodule.views_per_model={v}", f"method={method}", f"seed={s}", *base]}
+
+    ours = sweep(tmp_path / "cpu_tier-fewshot-a", [(3, 0, metrics(90.0, asym=90.0)), (5, 0, metrics(70.0, asym=70.0))],
+                 **recorded("ours"))
+    i2s = sweep(tmp_path / "cpu_tier-fewshot-b", [(3, 0, metrics(120.0, asym=120.0)), (5, 0, metrics(99.0, asym=99.0))],
+                **recorded("i2s"))
+    assert _cfg(ours, 0)["loss"]["name"] != _cfg(i2s, 0)["loss"]["name"]  # a value both hold, set by the row
+    assert report([str(ours), str(i2s), "--table", "fewshot", "--out", str(tmp_path / "r")]) == 0
+    assert "| 3 (i2s) | ours | 1/1 |" in (tmp_path / "r" / "fewshot.md").read_text()
+    larger = sweep(tmp_path / "cpu_tier-fewshot-c", [(3, 1, metrics(120.0, asym=120.0))], **recorded("i2s", image_size=96))
+    capsys.readouterr()
+    assert report([str(ours), str(larger), "--table", "fewshot", "--out", str(tmp_path / "r2")]) == 2
+    _one_line(capsys, "ran different recipes", "image_size: 64 against 96")
+
+
 def _cfg(folder, n):
     return json.loads((folder / str(n) / "metrics.json").read_text())["config"]
 
