@@ -197,14 +197,11 @@ def _without_every_view(cfg: dict) -> dict:
     folder holds of each model): the first N of N views of every model is the whole training
     set, index for index (:meth:`equipose.data.ModelNet10SO3._few_shot`), so the few-shot sweep's
     full-data row and the default run are the same settings (copies along the path only)."""
-    datamodule = cfg.get("dataset", {}).get("datamodule") if isinstance(cfg.get("dataset"), dict) else None
-    if not isinstance(datamodule, dict) or not isinstance(datamodule.get("render"), dict):
+    datamodule = cfg["dataset"].get("datamodule") if isinstance(cfg.get("dataset"), dict) else None
+    render = datamodule.get("render") if isinstance(datamodule, dict) else None
+    if not isinstance(render, dict) or render.get("train_views") is None or isinstance(datamodule.get("views_per_model"), bool):
         return cfg
-    views = datamodule.get("views_per_model")
-    if views is None or isinstance(views, bool) or views != datamodule["render"].get("train_views"):
-        return cfg
-    trimmed = {k: v for k, v in datamodule.items() if k != "views_per_model"}
-    return {**cfg, "dataset": {**cfg["dataset"], "datamodule": trimmed}}
+    return _without_default(cfg, ["dataset", "datamodule", "views_per_model"], render["train_views"])
 
 
 def _without_default(d: dict, path: list[str], default) -> dict:
