@@ -282,7 +282,7 @@ def test_the_tier_tables_not_yet_run_are_those_without_a_csv(tmp_path):
     named = set(re.split(r", | and ", tier_not_yet_run(str(results)))) - {"none"}
     assert named == missing
     (results / "methods.csv").unlink()  # an unpublished table is named, first in the glance order
-    assert tier_not_yet_run(str(results)).startswith("methods, ")
+    assert re.split(r", | and ", tier_not_yet_run(str(results)))[0] == "methods"
     assert fill("{tier tables not yet run}", str(results)) == tier_not_yet_run(str(results))
     for t in tier:
         (results / f"{t}.csv").unlink(missing_ok=True)
