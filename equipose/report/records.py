@@ -3,7 +3,8 @@ of machine (``runs/`` does not): ``<out>/records/<table>/<sweep folder>/``.
 
 Layout of one table's records::
 
-    records/<table>/<sweep folder name>/sweep.json     {"command": ..., "folder": ...}: the sweep as run
+    records/<table>/<sweep folder name>/sweep.json     {"command": ..., "folder": ..., "position": ...}: the sweep
+                                                       as run, and its place among the folders published
     records/<table>/<sweep folder name>/<job>/metrics.json   the job's metrics.json (or failed.json)
     records/<table>/<sweep folder name>/<job>/config.yaml    its resolved configuration
     records/<table>/<sweep folder name>/<job>/times.json     {"start": ..., "end": ...}: its run time
@@ -40,11 +41,24 @@ def records_dir(out_dir: str, table: str) -> str:
 
 
 def record_folders(out_dir: str, table: str) -> list[str]:
-    """The sweep folders of a table's records, in the order they were published (sorted names)."""
+    """The sweep folders of a table's records, in the order they were published (each
+    ``sweep.json``'s ``position``; by name where a folder has none), so that the rebuilt table
+    lists its rows and commands as the published one."""
     root = records_dir(out_dir, table)
     if not os.path.isdir(root):
         return []
-    return [os.path.join(root, n) for n in sorted(os.listdir(root)) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
+    found = [n for n in sorted(os.listdir(root)) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
+    return [os.path.join(root, n) for n in sorted(found, key=lambda n: (_position(os.path.join(root, n)), n))]
+
+
+def _position(folder: str) -> float:
+    """The ``position`` a records folder's ``sweep.json`` holds (infinity where it holds none)."""
+    try:
+        with open(os.path.join(folder, "sweep.json")) as f:
+            position = json.load(f).get("position")
+    except (OSError, ValueError, AttributeError):
+        return float("inf")
+    return position if isinstance(position, int) and not isinstance(position, bool) else float("inf")
 
 
 def _display(folder: str) -> str:
@@ -134,14 +148,14 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
     except OSError as e:
         raise ReportError(f"cannot write the records under {parent} ({e.strerror}): pass --out a folder you can write.") from None
     names = {}
-    for folder, command in zip(folders, commands):
+    for position, (folder, command) in enumerate(zip(folders, commands)):
         name = os.path.basename(os.path.normpath(folder))
         while name in names.values():
             name += "+"
         names[os.path.normpath(folder)] = name
         os.makedirs(os.path.join(tmp, name))
         with open(os.path.join(tmp, name, "sweep.json"), "w") as f:
-            json.dump({"command": command, "folder": _ran_in(folder)}, f, indent=1)
+            json.dump({"command": command, "folder": _ran_in(folder), "position": position}, f, indent=1)
     for j in jobs:
         src = j["dir"]
         dst = os.path.join(tmp, names[os.path.normpath(os.path.dirname(src))], j["job"])

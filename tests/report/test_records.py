@@ -57,6 +57,34 @@ def test_publish_then_delete_the_runs_then_rebuild_from_the_records_gives_the_sa
     assert json.load(open(records / "cpu_early-mapper" / "sweep.json"))["folder"] == ran_in
 
 
+def test_the_rebuilt_table_keeps_the_published_order_of_folders_rows_and_commands(tmp_path, monkeypatch):
+    """Published with the later-named folder first, its row (mlp) leads the table; the records
+    rebuild the same CSV and the same commands in the same order, not in folder-name order."""
+    monkeypatch.chdir(tmp_path)
+    kw = {"key": "model/mapper", "data_dir": str(tmp_path / "data")}
+    base = sweep(tmp_path / "runs" / "cpu_early-mapper-zz", [("mlp", 0, metrics(40.0, asym=35.0)),
+                                                           ("spherical_dense", 0, metrics(20.0, asym=18.0))],
+                 command="experiment=cpu_early sweep=mapper model/mapper=mlp,spherical_dense seed=0", **kw)
+    more = sweep(tmp_path / "runs" / "cpu_early-mapper-aa", [("spherical_dense", 1, metrics(24.0, asym=22.5)),
+                                                           ("mlp", 1, metrics(44.0, asym=39.0))],
+                 command="experiment=cpu_early sweep=mapper model/mapper=spherical_dense,mlp seed=1", start=9000.0, **kw)
+    out = tmp_path / "results"
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    first = {ext: (out / f"mapper.{ext}").read_text() for ext in ("csv", "seeds.csv", "md")}
+    assert first["csv"].splitlines()[1].startswith("mlp,")
+    commands = [line for line in first["md"].splitlines() if line.startswith("- command:")]
+    assert [c.split("seed=")[1].split()[0].rstrip("`") for c in commands] == ["0", "1"]
+    positions = {n: json.load(open(out / "records" / "mapper" / n / "sweep.json"))["position"]
+                 for n in ("cpu_early-mapper-zz", "cpu_early-mapper-aa")}
+    assert positions == {"cpu_early-mapper-zz": 0, "cpu_early-mapper-aa": 1}
+    shutil.rmtree(tmp_path / "runs")
+    assert report(["--from-records", "--table", "mapper", "--out", str(out)]) == 0
+    assert (out / "mapper.csv").read_text() == first["csv"]
+    assert (out / "mapper.seeds.csv").read_text() == first["seeds.csv"]
+    rebuilt = [line for line in (out / "mapper.md").read_text().splitlines() if line.startswith("- command:")]
+    assert rebuilt == commands
+
+
 def test_a_publish_command_whose_runs_are_gone_rebuilds_from_the_records(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     base, more = _two_sweeps(tmp_path)
