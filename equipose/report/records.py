@@ -47,17 +47,22 @@ def record_folders(out_dir: str, table: str) -> list[str]:
     root = records_dir(out_dir, table)
     if not os.path.isdir(root):
         return []
-    found = [n for n in sorted(os.listdir(root)) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
+    found = [n for n in os.listdir(root) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
     return [os.path.join(root, n) for n in sorted(found, key=lambda n: (_position(os.path.join(root, n)), n))]
+
+
+def _sweep_field(folder: str, key: str):
+    """``key`` of the folder's ``sweep.json`` (None where the file, or the key, is missing or unreadable)."""
+    try:
+        with open(os.path.join(folder, "sweep.json")) as f:
+            return json.load(f).get(key)
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def _position(folder: str) -> float:
     """The ``position`` a records folder's ``sweep.json`` holds (infinity where it holds none)."""
-    try:
-        with open(os.path.join(folder, "sweep.json")) as f:
-            position = json.load(f).get("position")
-    except (OSError, ValueError, AttributeError):
-        return float("inf")
+    position = _sweep_field(folder, "position")
     return position if isinstance(position, int) and not isinstance(position, bool) else float("inf")
 
 
@@ -109,11 +114,7 @@ def _scrub(text: str, job_dir: str, overrides=()) -> str:
 def _ran_in(folder: str) -> str:
     """Where a sweep ran: a records folder (published again with new seeds) keeps the folder its
     ``sweep.json`` recorded, a run folder is shown as it is read."""
-    try:
-        with open(os.path.join(folder, "sweep.json")) as f:
-            recorded = json.load(f).get("folder")
-    except (OSError, ValueError, AttributeError):
-        recorded = None
+    recorded = _sweep_field(folder, "folder")
     return recorded if isinstance(recorded, str) and recorded else _display(folder)
 
 
