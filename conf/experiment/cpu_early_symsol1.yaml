@@ -12,6 +12,8 @@ defaults:
   - override /model/mapper: spherical_dense   # every hemisphere point in training
 name: cpu_early_symsol1
 batch_size: 16
+model:
+  s2_filter: spatial   # the S² filter every early table was measured with (the tier's: harmonic)
 loss:
   weights: mean      # the early tables' Wigner loss: the mean over the M coefficients (eq. 1 sums)
   symmetric: set     # ... and the whole set of equivalent rotations (the paper draws one): results/early

@@ -1,2 +1,1 @@
 name: cosine
-weights: paper

@@ -1,2 +1,1 @@
 name: geodesic
-weights: paper

@@ -1,3 +1,2 @@
 name: huber
-weights: paper
 delta: 1.0

@@ -1,2 +1,1 @@
 name: l1
-weights: paper

@@ -7,7 +7,7 @@ model configuration) and :class:`RotationHead` (what every head gives).
 
 from .activations import SO3GridActivation, SO3NormActivation
 from .backbones import BACKBONES, Backbone, pretrained_weights_path
-from .convolutions import S2Conv, SO3Conv
+from .convolutions import S2_FILTERS, S2Conv, SO3Conv
 from .density_heads import DENSITY_HEADS, IPDFHead, MatrixDensityHead
 from .heads import HEADS, PoseHead, RotationHead
 from .irreps import rotate_s2, rotate_so3, s2_irreps, so3_irreps
@@ -19,7 +19,7 @@ __all__ = [
     "PosePredictor", "DensityPredictor", "build_predictor", "predictor_defaults", "EquivariantTrunk", "NonEquivariantTrunk", "ACTIVATIONS",
     "Backbone", "BACKBONES", "pretrained_weights_path",
     "SphericalMapper", "MLPMapper", "MAPPERS",
-    "S2Conv", "SO3Conv", "SO3GridActivation", "SO3NormActivation",
+    "S2_FILTERS", "S2Conv", "SO3Conv", "SO3GridActivation", "SO3NormActivation",
     "RotationHead", "PoseHead", "HEADS", "DENSITY_HEADS", "IPDFHead", "MatrixDensityHead",
     "s2_irreps", "so3_irreps", "rotate_s2", "rotate_so3",
 ]

@@ -5,9 +5,18 @@ on a kernel grid, so they are exactly equivariant (see :mod:`equipose.nn.irreps`
 layout and the action of rotations):
 
 - :class:`S2Conv` — S² signal (``f_in`` channels, ``s2_irreps(L)``) → SO(3) signal
-  (``f_out`` channels, ``so3_irreps(L)``); the filter has learnable values on a kernel grid of
-  S² points, by default the whole sphere (HEALPix level 1, 48 points: a globally supported
-  filter, as the paper and image2sphere).
+  (``f_out`` channels, ``so3_irreps(L)``) with a globally supported filter (the paper). Two
+  parametrizations of the filter (``filter``):
+
+  - ``harmonic`` (the default; image2sphere's ``HarmonicS2Features``): the filter's (L+1)²
+    spherical-harmonic coefficients per channel pair are the parameters, initialised
+    kaiming-uniform on the (f_in, f_out, (L+1)²) tensor (bound √(6 / (f_out·(L+1)²))), and are
+    the ``o3.Linear`` weights themselves: every harmonic direction of degree ≤ L is reachable.
+  - ``spatial``: learnable values (``randn``) at the n points of a HEALPix kernel grid (level 1:
+    48 points), projected onto the harmonics and scaled by 1/√n (image2sphere's
+    ``S2Convolution`` / ``SpatialS2Features``). At L = 6 the 48 × 49 basis has rank 45: four
+    harmonic directions, almost all of them in degree 6, cannot be expressed
+    (:meth:`S2Conv.reachable_rank`). The filter of the project's earlier runs.
 - :class:`SO3Conv` — SO(3) → SO(3); the filter lives on rotations near the identity
   (:func:`equipose.so3.so3_near_identity_grid`, up to ``max_beta`` = 22.5° by default:
   locally supported).
@@ -25,7 +34,10 @@ from equipose import so3
 
 from .irreps import s2_irreps, so3_irreps
 
-__all__ = ["S2Conv", "SO3Conv"]
+__all__ = ["S2Conv", "SO3Conv", "S2_FILTERS"]
+
+S2_FILTERS = ("harmonic", "spatial")
+"""The parametrizations of :class:`S2Conv`'s filter (``model.s2_filter``)."""
 
 
 class _KernelConv(nn.Module):
@@ -46,8 +58,8 @@ class _KernelConv(nn.Module):
         return self.linear(x, weight=psi)
 
 
-class S2Conv(_KernelConv):
-    """Convolution of S² signals with an S² filter, giving SO(3) signals.
+class S2Conv(nn.Module):
+    """Convolution of S² signals with a globally supported S² filter, giving SO(3) signals.
 
     Parameters
     ----------
@@ -55,20 +67,62 @@ class S2Conv(_KernelConv):
         Input and output channels.
     lmax : int
         Band limit L.
+    filter : {"harmonic", "spatial"}
+        The filter's parameters (module docstring): its (L+1)² harmonic coefficients per
+        channel pair (image2sphere's model, the default), or its values on a HEALPix kernel grid.
     kernel_level : int
-        HEALPix level of the filter's S² grid.
+        HEALPix level of the spatial filter's S² grid (``filter="spatial"`` only).
     kernel_max_beta : float
-        Support of the filter (radians from the pole); π = global.
+        Support of the spatial filter (radians from the pole); π = global.
 
     Shapes
     ------
     input (B, f_in, (L+1)²) → output (B, f_out, M), M = Σ_l (2l+1)².
+
+    Notes
+    -----
+    State-dict keys: ``weight`` — (f_in, f_out, (L+1)²) harmonic coefficients, or
+    (f_in, f_out, n) kernel-grid values — and the ``o3.Linear``'s (``linear.*``, no parameters).
     """
 
-    def __init__(self, f_in: int, f_out: int, lmax: int, kernel_level: int = 1, kernel_max_beta: float = math.pi):
-        alpha, beta = so3.s2_healpix_grid(kernel_level, kernel_max_beta, dtype=torch.float64)
-        basis = so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float()  # (n, (L+1)²)
-        super().__init__(f_in, f_out, lmax, basis, s2_irreps(lmax), so3_irreps(lmax))
+    def __init__(self, f_in: int, f_out: int, lmax: int, filter: str = "harmonic", kernel_level: int = 1,
+                 kernel_max_beta: float = math.pi):
+        super().__init__()
+        if filter not in S2_FILTERS:
+            raise ValueError(f"the S² filter (model.s2_filter) must be one of {S2_FILTERS} ('harmonic': its (L+1)² "
+                             f"harmonic coefficients, as image2sphere learns them; 'spatial': values on a HEALPix "
+                             f"kernel grid), got {filter!r}.")
+        self.filter, self.f_in, self.f_out, self.lmax = filter, f_in, f_out, lmax
+        self.linear = o3.Linear(s2_irreps(lmax), so3_irreps(lmax), f_in=f_in, f_out=f_out, internal_weights=False)
+        if filter == "harmonic":
+            self.register_buffer("kernel_basis", None, persistent=False)
+            self.weight = nn.Parameter(torch.empty(f_in, f_out, (lmax + 1) ** 2))
+            nn.init.kaiming_uniform_(self.weight)
+        else:
+            alpha, beta = so3.s2_healpix_grid(kernel_level, kernel_max_beta, dtype=torch.float64)
+            basis = so3.spherical_harmonics_alpha_beta(alpha, beta, lmax).float()  # (n, (L+1)²)
+            self.register_buffer("kernel_basis", basis, persistent=False)
+            self.weight = nn.Parameter(torch.randn(f_in, f_out, basis.shape[0]))
+
+    def filter_coefficients(self, dtype: torch.dtype | None = None) -> torch.Tensor:
+        """The filter's harmonic coefficients, (f_in, f_out, (L+1)²): the ``o3.Linear`` weights."""
+        dtype = dtype or self.weight.dtype
+        if self.kernel_basis is None:
+            return self.weight.to(dtype)
+        basis = self.kernel_basis.to(dtype)
+        return torch.einsum("ni,xyn->xyi", basis, self.weight.to(dtype)) / basis.shape[0] ** 0.5
+
+    def reachable_rank(self) -> int:
+        """The rank of the map from the parameters of one channel pair to its (L+1)² harmonic
+        coefficients: (L+1)² for the harmonic filter, at most the kernel grid's size (and less
+        where the grid does not resolve degree L) for the spatial one."""
+        n = (self.lmax + 1) ** 2
+        if self.kernel_basis is None:
+            return n
+        return int(torch.linalg.matrix_rank(self.kernel_basis.double()))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.linear(x, weight=self.filter_coefficients(x.dtype))
 
 
 class SO3Conv(_KernelConv):

@@ -14,18 +14,24 @@ Wigner regression (:class:`WignerLoss`) — the paper's eq. 1,
   flattened blocks (â, b̂ their unit vectors). The paper names a per-degree "geodesic" loss
   without defining it; this is the definition used here.
 - ``weights`` (the paper's w_l, per coefficient): the paper gives no values, only their purpose,
-  "normalizing the output Wigner-D matrices". ``paper`` (the default) reads it as normalising
-  each degree's target block: ‖√(2l+1)·D^l‖²_F = (2l+1)·(2l+1), so ``w_l = 1/(2l+1)²`` and
-  every degree's block weighs the same — the loss is Σ_l of each degree's mean squared error.
-  The other readings, for the weights table (``experiment=cpu_tier sweep=weights``):
+  "normalizing the output Wigner-D matrices". Two facts decide the reading (:func:`degree_weights`):
+  the readout is argmax_R ⟨Ψ̂, Ψ(R)⟩ = argmin_R ‖Ψ̂ − Ψ(R)‖², the same weight on every coefficient
+  of the flat layout (‖Ψ(R)‖² = M for every R); and the √(2l+1)·D^l_mn are the orthonormal
+  functions on SO(3) (Peter–Weyl), so normalising the paper's D^l target is w_l = 2l+1 on D^l,
+  again one weight on every flat coefficient. ``uniform`` (the default) — ``w_l = 1``: eq. 1 is the
+  plain sum over the M numbers of the flat vector, the readout's own distance, trained. The other
+  readings, each a preset for the weights table (``experiment=cpu_tier sweep=weights``):
+  ``paper`` — ``w_l = 1/(2l+1)²``, every degree's block normalised to the same weight (unit
+  blocks; the project's default before the readout-consistent one, under this name in its earlier
+  records): it trains degree l (2l+1)² times less than the readout uses it, 169× at l = 6, and at
+  Ψ̂ = 0 puts 84 % of the squared gradient on the constant l = 0 coefficient;
   ``wigner_d`` — ``w_l = 1/(2l+1)``, undoing the √(2l+1) scale, so that the loss is
-  Σ_l ‖D̂^l − D^l‖²_F on the orthogonal matrices themselves; ``uniform`` — ``w_l = 1``, the
-  plain sum over the M numbers of the flat vector; ``mean`` — ``w_l = 1/M``, their mean (the
-  earlier recipes' ``uniform``, which averaged where eq. 1 sums); ``per_degree`` — ``paper / (L+1)``, the
-  degrees' mean errors averaged (the same direction as ``paper``, 1/(L+1) of its gradient);
-  ``degree1_heavy`` (L = 6 only) — ``[1, 8, 4, 2, 1, 0.5, 0.25]_l / (2l+1)²``, the degree
-  weights of the earlier CPU recipe, which weight one degree-1 coefficient ≈ 600× one degree-6
-  coefficient (docs/fidelity.md); or an explicit list of L+1 per-coefficient weights.
+  Σ_l ‖D̂^l − D^l‖²_F on the orthogonal matrices themselves; ``mean`` — ``w_l = 1/M``, the mean
+  over the M numbers (the early SYMSOL recipe's, which averaged where eq. 1 sums); ``per_degree``
+  — ``paper / (L+1)``, the degrees' mean errors averaged; ``degree1_heavy`` (L = 6 only) —
+  ``[1, 8, 4, 2, 1, 0.5, 0.25]_l / (2l+1)²``, the degree weights of the earlier CPU recipe, which
+  weight one degree-1 coefficient ≈ 600× one degree-6 coefficient (docs/fidelity.md); or an
+  explicit list of L+1 per-coefficient weights.
 
 Symmetric objects (``symmetric``): with a set of K equivalent ground truths (B, K, 3, 3) and its
 sizes ``n_equiv`` (B,) (sets padded to one K per batch), ``sample`` (the default; the paper's and
@@ -73,19 +79,39 @@ from equipose import so3
 from .density_heads import DENSITY_HEADS
 from .heads import PoseHead
 
-__all__ = ["LossOutput", "WignerLoss", "DistributionLoss", "JointLoss", "ParametrizationLoss", "DensityNLLLoss",
+__all__ = ["LossOutput", "WignerLoss", "REDUCTIONS", "DistributionLoss", "JointLoss", "ParametrizationLoss", "DensityNLLLoss",
            "LOSSES", "WEIGHT_PRESETS", "SYMMETRIC_TARGETS", "degree_weights", "sample_equivalent", "build_loss"]
 
 WIGNER_KINDS = ("mse", "l1", "huber", "cosine", "geodesic")
 LOSSES = WIGNER_KINDS + ("dist", "joint", "nll")
-WEIGHT_PRESETS = ("paper", "wigner_d", "uniform", "mean", "per_degree", "degree1_heavy")
+WEIGHT_PRESETS = ("uniform", "paper", "wigner_d", "mean", "per_degree", "degree1_heavy")
 SYMMETRIC_TARGETS = ("sample", "set")
+REDUCTIONS = ("batch_mean", "mean", "sum")
+"""How eq. 1 is reduced to the scalar the optimizer steps on (``loss.reduction``; the learning
+rate of SGD is only defined with it): ``batch_mean`` — eq. 1 (a sum over the M coefficients) per
+sample, averaged over the batch; ``mean`` — the mean over batch × coefficients, PyTorch's
+``MSELoss()`` (``batch_mean`` / M); ``sum`` — the sum over batch and coefficients
+(``batch_mean`` × B). docs/fidelity.md measures the three under the paper's SGD 0.1."""
 DEGREE1_HEAVY = (1.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25)
 """The earlier CPU recipe's weights of the per-degree *mean* errors, L = 6 (docs/fidelity.md)."""
 
 
-def degree_weights(lmax: int, weights="paper") -> list[float]:
+def degree_weights(lmax: int, weights="uniform") -> list[float]:
     """The per-coefficient weights w_l (l = 0..lmax) of eq. 1 for a preset name or a list.
+
+    The default, ``uniform`` (w_l = 1 on every coefficient of the flat layout
+    Ψ = concat_l √(2l+1)·D^l(R)), is the reading the readout fixes. The readout returns
+    argmax_R ⟨Ψ̂, Ψ(R)⟩ over a grid; since ‖Ψ(R)‖² = Σ_l (2l+1)·‖D^l(R)‖²_F = Σ_l (2l+1)² = M
+    for every rotation (D^l is orthogonal),
+
+        ‖Ψ̂ − Ψ(R)‖² = ‖Ψ̂‖² + M − 2⟨Ψ̂, Ψ(R)⟩,
+
+    so the readout is argmin_R Σ_lmn (Ψ̂_lmn − Ψ_lmn(R))², every coefficient weighed the same: the
+    loss that trains Ψ̂ toward Ψ(R_gt) in that distance is eq. 1 with w_l = 1. The same weights are
+    the paper's "normalizing the output Wigner-D matrices" read in the orthonormal basis of
+    L²(SO(3)): by Peter–Weyl the √(2l+1)·D^l_mn are orthonormal (Haar measure of mass 1), so the
+    normalised D^l target is √(2l+1)·D^l, i.e. w_l = 2l+1 on D^l. Any other w_l trains a distance
+    the readout does not use (``paper``: degree l (2l+1)² times less).
 
     Parameters
     ----------
@@ -224,19 +250,28 @@ class WignerLoss(_SymmetricTargets):
     lmax : int
     kind : {"mse", "l1", "huber", "cosine", "geodesic"}
     weights : str or sequence of float
-        A preset of :data:`WEIGHT_PRESETS` (default ``paper``: ``w_l = 1/(2l+1)²``) or lmax+1
+        A preset of :data:`WEIGHT_PRESETS` (default ``uniform``: ``w_l = 1``, the readout's) or lmax+1
         per-coefficient weights (:func:`degree_weights`).
     delta : float
         Huber threshold.
     symmetric : {"sample", "set"}
         Target among equivalent rotations: one drawn per sample and step (the paper), or the
         minimum over the set.
+    reduction : {"batch_mean", "mean", "sum"}
+        :data:`REDUCTIONS`: the scalar ``loss`` is the batch mean of eq. 1 (``per_sample``), that
+        divided by M, or the batch's sum. ``per_sample`` is eq. 1 per sample in every case.
     """
 
-    def __init__(self, lmax: int, kind: str = "mse", weights="paper", delta: float = 1.0, symmetric: str = "sample"):
+    def __init__(self, lmax: int, kind: str = "mse", weights="uniform", delta: float = 1.0, symmetric: str = "sample",
+                 reduction: str = "batch_mean"):
         super().__init__(symmetric)
         if kind not in WIGNER_KINDS:
             raise ValueError(f"loss.name must be one of {LOSSES}, got {kind!r}.")
+        if reduction not in REDUCTIONS:
+            raise ValueError(f"loss.reduction must be one of {REDUCTIONS} ('batch_mean': eq. 1 summed over the "
+                             f"coefficients, averaged over the batch; 'mean': over batch × coefficients, PyTorch's "
+                             f"MSELoss(); 'sum': over both), got {reduction!r}.")
+        self.reduction = reduction
         self.register_buffer("weights", torch.tensor(degree_weights(lmax, weights), dtype=torch.float64))
         self.lmax, self.kind, self.delta = lmax, kind, delta
         self.sizes = [(2 * l + 1) ** 2 for l in range(lmax + 1)]
@@ -276,7 +311,15 @@ class WignerLoss(_SymmetricTargets):
         e_best = e.gather(1, best[:, None, None].expand(-1, 1, e.shape[-1]))[:, 0]
         # logged per degree as the block's mean error (comparable across degrees), unweighted
         terms = {f"{self.kind}_l{l}": (e_best[:, l] / self.sizes[l]).mean().detach() for l in range(self.lmax + 1)}
-        return LossOutput(per_sample.mean(), per_sample, terms)
+        return LossOutput(self.reduce(per_sample), per_sample, terms)
+
+    def reduce(self, per_sample: torch.Tensor) -> torch.Tensor:
+        """The scalar of eq. 1's per-sample values (B,) under :attr:`reduction`."""
+        if self.reduction == "sum":
+            return per_sample.sum()
+        if self.reduction == "mean":
+            return per_sample.mean() / sum(self.sizes)
+        return per_sample.mean()
 
 
 class DistributionLoss(_SymmetricTargets):
@@ -348,7 +391,8 @@ class JointLoss(_SymmetricTargets):
             rotations, n_equiv = sample_equivalent(rotations.detach(), n_equiv), None
         w, d = self.wigner(pred, rotations, n_equiv), self.dist(pred, rotations, n_equiv)
         per_sample = w.per_sample + self.weight * d.per_sample
-        return LossOutput(per_sample.mean(), per_sample, {**w.terms, **d.terms, "wigner": w.loss.detach()})
+        # the Wigner term reduced as configured (loss.reduction), the distribution term a batch mean
+        return LossOutput(w.loss + self.weight * d.loss, per_sample, {**w.terms, **d.terms, "wigner": w.loss.detach()})
 
 
 class ParametrizationLoss(_SymmetricTargets):
@@ -431,14 +475,17 @@ class DensityNLLLoss(_SymmetricTargets):
         return LossOutput(per_sample.mean(), per_sample, {"nll": per_sample.mean().detach()})
 
 
-def build_loss(name: str, head: nn.Module, *, weights="paper", delta: float = 1.0, level: int = 3,
+def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 1.0, level: int = 3,
                subset: int | None = None, dist_weight: float = 1.0, samples: int = 4096,
-               symmetric: str = "sample") -> nn.Module:
+               symmetric: str = "sample", reduction: str = "batch_mean") -> nn.Module:
     """A loss by name for a head (configs): Wigner kinds, ``dist``, ``joint``; for the other
     heads ``mse`` or ``geodesic`` (:class:`ParametrizationLoss`); ``nll`` for the density heads
     (:class:`DensityNLLLoss`). ``symmetric`` (``sample`` | ``set``) is every loss's target among
-    equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`)."""
+    equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`) and
+    ``reduction`` their scalar (:data:`REDUCTIONS`)."""
     _check_symmetric(symmetric)
+    if reduction not in REDUCTIONS:
+        raise ValueError(f"loss.reduction must be one of {REDUCTIONS}, got {reduction!r}.")
     if head.name in DENSITY_HEADS:
         if name != "nll":
             raise ValueError(f"the {head.name!r} head is trained by its negative log-likelihood: use loss=nll "
@@ -450,10 +497,10 @@ def build_loss(name: str, head: nn.Module, *, weights="paper", delta: float = 1.
     if head.name != "wigner":
         return ParametrizationLoss(head, name, symmetric)
     if name in WIGNER_KINDS:
-        return WignerLoss(head.lmax, name, weights, delta, symmetric)
+        return WignerLoss(head.lmax, name, weights, delta, symmetric, reduction)
     if name == "dist":
         return DistributionLoss(head.lmax, level, subset, symmetric)
     if name == "joint":
-        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta, symmetric),
+        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta, symmetric, reduction),
                          DistributionLoss(head.lmax, level, subset, symmetric), dist_weight, symmetric)
     raise ValueError(f"`loss` must be one of {LOSSES}, got {name!r}.")

@@ -15,7 +15,7 @@ structured config ``model/schema`` is derived from it). Both predictors' heads f
 
 The default construction is the paper's configuration: ResNet-50, C′ = 512, L = 6, the
 spherical mapper (HEALPix level 2 hemisphere, 20 random points in training), S2 conv to 8
-channels with a global filter, grid ReLU at resolution 10, SO(3) conv with a 22.5° local filter,
+channels with a global filter learned as its harmonic coefficients (image2sphere's), grid ReLU at resolution 10, SO(3) conv with a 22.5° local filter,
 and the Wigner head (M = 455); pretraining is off by default (no weights are ever downloaded).
 """
 
@@ -50,11 +50,12 @@ class EquivariantTrunk(nn.Module):
     for the grid activation (see :mod:`equipose.nn.activations`)."""
 
     def __init__(self, channels: int, lmax: int, hidden: int = 8, activation: str = "grid_relu",
-                 activation_resolution: int = 10, s2_kernel_level: int = 1, so3_kernel_max_beta: float = math.pi / 8):
+                 activation_resolution: int = 10, s2_kernel_level: int = 1, so3_kernel_max_beta: float = math.pi / 8,
+                 s2_filter: str = "harmonic"):
         super().__init__()
         if activation not in ACTIVATIONS:
             raise ValueError(f"`activation` must be one of {ACTIVATIONS}, got {activation!r}.")
-        self.s2_conv = S2Conv(channels, hidden, lmax, kernel_level=s2_kernel_level)
+        self.s2_conv = S2Conv(channels, hidden, lmax, filter=s2_filter, kernel_level=s2_kernel_level)
         if activation == "grid_relu":
             self.activation = SO3GridActivation(lmax, activation_resolution)
         elif activation == "norm":
@@ -150,6 +151,11 @@ class PosePredictor(_ImageFeatures):
         Grid ReLU (paper), exactly equivariant norm activation, or none (linear trunk).
     activation_resolution : int
         e3nn SO(3) grid resolution of ``grid_relu``.
+    s2_filter : {"harmonic", "spatial"}
+        The S² convolution's filter (:class:`~equipose.nn.convolutions.S2Conv`): its (L+1)²
+        harmonic coefficients per channel pair, kaiming-uniform (image2sphere's model, the
+        default), or values at the 48 points of HEALPix level 1 projected onto the harmonics
+        (rank 45 at L = 6; the project's runs before the harmonic filter).
     so3_kernel_max_beta : float
         Support of the SO(3) filter, radians (paper π/8 = 22.5°).
     equivariant : bool
@@ -184,6 +190,7 @@ class PosePredictor(_ImageFeatures):
         hidden: int = 8,
         activation: str = "grid_relu",
         activation_resolution: int = 10,
+        s2_filter: str = "harmonic",
         so3_kernel_max_beta: float = math.pi / 8,
         equivariant: bool = True,
         head: str = "wigner",
@@ -207,7 +214,7 @@ class PosePredictor(_ImageFeatures):
             self.mapper = MLPMapper(channels, lmax, **options)
         if equivariant:
             self.trunk = EquivariantTrunk(channels, lmax, hidden, activation, activation_resolution,
-                                          so3_kernel_max_beta=so3_kernel_max_beta)
+                                          so3_kernel_max_beta=so3_kernel_max_beta, s2_filter=s2_filter)
         else:
             self.trunk = NonEquivariantTrunk(channels, lmax, hidden)
         self.head = PoseHead(head, lmax)

@@ -16,9 +16,9 @@ import torch
 
 from .functional import rotation_error_deg
 from .outputs import atomic_write_text
-from .plots import close, plot_error_histograms, plot_so3_distribution
+from .plots import close, plot_degree_fit, plot_error_histograms, plot_so3_distribution
 
-__all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "EpochProgressLine", "PREDICTION_COLUMNS"]
+__all__ = ["MetricsJson", "DistributionPlots", "PredictionsCsv", "DegreeFitPlot", "EpochProgressLine", "PREDICTION_COLUMNS"]
 
 PREDICTION_COLUMNS = ("key", "class", *(f"r{i}{j}" for i in range(3) for j in range(3)),
                       *(f"g{i}{j}" for i in range(3) for j in range(3)), "error_deg")
@@ -126,6 +126,37 @@ class PredictionsCsv(L.Callback):
             for logger in trainer.loggers:
                 if type(logger).__name__ == "WandbLogger":
                     logger.log_image(key="test/error_histograms", images=[png])
+
+
+class DegreeFitPlot(L.Callback):
+    """After testing a Wigner-D model, draw its per-degree diagnostic (the test record's
+    ``degree_*`` figures, :func:`~equipose.platform.plots.plot_degree_fit`) into ``path``: over the
+    classes without rotational symmetry where the data names symmetric classes, else over all
+    classes. Nothing is drawn for heads without a Wigner-D output.
+
+    Parameters
+    ----------
+    path : str
+    """
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def on_test_end(self, trainer, pl_module):
+        results = getattr(pl_module, "test_results", {}) or {}
+        lmax = getattr(pl_module.model, "lmax", None)
+        if not trainer.is_global_zero or lmax is None or "degree_fit_l0" not in results:
+            return
+        prefix = "asymmetric/" if "asymmetric/degree_fit_l0" in results else ""
+        fig = plot_degree_fit(results, lmax, prefix=prefix,
+                              title=f"per-degree fit of Ψ̂ on the test set ({'classes without symmetry' if prefix else 'class mean'})")
+        tmp = os.path.join(os.path.dirname(os.path.abspath(self.path)), ".tmp-" + os.path.basename(self.path))
+        fig.savefig(tmp, dpi=100, format="png")
+        os.replace(tmp, self.path)  # a new file: never rewrites a file another run folder may share
+        close(fig)
+        for logger in trainer.loggers:
+            if type(logger).__name__ == "WandbLogger":
+                logger.log_image(key="test/degree_fit", images=[self.path])
 
 
 class DistributionPlots(L.Callback):

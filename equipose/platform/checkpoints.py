@@ -21,6 +21,7 @@ import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from .module import DATA_DEFAULTS, PoseModule
+from .outputs import default_file_mode
 
 __all__ = ["AtomicCheckpointIO", "read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume",
            "check_class_names", "LAST"]
@@ -38,6 +39,7 @@ class AtomicCheckpointIO(TorchCheckpointIO):
         folder = os.path.dirname(os.path.abspath(str(path)))
         os.makedirs(folder, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".ckpt", dir=folder)
+        default_file_mode(fd)
         try:
             with os.fdopen(fd, "wb") as f:
                 torch.save(checkpoint, f)
@@ -53,8 +55,27 @@ class AtomicCheckpointIO(TorchCheckpointIO):
             raise
 
 
+LEGACY_MODEL_DEFAULTS = {"s2_filter": "spatial"}
+"""Model keys added after checkpoints were written without them, with the value those checkpoints
+were trained with: a checkpoint whose ``model`` lacks ``s2_filter`` has the spatial S² filter
+(the only one before the harmonic filter became the default)."""
+
+
+def _with_legacy_defaults(ckpt: dict) -> dict:
+    """``ckpt`` with :data:`LEGACY_MODEL_DEFAULTS` filled into its model hyperparameters where absent."""
+    hp = ckpt.get("hyper_parameters")
+    model = hp.get("model") if isinstance(hp, dict) else None
+    if isinstance(model, dict) and model.get("head", "wigner") not in ("ipdf", "fisher", "laplace"):
+        missing = {k: v for k, v in LEGACY_MODEL_DEFAULTS.items() if k not in model}
+        if missing:
+            ckpt = {**ckpt, "hyper_parameters": {**hp, "model": {**model, **missing}}}
+    return ckpt
+
+
 def read_checkpoint(path: str) -> dict:
-    """A checkpoint's contents, or a ``ValueError`` naming it and the other checkpoints beside it."""
+    """A checkpoint's contents, or a ``ValueError`` naming it and the other checkpoints beside it.
+    The model hyperparameters of a checkpoint older than a model key hold that key at the value it
+    was trained with (:data:`LEGACY_MODEL_DEFAULTS`)."""
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - truncated, corrupt or foreign files alike
@@ -65,7 +86,7 @@ def read_checkpoint(path: str) -> dict:
         raise ValueError(f"checkpoint {path} cannot be read ({type(err).__name__}: {str(err)[:200]}).{hint}") from err
     if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "hyper_parameters" not in ckpt:
         raise ValueError(f"{path} is not a Lightning checkpoint of equipose's PoseModule (no state_dict/hyper_parameters).")
-    return ckpt
+    return _with_legacy_defaults(ckpt)
 
 
 def load_module(path: str, ckpt: dict | None = None, **overrides) -> PoseModule:
@@ -84,6 +105,7 @@ def load_module(path: str, ckpt: dict | None = None, **overrides) -> PoseModule:
         if not os.path.isfile(path):
             raise FileNotFoundError(f"checkpoint {path} does not exist.")
         ckpt = read_checkpoint(path)
+    ckpt = _with_legacy_defaults(ckpt)
     hp = ckpt["hyper_parameters"]
     accepted = set(inspect.signature(PoseModule).parameters) - {"optimizer", "scheduler"}
     unknown = sorted(set(overrides) - accepted)

@@ -8,15 +8,18 @@ import sys
 
 from hydra.errors import InstantiationException
 
+from .module import NonFiniteLossError
 from .outputs import RunLockedError
 
 __all__ = ["one_message_errors", "USER_ERRORS"]
 
-USER_ERRORS = (FileNotFoundError, FileExistsError, PermissionError, ValueError, RunLockedError, InstantiationException)
+USER_ERRORS = (FileNotFoundError, FileExistsError, PermissionError, ValueError, RunLockedError, InstantiationException,
+               NonFiniteLossError)
 
 
 def one_message_errors(fn):
-    """Run ``fn(cfg)``; a user error (missing data, a bad value, a locked folder) prints one line
+    """Run ``fn(cfg)``; a user error (missing data, a bad value, a locked folder, a recipe whose loss
+    diverged) prints one line
     ``[equipose] error: ...`` and exits with status 1. ``HYDRA_FULL_ERROR=1`` shows the traceback."""
 
     @functools.wraps(fn)

@@ -12,7 +12,7 @@ import torch
 
 from equipose import so3
 
-__all__ = ["rotation_error_deg", "summarize_errors", "asymmetric_class_mean", "THRESHOLDS"]
+__all__ = ["rotation_error_deg", "summarize_errors", "asymmetric_class_mean", "degree_fit", "DEGREE_MEASURES", "THRESHOLDS"]
 
 THRESHOLDS = (3, 5, 10, 15, 30)
 FLIP_DEG = 150.0
@@ -28,6 +28,50 @@ def rotation_error_deg(pred: torch.Tensor, target: torch.Tensor, n_equiv: torch.
         k = torch.arange(target.shape[1], device=target.device)
         err = err.masked_fill(k[None] >= n_equiv[:, None].to(target.device), float("inf"))
     return err.min(dim=1).values
+
+
+DEGREE_MEASURES = ("fit", "cosine", "residual")
+"""The per-degree measures of :func:`degree_fit`, in its output order."""
+
+
+def degree_fit(pred: torch.Tensor, rotations: torch.Tensor, lmax: int) -> torch.Tensor:
+    """How well each degree of a predicted flat Wigner vector matches the truth's.
+
+    For each degree l, with Ψ_l(R) = √(2l+1)·D^l(R) flattened (squared norm (2l+1)², the
+    image2sphere layout of :func:`equipose.so3.flat_wigner`) and Ψ̂_l the prediction's block:
+
+    - ``fit`` — ⟨Ψ̂_l, Ψ_l(R)⟩ / ‖Ψ_l(R)‖²: the projection of the prediction on the truth's block;
+      1 = the degree learned exactly, 0 = not at all (scale-dependent: the regression target of
+      eq. 1 has scale 1, a distribution's logits any scale);
+    - ``cosine`` — cos∠(Ψ̂_l, Ψ_l(R)): the same without the scale, comparable across losses;
+    - ``residual`` — ‖Ψ̂_l − Ψ_l(R)‖ / ‖Ψ_l(R)‖: 0 = exact, 1 = as far as a zero prediction.
+
+    Parameters
+    ----------
+    pred : torch.Tensor
+        (B, M) predicted flat Wigner vectors, M = Σ_l (2l+1)², in the frame of ``rotations``.
+    rotations : torch.Tensor
+        (B, 3, 3) ground-truth rotations (the network frame of the prediction).
+    lmax : int
+
+    Returns
+    -------
+    torch.Tensor
+        (B, 3, L+1) float64: ``fit``, ``cosine``, ``residual`` (:data:`DEGREE_MEASURES`) per degree.
+    """
+    pred = pred.double()
+    target = so3.flat_wigner(rotations.double(), lmax)
+    if pred.shape != target.shape:
+        raise ValueError(f"`pred` must have shape {tuple(target.shape)} (B, M) for lmax = {lmax}, got {tuple(pred.shape)}.")
+    sizes = [(2 * l + 1) ** 2 for l in range(lmax + 1)]
+    out = []
+    for size, p, t in zip(sizes, torch.split(pred, sizes, -1), torch.split(target, sizes, -1)):
+        dot = (p * t).sum(-1)
+        fit = dot / size  # ‖Ψ_l(R)‖² = (2l+1)²
+        cosine = dot / (p.norm(dim=-1).clamp_min(1e-300) * size ** 0.5)
+        residual = (p - t).norm(dim=-1) / size ** 0.5
+        out.append(torch.stack([fit, cosine, residual], -1))
+    return torch.stack(out, -1)
 
 
 def _stats(err: torch.Tensor, thresholds) -> dict[str, float]:

@@ -5,6 +5,9 @@
   Medians need every error, so the states are concatenated across processes (``cat``).
 - :class:`LogLikelihoodMetric` — mean IPDF log-likelihood per class and over classes; states are
   per-class sums and counts (``sum``).
+- :class:`DegreeFitMetric` — the per-degree diagnostic of a Wigner-D prediction
+  (:func:`~equipose.platform.functional.degree_fit`) per class, as the mean over classes and
+  globally; states are per-class sums and counts (``sum``).
 """
 
 from __future__ import annotations
@@ -13,9 +16,9 @@ import torch
 from torchmetrics import Metric
 from torchmetrics.utilities import dim_zero_cat
 
-from .functional import THRESHOLDS, rotation_error_deg, summarize_errors
+from .functional import DEGREE_MEASURES, THRESHOLDS, degree_fit, rotation_error_deg, summarize_errors
 
-__all__ = ["RotationErrorMetric", "LogLikelihoodMetric"]
+__all__ = ["RotationErrorMetric", "LogLikelihoodMetric", "DegreeFitMetric"]
 
 
 def _cat(state, dtype) -> torch.Tensor:
@@ -79,4 +82,50 @@ class LogLikelihoodMetric(Metric):
         if bool(seen.any()):
             out["loglik"] = float((self.total[seen] / self.count[seen]).mean())
             out["global/loglik"] = float(self.total.sum() / self.count.sum())
+        return out
+
+
+class DegreeFitMetric(Metric):
+    """Per-degree fit of predicted Wigner-D coefficients (:func:`~equipose.platform.functional.degree_fit`).
+
+    ``compute`` returns, for each measure m of :data:`~equipose.platform.functional.DEGREE_MEASURES`
+    (``fit``, ``cosine``, ``residual``) and degree l: ``per_class/<name>/degree_<m>_l<l>`` (the
+    class's mean over its images), ``degree_<m>_l<l>`` (the mean over classes, as every figure
+    of the tables) and ``global/degree_<m>_l<l>`` (the mean over images).
+
+    Parameters
+    ----------
+    class_names : sequence of str
+    lmax : int
+    """
+
+    full_state_update = False
+
+    def __init__(self, class_names, lmax: int, **kwargs):
+        super().__init__(**kwargs)
+        self.class_names, self.lmax = tuple(class_names), int(lmax)
+        n = len(self.class_names)
+        self.add_state("total", default=torch.zeros(n, len(DEGREE_MEASURES), lmax + 1, dtype=torch.float64), dist_reduce_fx="sum")
+        self.add_state("count", default=torch.zeros(n, dtype=torch.float64), dist_reduce_fx="sum")
+
+    def update(self, pred: torch.Tensor, rotations: torch.Tensor, cls: torch.Tensor) -> None:
+        """pred (B, M) flat Wigner vectors; rotations (B, 3, 3) in the prediction's frame; cls (B,)."""
+        values = degree_fit(pred.detach(), rotations.detach(), self.lmax)
+        self.total.index_add_(0, cls.long(), values)
+        self.count.index_add_(0, cls.long(), torch.ones(values.shape[0], dtype=torch.float64, device=values.device))
+
+    def compute(self) -> dict:
+        seen = self.count > 0
+        if not bool(seen.any()):
+            return {}
+        per = self.total[seen] / self.count[seen][:, None, None]  # (C seen, measures, L+1)
+        pooled = self.total.sum(0) / self.count.sum()
+        names = [n for c, n in enumerate(self.class_names) if seen[c]]
+        out = {}
+        for i, m in enumerate(DEGREE_MEASURES):
+            for l in range(self.lmax + 1):
+                key = f"degree_{m}_l{l}"
+                out.update({f"per_class/{n}/{key}": float(per[j, i, l]) for j, n in enumerate(names)})
+                out[key] = float(per[:, i, l].mean())
+                out[f"global/{key}"] = float(pooled[i, l])
         return out

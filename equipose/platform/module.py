@@ -31,11 +31,12 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 from equipose import so3
 from equipose.so3._checks import check_level
 from equipose.data.label_frame import label_to_network, network_to_label
-from equipose.nn import build_predictor
+from equipose.nn import build_predictor, predictor_defaults
+from equipose.nn.density_heads import DENSITY_HEADS
 from equipose.nn.losses import build_loss
 
 from .functional import asymmetric_class_mean
-from .metrics import LogLikelihoodMetric, RotationErrorMetric
+from .metrics import DegreeFitMetric, LogLikelihoodMetric, RotationErrorMetric
 from .rng import get_rng_states, set_rng_states
 
 __all__ = ["PoseModule", "NonFiniteLossError", "DATA_DEFAULTS"]
@@ -127,6 +128,10 @@ class PoseModule(L.LightningModule):
         super().__init__()
         # plain Python values in the checkpoint (no OmegaConf nodes or enums: loads with weights_only=True)
         model, loss, readout, data = _plain(model), _plain(loss), _plain(readout), _plain(data)
+        if model.get("head", "wigner") not in DENSITY_HEADS and "s2_filter" not in model:
+            # written into every checkpoint: one without it predates the key and has the spatial
+            # filter (equipose.platform.checkpoints.LEGACY_MODEL_DEFAULTS)
+            model = {**model, "s2_filter": predictor_defaults()["s2_filter"][1]}
         class_names = tuple(_plain(class_names))
         symmetric_classes = None if symmetric_classes is None else tuple(_plain(symmetric_classes))
         self.save_hyperparameters(ignore=["optimizer", "scheduler"])
@@ -147,6 +152,9 @@ class PoseModule(L.LightningModule):
         self.test_metric = RotationErrorMetric(self.class_names)
         self.val_loglik = LogLikelihoodMetric(self.class_names)
         self.test_loglik = LogLikelihoodMetric(self.class_names)
+        # the per-degree diagnostic of a Wigner-D output (the Wigner head: ours, image2sphere)
+        self.test_degree_fit = (DegreeFitMetric(self.class_names, self.model.lmax)
+                                if getattr(self.model.head, "name", None) == "wigner" else None)
         self.val_results: dict = {}
         self.test_results: dict = {}
 
@@ -180,8 +188,13 @@ class PoseModule(L.LightningModule):
             bad = torch.nonzero(~torch.isfinite(out.per_sample)).flatten().tolist()
             index = batch.get("index")
             items = index[bad].tolist() if index is not None else bad
+            reduction = getattr(self.loss, "reduction", None) or getattr(getattr(self.loss, "wigner", None), "reduction", None)
+            hint = (f" The scalar the optimizer steps on is eq. 1 reduced by loss.reduction={reduction} "
+                    f"(docs/fidelity.md: under SGD the learning rate is defined only with it);" if reduction else "")
             raise NonFiniteLossError(f"non-finite loss {float(out.loss)} at global step {self.global_step} "
-                                     f"(epoch {self.current_epoch}, batch {batch_idx}); dataset items {items}; terms {terms}.")
+                                     f"(epoch {self.current_epoch}, batch {batch_idx}); dataset items {items}; terms {terms}."
+                                     f"{hint} lower optimizer.lr, or set trainer.gradient_clip_val (e.g. 1.0) to keep an "
+                                     f"exploratory recipe alive.")
         self.log("train/loss", out.loss, prog_bar=True, batch_size=raw.shape[0])
         for k, v in out.terms.items():
             self.log(f"train/{k}", v, batch_size=raw.shape[0])
@@ -261,7 +274,9 @@ class PoseModule(L.LightningModule):
             self.log("val/loss", self._loss(raw, batch).loss, batch_size=raw.shape[0])
 
     def test_step(self, batch, batch_idx):
-        _, rot = self._evaluate(batch, self.test_metric, self.test_loglik)
+        raw, rot = self._evaluate(batch, self.test_metric, self.test_loglik)
+        if self.test_degree_fit is not None:  # Ψ̂ against the truth's Ψ, both in the network frame
+            self.test_degree_fit.update(raw.float(), label_to_network(batch["rot"].float()), batch["cls"])
         return {"rot": rot}
 
     def predict_step(self, batch, batch_idx, dataloader_idx=0):
@@ -269,14 +284,18 @@ class PoseModule(L.LightningModule):
         with torch.autocast(device_type=raw.device.type, enabled=False):
             return {"rot": self.predict_rotations(raw.float()), "raw": raw}
 
-    def _log_metrics(self, prefix, metric, loglik):
+    def _log_metrics(self, prefix, metric, loglik, degree_fit=None):
         values = {**metric.compute(), **(loglik.compute() if self.loglik_level is not None else {})}
         metric.reset()
         loglik.reset()
+        if degree_fit is not None:
+            values.update(degree_fit.compute())
+            degree_fit.reset()
         if self.symmetric_classes is not None:
             values.update(asymmetric_class_mean(values, self.class_names, self.symmetric_classes))
         for k, v in values.items():
-            if isinstance(v, float | int) and k != "count" and not k.startswith("per_class/") and math.isfinite(v):  # per-class figures: metrics.json
+            # per-class and per-degree figures: metrics.json (and the degree figure), not the logger's table
+            if isinstance(v, float | int) and k != "count" and not k.startswith("per_class/") and "degree_" not in k and math.isfinite(v):
                 self.log(f"{prefix}/{k}", v, sync_dist=False, rank_zero_only=False)
         return values
 
@@ -284,7 +303,7 @@ class PoseModule(L.LightningModule):
         self.val_results = self._log_metrics("val", self.val_metric, self.val_loglik)
 
     def on_test_epoch_end(self):
-        self.test_results = self._log_metrics("test", self.test_metric, self.test_loglik)
+        self.test_results = self._log_metrics("test", self.test_metric, self.test_loglik, self.test_degree_fit)
 
     # Random states travel with checkpoints, so that a run resumed from an epoch-end checkpoint
     # draws the same mapper subsets and augmentations as an uninterrupted one (mid-epoch:

@@ -21,7 +21,7 @@ import json
 import os
 import tempfile
 
-__all__ = ["HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
+__all__ = ["default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
            "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError",
            "check_finished", "write_hydra_files", "check_writable", "read_record"]
 
@@ -49,7 +49,8 @@ NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",
 # first parametrization sweep before render.models_version did, and `make reproduce` re-run over
 # them skips them instead of refusing their folders
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
-                    ("dataset.datamodule.render.models_version", 1))
+                    ("dataset.datamodule.render.models_version", 1), ("model.s2_filter", "spatial"), ("module.model.s2_filter", "spatial"),
+                    ("loss.reduction", "batch_mean"), ("module.loss.reduction", "batch_mean"))
 
 
 def read_record(path: str) -> dict:
@@ -108,11 +109,22 @@ def ran_these_settings(record: dict, fingerprint: str, config: dict) -> bool:
     return isinstance(record.get("config"), dict) and config_differences(record["config"], config) == {}
 
 
+def default_file_mode(fd: int) -> None:
+    """Give the file of ``fd`` the mode a plain ``open`` would (0666 less the umask): ``mkstemp``
+    creates its files 0600, which would leave a run's records unreadable to the others who read
+    the folder."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)
+
+
 def atomic_write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``
+    (with a plain file's mode, :func:`default_file_mode`)."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
+    default_file_mode(fd)
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
@@ -174,7 +186,8 @@ class RunLock:
 def comparable_config(cfg: dict) -> dict:
     """The resolved configuration (a plain dict) without the keys that do not change results
     (:data:`NOT_COMPARED` and its nested and deep lists, :data:`NEW_KEY_DEFAULTS` at their
-    defaults, a ``views_per_model`` that selects every view of a rendered folder)."""
+    defaults, a ``views_per_model`` that selects every view of a rendered folder, the settings a
+    job never reads: :data:`UNUSED_KEYS`)."""
     skip = NOT_COMPARED if cfg.get("task") != "eval" else tuple(k for k in NOT_COMPARED if k != "ckpt_path")
     out = {k: v for k, v in cfg.items() if k not in skip}  # an evaluation's checkpoint is what it measures
     for parent, key in NOT_COMPARED_NESTED:
@@ -183,6 +196,7 @@ def comparable_config(cfg: dict) -> dict:
     for dotted, default in NEW_KEY_DEFAULTS:
         out = _without_default(out, dotted.split("."), default)
     out = _without_every_view(out)
+    out = _without_unused(out)
     for dotted in NOT_COMPARED_DEEP:
         out = _without_default(out, dotted.split("."), _ANY)
     return out
@@ -202,6 +216,28 @@ def _without_every_view(cfg: dict) -> dict:
     if not isinstance(render, dict) or render.get("train_views") is None or isinstance(datamodule.get("views_per_model"), bool):
         return cfg
     return _without_default(cfg, ["dataset", "datamodule", "views_per_model"], render["train_views"])
+
+
+UNUSED_KEYS = ((("model", "head"), ("ipdf", "fisher", "laplace"), "model.s2_filter"),
+               (("loss", "name"), ("dist", "nll"), "loss.weights"),
+               (("loss", "name"), ("dist", "nll"), "loss.reduction"))
+"""(where, values, key): ``key`` is left out of the comparison where the key at ``where`` holds
+one of ``values`` — settings the job never reads: the density heads have no S² convolution, the
+distribution and likelihood losses no degree weights. So a change of their defaults (the harmonic
+S² filter, the readout's degree weights) leaves the runs that do not use them the same settings."""
+
+
+def _without_unused(cfg: dict) -> dict:
+    """``cfg`` without :data:`UNUSED_KEYS`, at the top level and in ``module`` (which holds the
+    model and loss blocks the module is built from)."""
+    for (parent, key), values, dotted in UNUSED_KEYS:
+        for root in ((), ("module",)):
+            block = cfg
+            for name in (*root, parent):
+                block = block.get(name) if isinstance(block, dict) else None
+            if isinstance(block, dict) and block.get(key) in values:
+                cfg = _without_default(cfg, [*root, *dotted.split(".")], _ANY)
+    return cfg
 
 
 def _without_default(d: dict, path: list[str], default) -> dict:

@@ -23,7 +23,8 @@ import torch  # noqa: E402
 
 from equipose import so3  # noqa: E402
 
-__all__ = ["plot_so3_distribution", "plot_prediction", "plot_error_histograms", "ERROR_BINS", "mollweide_coords", "close"]
+__all__ = ["plot_so3_distribution", "plot_prediction", "plot_error_histograms", "plot_degree_fit", "ERROR_BINS",
+           "mollweide_coords", "close"]
 
 ERROR_BINS = np.arange(0, 181, 10)  # degrees: 18 bins of 10°; the last holds the half turns
 
@@ -176,6 +177,51 @@ def plot_error_histograms(errors, classes, class_names, path: str | None = None,
         ax.set_axis_off()
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=100)
+    return fig
+
+
+def plot_degree_fit(values: dict, lmax: int, path: str | None = None, prefix: str = "", title: str | None = None):
+    """The per-degree diagnostic of a test record (:class:`~equipose.platform.metrics.DegreeFitMetric`):
+    ``fit`` and ``cosine`` (left axes, 1 = learned exactly) and ``residual`` (right axes,
+    0 = exact, 1 = as far as a zero prediction) against the degree l = 0..L.
+
+    Parameters
+    ----------
+    values : dict
+        A test record holding ``<prefix>degree_<measure>_l<l>`` for every measure and degree.
+    lmax : int
+    prefix : str
+        ``""`` (the mean over classes), ``"asymmetric/"`` or ``"global/"``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes; their lines' y data are the record's values in degree order.
+    """
+    from matplotlib.figure import Figure
+
+    degrees = np.arange(lmax + 1)
+    read = lambda m: np.array([values[f"{prefix}degree_{m}_l{l}"] for l in degrees], dtype=float)  # noqa: E731
+    fig = Figure(figsize=(7.5, 3.0))
+    left, right = fig.subplots(1, 2)
+    left.plot(degrees, read("fit"), "o-", label="fit ⟨Ψ̂_l, Ψ_l⟩ / ‖Ψ_l‖²")
+    left.plot(degrees, read("cosine"), "s--", label="cos ∠(Ψ̂_l, Ψ_l)")
+    left.axhline(1.0, color="gray", lw=0.8)
+    left.axhline(0.0, color="gray", lw=0.8)
+    left.set_xlabel("degree l")
+    left.legend(fontsize=8)
+    right.plot(degrees, read("residual"), "o-", color="tab:red", label="‖Ψ̂_l − Ψ_l‖ / ‖Ψ_l‖")
+    right.axhline(1.0, color="gray", lw=0.8)
+    right.set_xlabel("degree l")
+    right.set_ylim(bottom=0)
+    right.legend(fontsize=8)
+    for ax in (left, right):
+        ax.set_xticks(degrees)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title or f"per-degree fit of Ψ̂ on the test set ({prefix or 'class mean'})", fontsize=10)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=100)

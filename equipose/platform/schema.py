@@ -64,6 +64,12 @@ class LossName(_Choice):
     nll = "nll"  # the density heads (method=ipdf|fisher|laplace)
 
 
+class LossReduction(_Choice):
+    batch_mean = "batch_mean"  # eq. 1 summed over the coefficients, averaged over the batch
+    mean = "mean"              # over batch × coefficients: PyTorch's MSELoss()
+    sum = "sum"                # over batch and coefficients
+
+
 class SymmetricTarget(_Choice):
     sample = "sample"  # one equivalent rotation drawn per sample and step (the paper, image2sphere)
     set = "set"        # the whole set: min over it (regression), −log Σ p (dist), mean (nll)
@@ -91,8 +97,9 @@ class LossSchema:
     """:func:`equipose.nn.losses.build_loss` (``name`` and its keyword arguments)."""
 
     name: LossName = LossName.mse
-    weights: Any = "paper"  # paper | wigner_d | uniform | per_degree | degree1_heavy | [w_0, ..., w_L] (equipose/nn/losses.py)
+    weights: Any = "uniform"  # uniform (the readout's) | paper | wigner_d | mean | per_degree | degree1_heavy | [w_0, ..., w_L] (equipose/nn/losses.py)
     symmetric: SymmetricTarget = SymmetricTarget.sample
+    reduction: LossReduction = LossReduction.batch_mean  # the scalar of eq. 1 the optimizer steps on (docs/fidelity.md)
     delta: float = 1.0
     level: int = 3
     subset: Optional[int] = None

@@ -38,7 +38,7 @@ __all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTER
 PATTERNS = ("train/*/metrics.json", "train/*/*/metrics.json", "train/multirun/*/*/metrics.json")
 # published records under paths.records_dir: <table>/<sweep folder>/<job>/metrics.json (equipose.report.records)
 RECORD_PATTERN = "*/*/*/metrics.json"
-COPIED = ("predictions.csv", "error_histograms.png", "train.log", "plots", "checkpoints")
+COPIED = ("predictions.csv", "error_histograms.png", "degree_fit.png", "train.log", "plots", "checkpoints")
 
 
 def _finished_record(path: str) -> dict | None:

@@ -7,7 +7,7 @@ import os
 
 __all__ = ["print_summary", "run_outputs"]
 
-_OUTPUTS = ("metrics.json", "predictions.csv", "error_histograms.png", "checkpoints/", "plots/", "csv/", "wandb/")
+_OUTPUTS = ("metrics.json", "predictions.csv", "error_histograms.png", "degree_fit.png", "checkpoints/", "plots/", "csv/", "wandb/")
 
 
 def run_outputs(out: str) -> list[str]:

@@ -15,7 +15,7 @@ from hydra.utils import get_class, instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint, WeightAveraging
 from omegaconf import DictConfig, OmegaConf
 
-from .callbacks import MetricsJson, PredictionsCsv
+from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
 from .folders import check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume, resume_path
 from .guard import guard_job
@@ -110,8 +110,10 @@ def loggers(cfg: DictConfig) -> list:
 
 
 def output_callbacks(info: dict, out: str) -> list:
-    """``metrics.json`` and ``predictions.csv`` in the run folder (every train and eval run)."""
-    return [MetricsJson(os.path.join(out, "metrics.json"), info), PredictionsCsv(os.path.join(out, "predictions.csv"))]
+    """``metrics.json``, ``predictions.csv`` and (Wigner-D models) ``degree_fit.png`` in the run
+    folder (every train and eval run)."""
+    return [MetricsJson(os.path.join(out, "metrics.json"), info), PredictionsCsv(os.path.join(out, "predictions.csv")),
+            DegreeFitPlot(os.path.join(out, "degree_fit.png"))]
 
 
 def _callbacks(cfg: DictConfig, with_loggers: bool, info: dict, out: str) -> list:

@@ -11,7 +11,7 @@ def test_model_bench_cli_small(capsys):
     assert main(argv) == 0
     r = json.loads(capsys.readouterr().out)
     m = r["models"][0]
-    assert m["feature_size"] == [2, 2] and m["params"]["trunk"] == 512 * 8 * 48 + 8 * 168
+    assert m["feature_size"] == [2, 2] and m["params"]["trunk"] == 512 * 8 * 49 + 8 * 168  # the harmonic S² filter's 49 coefficients
     assert 0 < m["rest_share_of_step"] < 1
     errors = {a["resolution"]: a["relative_error"] for a in r["activation_resolution"]}
     assert errors[10] < errors[4]  # finer activation grids alias less

@@ -23,22 +23,27 @@ def test_perfect_prediction_is_zero(rot, kind):
 def test_known_values(rot):
     psi = so3.flat_wigner(rot, 6)
     zero = torch.zeros_like(psi)
-    # block l of the flat vector has squared norm (2l+1)²: the paper reading normalises each to 1,
-    # so a zero prediction costs 1 per degree, L+1 = 7 in all; uniform sums the M = 455 squares
-    assert torch.allclose(WignerLoss(6, "mse")(zero, rot).per_sample, torch.full((6,), 7.0))
+    # block l of the flat vector has squared norm (2l+1)²: the unit-block reading ("paper") normalises
+    # each to 1, so a zero prediction costs 1 per degree, L+1 = 7 in all; uniform (the default) sums
+    # the M = 455 squares
+    assert torch.allclose(WignerLoss(6, "mse", "paper")(zero, rot).per_sample, torch.full((6,), 7.0))
+    assert torch.allclose(WignerLoss(6, "mse")(zero, rot).per_sample, torch.full((6,), 455.0))
     assert torch.allclose(WignerLoss(6, "mse", "uniform")(zero, rot).per_sample, torch.full((6,), 455.0))
     assert torch.allclose(WignerLoss(6, "mse", "wigner_d")(zero, rot).per_sample, torch.full((6,), 49.0))  # Σ (2l+1)
     assert torch.allclose(WignerLoss(6, "mse", "per_degree")(zero, rot).per_sample, torch.ones(6))
     assert torch.allclose(WignerLoss(6, "mse", "mean")(zero, rot).per_sample, torch.ones(6))
-    assert torch.allclose(WignerLoss(6, "huber", delta=10.0)(zero, rot).per_sample, torch.full((6,), 3.5))
-    assert torch.allclose(WignerLoss(6, "cosine")(-psi, rot).per_sample, torch.full((6,), 14.0))
+    assert torch.allclose(WignerLoss(6, "huber", "paper", delta=10.0)(zero, rot).per_sample, torch.full((6,), 3.5))
+    assert torch.allclose(WignerLoss(6, "huber", delta=10.0)(zero, rot).per_sample, torch.full((6,), 227.5))
+    assert torch.allclose(WignerLoss(6, "cosine", "paper")(-psi, rot).per_sample, torch.full((6,), 14.0))
+    assert torch.allclose(WignerLoss(6, "cosine")(-psi, rot).per_sample, torch.full((6,), 910.0))
     assert torch.allclose(WignerLoss(6, "geodesic", "per_degree")(-psi, rot).per_sample, torch.full((6,), math.pi), atol=1e-4)
     # an explicit per-coefficient weight list selects degrees: only l = 1, on a prediction wrong only there
     pred = psi.clone()
     pred[:, 1:10] = 0
     w = [0, 1, 0, 0, 0, 0, 0]
     assert torch.allclose(WignerLoss(6, "mse", w)(pred, rot).per_sample, torch.full((6,), 9.0))
-    assert torch.allclose(WignerLoss(6, "mse")(pred, rot).per_sample, torch.ones(6))
+    assert torch.allclose(WignerLoss(6, "mse", "paper")(pred, rot).per_sample, torch.ones(6))
+    assert torch.allclose(WignerLoss(6, "mse")(pred, rot).per_sample, torch.full((6,), 9.0))
     assert torch.allclose(WignerLoss(6, "l1", w)(pred, rot).per_sample, psi[:, 1:10].abs().sum(-1))
     # the earlier recipe's list weighted per-degree means: 8 on degree 1's mean square
     assert torch.allclose(WignerLoss(6, "mse", "degree1_heavy")(pred, rot).per_sample, torch.full((6,), 8.0))
@@ -50,11 +55,35 @@ def test_eq1_gradient_per_coefficient(rot):
 
     psi = so3.flat_wigner(rot.double(), 6)
     pred = (psi + 0.3 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(1), dtype=torch.float64)).requires_grad_()
-    WignerLoss(6, "mse")(pred, rot.double()).loss.backward()
-    w = torch.cat([torch.full(((2 * l + 1) ** 2,), wl, dtype=torch.float64) for l, wl in enumerate(degree_weights(6))])
-    expected = 2 * w * (pred.detach() - psi) / psi.shape[0]
-    assert torch.allclose(pred.grad, expected, rtol=1e-10, atol=1e-12)
-    assert math.isclose(w[0].item(), 1.0) and math.isclose(w[-1].item(), 1 / 169)
+    for preset, last in (("paper", 1 / 169), ("uniform", 1.0)):
+        pred.grad = None
+        WignerLoss(6, "mse", preset)(pred, rot.double()).loss.backward()
+        w = torch.cat([torch.full(((2 * l + 1) ** 2,), wl, dtype=torch.float64) for l, wl in enumerate(degree_weights(6, preset))])
+        expected = 2 * w * (pred.detach() - psi) / psi.shape[0]
+        assert torch.allclose(pred.grad, expected, rtol=1e-10, atol=1e-12)
+        assert math.isclose(w[0].item(), 1.0) and math.isclose(w[-1].item(), last)
+
+
+@pytest.mark.parametrize("lmax", [2, 6])
+def test_the_default_weights_train_what_the_readout_reads(lmax):
+    """With the default weights, argmin over a grid of the training loss of Ψ̂ against Ψ(g) is the
+    readout's argmax_g ⟨Ψ̂, Ψ(g)⟩, for any Ψ̂ (‖Ψ(g)‖² = M for every g); with the unit-block
+    weights it is not."""
+    gen = torch.Generator().manual_seed(2)
+    grid = so3.so3_healpix_grid(2, dtype=torch.float64)  # 4 608 rotations
+    psi_grid = so3.flat_wigner(grid, lmax)
+    assert torch.allclose(psi_grid.pow(2).sum(-1), torch.full((len(grid),), float(so3.wigner_dim(lmax)), dtype=torch.float64))
+    pred = torch.randn(16, so3.wigner_dim(lmax), generator=gen, dtype=torch.float64)
+    readout = (pred @ psi_grid.T).argmax(-1)
+
+    def loss_argmin(weights):
+        loss = WignerLoss(lmax, "mse", weights)
+        per = torch.stack([loss(p.expand(len(grid), -1), grid).per_sample for p in pred])  # (16, N)
+        return per.argmin(-1)
+
+    assert torch.equal(loss_argmin("uniform"), readout)
+    assert WignerLoss(lmax).weights.tolist() == WignerLoss(lmax, "mse", "uniform").weights.tolist()  # the default
+    assert (loss_argmin("paper") != readout).float().mean() > 0.5
 
 
 def test_equivalent_sets_take_the_minimum(rot):
@@ -122,7 +151,7 @@ def test_bad_input(rot):
         WignerLoss(6, "mae")
     with pytest.raises(ValueError, match=r"lmax \+ 1 = 7 entries"):
         WignerLoss(6, "mse", [1.0, 2.0])
-    with pytest.raises(ValueError, match=r"loss.weights must be one of \('paper'"):
+    with pytest.raises(ValueError, match=r"loss.weights must be one of \('uniform', 'paper'"):
         WignerLoss(6, "mse", "sqrt")
     with pytest.raises(ValueError, match="lmax = 6 only"):
         WignerLoss(4, "mse", "degree1_heavy")
@@ -207,3 +236,23 @@ def test_the_set_mean_scores_the_papers_magnitude_and_one_member_about_minus_400
     one = so3.log_likelihood(so3.flat_wigner(sets[:, 0], 6), sets, 3).mean().item()
     assert spread > 0.5, spread
     assert -500 < one < -300, one
+
+
+def test_the_reductions_of_eq1_and_a_bad_name(rot):
+    """``batch_mean`` (eq. 1 per sample, batch mean), ``mean`` (PyTorch's MSELoss(): over batch ×
+    coefficients) and ``sum`` (over both), against torch's own reductions of the squared error."""
+    psi = so3.flat_wigner(rot, 6)
+    pred = psi + 0.1 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(7))
+    values = {r: WignerLoss(6, "mse", "uniform", reduction=r)(pred, rot) for r in ("batch_mean", "mean", "sum")}
+    assert torch.allclose(values["mean"].loss, torch.nn.MSELoss()(pred, psi), rtol=1e-5)
+    assert torch.allclose(values["sum"].loss, torch.nn.MSELoss(reduction="sum")(pred, psi), rtol=1e-5)
+    assert torch.allclose(values["batch_mean"].loss, (pred - psi).pow(2).sum(-1).mean(), rtol=1e-5)
+    for out in values.values():  # per_sample is eq. 1 per sample whatever the reduction
+        assert torch.allclose(out.per_sample, (pred - psi).pow(2).sum(-1), rtol=1e-5)
+    head = PoseHead("wigner", 6)
+    joint = build_loss("joint", head, reduction="mean")
+    assert joint.wigner.reduction == "mean"
+    with pytest.raises(ValueError, match=r"loss.reduction must be one of \('batch_mean', 'mean', 'sum'\).*'avg'"):
+        WignerLoss(6, reduction="avg")
+    with pytest.raises(ValueError, match=r"loss.reduction must be one of"):
+        build_loss("mse", head, reduction="avg")

@@ -52,7 +52,9 @@ def test_every_variant_shapes_and_gradients(head, mapper, equivariant):
 def test_parameter_counts():
     m = PosePredictor(**SMALL)
     trunk = sum(p.numel() for p in m.trunk.parameters())
-    assert trunk == 16 * 8 * 48 + 8 * 1 * 168  # S² filter on 48 points, SO(3) filter on 168 rotations
+    assert trunk == 16 * 8 * 49 + 8 * 1 * 168  # S² filter's 49 harmonic coefficients, SO(3) filter on 168 rotations
+    spatial = PosePredictor(**SMALL, s2_filter="spatial")
+    assert sum(p.numel() for p in spatial.trunk.parameters()) == 16 * 8 * 48 + 8 * 1 * 168  # S² filter on 48 points
     assert sum(p.numel() for p in m.mapper.parameters()) == 2 * 2 * 104  # Gaussian weights on the 2×2 map
     assert sum(p.numel() for p in m.reduce.parameters()) == 512 * 16 + 16
     rot6d = PosePredictor(**SMALL, head="rot6d")

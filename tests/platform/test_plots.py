@@ -91,3 +91,18 @@ def test_error_histograms_count_each_class_in_10_degree_bins():
     assert [p.get_height() for p in sofa.patches] == np.histogram(errors[50:], ERROR_BINS)[0].tolist()
     assert desk.patches[-1].get_height() == 10 and desk.get_title().startswith("desk")  # the half turns
     close(fig)
+
+
+def test_the_degree_figure_draws_the_records_values_in_degree_order(tmp_path):
+    from equipose.platform.plots import plot_degree_fit
+
+    rng = np.random.default_rng(0)
+    values = {f"asymmetric/degree_{m}_l{l}": float(rng.random()) for m in ("fit", "cosine", "residual") for l in range(4)}
+    fig = plot_degree_fit(values, 3, str(tmp_path / "degree_fit.png"), prefix="asymmetric/")
+    left, right = fig.axes
+    fit, cosine = (line for line in left.get_lines() if len(line.get_xdata()) == 4)
+    residual = next(line for line in right.get_lines() if len(line.get_xdata()) == 4)
+    for line, m in ((fit, "fit"), (cosine, "cosine"), (residual, "residual")):
+        assert list(line.get_xdata()) == [0, 1, 2, 3]
+        assert np.allclose(line.get_ydata(), [values[f"asymmetric/degree_{m}_l{l}"] for l in range(4)])
+    assert (tmp_path / "degree_fit.png").stat().st_size > 0

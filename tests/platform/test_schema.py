@@ -176,7 +176,8 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
     """The early tables' recipe (results/early/) builds the tier's network — the same parameters,
     initialised alike at the same seed — and optimizer, and departs from it exactly where
     docs/fidelity.md says: the degree weights, the symmetric targets, every hemisphere point in
-    training, batch 16 for 3 epochs, version 1 of the models in the folder the tables read."""
+    training, the spatial S² filter, batch 16 for 3 epochs, version 1 of the models in the folder
+    the tables read."""
     import torch
     from hydra.utils import instantiate
 
@@ -202,16 +203,23 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
         built.append((module, opt["optimizer"]))
     (a, opt_a), (b, opt_b) = built
     ha, hb = dict(a.hparams), dict(b.hparams)
-    assert (ha["loss"]["weights"], ha["loss"]["symmetric"]) == ("paper", "sample")
+    assert (ha["loss"]["weights"], ha["loss"]["symmetric"]) == ("uniform", "sample")
     assert (hb["loss"]["weights"], hb["loss"]["symmetric"]) == ("degree1_heavy", "set")
     assert (ha["model"]["mapper_options"]["train_subset"], hb["model"]["mapper_options"]["train_subset"]) == (20, None)
+    assert (ha["model"]["s2_filter"], hb["model"]["s2_filter"]) == ("harmonic", "spatial")
     for h in (ha, hb):
         h["loss"] = {k: v for k, v in h["loss"].items() if k not in ("weights", "symmetric")}
-        h["model"] = {**h["model"], "mapper_options": {k: v for k, v in h["model"]["mapper_options"].items() if k != "train_subset"}}
+        h["model"] = {**{k: v for k, v in h["model"].items() if k != "s2_filter"},
+                      "mapper_options": {k: v for k, v in h["model"]["mapper_options"].items() if k != "train_subset"}}
     assert ha == hb  # otherwise the same model, readout, classes and data handling
     sa, sb = a.state_dict(), b.state_dict()
     assert sa.keys() == sb.keys()
-    assert all(torch.equal(sa[k], sb[k]) for k in sa if k != "loss.weights")  # the same network, the same init
+    filter_key = "model.trunk.s2_conv.weight"
+    assert (sa[filter_key].shape[-1], sb[filter_key].shape[-1]) == (49, 48)  # harmonic coefficients, kernel-grid values
+    # the same network otherwise; the same init of every part before the S² filter (drawn in that order)
+    before = [k for k in sa if k.startswith(("model.backbone.", "model.reduce.", "model.mapper."))]
+    assert before and all(torch.equal(sa[k], sb[k]) for k in before)
+    assert all(sa[k].shape == sb[k].shape for k in sa if k not in ("loss.weights", filter_key))
     assert not torch.equal(sa["loss.weights"], sb["loss.weights"])
     assert type(opt_a) is type(opt_b)
     assert [{k: v for k, v in g.items() if k != "params"} for g in opt_a.param_groups] == \

@@ -70,7 +70,7 @@ def test_typos_and_wrong_types_fail_clearly(tmp_path):
         compose_cfg("train", ["model.equivariant=maybe"], tmp_path, tmp_path)
 
 
-@pytest.mark.parametrize("override, message", [("loss.weights=foo", r"loss.weights must be one of \('paper'"),
+@pytest.mark.parametrize("override, message", [("loss.weights=foo", r"loss.weights must be one of \('uniform', 'paper'"),
                                                ("loss.weights=[1,2]", r"lmax \+ 1 = 3 entries"),
                                                ("readout.level=-1", "readout.level")])
 def test_a_bad_module_value_is_refused_before_the_data_is_rendered(override, message, tmp_path):
@@ -156,6 +156,20 @@ def test_fast_dev_run_train_then_eval(overrides, tiny_data, tmp_path):
         evaluated = json.load(open(again / "metrics.json"))
         assert evaluated["rendered_set"]["test_models_per_class"] == 1
         assert evaluated["data_fingerprint"] == metrics["data_fingerprint"] and evaluated["environment"] == env
+        # the per-degree diagnostic of Ψ̂ (its values: tests/platform/test_metrics.py): every measure
+        # and degree, the class mean the mean of the per-class figures, the same in both evaluations
+        lmax = module.model.lmax
+        keys = [f"degree_{m}_l{l}" for m in ("fit", "cosine", "residual") for l in range(lmax + 1)]
+        first = json.load(open(out / "metrics.json"))["test"]
+        classes = [k.split("/")[1] for k in first if k.startswith("per_class/") and k.endswith("/degree_fit_l0")]
+        for k in keys:
+            assert abs(evaluated["test"][k] - first[k]) < 1e-9 and k in metrics["test"]
+            assert abs(first[k] - np.mean([first[f"per_class/{c}/{k}"] for c in classes])) < 1e-9
+        assert all(-1 <= first[f"degree_cosine_l{l}"] <= 1 for l in range(lmax + 1))
+        assert (tmp_path / "degree_fit.png").is_file() and (again / "degree_fit.png").is_file()
+    elif overrides == ["model/head=euler"]:
+        assert not any(k.startswith("degree_") for k in metrics["test"])  # no Wigner-D output, no diagnostic
+        assert not (tmp_path / "degree_fit.png").exists()
 
 
 def test_skip_if_done_and_bad_checkpoints(tiny_data, tmp_path):
