@@ -133,7 +133,8 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         for more in more_seeds:
             out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, RECORDS, *launcher])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
-    out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target])
+    # a re-run replaces the table's records of another sweep (a recipe changed since): --replace
+    out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target, "--replace"])
     # results/README.md quotes the tier's tables and the early regime's (results/early/)
     readme = "results" if os.path.normpath(target) == os.path.join("results", "early") else target
     if os.path.isfile(os.path.join(ROOT, readme, "README.template.md")):

@@ -13,13 +13,14 @@ from . import gpu_check
 from . import levers as levers_bench
 from . import model as model_bench
 from . import predict as predict_bench
+from . import reductions as reductions_bench
 from . import so3 as so3_bench
 from . import sweep as sweep_bench
 from . import train as train_bench
 from .timing import LoadWatch, spread_warnings, warning_lines, watching
 
 SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
-          "sweep": sweep_bench, "gpu-check": gpu_check}
+          "sweep": sweep_bench, "gpu-check": gpu_check, "reductions": reductions_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,6 +39,14 @@ PATTERNS = ("train/*/metrics.json", "train/*/*/metrics.json", "train/multirun/*/
 # published records under paths.records_dir: <table>/<sweep folder>/<job>/metrics.json (equipose.report.records)
 RECORD_PATTERN = "*/*/*/metrics.json"
 COPIED = ("predictions.csv", "error_histograms.png", "degree_fit.png", "train.log", "plots", "checkpoints")
+LINKED = ("predictions.csv", "checkpoints")
+"""What a copy shares with its source as hard links: the files every writer replaces with a new
+file (``os.replace``: checkpoints through :class:`~equipose.platform.checkpoints.AtomicCheckpointIO`,
+``predictions.csv`` through :func:`~equipose.platform.outputs.atomic_write_text`), so that a later
+run in the copy's folder never changes the source's. Everything else of :data:`COPIED` (figures a
+later run redraws in place, the log it appends to) is copied."""
+REQUIRED = ("predictions.csv", os.path.join("checkpoints", "last.ckpt"))
+"""What a finished run under ``runs/`` must still hold to be copied (a published record is metrics only)."""
 
 
 def _finished_record(path: str) -> dict | None:
@@ -53,17 +61,26 @@ def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: st
     """(restarted, finished at, folder) of every finished, original run of these settings under
     ``root``: finished at the modification time of its ``metrics.json``, or with
     ``recorded_time`` (published records, whose files are as old as the checkout) the end its
-    ``times.json`` recorded."""
+    ``times.json`` recorded. A run of ``runs/`` (not ``recorded_time``) that lost a file of
+    :data:`REQUIRED`, and a ``metrics.json`` that cannot be read, are passed over with a line
+    saying so."""
     found = []
     for pattern in patterns:
         for path in glob.glob(os.path.join(root, pattern)):
             folder = os.path.dirname(path)
             if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
                 continue
+            if not read_record(path):
+                print(f"[equipose] {path} cannot be read: that run is not considered for sharing")
+                continue
             record = _finished_record(path)
             if record is None or "shared_from" in record:
                 continue
             if ran_these_settings(record, fingerprint, config):
+                lost = [] if recorded_time else [name for name in REQUIRED if not os.path.isfile(os.path.join(folder, name))]
+                if lost:
+                    print(f"[equipose] {folder} ran these settings but has lost {', '.join(lost)}: not copied from")
+                    continue
                 end = run_times(folder)[1] if recorded_time else None
                 found.append((bool(record.get("resumed")), os.path.getmtime(path) if end is None else end, folder))
     return found
@@ -101,15 +118,37 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
 
 
 def _link_or_copy(src: str, dst: str) -> None:
+    """A hard link (checkpoints: one file on disk for both folders; :data:`LINKED` only), or a copy."""
     if os.path.isdir(src):
         shutil.copytree(src, dst, copy_function=_link_or_copy, dirs_exist_ok=True)
         return
     if os.path.exists(dst):
         return  # copied already (an earlier attempt of this job)
     try:
-        os.link(src, dst)  # checkpoints: one file on disk for both folders
+        os.link(src, dst)
     except OSError:
         shutil.copy2(src, dst)
+
+
+def _copy(src: str, dst: str) -> None:
+    if os.path.isdir(src):
+        shutil.copytree(src, dst, dirs_exist_ok=True)
+    elif not os.path.exists(dst):
+        shutil.copy2(src, dst)
+
+
+def _copy_log(src: str, dst: str) -> None:
+    """The source's training log appended to the copy's own (which Hydra opened when the job
+    started, and which would otherwise stay empty)."""
+    marker = f"[equipose] a copy of {os.path.dirname(os.path.abspath(src))}; its training log follows\n"
+    if os.path.isfile(dst):
+        with open(dst, errors="replace") as f:
+            if marker in f.read():
+                return  # appended by an earlier attempt of this job
+    with open(src, errors="replace") as f:
+        text = f.read()
+    with open(dst, "a") as f:
+        f.write(marker + text)
 
 
 def _outside(path: str, root: str) -> bool:
@@ -158,8 +197,15 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict, rec
     start, end = run_times(src)
     atomic_write_text(os.path.join(dst, "times.json"), json.dumps({"start": start, "end": end}))
     for name in COPIED:
-        if os.path.exists(os.path.join(src, name)):
-            _link_or_copy(os.path.join(src, name), os.path.join(dst, name))
+        source, target = os.path.join(src, name), os.path.join(dst, name)
+        if not os.path.exists(source):
+            continue
+        if name == "train.log":
+            _copy_log(source, target)
+        elif name in LINKED:
+            _link_or_copy(source, target)
+        else:
+            _copy(source, target)
     record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
     if records_dir is not None and not _outside(src, records_dir):
         record["shared_record"] = os.path.relpath(os.path.realpath(src), os.path.realpath(records_dir))

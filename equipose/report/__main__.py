@@ -75,18 +75,20 @@ def _run(a, p) -> int:
     if a.out:
         if not a.table:
             p.error("--out needs --table")
-        paths = publish(a.folders, a.table, a.out, wandb=a.wandb, allow_mixed_data=a.allow_mixed_data)
+        paths = publish(a.folders, a.table, a.out, wandb=a.wandb, allow_mixed_data=a.allow_mixed_data, replace=a.replace)
         print(open(paths["md"]).read())
         print(f"[equipose] wrote {', '.join(paths.values())}")
         return 0
     _, rows = table_rows(a.folders, a.table, a.allow_mixed_data)
     text = format_markdown(rows, a.table)
     print(text)
-    target = os.path.join(a.folders[0], "report.md")
+    # --csv PATH: the CSV there and the markdown beside it (PATH with .md), nothing in the sweep folder
+    csv_path = a.csv or os.path.join(a.folders[0], "report.csv")
+    target = os.path.splitext(csv_path)[0] + ".md" if a.csv else os.path.join(a.folders[0], "report.md")
     try:
         with open(target, "w") as f:
             f.write(text + "\n")
-        target = a.csv or os.path.join(a.folders[0], "report.csv")
+        target = csv_path
         write_csv(rows, target, a.table)
     except OSError as e:
         raise ReportError(f"cannot write {target} ({e.strerror}): pass --out DIR (with --table) or --csv PATH somewhere writable.") from None
@@ -99,7 +101,11 @@ def main(argv=None) -> int:
     p.add_argument("folders", nargs="*", metavar="folder",
                    help="a multirun folder: runs/<task>/multirun/<experiment>-<sweep>; several are pooled")
     p.add_argument("--table", choices=sorted(PAPER_TABLES), help="lay out as this paper table, with its reference rows")
-    p.add_argument("--csv", help="also write a CSV here (default: <folder>/report.csv)")
+    p.add_argument("--csv", help="write the CSV here and the markdown beside it (PATH with .md); default: <folder>/report.csv "
+                                 "and <folder>/report.md")
+    p.add_argument("--replace", action="store_true",
+                   help="with --out: replace the records of another sweep published under <out>/records/<table>/ "
+                        "(refused without it)")
     p.add_argument("--out", help="publish <out>/<table>.md, .csv, .seeds.csv and .png and <out>/records/<table>/ (needs --table)")
     p.add_argument("--from-records", action="store_true",
                    help="rebuild the table (every table without --table) from <out>/records/ alone")

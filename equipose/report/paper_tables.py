@@ -194,7 +194,9 @@ PAPER_TABLES = {
         # every row trains the 50-view recipe's steps
         "run": Table("fewshot", ("dataset.datamodule.views_per_model=3,10,50", "method=ours,i2s"),
                      ("method=ours,i2s", "seed=0,1,2"), cpu_experiment=None,
-                     early_experiment="cpu_early_fewshot_steps", gpu_experiment="modelnet10_fewshot"),
+                     # the early regime only: at the paper's scale equal steps has no recipe of its own
+                     # (modelnet10_fewshot trains equal epochs, the fewshot table's)
+                     early_experiment="cpu_early_fewshot_steps", gpu_experiment=None),
         "caption": "Fig. 5's few-shot views per CAD model at equal optimizer steps (every row trains the 50-view recipe's 1 689 steps; not a paper table)",
         "key": "dataset.datamodule.views_per_model",
         "claims": [better(f"{v} (ours)", f"{v} (i2s)", ASYMMETRIC, paper=None, note="not a paper claim") for v in (3, 10, 50)],

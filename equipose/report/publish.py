@@ -119,7 +119,7 @@ def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
 
 
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
-            records: bool = True, invocation: str | None = None) -> dict:
+            records: bool = True, invocation: str | None = None, replace: bool = False) -> dict:
     """Write ``<out_dir>/<table>.{md,csv,seeds.csv,png}`` from a multirun folder, or from several
     (their jobs pooled: :func:`~equipose.report.aggregate.load_folders`, checked by
     :func:`~equipose.report.pooling.check_pooling`); return their paths. With ``records`` (the
@@ -127,20 +127,25 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
 
     With ``wandb`` the table and the figure are also logged to an offline wandb run
     (``<out_dir>/wandb``, job type ``report``). ``invocation``: the command line to state in
-    the markdown (default: the one that publishes these folders).
+    the markdown (default: the one that publishes these folders). The records of another sweep
+    already published under ``<out_dir>/records/<table>/`` (a folder that is none of ``folders``
+    and that no job copies) would be deleted: that is refused unless ``replace``.
 
     Raises
     ------
     ReportError
         Bad input (a folder that does not exist or holds no job, a truncated file, one
-        (setting, seed) in two folders, two recipes or data sets, two rows of one label) or an
-        output folder that cannot be written.
+        (setting, seed) in two folders, two recipes or data sets, two rows of one label), records
+        of another sweep in the way (without ``replace``), or an output folder that cannot be
+        written.
     """
     if table not in PAPER_TABLES:
         raise ReportError(f"unknown table {table!r}; choose one of {sorted(PAPER_TABLES)}.")
     ref = PAPER_TABLES[table]
     folders = [folders] if isinstance(folders, str) else list(folders)
     jobs, rows = table_rows(folders, table, allow_mixed_data)
+    if records and not replace:
+        _check_no_other_records(jobs, folders, out_dir, table)
     key, series = ref["key"], ref.get("series")
     label = lambda r: _label(r["setting"], key, series)  # noqa: E731
     check_labels(rows, label)
@@ -206,6 +211,26 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     if wandb:
         _log_wandb(table, paths, out_dir)
     return paths
+
+
+def _check_no_other_records(jobs: list[dict], folders: list[str], out_dir: str, table: str) -> None:
+    """A ``ReportError`` naming the records folders of ``table`` under ``out_dir`` that publishing
+    ``folders`` would delete: those that are not one of ``folders`` (by name, or the folder
+    itself), and that no job copies (``shared_record``)."""
+    root = records_dir(out_dir, table)
+    if not os.path.isdir(root):
+        return
+    existing = {n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")}
+    kept = {os.path.basename(os.path.normpath(f)) for f in folders}
+    kept |= {os.path.relpath(os.path.realpath(f), os.path.realpath(root)).split(os.sep)[0] for f in folders
+             if not os.path.relpath(os.path.realpath(f), os.path.realpath(root)).startswith("..")}
+    kept |= {str(j["shared_record"]).split("/")[1] for j in jobs if str(j.get("shared_record", "")).startswith(f"{table}/")}
+    others = sorted(existing - kept)
+    if others:
+        shown = ", ".join(_shown(os.path.join(root, n)) for n in others)
+        raise ReportError(f"{shown}: records of {table} published from another sweep, which publishing "
+                          f"{', '.join(_shown(f) for f in folders)} into {_shown(out_dir)} would delete. Pass those "
+                          f"folders too to pool them, or --replace to replace them with these.")
 
 
 def publish_from_records(table: str, out_dir: str, **kw) -> dict:

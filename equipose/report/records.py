@@ -47,8 +47,13 @@ def record_folders(out_dir: str, table: str) -> list[str]:
     root = records_dir(out_dir, table)
     if not os.path.isdir(root):
         return []
-    found = [n for n in os.listdir(root) if os.path.isfile(os.path.join(root, n, "sweep.json"))]
-    return [os.path.join(root, n) for n in sorted(found, key=lambda n: (_position(os.path.join(root, n)), n))]
+    folders = [n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")]
+    lost = sorted(n for n in folders if not os.path.isfile(os.path.join(root, n, "sweep.json")))
+    if lost:  # its jobs would silently leave the table (its rows' seeds and means with them)
+        raise ReportError(f"{', '.join(os.path.join(root, n) for n in lost)} has no sweep.json (the sweep command, "
+                          f"folder and position its jobs were published with): restore it (git checkout -- {root}) or "
+                          f"publish the table again from its runs.")
+    return [os.path.join(root, n) for n in sorted(folders, key=lambda n: (_position(os.path.join(root, n)), n))]
 
 
 def _sweep_field(folder: str, key: str):

@@ -29,6 +29,7 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
     log = tmp_path / "runs"
     first, cfg = _job(log, "tier-convergence", tiny_data)
     trained = train(cfg)
+    (first / "train.log").write_text("[equipose] epoch 1/1: the source's own log\n")  # Hydra's job log (no Hydra here)
     shared, cfg = _job(log, "tier-seeds", tiny_data, "reuse_runs=true")
     result = train(cfg)
     record = json.load(open(shared / "metrics.json"))
@@ -40,6 +41,17 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
     assert times["start"] == os.path.getmtime(first / ".hydra" / "config.yaml") and times["end"] == os.path.getmtime(first / "metrics.json")
     assert os.path.samefile(shared / "checkpoints" / "last.ckpt", first / "checkpoints" / "last.ckpt")  # linked, not copied
     assert (shared / "predictions.csv").read_text() == (first / "predictions.csv").read_text()
+    # figures a later run redraws in place are copies, never the source's files
+    for name in ("error_histograms.png", "degree_fit.png"):
+        assert (shared / name).read_bytes() == (first / name).read_bytes() and not os.path.samefile(shared / name, first / name)
+    # no file of the copy is the source's but the checkpoints and predictions.csv (replaced, never rewritten)
+    shared_files = [p.relative_to(shared) for p in shared.rglob("*") if p.is_file()]
+    linked = {str(p) for p in shared_files if (first / p).is_file() and os.path.samefile(shared / p, first / p)}
+    assert linked and all(p == "predictions.csv" or p.startswith("checkpoints/") for p in linked), linked
+    assert (first / "train.log").read_text() in (shared / "train.log").read_text()  # the copy's log holds the source's
+    (shared / "error_histograms.png").write_bytes(b"another run's figure")  # a later run in the copy's folder
+    assert (first / "error_histograms.png").read_bytes() != b"another run's figure"
+    (shared / "error_histograms.png").write_bytes((first / "error_histograms.png").read_bytes())
     assert (shared / ".hydra" / "config.yaml").is_file()
     assert train(cfg)["test"] == trained["test"]  # run again: a finished job of its folder, skipped
     (shared / "metrics.json").unlink()  # a copy stopped after its checkpoints: made again, not resumed from them
@@ -52,6 +64,9 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
 
 def _record(folder, fingerprint, resumed=None, mtime=1000.0):
     folder.mkdir(parents=True)
+    (folder / "checkpoints").mkdir()
+    (folder / "checkpoints" / "last.ckpt").write_bytes(b"weights")
+    (folder / "predictions.csv").write_text("key\n")
     data = {"test": {"median_deg": 1.0}, "config": {"seed": 0}, "config_fingerprint": fingerprint}
     if resumed:
         data["resumed"] = resumed
@@ -88,6 +103,24 @@ def test_the_run_found_is_a_never_restarted_one_then_the_earliest_and_never_a_co
     (runs / "e" / "0").mkdir(parents=True)
     (runs / "e" / "0" / "metrics.json").write_text('{"val": {}, "conf')  # being written: not a candidate
     assert find_finished_run(str(log), config_fingerprint(other), other) is None
+
+
+def test_a_run_that_lost_its_checkpoint_or_predictions_is_not_copied_from_and_says_so(tmp_path, capsys):
+    runs = tmp_path / "runs" / "train" / "multirun"
+    config = {"seed": 0}
+    fp = config_fingerprint(config)
+    _record(runs / "a" / "0", fp, mtime=1000.0)
+    _record(runs / "b" / "0", fp, mtime=2000.0)
+    (runs / "a" / "0" / "checkpoints" / "last.ckpt").unlink()
+    assert find_finished_run(str(tmp_path / "runs"), fp, config) == str(runs / "b" / "0")
+    assert f"{runs / 'a' / '0'} ran these settings but has lost checkpoints/last.ckpt" in capsys.readouterr().out
+    (runs / "b" / "0" / "predictions.csv").unlink()
+    assert find_finished_run(str(tmp_path / "runs"), fp, config) is None
+    assert "has lost predictions.csv" in capsys.readouterr().out
+    (runs / "c" / "0").mkdir(parents=True)
+    (runs / "c" / "0" / "metrics.json").write_text("{corrupt")
+    find_finished_run(str(tmp_path / "runs"), fp, config)
+    assert f"{runs / 'c' / '0' / 'metrics.json'} cannot be read" in capsys.readouterr().out
 
 
 

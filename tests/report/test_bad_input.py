@@ -183,3 +183,17 @@ def test_nothing_to_rebuild_from_is_one_line(tmp_path, capsys, monkeypatch, argv
     monkeypatch.chdir(tmp_path)
     assert report(argv) == 2
     _one_line(capsys, "no records of the table loss" if "--from-records" in argv else "README.template.md cannot be read")
+
+
+def test_csv_path_writes_the_csv_and_its_markdown_there_and_nothing_into_the_sweep_folder(tmp_path, capsys):
+    """The fix the cannot-write message names (--csv PATH somewhere writable) works for a sweep
+    folder that cannot be written: nothing is written into it."""
+    folder = sweep(tmp_path / "s", [("ours", 0, metrics(20.0)), ("ours", 1, metrics(22.0))])
+    before = sorted(p.name for p in folder.iterdir())
+    target = tmp_path / "elsewhere" / "methods.csv"
+    target.parent.mkdir()
+    assert report([str(folder), "--table", "methods", "--csv", str(target)]) == 0
+    assert sorted(p.name for p in folder.iterdir()) == before
+    printed = capsys.readouterr().out
+    assert (tmp_path / "elsewhere" / "methods.md").read_text() == printed  # the table it printed
+    assert target.read_text().splitlines()[0].startswith("setting,")

@@ -168,3 +168,33 @@ def test_the_committed_records_hold_no_absolute_path():
         data = json.load(open(f)) if f.endswith(".json") else yaml.safe_load(open(f))
         absolute = [s for s in strings(data) if s.startswith(os.sep) or f"={os.sep}" in s]
         assert not absolute, f"{f}: {absolute[:3]}"
+
+
+def test_a_records_folder_without_its_sweep_json_is_refused_not_dropped(tmp_path, monkeypatch, capsys):
+    """Its jobs would leave the rebuilt table silently (other seeds, other means): the rebuild names it."""
+    monkeypatch.chdir(tmp_path)
+    base, more = _two_sweeps(tmp_path)
+    out = tmp_path / "results"
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    csv_before = (out / "mapper.csv").read_text()
+    (out / "records" / "mapper" / "cpu_early-mapper-1a2b" / "sweep.json").unlink()
+    assert report(["--from-records", "--table", "mapper", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "cpu_early-mapper-1a2b has no sweep.json" in err and "git checkout" in err
+    assert (out / "mapper.csv").read_text() == csv_before  # nothing rewritten
+
+
+def test_publishing_over_another_sweeps_records_is_refused_without_replace(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    base, more = _two_sweeps(tmp_path)
+    out = tmp_path / "results"
+    assert report([str(base), "--table", "mapper", "--out", str(out)]) == 0
+    md_before = (out / "mapper.md").read_text()
+    assert report([str(more), "--table", "mapper", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "records/mapper/cpu_early-mapper: records of mapper published from another sweep" in err and "--replace" in err
+    assert (out / "mapper.md").read_text() == md_before and (out / "records" / "mapper" / "cpu_early-mapper").is_dir()
+    # both folders pool; --replace replaces
+    assert report([str(base), str(more), "--table", "mapper", "--out", str(out)]) == 0
+    assert report([str(more), "--table", "mapper", "--out", str(out), "--replace"]) == 0
+    assert sorted(os.listdir(out / "records" / "mapper")) == ["cpu_early-mapper-1a2b"]

@@ -55,7 +55,7 @@ def test_every_job_of_a_reproduce_table_composes(table, regime, tmp_path):
         assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
         cmds = cmds[:-1]
     target = {"tier": "results", "early": "results/early", "gpu": "results/gpu"}[regime]
-    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-2:] == ["--out", target]
+    assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-3:] == ["--out", target, "--replace"]
     assert all(f"experiment={getattr(TABLES[table], _EXPERIMENT[regime])}" in c for c in cmds if "train.py" in c)
     runs = [c[next(i for i, a in enumerate(c) if a.endswith(".py")):] for c in cmds if "train.py" in c or "eval.py" in c]
     assert runs
@@ -110,9 +110,9 @@ def test_the_modelnet_tables_train_one_recipe_outside_what_they_sweep(table, tmp
 
 def test_a_table_is_published_where_out_says_and_only_there_is_the_readme_rewritten(tmp_path):
     cmds = commands("loss", out=str(tmp_path))
-    assert cmds[-1][-2:] == ["--out", str(tmp_path)]  # no template there: no README step
-    assert commands("loss", "gpu")[-1][-2:] == ["--out", "results/gpu"]
-    assert commands("loss", "early")[-2][-2:] == ["--out", "results/early"]
+    assert cmds[-1][-3:] == ["--out", str(tmp_path), "--replace"]  # no template there: no README step
+    assert commands("loss", "gpu")[-1][-3:] == ["--out", "results/gpu", "--replace"]
+    assert commands("loss", "early")[-2][-3:] == ["--out", "results/early", "--replace"]
 
 
 def test_a_table_not_run_in_a_regime_says_where_it_runs():
@@ -120,6 +120,9 @@ def test_a_table_not_run_in_a_regime_says_where_it_runs():
         commands("levers")
     with pytest.raises(ValueError, match="unknown regime"):
         commands("loss", "cluster")
+    # equal steps is a table of the early regime only: no GPU sweep of it (that would be fewshot's)
+    with pytest.raises(ValueError, match=r"fewshot_steps is not run in the paper's recipe: it runs in the early-training regime"):
+        commands("fewshot_steps", "gpu")
 
 
 @pytest.mark.parametrize("table,regime", [(t, "early") for t in sorted(TABLES) if TABLES[t].early_more_seeds]
@@ -131,13 +134,13 @@ def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_t
     assert len(more) == len({"early": TABLES[table].early_more_seeds, "tier": TABLES[table].more_seeds}[regime])
     rows = {tuple(o for o in job if not o.startswith("seed=")) for job in _jobs(base, tmp_path)[1]}
     seeds = {o for job in _jobs(base, tmp_path)[1] for o in job if o.startswith("seed=")}
-    folders = [c for c in cmds if c[-2:] == ["--out", out]][0][2:-4]
+    folders = [c for c in cmds if c[-3:] == ["--out", out, "--replace"]][0][2:-5]
     assert len(folders) == 1 + len(more) and len(set(folders)) == len(folders)
     for cmd in more:
         jobs = _jobs(cmd, tmp_path)[1]
         assert jobs and {tuple(o for o in job if not o.startswith("seed=")) for job in jobs} <= rows
         assert not {o for job in jobs for o in job if o.startswith("seed=")} & seeds  # only new seeds
-    assert not commands(table, "gpu")[-1][2:-4][1:]  # the GPU recipe: one sweep, its own seeds
+    assert not commands(table, "gpu")[-1][2:-5][1:]  # the GPU recipe: one sweep, its own seeds
 
 
 def test_unknown_table_lists_the_choices():
@@ -158,7 +161,7 @@ def test_the_spread_table_runs_one_process_per_environment_with_its_variables(mo
     assert len(runs) == len(TABLES["spread"].environments) == 4
     folders = {c[-1] for c in runs}
     assert folders == {f"hydra.run.dir=runs/train/multirun/cpu_tier-spread/{i}" for i in range(4)}
-    assert cmds[-2] == ["-m", "equipose.report", "runs/train/multirun/cpu_tier-spread", "--table", "spread", "--out", "results"]
+    assert cmds[-2] == ["-m", "equipose.report", "runs/train/multirun/cpu_tier-spread", "--table", "spread", "--out", "results", "--replace"]
     variables = [c[:c.index("train.py")] for c in runs]
     assert variables[0] == variables[3] == []  # this machine's own dispatch
     assert variables[1] == ["ATEN_CPU_CAPABILITY=avx2", "ONEDNN_MAX_CPU_ISA=AVX2", "MKL_ENABLE_INSTRUCTIONS=AVX2"]
