@@ -10,7 +10,9 @@ input, read out with the checkpoint's readout (``--level`` / ``--readout`` chang
 Prints a table (matrix, scalar-first quaternion, e3nn Y-X-Y and Z-Y-Z Euler angles in degrees)
 or, with ``--json``, one JSON list with an object per image: ``image`` (the path as given),
 ``rotation`` (3 × 3, nested lists), ``quaternion_wxyz``, ``euler_yxy_deg``, ``euler_zyz_deg``,
-``class``. Saves ``<DIR>/<image stem>_prediction.png``: the image beside its SO(3) distribution
+``class``. Saves ``<DIR>/<image stem>_prediction.png`` (:func:`plot_names`: images of one stem in
+several folders are named by their path, ``a__img_prediction.png``, so that no figure overwrites
+another): the image beside its SO(3) distribution
 (Mollweide of the first two Euler angles, colour = the third) with the prediction marked.
 An unreadable image, a folder that holds no image and a ``--plots`` folder that cannot be
 written are each reported in one line while everything else is still predicted and printed
@@ -34,7 +36,7 @@ from equipose.data.images import to_tensor
 from equipose.platform.plots import close, plot_prediction
 from equipose.platform.checkpoints import load_module, read_checkpoint
 
-__all__ = ["predict_images", "collect_images", "load_image", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
+__all__ = ["predict_images", "collect_images", "load_image", "plot_names", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MIN_IMAGE_SIDE = 16
@@ -139,6 +141,32 @@ def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | Non
     return out
 
 
+def plot_names(images: list[str]) -> dict[str, str]:
+    """The figure's file name of each image, unique among ``images``: ``<stem>_prediction.png``,
+    or where several images share a stem, their path below the folder the clashing images share,
+    its separators written ``__`` (``a/img.png``, ``b/img.png`` → ``a__img_prediction.png``,
+    ``b__img_prediction.png``); a name still taken gains ``_2``, ``_3``, …"""
+    stem = lambda p: os.path.splitext(os.path.basename(p))[0]  # noqa: E731
+    by_stem: dict[str, list[str]] = {}
+    for path in images:
+        by_stem.setdefault(stem(path), []).append(path)
+    names, taken = {}, set()
+    for path in images:
+        clash = by_stem[stem(path)]
+        if len(clash) == 1:
+            base = stem(path)
+        else:
+            root = os.path.commonpath([os.path.dirname(os.path.abspath(q)) for q in clash])
+            base = os.path.splitext(os.path.relpath(os.path.abspath(path), root))[0].replace(os.sep, "__")
+        name, k = f"{base}_prediction.png", 1
+        while name in taken:
+            k += 1
+            name = f"{base}_{k}_prediction.png"
+        taken.add(name)
+        names[path] = name
+    return names
+
+
 def _record(r: dict) -> dict:
     r64 = r["rotation"].double()
     return {"image": r["image"], "class": r["class"], "rotation": r64.tolist(),
@@ -168,6 +196,7 @@ def main(argv=None) -> int:
         print(f"[equipose] {message} The other inputs are predicted.", file=sys.stderr)
     results = predict_images(paths, a.ckpt, a.cls, readout or None)
     records, failed = [], len(skipped)
+    names = plot_names([r["image"] for r in results])
     plots_error = None  # the first failure to write a figure: reported once, after the rotations
     for r in results:
         if "error" in r:
@@ -178,7 +207,7 @@ def main(argv=None) -> int:
             continue
         rec = _record(r)
         if not a.no_plots and plots_error is None:
-            png = os.path.join(a.plots, os.path.splitext(os.path.basename(r["image"]))[0] + "_prediction.png")
+            png = os.path.join(a.plots, names[r["image"]])
             try:
                 os.makedirs(a.plots, exist_ok=True)
                 close(plot_prediction(r["input"], r["probabilities"], r["grid"], r["rotation"], png,

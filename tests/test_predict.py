@@ -7,6 +7,7 @@ the rotation ``PoseModule.predict_rotations`` gives on the same image.
 """
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -100,3 +101,19 @@ def test_the_command_line_refuses_in_one_line(ckpt, tmp_path, capsys, monkeypatc
     assert _cli() == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"[equipose] error: image {tmp_path / 'missing.png'} does not exist."]
+
+
+def test_images_of_one_name_in_two_folders_get_a_figure_each(ckpt, tmp_path, capsys):
+    from equipose.predict import plot_names
+
+    a = _images(tmp_path / "a", 1, seed=1)[0]
+    b = _images(tmp_path / "b", 1, seed=2)[0]
+    plots = tmp_path / "plots"
+    assert predict([str(a), str(b), "--ckpt", ckpt, "--json", "--plots", str(plots)]) == 0
+    recs = json.loads(capsys.readouterr().out)
+    assert [os.path.basename(r["plot"]) for r in recs] == ["a__img0_prediction.png", "b__img0_prediction.png"]
+    assert sorted(os.listdir(plots)) == ["a__img0_prediction.png", "b__img0_prediction.png"]
+    assert (plots / "a__img0_prediction.png").read_bytes() != (plots / "b__img0_prediction.png").read_bytes()
+    for rec, path in zip(recs, (a, b)):  # each record is its own image's rotation
+        assert torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+    assert plot_names(["x/one.png", "y/two.png"]) == {"x/one.png": "one_prediction.png", "y/two.png": "two_prediction.png"}

@@ -48,7 +48,7 @@ def _load_pretrained(name: str):
         raise FileNotFoundError(
             f"pretrained weights for backbone '{name}' are not in the torch hub cache: expected {path} "
             f"({weights}). Place the file there (it is {weights.url}), or set pretrained=False "
-            f"(model.backbone.pretrained=false) to train from scratch."
+            f"(model.pretrained=false) to train from scratch."
         )
     return weights
 

@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import ValidationError
 
 from .checkpoints import check_class_names, checkpoint_inputs, load_module, read_checkpoint
-from .folders import check_data_root
+from .folders import check_data_dir, check_data_root
 from .guard import guard_job
 from .module import PoseModule
 from .outputs import FinishedRunError, RunLock, check_writable, config_differences, read_record, write_hydra_files
@@ -174,6 +174,7 @@ def evaluate(cfg: DictConfig) -> dict | None:
               f"{cfg.dataset.datamodule.get('root')} (dataset=... or dataset.datamodule.root=... to choose other data)")
     config = resolved_config(cfg)
     _check_folder(out, config)
+    check_data_dir(OmegaConf.select(cfg, "paths.data_dir"))
     check_data_root(OmegaConf.select(cfg, "dataset.datamodule.root"))
     if cfg.dataset.class_names != "auto":
         names = tuple(cfg.dataset.class_names)

@@ -14,7 +14,7 @@ import sys
 
 from hydra.experimental.callback import Callback
 
-__all__ = ["output_folder_problem", "exit_with", "OutputFolderCheck", "check_data_root"]
+__all__ = ["output_folder_problem", "exit_with", "OutputFolderCheck", "check_data_root", "check_data_dir"]
 
 
 def output_folder_problem(folder: str) -> str | None:
@@ -71,3 +71,19 @@ def check_data_root(root: str | None, key: str = "dataset.datamodule.root") -> N
                          f"the data folder, or remove it (a rendered set missing there is rendered).")
     if os.path.exists(root) and not os.path.isdir(root):
         raise ValueError(f"{key}={root} is a file, not a folder; set {key} to the data folder (or paths.data_dir=...).")
+    parent = os.path.dirname(os.path.abspath(root))
+    while parent and parent != os.path.dirname(parent):  # a folder above it that is a file or a dangling link
+        if os.path.islink(parent) and not os.path.exists(parent):
+            raise ValueError(f"{key}={root} lies under {parent}, a symbolic link to {os.readlink(parent)}, which does not "
+                             f"exist; point the link at a folder, or set paths.data_dir (or {key}) elsewhere.")
+        if os.path.exists(parent):
+            if not os.path.isdir(parent):
+                raise ValueError(f"{key}={root} lies under {parent}, which is a file, not a folder; set paths.data_dir "
+                                 f"(or {key}) to a folder.")
+            break
+        parent = os.path.dirname(parent)
+
+
+def check_data_dir(data_dir: str | None) -> None:
+    """:func:`check_data_root` of ``paths.data_dir``, the folder every dataset's root lies in."""
+    check_data_root(data_dir, "paths.data_dir")

@@ -191,7 +191,7 @@ class PoseModule(L.LightningModule):
             reduction = getattr(self.loss, "reduction", None) or getattr(getattr(self.loss, "wigner", None), "reduction", None)
             hint = (f" The scalar the optimizer steps on is eq. 1 reduced by loss.reduction={reduction} "
                     f"(docs/fidelity.md: under SGD the learning rate is defined only with it);" if reduction else "")
-            raise NonFiniteLossError(f"non-finite loss {float(out.loss)} at global step {self.global_step} "
+            raise NonFiniteLossError(f"non-finite loss {float(out.loss.detach())} at global step {self.global_step} "
                                      f"(epoch {self.current_epoch}, batch {batch_idx}); dataset items {items}; terms {terms}."
                                      f"{hint} lower optimizer.lr, or set trainer.gradient_clip_val (e.g. 1.0) to keep an "
                                      f"exploratory recipe alive.")

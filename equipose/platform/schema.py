@@ -225,7 +225,7 @@ _NOT_NUMERIC = ("nesterov", "amsgrad", "foreach", "maximize", "fused", "capturab
 def check_values(cfg) -> None:
     """Values of a composed training configuration that its types cannot check, checked before
     any data is touched or rendered: no unknown key in the typed groups (Hydra's ``+key=value``
-    adds keys even to them), ``image_size`` an integer ≥ 16, ``model.lmax`` ≥ 1, and every
+    adds keys even to them), ``seed`` in [0, 2³²), ``image_size`` an integer ≥ 16, ``model.lmax`` ≥ 1, and every
     optimizer and scheduler setting a number (``optimizer.lr=abc`` fails here instead of inside
     ``fit``), ``lr``, ``weight_decay``, ``momentum``, ``eps`` ≥ 0.
 
@@ -244,6 +244,10 @@ def check_values(cfg) -> None:
         unknown = sorted(set(node.keys()) - known)
         if unknown:
             raise ValueError(f"unknown key(s) {unknown} in `{group}` (added with '+'?); `{group}` takes {sorted(known)}.")
+    seed = cfg.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32):
+        raise ValueError(f"`seed` must be an integer from 0 to 2³² − 1 = {2**32 - 1} (numpy's and Lightning's seeds), "
+                         f"got {seed!r}.")
     size = cfg.get("image_size")
     if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 16):
         raise ValueError(f"`image_size` must be an integer ≥ 16 (the backbones halve it 2–5 times), got {size!r}.")

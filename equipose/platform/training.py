@@ -16,7 +16,7 @@ from lightning.pytorch.callbacks import ModelCheckpoint, WeightAveraging
 from omegaconf import DictConfig, OmegaConf
 
 from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
-from .folders import check_data_root
+from .folders import check_data_dir, check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume, resume_path
 from .guard import guard_job
 from .outputs import (FinishedRunError, RunLock, check_finished, check_writable, config_differences,
@@ -92,6 +92,7 @@ def build_training(cfg: DictConfig) -> tuple:
     names the symmetric classes — and its splits checked) and the ``PoseModule`` of a training
     configuration, as ``train.py`` builds them. The module's values are checked before the data
     are prepared (:func:`_check_module`)."""
+    check_data_dir(OmegaConf.select(cfg, "paths.data_dir"))
     datamodule = instantiate(cfg.dataset.datamodule)
     check_data_root(getattr(datamodule, "root", None))
     _check_module(cfg)

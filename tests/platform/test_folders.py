@@ -69,3 +69,23 @@ def test_a_run_or_sweep_folder_that_cannot_be_created_is_one_line(tmp_path):
     line = _one_line_error(sweep)
     assert f"the sweep folder {afile}/sweep cannot be created" in line and "hydra.sweep.dir=" in line
     assert afile.read_text() == "x"
+
+
+@pytest.mark.parametrize("kind", ["file", "dangling link"])
+def test_a_data_dir_that_is_a_file_or_a_dangling_link_names_paths_data_dir(kind, tmp_path):
+    data = tmp_path / "data"
+    if kind == "file":
+        data.write_text("not a folder")
+    else:
+        data.symlink_to(tmp_path / "unmounted")
+    out = tmp_path / "run"
+    out.mkdir()
+    cfg = compose_cfg("train", TINY, out, data)
+    expected = "is a file, not a folder" if kind == "file" else "is a symbolic link to .*, which does not exist"
+    with pytest.raises(ValueError, match=f"paths.data_dir={data} {expected}"):
+        train(cfg)
+    assert not (out / "metrics.json").exists()
+    # a root below a file, given directly, names the file and both keys
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ValueError, match=r"lies under .*afile, which is a file, not a folder; set paths.data_dir"):
+        check_data_root(str(tmp_path / "afile" / "set"))

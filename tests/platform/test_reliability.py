@@ -60,7 +60,8 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tiny_data, tmp_path):
     assert _test_metrics(killed / "metrics.json") == _test_metrics(full / "metrics.json")
 
 
-def test_non_finite_loss_stops_with_the_step_batch_and_terms(tiny_data, tmp_path):
+def test_non_finite_loss_stops_with_the_step_batch_and_terms(tiny_data, tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
     cfg = compose_cfg("train", TINY, tmp_path, tiny_data)
     original = PoseModule.forward
 
@@ -69,8 +70,21 @@ def test_non_finite_loss_stops_with_the_step_batch_and_terms(tiny_data, tmp_path
 
     PoseModule.forward = poisoned
     try:
-        with pytest.raises(NonFiniteLossError, match=r"global step 0 .*batch 0\).*dataset items \[.*\].*terms"):
+        with pytest.raises(NonFiniteLossError, match=r"global step 0 .*batch 0\).*dataset items \[.*\].*terms") as raised:
             train(cfg)
+        # the way out it names: the reduction and the learning rate, and gradient clipping
+        assert "loss.reduction=batch_mean" in str(raised.value) and "trainer.gradient_clip_val" in str(raised.value)
+        # what train.py prints of it: one message, no traceback, exit status 1
+        from equipose.platform.cli import one_message_errors
+
+        def job(_):
+            raise raised.value
+
+        with pytest.raises(SystemExit) as exited:
+            one_message_errors(job)(cfg)
+        assert exited.value.code == 1
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and err.startswith("[equipose] error: non-finite loss nan at global step 0")
     finally:
         PoseModule.forward = original
 

@@ -375,3 +375,16 @@ def test_a_regression_head_refuses_a_log_likelihood_by_name(tiny_data, tmp_path)
 
     with pytest.raises(ValueError, match="'rot6d' head regresses one rotation.*method=i2s\\|ipdf"):
         module.log_likelihood(torch.zeros(1, 6), torch.eye(3)[None], 1)
+
+
+def test_a_seed_numpy_cannot_take_and_an_unknown_reduction_are_refused_by_name(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    cfg = compose_cfg("train", [*TINY, "seed=-1"], tmp_path, data)
+    with pytest.raises(ValueError, match=r"`seed` must be an integer from 0 to 2³² − 1 = 4294967295 .*got -1"):
+        train(cfg)
+    assert os.listdir(data) == []
+    with pytest.raises(ConfigCompositionException) as raised:  # Hydra's message: the key, the value, the choices
+        compose_cfg("train", [*TINY, "loss.reduction=avg"], tmp_path, data)
+    cause = str(raised.value.__cause__)
+    assert "loss.reduction" in cause and "'avg'" in cause and "[batch_mean, mean, sum]" in cause
