@@ -77,7 +77,7 @@ reproduce-early: setup ## Re-run one table in the early-training regime (3 epoch
 reproduce-gpu: setup ## The same table with the paper's recipe (ResNet-50, 224², 50 epochs) on a GPU machine, into results/gpu/
 	$(PY) -m equipose.reproduce $(TABLE) --gpu
 
-gpu-check: setup ## On a CUDA machine (≤ 8 min): CUDA tests, bench predict on CUDA, 2 min of paper-config training; one JSON object
+gpu-check: setup ## On a CUDA machine (≤ 10 min): CUDA tests, flat vs hierarchical readout on CUDA, one paper-config epoch at 224² in bf16; JSON printed and in runs/gpu_check.json
 	$(PY) -m equipose.bench gpu-check --json
 
 clean: ## Remove the virtual environment and caches

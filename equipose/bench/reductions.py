@@ -75,7 +75,7 @@ def _train(overrides: list[str], reduction: str, steps: int, val_batches: int) -
         out = module.loss(module(batch["img"], batch["cls"]), labels, batch.get("n_equiv"))
         eq1 = float(out.per_sample.detach().mean())
         losses.append(eq1)
-        if not (math.isfinite(float(out.loss)) and math.isfinite(eq1)):
+        if not (math.isfinite(float(out.loss.detach())) and math.isfinite(eq1)):
             diverged_at = step
             break
         optimizer.zero_grad(set_to_none=True)

@@ -273,9 +273,11 @@ def train(cfg: DictConfig) -> dict | None:
         start = time.perf_counter()
         trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
         timing["test_s"] = time.perf_counter() - start
+        # on a GPU, the peak memory the run allocated there (training, validation and test)
+        cuda = {"cuda_peak_memory_mib": torch.cuda.max_memory_allocated() / 2**20} if module.device.type == "cuda" else {}
         for callback in trainer.callbacks:
             if isinstance(callback, MetricsJson):
-                callback.record(trainer, timing=timing)
+                callback.record(trainer, timing=timing, **cuda)
     print_summary(module.test_results, module.class_names, out)
     print(f"[equipose] time: data {timing['data_s']:.0f} s, training {timing['fit_s'] / 60:.1f} min, "
           f"test {timing['test_s']:.0f} s")

@@ -48,3 +48,23 @@ def test_gpu_check_stops_at_once_without_cuda(capsys):
         pytest.skip("a CUDA device is present")
     assert main(["gpu-check", "--json"]) == 1
     assert "make gpu-check needs a CUDA device" in capsys.readouterr().err
+
+
+def test_the_gpu_checks_epoch_summary_reads_images_per_second_memory_and_the_loss_curve(tmp_path):
+    """From a run folder as train.py writes it with logger=csv: Lightning's CSVLogger file and
+    metrics.json's timing, global step, configuration and peak GPU memory."""
+    import json
+    import math
+
+    from equipose.bench.gpu_check import epoch_summary
+
+    (tmp_path / "csv" / "version_0").mkdir(parents=True)
+    (tmp_path / "csv" / "version_0" / "metrics.csv").write_text(
+        "epoch,step,train/loss,val/median_deg\n0,0,455.0,\n0,1,440.5,\n0,2,,97.0\n0,2,nan,\n")
+    (tmp_path / "metrics.json").write_text(json.dumps({"timing": {"data_s": 1.0, "fit_s": 4.0, "test_s": 1.0}, "global_step": 3,
+                                                       "config": {"batch_size": 64}, "cuda_peak_memory_mib": 5300.0,
+                                                       "test": {"median_deg": 91.0}}))
+    out = epoch_summary(str(tmp_path))
+    assert out["images_per_s"] == 3 * 64 / 4.0 and out["cuda_peak_memory_mib"] == 5300.0
+    assert out["loss_curve"][:2] == [455.0, 440.5] and math.isnan(out["loss_curve"][2]) and out["all_finite"] is False
+    assert out["test_median_deg"] == 91.0
