@@ -167,7 +167,7 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     readme = " ".join(open("README.md").read().split())
     conv = _csv("results/convergence.csv")["14"]
     real = next(iter(_csv("results/real_meshes.csv").values()))
-    m = re.search(r"asymmetric median of ([\d.]+) ± ([\d.]+)° and Acc@15 ([\d.]+) \((\d+) seeds", readme)
+    m = re.search(r"asymmetric median of ([\d.]+) ± ([\d.]+)° and asymmetric Acc@15 ([\d.]+) \((\d+) seeds", readme)
     assert m, "the tier's sentence is missing from README.md"
     assert (float(m[1]), float(m[2])) == (round(float(conv["asymmetric median_mean"]), 1), round(float(conv["asymmetric median_std"]), 1))
     assert float(m[3]) == round(float(conv["asymmetric Acc@15_mean"]), 3) and m[4] == conv["jobs_done"]
@@ -288,3 +288,24 @@ def test_the_tier_tables_not_yet_run_are_those_without_a_csv(tmp_path):
         (results / f"{t}.csv").unlink(missing_ok=True)
         shutil.copy("results/methods.csv" if t != "methods" else "results/seeds.csv", results / f"{t}.csv")
     assert tier_not_yet_run(str(results)) == "none"
+
+
+def test_the_front_pages_paper_comparison_and_convergence_state_are_the_csvs():
+    """README.md says where the paper's ResNet-50 row stands among the peers' rows of
+    results/methods.csv (ahead of those with a higher median, behind those with a lower one, the
+    figures quoted), and what the 42-epoch row of results/convergence.csv reaches."""
+    readme = " ".join(open("README.md").read().split())
+    paper = {r["setting"]: float(r["median_mean"]) for r in csv.DictReader(open("results/methods.csv")) if r["source"] == "paper"}
+    ours = paper.pop("ours (ResNet-50)")
+    names = {"image2sphere": "i2s", "IPDF": "ipdf", "matrix Fisher": "fisher", "rotation Laplace": "laplace"}
+    by_name = {n: next(v for k, v in paper.items() if k.startswith(f"{row} —")) for n, row in names.items()}
+    m = re.search(r"the paper's ResNet-50 row has it ahead of (.*?) on the median and behind (.*?) \(([\d.]+)° against ([\d.]+)°", readme)
+    assert m, "the paper's comparison is missing from README.md"
+    ahead = {n for n in names if n in m[1]}
+    behind = {n for n in names if n in m[2]}
+    assert ahead == {n for n, v in by_name.items() if v > ours} and behind == {n for n, v in by_name.items() if v < ours}
+    assert float(m[3]) == ours and float(m[4]) == min(by_name[n] for n in behind)
+    conv = _csv("results/convergence.csv")
+    m = re.search(r"42 epochs reach ([\d.]+)°", readme)
+    assert m and float(m[1]) == round(float(conv["42"]["asymmetric median_mean"]), 1)
+    assert float(conv["42"]["asymmetric median_mean"]) < float(conv["14"]["asymmetric median_mean"]) - 2  # "not converged"
