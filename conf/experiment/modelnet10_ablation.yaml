@@ -9,5 +9,3 @@ name: modelnet10_ablation
 dataset:
   datamodule:
     views_per_model: 20
-trainer:
-  max_epochs: 50

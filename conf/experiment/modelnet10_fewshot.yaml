@@ -5,5 +5,3 @@ defaults:
   - override /dataset: modelnet10_fewshot
   - override /model/backbone: resnet50
 name: modelnet10_fewshot
-trainer:
-  max_epochs: 50

@@ -5,5 +5,3 @@ defaults:
   - override /dataset: modelnet10
   - override /model/backbone: resnet101
 name: modelnet10_resnet101
-trainer:
-  max_epochs: 50

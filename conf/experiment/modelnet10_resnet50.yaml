@@ -5,5 +5,3 @@ defaults:
   - override /dataset: modelnet10
   - override /model/backbone: resnet50
 name: modelnet10_resnet50
-trainer:
-  max_epochs: 50

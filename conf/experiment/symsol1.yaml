@@ -7,5 +7,3 @@ defaults:
   - override /dataset: symsol1
   - override /model/backbone: resnet50
 name: symsol1_${loss.name}
-trainer:
-  max_epochs: 50

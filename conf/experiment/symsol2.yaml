@@ -7,5 +7,3 @@ defaults:
   - override /dataset: symsol2
   - override /model/backbone: resnet50
 name: symsol2_${loss.name}
-trainer:
-  max_epochs: 50

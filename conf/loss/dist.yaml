@@ -1,3 +1,1 @@
-name: dist
-level: 3        # training grid: 36 864 rotations
-subset: null
+name: dist    # the training grid, level 3 (36 864 rotations), every point (subset: null): the schema's defaults

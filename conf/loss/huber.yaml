@@ -1,2 +1,1 @@
-name: huber
-delta: 1.0
+name: huber   # delta (1.0) and the weights: the schema's defaults (equipose/platform/schema.py)

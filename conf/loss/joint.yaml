@@ -1,4 +1,1 @@
-name: joint
-level: 3
-subset: null
-dist_weight: 1.0
+name: joint   # eq. 1 + dist_weight (1.0) × the distribution loss on the level-3 grid: the schema's defaults

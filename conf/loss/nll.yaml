@@ -1,3 +1,3 @@
 # Negative log-likelihood of a density head (model/head=ipdf|fisher|laplace); equipose/nn/losses.py.
+# samples (IPDF: random rotations beside the truth per image and step): the schema's 4096, its paper's.
 name: nll
-samples: 4096   # IPDF: random rotations beside the truth per image and step (its paper: 4096)

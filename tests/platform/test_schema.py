@@ -371,3 +371,20 @@ def test_the_early_recipes_former_names_still_run_them_as_the_published_records_
     for key in ("hydra", "logger"):
         old.pop(key), new.pop(key)
     assert old == new
+
+
+@pytest.mark.parametrize("group,schema", [("loss", "LossSchema"), ("readout", "ReadoutSchema")])
+def test_group_files_set_no_key_to_the_schemas_default(group, schema):
+    """A file of a typed group sets only what differs from its schema's defaults (the schema owns
+    them: one place to read and to change a default)."""
+    import dataclasses
+    import glob
+
+    from equipose.platform import schema as schemas
+
+    defaults = {f.name: (f.default.value if hasattr(f.default, "value") else f.default)
+                for f in dataclasses.fields(getattr(schemas, schema)) if f.default is not dataclasses.MISSING}
+    for path in sorted(glob.glob(f"{CONF}/{group}/*.yaml")):
+        own = OmegaConf.to_container(OmegaConf.load(path))
+        repeated = {k: v for k, v in own.items() if k != "name" and k in defaults and defaults[k] == v}
+        assert not repeated, f"{path} repeats the {schema} defaults {repeated}"
