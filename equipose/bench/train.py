@@ -12,6 +12,14 @@ each part's median over ``--rounds`` steps (after one warm-up) is reported with 
 range and its share of the sum of the medians. ``--seconds`` adds whole training steps on
 synthetic batches, in ``--rounds`` spells of equal length: images/s is their median, with the
 range (:mod:`equipose.bench.timing`).
+
+Against the arithmetic limit: each part's floating-point operations (counted once, on the last
+step, by :class:`torch.utils.flop_counter.FlopCounterMode`; backward's from its own pass) beside
+the machine's measured matrix-product rate (``--matmul-size`` square float32 products at the
+configured threads, the median of several): the part's achieved GFLOP/s and that as a share of
+the rate, so that a part far below it is overhead, not arithmetic. With data on disk,
+``--val-batches`` times a validation pass too (the module's forward and readout over that many
+validation batches, ms per batch).
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ import torch
 
 from .timing import fmt_range, interleave, sample_load, summarize
 
-__all__ = ["add_arguments", "run", "format_report", "PARTS"]
+__all__ = ["add_arguments", "run", "format_report", "matmul_rate", "PARTS"]
 
 PARTS = ("data", "backbone", "reduce", "mapper", "s2_conv", "activation", "so3_conv", "head", "loss", "backward", "optimizer")
 
@@ -38,6 +46,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--device", default="cpu", help="cpu or cuda (synchronised around every part)")
     p.add_argument("--seconds", type=float, default=None,
                    help="after the profile, train for this long on synthetic batches and report the throughput")
+    p.add_argument("--matmul-size", type=int, default=1024, help="side of the square products that measure the rate")
+    p.add_argument("--val-batches", type=int, default=0, help="with data on disk: time a validation pass over this many batches")
+
+
+def matmul_rate(size: int = 1024, repeats: int = 7, device="cpu") -> float:
+    """The machine's float32 matrix-product rate, GFLOP/s: the median over ``repeats`` timed
+    products of two ``size`` × ``size`` matrices (2·size³ operations each) at torch's threads."""
+    a, b = torch.randn(size, size, device=device), torch.randn(size, size, device=device)
+    a @ b  # warm-up
+    rates = []
+    for _ in range(repeats):
+        _, t = _timed(lambda: a @ b)
+        rates.append(2 * size**3 / t / 1e9)
+    return sorted(rates)[len(rates) // 2]
+
+
+def _flops(fn) -> tuple[object, int]:
+    from torch.utils.flop_counter import FlopCounterMode
+
+    with FlopCounterMode(display=False) as counter:
+        out = fn()
+    return out, int(counter.get_total_flops())
 
 
 def _compose(experiment: str, overrides: list[str]):
@@ -89,7 +119,9 @@ def run(args: argparse.Namespace) -> dict:
         loader = iter(dm.train_dataloader())
     m = module.model
     times = {p: [] for p in PARTS}
+    flops: dict = {}
     for step in range(args.rounds + 1):
+        count = step == args.rounds  # the operations of each part, once (the counter's own cost stays out of the times)
         if loader is not None:
             batch, t = _timed(lambda: next(loader))
         else:
@@ -123,6 +155,8 @@ def run(args: argparse.Namespace) -> dict:
             for k, v in parts.items():
                 times[k].append(v)
             sample_load()
+        if count:
+            flops = _part_flops(module, batch, optimizer)
     throughput = None
     if getattr(args, "seconds", None):
         throughput = _throughput(module, optimizer, batch_size, size, batch["img"].shape[1], device, float(args.seconds),
@@ -131,11 +165,60 @@ def run(args: argparse.Namespace) -> dict:
     seconds = {k: None if any(x != x for x in v) else summarize(v) for k, v in times.items()}
     measured = {k: v["median"] for k, v in seconds.items() if v is not None}
     total = sum(measured.values())
-    return {"experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
+    rate = matmul_rate(getattr(args, "matmul_size", 1024), device=device)
+    limit = {k: {"gflop": f / 1e9, "gflop_per_s": f / 1e9 / measured[k] if measured.get(k) else None,
+                 "share_of_rate": f / 1e9 / measured[k] / rate if measured.get(k) else None}
+             for k, f in flops.items()}
+    validation = None
+    if loader is not None and getattr(args, "val_batches", 0):
+        validation = _validation_pass(module, dm, int(args.val_batches), device)
+    return {"matmul_gflop_per_s": rate, "limit": limit, "validation": validation, "experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
             "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
             "threads": torch.get_num_threads(), "rounds": args.rounds, "data_on_disk": loader is not None,
             "seconds": seconds, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
             "images_per_second": batch_size / total, "device": str(device), "throughput": throughput}
+
+
+def _part_flops(module, batch, optimizer) -> dict:
+    """Floating-point operations of each forward part, of the backward pass and of the optimizer
+    step, on ``batch`` (one more training step, counted)."""
+    from equipose.data.label_frame import label_to_network
+
+    m, out = module.model, {}
+    fmap, out["backbone"] = _flops(lambda: m.backbone(batch["img"]))
+    reduced, out["reduce"] = _flops(lambda: m.reduce(fmap))
+    x = reduced
+    if not m.is_density:
+        coeffs, out["mapper"] = _flops(lambda: m.mapper(reduced))
+        if hasattr(m.trunk, "s2_conv"):
+            x, out["s2_conv"] = _flops(lambda: m.trunk.s2_conv(coeffs))
+            x, out["activation"] = _flops(lambda: m.trunk.activation(x))
+            x, out["so3_conv"] = _flops(lambda: m.trunk.so3_conv(x)[:, 0])
+        else:
+            x, out["s2_conv"] = _flops(lambda: m.trunk(coeffs))
+    raw, out["head"] = _flops(lambda: m.head(x))
+    loss, out["loss"] = _flops(lambda: module.loss(raw, label_to_network(batch.get("rot_equiv", batch["rot"]))))
+    optimizer.zero_grad(set_to_none=True)
+    _, out["backward"] = _flops(lambda: loss.loss.backward())
+    _, out["optimizer"] = _flops(optimizer.step)
+    return out
+
+
+def _validation_pass(module, datamodule, batches: int, device) -> dict:
+    """ms per validation batch of the module's forward and readout (no metrics, no logging), over
+    ``batches`` batches of the validation loader, after one warm-up batch."""
+    module.eval()
+    times = []
+    with torch.no_grad():
+        for i, batch in enumerate(datamodule.val_dataloader()):
+            if i > batches:
+                break
+            batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in batch.items()}
+            _, t = _timed(lambda: module.predict_rotations(module(batch["img"], batch["cls"]).float()))
+            if i:
+                times.append(t)
+    module.train()
+    return {"batches": len(times), "seconds_per_batch": summarize(times) if times else None}
 
 
 def _throughput(module, optimizer, batch_size: int, size: int, channels: int, device, seconds: float,
@@ -185,8 +268,19 @@ def format_report(r: dict) -> str:
             lines.append(f"  {k:<12}{'—':>26}{'':>9}   (no data on disk: synthetic batches)")
             continue
         ms = summarize(v["rounds"], scale=1e3)
-        lines.append(f"  {k:<12}{fmt_range(ms):>26}{100 * r['share'][k]:>8.1f}%")
+        lim = (r.get("limit") or {}).get(k)
+        extra = (f"{lim['gflop']:>9.3f} GFLOP {lim['gflop_per_s']:>7.1f} GFLOP/s {100 * lim['share_of_rate']:>5.1f}% of the rate"
+                 if lim and lim.get("gflop_per_s") else "")
+        lines.append(f"  {k:<12}{fmt_range(ms):>26}{100 * r['share'][k]:>8.1f}%  {extra}")
     lines.append(f"  {'step':<12}{1e3 * r['step_seconds']:>26.1f}    {r['images_per_second']:.1f} images/s (sum of the medians)")
+    if r.get("matmul_gflop_per_s"):
+        total = sum(v["gflop"] for v in r.get("limit", {}).values())
+        lines.append(f"  the step's {total:.2f} GFLOP at the machine's matmul rate ({r['matmul_gflop_per_s']:.1f} GFLOP/s) "
+                     f"would take {1e3 * total / r['matmul_gflop_per_s']:.1f} ms")
+    if r.get("validation") and r["validation"].get("seconds_per_batch"):
+        v = r["validation"]
+        lines.append(f"  validation: {fmt_range(summarize(v['seconds_per_batch']['rounds'], scale=1e3))} ms a batch "
+                     f"(forward and readout, {v['batches']} batches)")
     if r.get("throughput"):
         t = r["throughput"]
         lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, "

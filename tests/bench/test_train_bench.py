@@ -17,6 +17,14 @@ def test_train_profile_times_every_part_of_the_configured_model(capsys):
     assert r["step_seconds"] == sum(r["seconds"][k]["median"] for k in set(PARTS) - {"data"})
     assert r["share"]["backbone"] == r["seconds"]["backbone"]["median"] / r["step_seconds"]
     assert abs(r["images_per_second"] - 4 / r["step_seconds"]) < 1e-9
+    # against the limit: the SO(3) activation's operations are its two grid products, counted
+    # independently from its matrices' shapes: 2 · rows · M · grid each, rows = batch × 8 channels
+    act = __import__("equipose.nn", fromlist=["SO3GridActivation"]).SO3GridActivation(2, 10)
+    m, grid = act.to_grid_matrix.shape
+    assert r["limit"]["activation"]["gflop"] * 1e9 == 2 * (2 * 4 * 8 * m * grid)
+    assert r["matmul_gflop_per_s"] > 0 and all(v["gflop"] >= 0 for v in r["limit"].values())
+    share = r["limit"]["backbone"]
+    assert abs(share["share_of_rate"] - share["gflop"] / r["seconds"]["backbone"]["median"] / r["matmul_gflop_per_s"]) < 1e-9
 
 
 def test_a_density_head_profiles_without_mapper_and_trunk_and_the_throughput_loop_counts_steps(capsys):
