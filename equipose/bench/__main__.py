@@ -34,11 +34,19 @@ def main(argv: list[str] | None = None) -> int:
     module = SUITES[args.suite]
     # the load of the machine before and during the run (the bench's own threads taken off)
     watch = LoadWatch(own_threads=getattr(module, "own_threads", torch.get_num_threads))  # a suite may fill every core
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
     try:
         with watching(watch):
             result = module.run(args)
     except ValueError as err:  # a request this machine cannot serve (no CUDA, no data): one message
         print(f"[equipose] error: {err}", file=sys.stderr)
+        return 1
+    except (HydraException, OmegaConfBaseException) as err:  # an experiment or override that does not compose
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        cause = f" ({str(err.__cause__).strip().splitlines()[0]})" if err.__cause__ and str(err.__cause__).strip() else ""
+        print(f"[equipose] error: the configuration does not compose: {first}{cause}", file=sys.stderr)
         return 1
     lines = []
     if args.suite != "gpu-check":  # gpu-check runs the other benches, each with its own warnings

@@ -76,3 +76,13 @@ def test_the_gpu_checks_epoch_summary_reads_images_per_second_memory_and_the_los
     assert out["images_per_s"] == 3 * 64 / 4.0 and out["cuda_peak_memory_mib"] == 5300.0
     assert out["loss_curve"][:2] == [455.0, 440.5] and math.isnan(out["loss_curve"][2]) and out["all_finite"] is False
     assert out["test_median_deg"] == 91.0
+
+
+def test_a_configuration_that_does_not_compose_is_one_line(capsys):
+    assert main(["train", "--experiment", "nope"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert err.startswith("[equipose] error: the configuration does not compose") and "experiment/nope" in err
+    assert main(["reductions", "--case", "a:loss.reduction=avg", "--steps", "1"]) == 1
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "loss.reduction=avg" in err and "[batch_mean, mean, sum]" in err
