@@ -14,7 +14,9 @@ synthetic batches, in ``--rounds`` spells of equal length: images/s is their med
 range (:mod:`equipose.bench.timing`).
 
 Against the arithmetic limit: each part's floating-point operations (counted once, on the last
-step, by :class:`torch.utils.flop_counter.FlopCounterMode`; backward's from its own pass) beside
+step, by :class:`torch.utils.flop_counter.FlopCounterMode`; backward's from its own pass, its
+convolutions as twice their forward operations — the counter charges a depthwise convolution's
+backward as a dense one's) beside
 the machine's measured matrix-product rate (``--matmul-size`` square float32 products at the
 configured threads, the median of several): the part's achieved GFLOP/s and that as a share of
 the rate, so that a part far below it is overhead, not arithmetic. With data on disk,
@@ -62,11 +64,15 @@ def matmul_rate(size: int = 1024, repeats: int = 7, device="cpu") -> float:
     return sorted(rates)[len(rates) // 2]
 
 
-def _flops(fn) -> tuple[object, int]:
+def _flops(fn, counts: dict | None = None) -> tuple[object, int]:
+    """``fn()`` and its floating-point operations; ``counts`` gathers them per aten operator."""
     from torch.utils.flop_counter import FlopCounterMode
 
     with FlopCounterMode(display=False) as counter:
         out = fn()
+    if counts is not None:
+        for op, n in counter.get_flop_counts().get("Global", {}).items():
+            counts[str(op)] = counts.get(str(op), 0) + int(n)
     return out, int(counter.get_total_flops())
 
 
@@ -184,9 +190,9 @@ def _part_flops(module, batch, optimizer) -> dict:
     step, on ``batch`` (one more training step, counted)."""
     from equipose.data.label_frame import label_to_network
 
-    m, out = module.model, {}
-    fmap, out["backbone"] = _flops(lambda: m.backbone(batch["img"]))
-    reduced, out["reduce"] = _flops(lambda: m.reduce(fmap))
+    m, out, forward_ops, backward_ops = module.model, {}, {}, {}
+    fmap, out["backbone"] = _flops(lambda: m.backbone(batch["img"]), forward_ops)
+    reduced, out["reduce"] = _flops(lambda: m.reduce(fmap), forward_ops)
     x = reduced
     if not m.is_density:
         coeffs, out["mapper"] = _flops(lambda: m.mapper(reduced))
@@ -199,7 +205,13 @@ def _part_flops(module, batch, optimizer) -> dict:
     raw, out["head"] = _flops(lambda: m.head(x))
     loss, out["loss"] = _flops(lambda: module.loss(raw, label_to_network(batch.get("rot_equiv", batch["rot"]))))
     optimizer.zero_grad(set_to_none=True)
-    _, out["backward"] = _flops(lambda: loss.loss.backward())
+    _, out["backward"] = _flops(lambda: loss.loss.backward(), backward_ops)
+    # torch's counter charges a grouped (depthwise) convolution's backward as if it were dense, ~20×
+    # over for EfficientNet's: a convolution's backward is taken as its gradients of input and
+    # weight, each one forward convolution's operations
+    conv_backward = backward_ops.get("aten.convolution_backward", 0)
+    if conv_backward:
+        out["backward"] += 2 * forward_ops.get("aten.convolution", 0) - conv_backward
     _, out["optimizer"] = _flops(optimizer.step)
     return out
 

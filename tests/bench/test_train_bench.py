@@ -86,3 +86,14 @@ def test_a_configuration_that_does_not_compose_is_one_line(capsys):
     assert main(["reductions", "--case", "a:loss.reduction=avg", "--steps", "1"]) == 1
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "loss.reduction=avg" in err and "[batch_mean, mean, sum]" in err
+
+
+def test_a_depthwise_backbones_backward_is_counted_as_twice_its_convolutions_not_as_dense_ones(capsys):
+    """torch's counter charges EfficientNet's depthwise convolutions' backward ~20× their forward:
+    the profile's backward is two forwards' worth of the convolutions plus the counted products."""
+    args = ["train", "--json", "--experiment", "cpu_tier", "--rounds", "1", "--override", "paths.data_dir=/nonexistent",
+            "batch_size=2"]
+    assert main(args) == 0
+    r = json.loads(capsys.readouterr().out)
+    forward = sum(r["limit"][k]["gflop"] for k in ("backbone", "reduce", "mapper", "s2_conv", "activation", "so3_conv", "head", "loss"))
+    assert forward < r["limit"]["backward"]["gflop"] < 2.5 * forward
