@@ -128,26 +128,30 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def plot(result: dict, path: str | None = None):
-    """One panel per case: eq. 1 (per sample, batch mean; log scale) against the step, one line per
-    reduction, labelled with its validation median (× where the run diverged)."""
+    """One panel per case: eq. 1 (per sample, batch mean) against the step, one line per
+    reduction, labelled with its validation median; the y range is that of the runs that stayed
+    finite, and a run that diverged is drawn until it leaves that range, its step in the legend."""
     from matplotlib.figure import Figure
 
     cases = result["cases"]
-    fig = Figure(figsize=(4.2 * len(cases), 3.2))
+    fig = Figure(figsize=(4.6 * len(cases), 3.4))
     axes = fig.subplots(1, len(cases), squeeze=False)[0]
     for ax, case in zip(axes, cases):
+        stable = [v for r in case["runs"] if r["diverged_at"] is None for v in r["losses"] if math.isfinite(v)]
+        low, high = (min(stable), max(stable)) if stable else (None, None)
         for r in case["runs"]:
             finite = [v for v in r["losses"] if math.isfinite(v)]
-            end = "diverged at step %d" % r["diverged_at"] if r["diverged_at"] is not None else f"val median {r['val_median_deg']:.1f}°"
-            line, = ax.plot(range(len(finite)), finite, label=f"{r['reduction']} ({end})")
-            if r["diverged_at"] is not None and finite:
-                ax.plot([len(finite) - 1], [finite[-1]], "x", color=line.get_color(), markersize=9)
-        ax.set_yscale("log")
+            end = f"diverged at step {r['diverged_at']}" if r["diverged_at"] is not None else f"val median {r['val_median_deg']:.1f}°"
+            ax.plot(range(len(finite)), finite, label=f"{r['reduction']} ({end})")
+        if low is not None:
+            pad = max(0.05 * (high - low), 0.5)
+            ax.set_ylim(low - pad, high + pad)
         ax.set_xlabel("step")
         ax.set_ylabel("eq. 1 per sample (batch mean)")
         run0 = case["runs"][0]
         opt = run0["optimizer"]
-        ax.set_title(f"{case['label']}: {opt['name']} lr {opt.get('lr')}, batch {run0['batch_size']}", fontsize=9)
+        ax.set_title(f"{case['label']}\n{opt['name']} lr {opt.get('lr')}, Nesterov {opt.get('nesterov')}, batch {run0['batch_size']}",
+                     fontsize=8)
         ax.legend(fontsize=7)
         ax.grid(True, alpha=0.3)
     fig.tight_layout()
