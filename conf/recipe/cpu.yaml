@@ -1,7 +1,7 @@
 # @package _global_
-# The CPU recipe, without its data: the paper's method (eq. 1 with the paper's degree weights,
-# one equivalent rotation drawn per sample, the spherical mapper with 20 random hemisphere points
-# in training) at the size two CPU cores train to convergence. Every departure from the paper
+# The CPU recipe, without its data: the paper's method (eq. 1 with the readout's degree weights,
+# image2sphere's harmonic S² filter, one equivalent rotation drawn per sample, the spherical mapper
+# with 20 random hemisphere points in training) at the size two CPU cores train to convergence. Every departure from the paper
 # here is forced by the CPU and listed in docs/fidelity.md (b) with its measured effect: the
 # backbone (EfficientNet-Lite0 with ImageNet weights from its wheel, cut after block 6), 64²
 # images, batch 8, AdamW + cosine, the epochs (chosen by results/convergence.md), 256 channels,

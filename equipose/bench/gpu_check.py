@@ -32,6 +32,8 @@ import torch
 
 __all__ = ["add_arguments", "run", "format_report", "epoch_summary"]
 
+SPEED_SUITE = False  # not timed in interleaved rounds (tests/bench/test_timing.py)
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 DATA = os.path.join("data", "gpu_check_224")
 RUN = os.path.join("runs", "train", "gpu_check")

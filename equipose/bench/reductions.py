@@ -27,6 +27,8 @@ import torch
 
 __all__ = ["add_arguments", "run", "format_report", "plot"]
 
+SPEED_SUITE = False  # not timed in interleaved rounds (tests/bench/test_timing.py)
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--case", action="append", required=True, metavar="LABEL:OVERRIDES",

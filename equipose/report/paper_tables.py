@@ -151,6 +151,18 @@ PAPER_TABLES = {
                  "laplace — Yin et al. (ResNet-101)": (0.447, 0.611, 0.715, 0.742, 0.772, 12.7),
                  "ours (ResNet-101)": (0.513, 0.688, 0.763, 0.773, 0.780, 11.9)},
     },
+    "degree_fit": {
+        # the per-degree diagnostic of the Wigner-D methods of Table 1 (their methods-sweep jobs), from their test records
+        "caption": ("The per-degree diagnostic of Table 1's Wigner-D methods: for each degree l, the projection of Ψ̂_l on the "
+                    "truth's Ψ_l (fit, 1 = learned exactly; scale-dependent) and their cosine (scale-free), class means over the "
+                    "classes without rotational symmetry (not a paper table)"),
+        "key": "method",
+        "columns": {**{f"fit l{l}": f"asymmetric/degree_fit_l{l}" for l in range(1, 7)},
+                    **{f"cos l{l}": f"asymmetric/degree_cosine_l{l}" for l in range(1, 7)},
+                    "asymmetric median": ASYMMETRIC},
+        "claims": [],
+        "rows": {},
+    },
     "pascal_methods": {
         "caption": "Table 2 and its finer-threshold table (PASCAL3D+, ResNet-101)",
         "key": "method",

@@ -108,7 +108,7 @@ def test_every_speed_suite_takes_rounds():
     from equipose.bench.__main__ import SUITES
 
     for name, module in SUITES.items():
-        if name == "gpu-check":
+        if not getattr(module, "SPEED_SUITE", True):  # gpu-check runs the others; reductions measures stability
             continue
         p = argparse.ArgumentParser()
         module.add_arguments(p)
