@@ -309,3 +309,21 @@ def test_the_front_pages_paper_comparison_and_convergence_state_are_the_csvs():
     m = re.search(r"42 epochs reach ([\d.]+)°", readme)
     assert m and float(m[1]) == round(float(conv["42"]["asymmetric median_mean"]), 1)
     assert float(conv["42"]["asymmetric median_mean"]) < float(conv["14"]["asymmetric median_mean"]) - 2  # "not converged"
+
+
+def test_the_rerun_paragraphs_judgements_are_the_csvs():
+    """results/README.md's paragraph on Table 1 re-run on the new defaults types four judgements;
+    each is checked against the CSVs it summarises (results/harmonic/ against results/)."""
+    text = " ".join(open("results/README.md").read().split())
+    new, old = _csv("results/harmonic/methods.csv"), _csv("results/methods.csv")
+    degrees, weights = _csv("results/harmonic/degree_fit.csv"), _csv("results/weights.csv")
+    value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
+    assert "The new defaults sharpen both methods at the fine thresholds" in text
+    assert all(value(new, m, c) > value(old, m, c) for m in ("ours", "i2s") for c in ("Acc@3", "Acc@5"))
+    assert "move image2sphere further ahead on the median" in text
+    gap = lambda rows: value(rows, "ours", "asymmetric median") - value(rows, "i2s", "asymmetric median")  # noqa: E731
+    assert gap(new) > gap(old) > 0
+    assert "its prediction's projection on the truth falls with the degree" in text
+    assert value(degrees, "ours", "fit l1") > value(degrees, "ours", "fit l3") > value(degrees, "ours", "fit l6")
+    assert "ours reaches a lower median than with the harmonic filter and the same weights" in text
+    assert value(weights, "uniform", "asymmetric median") < value(new, "ours", "asymmetric median")
