@@ -327,3 +327,19 @@ def test_the_rerun_paragraphs_judgements_are_the_csvs():
     assert value(degrees, "ours", "fit l1") > value(degrees, "ours", "fit l3") > value(degrees, "ours", "fit l6")
     assert "ours reaches a lower median than with the harmonic filter and the same weights" in text
     assert value(weights, "uniform", "asymmetric median") < value(new, "ours", "asymmetric median")
+
+
+def test_the_fidelity_documents_filter_finding_is_the_csvs():
+    """docs/fidelity.md's S² filter row: i2s lower with the harmonic filter than in the published
+    Table 1; ours higher than the spatial filter with the readout's weights; with those weights both
+    sharper at Acc@3 and Acc@5 than the published Table 1, ours less so than with the spatial filter."""
+    text = " ".join(open("docs/fidelity.md").read().split())
+    assert "image2sphere trains to a lower asymmetric median with it than with the spatial filter" in text
+    assert "ours less so than with the spatial filter and the readout's weights" in text
+    new, old, weights = (_csv(f"results/{p}.csv") for p in ("harmonic/methods", "methods", "weights"))
+    value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
+    assert value(new, "i2s", "asymmetric median") < value(old, "i2s", "asymmetric median")
+    assert value(new, "ours", "asymmetric median") > value(weights, "uniform", "asymmetric median")
+    for col in ("Acc@3", "Acc@5"):
+        assert value(new, "ours", col) > value(old, "ours", col) and value(new, "i2s", col) > value(old, "i2s", col)
+        assert value(new, "ours", col) < value(weights, "uniform", col)
