@@ -20,6 +20,8 @@ import tempfile
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
+from equipose.nn.density_heads import DENSITY_HEADS
+
 from .module import DATA_DEFAULTS, PoseModule
 from .outputs import default_file_mode
 
@@ -65,7 +67,7 @@ def _with_legacy_defaults(ckpt: dict) -> dict:
     """``ckpt`` with :data:`LEGACY_MODEL_DEFAULTS` filled into its model hyperparameters where absent."""
     hp = ckpt.get("hyper_parameters")
     model = hp.get("model") if isinstance(hp, dict) else None
-    if isinstance(model, dict) and model.get("head", "wigner") not in ("ipdf", "fisher", "laplace"):
+    if isinstance(model, dict) and model.get("head", "wigner") not in DENSITY_HEADS:
         missing = {k: v for k, v in LEGACY_MODEL_DEFAULTS.items() if k not in model}
         if missing:
             ckpt = {**ckpt, "hyper_parameters": {**hp, "model": {**model, **missing}}}

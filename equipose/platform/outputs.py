@@ -48,8 +48,11 @@ NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",
 # was recorded before module.compile existed, the runs of results/{levers,equivariant}.md and the
 # first parametrization sweep before render.models_version did, and `make reproduce` re-run over
 # them skips them instead of refusing their folders
+# (and the S² filter and eq. 1's reduction: every record before them had the spatial filter and
+# the batch mean of eq. 1)
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
-                    ("dataset.datamodule.render.models_version", 1), ("model.s2_filter", "spatial"), ("module.model.s2_filter", "spatial"),
+                    ("dataset.datamodule.render.models_version", 1),
+                    ("model.s2_filter", "spatial"), ("module.model.s2_filter", "spatial"),
                     ("loss.reduction", "batch_mean"), ("module.loss.reduction", "batch_mean"))
 
 
