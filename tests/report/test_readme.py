@@ -320,9 +320,10 @@ def test_the_rerun_paragraphs_judgements_are_the_csvs():
     value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
     assert "The new defaults sharpen both methods at the fine thresholds" in text
     assert all(value(new, m, c) > value(old, m, c) for m in ("ours", "i2s") for c in ("Acc@3", "Acc@5"))
-    assert "move image2sphere further ahead on the median" in text
+    assert "lower both medians, and image2sphere stays ahead" in text
+    assert all(value(new, m, "asymmetric median") < value(old, m, "asymmetric median") for m in ("ours", "i2s"))
     gap = lambda rows: value(rows, "ours", "asymmetric median") - value(rows, "i2s", "asymmetric median")  # noqa: E731
-    assert gap(new) > gap(old) > 0
+    assert gap(new) > 0 and gap(old) > 0
     assert "its prediction's projection on the truth falls with the degree" in text
     assert value(degrees, "ours", "fit l1") > value(degrees, "ours", "fit l3") > value(degrees, "ours", "fit l6")
     assert "ours reaches a lower median than with the harmonic filter and the same weights" in text
@@ -335,11 +336,11 @@ def test_the_fidelity_documents_filter_finding_is_the_csvs():
     sharper at Acc@3 and Acc@5 than the published Table 1, ours less so than with the spatial filter."""
     text = " ".join(open("docs/fidelity.md").read().split())
     assert "image2sphere trains to a lower asymmetric median with it than with the spatial filter" in text
-    assert "ours less so than with the spatial filter and the readout's weights" in text
+    assert "and ours at Acc@5 less so than with the spatial filter and the readout's weights" in text
     new, old, weights = (_csv(f"results/{p}.csv") for p in ("harmonic/methods", "methods", "weights"))
     value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
     assert value(new, "i2s", "asymmetric median") < value(old, "i2s", "asymmetric median")
     assert value(new, "ours", "asymmetric median") > value(weights, "uniform", "asymmetric median")
     for col in ("Acc@3", "Acc@5"):
         assert value(new, "ours", col) > value(old, "ours", col) and value(new, "i2s", col) > value(old, "i2s", col)
-        assert value(new, "ours", col) < value(weights, "uniform", col)
+    assert value(new, "ours", "Acc@5") < value(weights, "uniform", "Acc@5")
