@@ -40,6 +40,12 @@ S2_FILTERS = ("harmonic", "spatial")
 """The parametrizations of :class:`S2Conv`'s filter (``model.s2_filter``)."""
 
 
+def _project(basis: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """Filter values at n kernel points (f_in, f_out, n) → its coefficients (f_in, f_out, k) in the
+    basis (n, k) sampled there, scaled by 1/√n (image2sphere's convolutions)."""
+    return torch.einsum("ni,xyn->xyi", basis, weight) / basis.shape[0] ** 0.5
+
+
 class _KernelConv(nn.Module):
     """An e3nn ``o3.Linear`` whose weights are a learnable filter, sampled at n kernel points,
     transformed with the fixed basis ``kernel_basis`` (n, weight size): harmonics for S²
@@ -53,9 +59,7 @@ class _KernelConv(nn.Module):
         self.f_in, self.f_out, self.lmax = f_in, f_out, lmax
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        basis = self.kernel_basis.to(x.dtype)
-        psi = torch.einsum("ni,xyn->xyi", basis, self.weight.to(x.dtype)) / basis.shape[0] ** 0.5
-        return self.linear(x, weight=psi)
+        return self.linear(x, weight=_project(self.kernel_basis.to(x.dtype), self.weight.to(x.dtype)))
 
 
 class S2Conv(nn.Module):
@@ -109,8 +113,7 @@ class S2Conv(nn.Module):
         dtype = dtype or self.weight.dtype
         if self.kernel_basis is None:
             return self.weight.to(dtype)
-        basis = self.kernel_basis.to(dtype)
-        return torch.einsum("ni,xyn->xyi", basis, self.weight.to(dtype)) / basis.shape[0] ** 0.5
+        return _project(self.kernel_basis.to(dtype), self.weight.to(dtype))
 
     def reachable_rank(self) -> int:
         """The rank of the map from the parameters of one channel pair to its (L+1)² harmonic

@@ -156,6 +156,14 @@ def _check_symmetric(symmetric: str) -> str:
     return symmetric
 
 
+def _check_reduction(reduction: str) -> str:
+    if reduction not in REDUCTIONS:
+        raise ValueError(f"loss.reduction must be one of {REDUCTIONS} ('batch_mean': eq. 1 summed over the "
+                         f"coefficients, averaged over the batch; 'mean': over batch × coefficients, PyTorch's "
+                         f"MSELoss(); 'sum': over both), got {reduction!r}.")
+    return reduction
+
+
 def sample_equivalent(rotations: torch.Tensor, n_equiv: torch.Tensor | None = None) -> torch.Tensor:
     """One member of each sample's set of equivalent rotations, drawn uniformly.
 
@@ -267,11 +275,7 @@ class WignerLoss(_SymmetricTargets):
         super().__init__(symmetric)
         if kind not in WIGNER_KINDS:
             raise ValueError(f"loss.name must be one of {LOSSES}, got {kind!r}.")
-        if reduction not in REDUCTIONS:
-            raise ValueError(f"loss.reduction must be one of {REDUCTIONS} ('batch_mean': eq. 1 summed over the "
-                             f"coefficients, averaged over the batch; 'mean': over batch × coefficients, PyTorch's "
-                             f"MSELoss(); 'sum': over both), got {reduction!r}.")
-        self.reduction = reduction
+        self.reduction = _check_reduction(reduction)
         self.register_buffer("weights", torch.tensor(degree_weights(lmax, weights), dtype=torch.float64))
         self.lmax, self.kind, self.delta = lmax, kind, delta
         self.sizes = [(2 * l + 1) ** 2 for l in range(lmax + 1)]
@@ -484,8 +488,7 @@ def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 
     equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`) and
     ``reduction`` their scalar (:data:`REDUCTIONS`)."""
     _check_symmetric(symmetric)
-    if reduction not in REDUCTIONS:
-        raise ValueError(f"loss.reduction must be one of {REDUCTIONS}, got {reduction!r}.")
+    _check_reduction(reduction)
     if head.name in DENSITY_HEADS:
         if name != "nll":
             raise ValueError(f"the {head.name!r} head is trained by its negative log-likelihood: use loss=nll "

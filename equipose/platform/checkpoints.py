@@ -107,7 +107,6 @@ def load_module(path: str, ckpt: dict | None = None, **overrides) -> PoseModule:
         if not os.path.isfile(path):
             raise FileNotFoundError(f"checkpoint {path} does not exist.")
         ckpt = read_checkpoint(path)
-    ckpt = _with_legacy_defaults(ckpt)
     hp = ckpt["hyper_parameters"]
     accepted = set(inspect.signature(PoseModule).parameters) - {"optimizer", "scheduler"}
     unknown = sorted(set(overrides) - accepted)

@@ -49,11 +49,10 @@ REQUIRED = ("predictions.csv", os.path.join("checkpoints", "last.ckpt"))
 """What a finished run under ``runs/`` must still hold to be copied (a published record is metrics only)."""
 
 
-def _finished_record(path: str) -> dict | None:
-    """The record at ``path`` where it is a finished run's with its configuration (one being
-    written, or not one of ours, is not a candidate)."""
-    record = read_record(path)
-    return record if "test" in record and isinstance(record.get("config"), dict) else None
+def _is_finished(record: dict) -> bool:
+    """Whether a run's record is a finished run's with its configuration (one being written, or
+    not one of ours, is not a candidate)."""
+    return "test" in record and isinstance(record.get("config"), dict)
 
 
 def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None,
@@ -70,11 +69,11 @@ def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: st
             folder = os.path.dirname(path)
             if exclude is not None and os.path.realpath(folder) == os.path.realpath(exclude):
                 continue
-            if not read_record(path):
+            record = read_record(path)
+            if not record:
                 print(f"[equipose] {path} cannot be read: that run is not considered for sharing")
                 continue
-            record = _finished_record(path)
-            if record is None or "shared_from" in record:
+            if not _is_finished(record) or "shared_from" in record:
                 continue
             if ran_these_settings(record, fingerprint, config):
                 lost = [] if recorded_time else [name for name in REQUIRED if not os.path.isfile(os.path.join(folder, name))]

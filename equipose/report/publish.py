@@ -26,7 +26,7 @@ from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .pooling import check_labels, check_pooling, environments
-from .records import copies_own_record, record_folders, records_dir, write_records
+from .records import copies_own_record, folder_names, record_folders, records_dir, write_records
 
 __all__ = ["publish", "publish_from_records", "sweep_command"]
 
@@ -218,9 +218,7 @@ def _check_no_other_records(jobs: list[dict], folders: list[str], out_dir: str, 
     ``folders`` would delete: those that are not one of ``folders`` (by name, or the folder
     itself), and that no job copies (``shared_record``)."""
     root = records_dir(out_dir, table)
-    if not os.path.isdir(root):
-        return
-    existing = {n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")}
+    existing = set(folder_names(out_dir, table))
     kept = {os.path.basename(os.path.normpath(f)) for f in folders}
     kept |= {os.path.relpath(os.path.realpath(f), os.path.realpath(root)).split(os.sep)[0] for f in folders
              if not os.path.relpath(os.path.realpath(f), os.path.realpath(root)).startswith("..")}

@@ -32,7 +32,7 @@ import yaml
 
 from .errors import ReportError
 
-__all__ = ["write_records", "record_folders", "records_dir", "copies_own_record"]
+__all__ = ["write_records", "record_folders", "folder_names", "records_dir", "copies_own_record"]
 
 
 def records_dir(out_dir: str, table: str) -> str:
@@ -40,14 +40,21 @@ def records_dir(out_dir: str, table: str) -> str:
     return os.path.join(out_dir, "records", table)
 
 
+def folder_names(out_dir: str, table: str) -> list[str]:
+    """The names of the sweep folders under ``<out_dir>/records/<table>`` (none where it does not
+    exist; a hidden folder, a publication in progress, is not one)."""
+    root = records_dir(out_dir, table)
+    if not os.path.isdir(root):
+        return []
+    return [n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")]
+
+
 def record_folders(out_dir: str, table: str) -> list[str]:
     """The sweep folders of a table's records, in the order they were published (each
     ``sweep.json``'s ``position``; by name where a folder has none), so that the rebuilt table
     lists its rows and commands as the published one."""
     root = records_dir(out_dir, table)
-    if not os.path.isdir(root):
-        return []
-    folders = [n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")]
+    folders = folder_names(out_dir, table)
     lost = sorted(n for n in folders if not os.path.isfile(os.path.join(root, n, "sweep.json")))
     if lost:  # its jobs would silently leave the table (its rows' seeds and means with them)
         raise ReportError(f"{', '.join(os.path.join(root, n) for n in lost)} has no sweep.json (the sweep command, "
