@@ -344,3 +344,16 @@ def test_the_fidelity_documents_filter_finding_is_the_csvs():
     for col in ("Acc@3", "Acc@5"):
         assert value(new, "ours", col) > value(old, "ours", col) and value(new, "i2s", col) > value(old, "i2s", col)
     assert value(new, "ours", "Acc@5") < value(weights, "uniform", "Acc@5")
+
+
+def test_the_front_pages_state_sentences_are_the_csvs():
+    """README.md's "every table is published on the tier" is what the tier's CSVs say, and its "Table 1
+    is being re-run on the new defaults" holds while results/harmonic/methods.csv has fewer seeds than
+    the tier's tables (3) for ours or i2s — with three, the sentence must say it is re-run."""
+    from equipose.report.readme import tier_not_yet_run
+
+    readme = " ".join(open("README.md").read().split())
+    assert "Every table of `results/` is published on the tier" in readme and tier_not_yet_run("results") == "none"
+    rerun = _csv("results/harmonic/methods.csv")
+    landing = min(int(rerun[m]["jobs_done"]) for m in ("ours", "i2s")) < 3
+    assert ("Table 1 is being re-run on the new defaults" in readme) == landing
