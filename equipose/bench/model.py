@@ -19,6 +19,7 @@ turn within each round), printed with the rounds' range; shares are ratios of me
 from __future__ import annotations
 
 import argparse
+import math
 
 import torch
 from torch import nn
@@ -109,7 +110,7 @@ def _equivariance_error(resolution: int, rounds: int, seed: int = 0) -> dict:
         z = trunk.s2_conv(x).float()
         act = trunk.activation.float()
         t = timed_rounds({"activation": lambda: act(z)}, rounds)["activation"]
-    return {"resolution": resolution, "grid_points": act.to_grid_matrix.shape[1],
+    return {"resolution": resolution, "grid_points": math.prod(act.grid_shape),
             "relative_error": sum(errors) / len(errors), "activation_ms_batch8": summarize(t["rounds"], scale=1e3)}
 
 

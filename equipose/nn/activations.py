@@ -30,6 +30,18 @@ __all__ = ["SO3GridActivation", "SO3NormActivation"]
 class SO3GridActivation(nn.Module):
     """Pointwise nonlinearity on an SO(3) grid: ``from_grid(act(to_grid(x)))``.
 
+    The grid is e3nn's product grid ``α × β × γ`` (``s2_grid`` β and α, γ = α) with e3nn's
+    quadrature weights, so the result is ``e3nn.nn.SO3Activation``'s. Two exact ways of
+    computing the same transforms:
+
+    - ``transform="separable"`` (default): synthesis ``x → G[β, a, c] = Σ_m x_m K[m, β, a, c]``
+      (at most four slots per coefficient, :func:`equipose.so3.product_grid_factors`), then
+      ``Φ_α G Φ_γᵀ`` with the 2L+1 real Fourier modes of α and γ; analysis is its transpose
+      with the quadrature weights. About ``4·M·N_β + N_β·(2L+1)·N_α·(2L+3+N_α)`` products per
+      signal and direction instead of ``M·N_α·N_β·N_γ`` (≈ 20× fewer at L = 6, resolution 6).
+    - ``transform="flat"``: the (M, grid) Wigner matrix and its weighted transpose, one matmul
+      each (the reference the separable path is tested against).
+
     Parameters
     ----------
     lmax : int
@@ -39,32 +51,90 @@ class SO3GridActivation(nn.Module):
     act : callable
         Pointwise function, normalised to unit second moment (``e3nn.math.normalize2mom``).
     dtype : torch.dtype
-        Storage of the grid matrices (built in float64); float64 for exactness tests.
+        Storage of the grid tables (built in float64); float64 for exactness tests.
+    transform : {"separable", "flat"}
+        How the grid transforms are computed (same numbers to float rounding).
 
     Shapes
     ------
-    (..., M) → (..., M).
+    (..., M) → (..., M). The grid signal in between is (..., N_β, N_α, N_γ) (separable) or
+    (..., N_α · N_β · N_γ) α-major (flat).
     """
 
-    def __init__(self, lmax: int, resolution: int = 10, act=torch.relu, dtype: torch.dtype = torch.float32):
+    TRANSFORMS = ("separable", "flat")
+
+    def __init__(self, lmax: int, resolution: int = 10, act=torch.relu, dtype: torch.dtype = torch.float32,
+                 transform: str = "separable"):
         super().__init__()
+        if transform not in self.TRANSFORMS:
+            raise ValueError(f"SO3GridActivation: unknown transform {transform!r}; choose one of {', '.join(self.TRANSFORMS)}.")
         nb, na = 2 * resolution, 4 * resolution
         beta, alpha = s2_grid(nb, na)
-        a = alpha[:, None, None].double().expand(na, nb, na)
-        b = beta[None, :, None].double().expand(na, nb, na)
-        g = alpha[None, None, :].double().expand(na, nb, na)
-        wigner = so3.flat_wigner_from_angles(a, b, g, lmax).reshape(-1, so3.wigner_dim(lmax))  # (grid, M)
+        alpha, beta = alpha.double(), beta.double()
+        m = so3.wigner_dim(lmax)
         qw = (_quadrature_weights(nb // 2) * nb**2 / na**2).double()  # per β
-        weights = qw[None, :, None].expand(na, nb, na).reshape(-1)
-        m = wigner.shape[1]
-        self.register_buffer("to_grid_matrix", (wigner / m**0.5).to(dtype).T.contiguous(), persistent=False)  # (M, grid)
-        self.register_buffer("from_grid_matrix", (wigner * weights[:, None] * m**0.5).to(dtype).contiguous(), persistent=False)  # (grid, M)
+        if transform == "flat":
+            a = alpha[:, None, None].expand(na, nb, na)
+            b = beta[None, :, None].expand(na, nb, na)
+            g = alpha[None, None, :].expand(na, nb, na)
+            wigner = so3.flat_wigner_from_angles(a, b, g, lmax).reshape(-1, m)  # (grid, M)
+            weights = qw[None, :, None].expand(na, nb, na).reshape(-1)
+            self.register_buffer("to_grid_matrix", (wigner / m**0.5).to(dtype).T.contiguous(), persistent=False)  # (M, grid)
+            self.register_buffer("from_grid_matrix", (wigner * weights[:, None] * m**0.5).to(dtype).contiguous(), persistent=False)  # (grid, M)
+        else:
+            factors = so3.product_grid_factors(beta, lmax)
+            modes = so3.fourier_modes(alpha, lmax)  # (N_α, 2L+1); γ takes the same values
+            self.register_buffer("slot_index", factors.index.reshape(-1), persistent=False)  # (S·P,)
+            self.register_buffer("to_slots", (factors.coeff / m**0.5).to(dtype).contiguous(), persistent=False)  # (S, P, N_β)
+            self.register_buffer("from_slots", (factors.coeff * qw * m**0.5).to(dtype).contiguous(), persistent=False)
+            self.register_buffer("modes", modes.to(dtype).contiguous(), persistent=False)  # (N_α, 2L+1)
         self.act = normalize2mom(act)
-        self.lmax, self.resolution = lmax, resolution
+        self.lmax, self.resolution, self.transform = lmax, resolution, transform
+        self.grid_shape = (nb, na, na)
+
+    def to_grid(self, x: torch.Tensor) -> torch.Tensor:
+        """Synthesis ``(..., M) → (..., N_β, N_α, N_γ)`` (separable) or ``(..., grid)`` (flat).
+
+        The separable result is a permuted view of an (N_α, N_γ, N_β, n) buffer: every step is
+        one large matmul (or a batched one over slots or α), and :meth:`from_grid` reads that
+        layout back without a copy.
+        """
+        if self.transform == "flat":
+            return x @ self.to_grid_matrix.to(x.dtype)
+        lead, m = x.shape[:-1], x.shape[-1]
+        (s, p, nb), (na, f) = self.to_slots.shape, self.modes.shape
+        modes = self.modes.to(x.dtype)
+        cols = x.reshape(-1, m).T.contiguous()  # (M, n): rows gather 10× faster than columns
+        n = cols.shape[1]
+        gathered = cols.index_select(0, self.slot_index).reshape(s, p, n)
+        slots = torch.bmm(self.to_slots.to(x.dtype).transpose(1, 2), gathered)  # (S, N_β, n): G[a, c, β]
+        alpha = (modes @ slots.reshape(f, f * nb * n)).reshape(na, f, nb * n)  # Σ_a φ_a(α)
+        grid = torch.matmul(modes, alpha)  # (N_α, N_γ, N_β · n): Σ_c φ_c(γ)
+        return grid.reshape(na, na, nb, *lead).permute(*range(3, 3 + len(lead)), 2, 0, 1)
+
+    def from_grid(self, signal: torch.Tensor, scale: float = 1.0) -> torch.Tensor:
+        """Analysis with the quadrature weights: ``(..., N_β, N_α, N_γ) → (..., M)`` (separable),
+        ``(..., grid) → (..., M)`` (flat); the result times ``scale`` (folded into the tables)."""
+        if self.transform == "flat":
+            return signal @ (self.from_grid_matrix.to(signal.dtype) * scale)
+        lead = signal.shape[:-3]
+        (s, p, nb), (na, f) = self.from_slots.shape, self.modes.shape
+        modes = self.modes.to(signal.dtype)
+        k = len(lead)
+        grid = signal.permute(k + 1, k + 2, k, *range(k)).reshape(na, na, -1)  # (N_α, N_γ, N_β · n)
+        n = grid.shape[2] // nb
+        gamma = torch.matmul(modes.T, grid)  # (N_α, 2L+1, N_β · n): Σ_γ φ_c(γ)
+        slots = (modes.T @ gamma.reshape(na, f * nb * n)).reshape(s, nb, n)  # Σ_α φ_a(α)
+        parts = torch.bmm(self.from_slots.to(signal.dtype) * scale, slots).reshape(s * p, n)  # (S·P, n)
+        m = so3.wigner_dim(self.lmax)
+        out = parts.new_zeros(m, n).index_add(0, self.slot_index, parts)  # (M, n)
+        return out.T.reshape(*lead, m)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        grid = x @ self.to_grid_matrix.to(x.dtype)
-        return self.act(grid) @ self.from_grid_matrix.to(x.dtype)
+        # act = normalize2mom(f) is f(·)·cst; from_grid is linear, so cst scales its small table
+        # instead of every grid value.
+        scale = 1.0 if self.act._is_id else self.act.cst
+        return self.from_grid(self.act.f(self.to_grid(x)), scale)
 
 
 class SO3NormActivation(nn.Module):

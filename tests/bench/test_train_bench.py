@@ -17,11 +17,12 @@ def test_train_profile_times_every_part_of_the_configured_model(capsys):
     assert r["step_seconds"] == sum(r["seconds"][k]["median"] for k in set(PARTS) - {"data"})
     assert r["share"]["backbone"] == r["seconds"]["backbone"]["median"] / r["step_seconds"]
     assert abs(r["images_per_second"] - 4 / r["step_seconds"]) < 1e-9
-    # against the limit: the SO(3) activation's operations are its two grid products, counted
-    # independently from its matrices' shapes: 2 · rows · M · grid each, rows = batch × 8 channels
+    # against the limit: the SO(3) activation's operations are its separable transforms, counted
+    # independently from its tables' shapes, rows n = batch × 8 channels: per direction the slot
+    # product (2·S·P·N_β·n) and the α and γ Fourier products (2·N_α·F²·N_β·n, 2·N_α²·F·N_β·n)
     act = __import__("equipose.nn", fromlist=["SO3GridActivation"]).SO3GridActivation(2, 10)
-    m, grid = act.to_grid_matrix.shape
-    assert r["limit"]["activation"]["gflop"] * 1e9 == 2 * (2 * 4 * 8 * m * grid)
+    (s, p, nb), (na, f), n = act.to_slots.shape, act.modes.shape, 4 * 8
+    assert r["limit"]["activation"]["gflop"] * 1e9 == 2 * 2 * nb * n * (s * p + na * f * f + na * na * f)
     assert r["matmul_gflop_per_s"] > 0 and all(v["gflop"] >= 0 for v in r["limit"].values())
     share = r["limit"]["backbone"]
     assert abs(share["share_of_rate"] - share["gflop"] / r["seconds"]["backbone"]["median"] / r["matmul_gflop_per_s"]) < 1e-9

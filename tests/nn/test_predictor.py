@@ -95,7 +95,7 @@ def test_bad_input():
 def test_checkpoints_hold_parameters_not_derived_tables():
     m = PosePredictor(**SMALL)
     keys = m.state_dict().keys()
-    assert not [k for k in keys if any(t in k for t in ("to_grid_matrix", "from_grid_matrix", "kernel_basis", "harmonics"))]
+    assert not [k for k in keys if any(t in k for t in ("to_grid_matrix", "from_grid_matrix", "to_slots", "from_slots", "slot_index", "modes", "kernel_basis", "harmonics"))]
     clone = PosePredictor(**SMALL)
     clone.load_state_dict(m.state_dict())
     x = torch.randn(1, 3, 64, 64)
