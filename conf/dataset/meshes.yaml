@@ -13,6 +13,7 @@ datamodule:
   channels: null           # 1 or 3; null: as stored (gray = 1)
   batch_size: ${batch_size}
   num_workers: ${equipose.cpus:2}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
+  in_memory: true          # decoded once at setup (4 kB an image at 64²), batches in this process: no workers
   val_fraction: 0.1
   val_by: view             # one model per class (a file each): hold out views, not whole classes
   seed: ${seed}

@@ -14,6 +14,7 @@ datamodule:
   views_per_model: null    # the first N training views of every model (few-shot); null: all
   batch_size: ${batch_size}
   num_workers: ${equipose.cpus:2}   # this machine's cores less one, at most that (equipose.platform.schema.cpus)
+  in_memory: true          # decoded once at setup (4 kB an image at 64²), batches in this process: no workers
   val_fraction: 0.1
   seed: ${seed}
   render:

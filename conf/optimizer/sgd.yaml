@@ -5,3 +5,4 @@ lr: 0.1
 momentum: 0.9
 nesterov: true
 weight_decay: 0.0
+fused: true   # one kernel over every parameter (CPU and CUDA): the same update to float rounding

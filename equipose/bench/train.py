@@ -22,6 +22,13 @@ configured threads, the median of several): the part's achieved GFLOP/s and that
 the rate, so that a part far below it is overhead, not arithmetic. With data on disk,
 ``--val-batches`` times a validation pass too (the module's forward and readout over that many
 validation batches, ms per batch).
+
+``--baseline`` then times whole training steps, data included, of the configured module against
+the same weights on the reference paths — the flat SO(3) activation (one (M, grid) matrix each
+way) and, where the configuration holds its images in memory, images decoded per item by
+worker processes — in ``--rounds`` interleaved rounds of ``--steps-per-round`` steps; it prints
+each one's ms per step, the speed-up (ratio of the medians), and how closely the two modules'
+outputs agree on one batch before training.
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ import time
 
 import torch
 
-from .timing import fmt_range, interleave, sample_load, summarize
+from .timing import fmt_range, interleave, ratio, sample_load, summarize
 
 __all__ = ["add_arguments", "run", "format_report", "matmul_rate", "PARTS"]
 
@@ -50,6 +57,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="after the profile, train for this long on synthetic batches and report the throughput")
     p.add_argument("--matmul-size", type=int, default=1024, help="side of the square products that measure the rate")
     p.add_argument("--val-batches", type=int, default=0, help="with data on disk: time a validation pass over this many batches")
+    p.add_argument("--baseline", action="store_true",
+                   help="also time whole training steps (data included) of this configuration against the same network "
+                        "on the reference paths — the flat SO(3) activation, images decoded per item by worker "
+                        "processes — in interleaved rounds, with the ratio and the outputs' agreement")
+    p.add_argument("--steps-per-round", type=int, default=20, help="--baseline: whole steps per candidate and round")
 
 
 def matmul_rate(size: int = 1024, repeats: int = 7, device="cpu") -> float:
@@ -178,7 +190,8 @@ def run(args: argparse.Namespace) -> dict:
     validation = None
     if loader is not None and getattr(args, "val_batches", 0):
         validation = _validation_pass(module, dm, int(args.val_batches), device)
-    return {"matmul_gflop_per_s": rate, "limit": limit, "validation": validation, "experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
+    baseline = _against_baseline(cfg, args, device) if getattr(args, "baseline", False) else None
+    return {"baseline": baseline, "matmul_gflop_per_s": rate, "limit": limit, "validation": validation, "experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
             "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
             "threads": torch.get_num_threads(), "rounds": args.rounds, "data_on_disk": loader is not None,
             "seconds": seconds, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
@@ -214,6 +227,92 @@ def _part_flops(module, batch, optimizer) -> dict:
         out["backward"] += 2 * forward_ops.get("aten.convolution", 0) - conv_backward
     _, out["optimizer"] = _flops(optimizer.step)
     return out
+
+
+def _reference_paths(module, cfg) -> list[str]:
+    """Put ``module`` on the reference paths in place; the names of what was changed."""
+    from equipose.nn import SO3GridActivation
+
+    changed = []
+    trunk = getattr(module.model, "trunk", None)
+    act = getattr(trunk, "activation", None)
+    if isinstance(act, SO3GridActivation) and act.transform != "flat":
+        trunk.activation = SO3GridActivation(act.lmax, act.resolution, transform="flat").to(next(module.parameters()).device)
+        changed.append("activation: flat Wigner matrix")
+    return changed
+
+
+def _against_baseline(cfg, args, device) -> dict:
+    """Whole training steps (next batch, forward, loss, backward, optimizer) of the configured
+    module and of the same weights on the reference paths, ``--rounds`` interleaved rounds of
+    ``--steps-per-round`` steps each; each one's ms per step (median, range) and their ratio.
+    Before training, both modules' outputs on one batch are compared (max |difference|)."""
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    from equipose import so3
+    from equipose.data.label_frame import label_to_network
+
+    names = cfg.dataset.class_names if cfg.dataset.class_names != "auto" else ["object"]
+    torch.manual_seed(0)
+    ours = instantiate(cfg.module, class_names=list(names), _convert_="all").train().to(device)
+    base = instantiate(cfg.module, class_names=list(names), _convert_="all").train().to(device)
+    base.load_state_dict(ours.state_dict())
+    changed = _reference_paths(base, cfg)
+    root = OmegaConf.select(cfg, "dataset.datamodule.root")
+    on_disk = bool(root and os.path.isdir(root))
+    batch_size, size = int(cfg.batch_size), int(cfg.image_size)
+
+    def batches(in_memory: bool):
+        if not on_disk:
+            gen = torch.Generator().manual_seed(0)
+            while True:
+                yield {"img": torch.rand(batch_size, 1, size, size, generator=gen),
+                       "rot": so3.random_rotations(batch_size, generator=gen), "cls": torch.zeros(batch_size, dtype=torch.long)}
+        reference = {"in_memory": False} if not in_memory and "in_memory" in cfg.dataset.datamodule else {}
+        dm = instantiate(cfg.dataset.datamodule, **reference)
+        dm.setup("fit")
+        while True:
+            yield from dm.train_dataloader()
+
+    memory = bool(OmegaConf.select(cfg, "dataset.datamodule.in_memory", default=False))
+    if on_disk and memory:
+        changed.append("data: decoded per item by dataset.datamodule.num_workers worker processes")
+    feeds = {"ours": batches(memory), "baseline": batches(False)}
+    first = next(feeds["baseline"])
+    with torch.no_grad():
+        x = first["img"].to(device)
+        cls = first["cls"].to(device)
+        a, b = ours.eval()(x, cls), base.eval()(x, cls)
+        agreement = {"max_abs_difference": float((a - b).abs().max()), "max_abs_output": float(b.abs().max())}
+    ours.train(), base.train()
+    optimizers = {}
+    for name, module in (("ours", ours), ("baseline", base)):
+        opt = module.configure_optimizers()
+        optimizers[name] = opt["optimizer"] if isinstance(opt, dict) else opt
+    modules = {"ours": ours, "baseline": base}
+
+    def steps(name: str, n: int) -> float:
+        module, opt, feed = modules[name], optimizers[name], feeds[name]
+        t0 = time.perf_counter()
+        for _ in range(n):
+            batch = next(feed)
+            out = module.loss(module(batch["img"].to(device), batch["cls"].to(device)),
+                              label_to_network(batch.get("rot_equiv", batch["rot"])).to(device))
+            opt.zero_grad(set_to_none=True)
+            out.loss.backward()
+            opt.step()
+        if _SYNC["cuda"]:
+            torch.cuda.synchronize()
+        return (time.perf_counter() - t0) / n
+
+    for name in modules:  # warm-up: allocations, lazy tables, the workers' start
+        steps(name, 3)
+    per = max(1, int(getattr(args, "steps_per_round", 20)))
+    raw = interleave({name: (lambda name=name: steps(name, per)) for name in modules}, args.rounds)
+    times = {name: summarize(v) for name, v in raw.items()}
+    return {"reference_paths": changed, "data_on_disk": on_disk, "steps_per_round": per, "seconds_per_step": times,
+            "speedup": ratio(times["baseline"], times["ours"]), "outputs": agreement}
 
 
 def _validation_pass(module, datamodule, batches: int, device) -> dict:
@@ -293,6 +392,16 @@ def format_report(r: dict) -> str:
         v = r["validation"]
         lines.append(f"  validation: {fmt_range(summarize(v['seconds_per_batch']['rounds'], scale=1e3))} ms a batch "
                      f"(forward and readout, {v['batches']} batches)")
+    if r.get("baseline"):
+        b = r["baseline"]
+        t = b["seconds_per_step"]
+        lines.append(f"  whole steps against the reference paths ({'; '.join(b['reference_paths']) or 'none differ'}), "
+                     f"{len(t['ours']['rounds'])} interleaved rounds of {b['steps_per_round']} steps"
+                     f"{'' if b['data_on_disk'] else ' on synthetic batches'}:")
+        for name in ("baseline", "ours"):
+            lines.append(f"    {name:<10}{fmt_range(summarize(t[name]['rounds'], scale=1e3)):>26} ms/step")
+        lines.append(f"    speed-up {b['speedup']:.2f}× (ratio of the medians); outputs on one batch agree to "
+                     f"{b['outputs']['max_abs_difference']:.1e} (largest |output| {b['outputs']['max_abs_output']:.2f})")
     if r.get("throughput"):
         t = r["throughput"]
         lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, "

@@ -431,6 +431,25 @@ class ModelNet10SO3(Dataset):
         """Item key of item i (``chair_0901.v003``), as stored in the release."""
         return self.keys[int(self.indices[i])]
 
+    def load_into_memory(self) -> "ModelNet10SO3":
+        """Decode every selected item once into one uint8 array held by the dataset (≈ H·W bytes
+        an image: 41 MB for 10 000 images at 64²), so that items are read without LMDB or JPEG
+        work and without worker processes. The items are those of the LMDB or cache, bit for bit.
+        Returns the dataset."""
+        if self._images is not None and not isinstance(self._images, np.memmap):
+            return self  # npz images, or already in memory
+        first = self.image(0) if len(self) else np.zeros((0, 0), np.uint8)
+        images = np.zeros((len(self.keys), *first.shape), dtype=np.uint8)
+        for i in range(len(self)):
+            image = self.image(i)
+            if image.shape != first.shape:
+                raise ValueError(f"{self.root}: item {self.key(i)} is {image.shape[1]}×{image.shape[0]}, the split's first "
+                                 f"{first.shape[1]}×{first.shape[0]}; a split of mixed sizes cannot be held in memory "
+                                 f"(set dataset.datamodule.in_memory=false).")
+            images[int(self.indices[i])] = image
+        self._images, self._lmdb = images, None
+        return self
+
     def image(self, i: int) -> np.ndarray:
         """uint8 (H, W) image of item i."""
         j = int(self.indices[i])

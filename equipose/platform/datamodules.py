@@ -90,11 +90,15 @@ class _Base(L.LightningDataModule):
     collate_fn = None
     image_mode = "RGB"  # how the datasets decode images ("L": grayscale); stored in checkpoints for predict
 
-    def __init__(self, batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.1, seed: int = 0):
+    def __init__(self, batch_size: int = 64, num_workers: int = 0, val_fraction: float = 0.1, seed: int = 0,
+                 in_memory: bool = False):
         super().__init__()
         if not 0 <= val_fraction < 1:
             raise ValueError(f"`val_fraction` must be in [0, 1), got {val_fraction}.")
         self.batch_size, self.num_workers, self.val_fraction, self.seed = batch_size, num_workers, val_fraction, seed
+        self.in_memory = bool(in_memory)
+        if self.in_memory:  # decoded once in this process: worker processes would only copy it
+            self.num_workers = 0
         self.train_set = self.val_set = self.test_set = None
         self._train_position = {"epoch": 0, "start": 0}
 
@@ -173,6 +177,12 @@ class ModelNet10DataModule(_Base):
         (``val_by="view"``: a set with one model per class, ``dataset=meshes``, where holding
         out models would hold out whole classes).
     val_by : {"model", "view"}
+    in_memory : bool
+        Decode every image once at ``setup`` into one uint8 array
+        (:meth:`equipose.data.ModelNet10SO3.load_into_memory`) and load batches in this process
+        (``num_workers`` is then 0): the same batches, without LMDB/JPEG work per step or worker
+        processes competing with training for the cores. For sets that fit in memory (a rendered
+        set at 64²: 4 kB an image).
     """
 
     image_mode = "L"  # ModelNet10-SO(3) is grayscale (the release stores gray as 3 equal channels)
@@ -180,8 +190,9 @@ class ModelNet10DataModule(_Base):
     def __init__(self, root: str, image_size: int | None = None, views_per_model: int | None = None,
                  train_split: str = "train", normalize: str = "none", channels: int | None = None, source: str = "auto",
                  class_names=None, render: dict | None = None, batch_size: int = 64, num_workers: int = 0,
-                 val_fraction: float = 0.1, seed: int = 0, label_frame: str = "object_to_camera", val_by: str = "model"):
-        super().__init__(batch_size, num_workers, val_fraction, seed)
+                 val_fraction: float = 0.1, seed: int = 0, label_frame: str = "object_to_camera", val_by: str = "model",
+                 in_memory: bool = False):
+        super().__init__(batch_size, num_workers, val_fraction, seed, in_memory)
         if val_by not in ("model", "view"):
             raise ValueError(f"dataset.datamodule.val_by must be 'model' (hold out CAD models) or 'view' (hold out "
                              f"views), got {val_by!r}.")
@@ -202,10 +213,14 @@ class ModelNet10DataModule(_Base):
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):
             full = ModelNet10SO3(self.root, self.train_split, views_per_model=self.views_per_model, **self.options)
+            if self.in_memory:
+                full.load_into_memory()
             groups = [full.cad_ids[int(j)] for j in full.indices] if self.val_by == "model" else list(range(len(full)))
             self.train_set, self.val_set = self._split(full, groups)
         if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
             self.test_set = ModelNet10SO3(self.root, "test", **self.options)
+            if self.in_memory:
+                self.test_set.load_into_memory()
 
     @property
     def class_names(self):

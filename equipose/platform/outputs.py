@@ -36,7 +36,9 @@ NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), (
                        ("trainer", "default_root_dir"),
                        ("module", "channels_last"))  # a memory layout (tested: the same numbers)
 # loader processes (${equipose.cpus:N}, resolved per machine): how fast batches come, not what they hold
-NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers",
+NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers", "dataset.datamodule.in_memory",  # where images are decoded
+                     # one kernel for the same update (tested: equal to float rounding)
+                     "optimizer.fused", "module.optimizer.fused",
                      # which checkpoint files a run keeps, not what it computes: last.ckpt moved from
                      # the best checkpoint's save_last to a callback of its own (Lightning 2.6), and
                      # the best one is now chosen after each validation, not at the epoch's end

@@ -113,3 +113,36 @@ def test_the_run_summary_counts_skipped_records_by_reason(pascal):  # noqa: F811
     dm = Pascal3DDataModule(str(pascal), classes=["car"], image_size=16, val_fraction=0.34, batch_size=2, normalize="none")
     dm.setup()
     assert _skipped(dm)["train"] == {"occluded": 1, "no viewpoint": 1, "difficult": 1, "truncated": 1, "invalid box": 1}
+
+
+def test_modelnet_in_memory_gives_the_lmdb_batches_bit_for_bit_without_workers(tmp_path):
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(0)
+    q = Rotation.random(24, random_state=1).as_quat(scalar_first=True)
+    train = {f"chair_{c:04d}.v{v:03d}": (rng.integers(0, 256, (16, 16), dtype=np.uint8), q[c * 4 + v - 5])
+             for c in range(1, 6) for v in range(1, 5)}
+    test = {f"sofa_{c:04d}.v001": (rng.integers(0, 256, (16, 16), dtype=np.uint8), q[-c]) for c in range(1, 4)}
+    write_modelnet_lmdb(str(tmp_path), "train_100V", train)
+    write_modelnet_lmdb(str(tmp_path), "test_20V", test)
+    kwargs = dict(image_size=12, batch_size=4, val_fraction=0.2, seed=3, normalize="imagenet", views_per_model=3)
+    lmdb = ModelNet10DataModule(str(tmp_path), num_workers=1, **kwargs)
+    memory = ModelNet10DataModule(str(tmp_path), num_workers=1, in_memory=True, **kwargs)
+    for dm in (lmdb, memory):
+        dm.setup("fit")
+    assert memory.num_workers == 0 and memory.train_set.dataset._lmdb is None and lmdb.num_workers == 1
+    for name in ("train_dataloader", "val_dataloader", "test_dataloader"):
+        a, b = list(getattr(lmdb, name)()), list(getattr(memory, name)())
+        assert len(a) == len(b) > 0
+        for x, y in zip(a, b):
+            assert x["key"] == y["key"] and torch.equal(x["img"], y["img"]) and torch.equal(x["rot"], y["rot"])
+
+
+def test_in_memory_refuses_a_split_of_mixed_image_sizes_naming_the_item(tmp_path):
+    from equipose.data import ModelNet10SO3
+
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    items = {"chair_0001.v001": (np.zeros((16, 16), np.uint8), q), "chair_0001.v002": (np.zeros((8, 8), np.uint8), q)}
+    write_modelnet_lmdb(str(tmp_path), "train_100V", items)
+    with pytest.raises(ValueError, match=r"chair_0001.v002 is 8×8, the split's first 16×16.*in_memory=false"):
+        ModelNet10SO3(str(tmp_path), "train").load_into_memory()

@@ -249,3 +249,37 @@ def test_a_cut_metrics_json_in_the_run_folder_is_named_not_skipped_or_overwritte
     with pytest.raises(ValueError, match=r"metrics\.json cannot be read \(JSONDecodeError.*not a run record this code wrote"):
         check_finished(True, str(path), config_fingerprint(config), config)
     assert path.read_text().endswith('"con')
+
+
+def test_how_batches_are_decoded_and_the_fused_optimizer_kernel_are_not_settings():
+    older = {"task": "train", "optimizer": {"lr": 0.001}, "module": {"optimizer": {"lr": 0.001}},
+             "dataset": {"datamodule": {"root": "x", "num_workers": 1}}, "seed": 0}
+    now = {**older, "optimizer": {"lr": 0.001, "fused": True}, "module": {"optimizer": {"lr": 0.001, "fused": True}},
+           "dataset": {"datamodule": {"root": "x", "num_workers": 1, "in_memory": True}}}
+    assert config_fingerprint(now) == config_fingerprint(older) and config_differences(older, now) == {}
+    assert config_fingerprint({**now, "optimizer": {"lr": 0.01, "fused": True}}) != config_fingerprint(older)
+
+
+@pytest.mark.parametrize("group", ["adamw", "sgd"])
+def test_the_fused_optimizers_of_conf_take_the_unfused_steps_to_float_rounding(group):
+    import torch
+    from hydra.utils import instantiate
+
+    from equipose.platform.compose import compose_cfg as compose
+
+    cfg = compose([f"optimizer={group}"])
+    assert cfg.optimizer.fused is True
+    gen = torch.Generator().manual_seed(0)
+    start = [torch.randn(7, 5, generator=gen), torch.randn(5, generator=gen)]
+    grads = [[torch.randn(p.shape, generator=gen) for p in start] for _ in range(6)]
+    runs = []
+    for fused in (True, False):
+        params = [torch.nn.Parameter(p.clone()) for p in start]
+        opt = instantiate(cfg.optimizer, fused=fused)(params)
+        for g in grads:
+            for p, gi in zip(params, g):
+                p.grad = gi.clone()
+            opt.step()
+        runs.append(params)
+    assert max(float((a - b).abs().max()) for a, b in zip(*runs)) <= 1e-6
+    assert max(float((a - s).abs().max()) for a, s in zip(runs[0], start)) > 1e-3  # it moved
