@@ -25,7 +25,7 @@ import torch
 from torch import nn
 
 from equipose import so3
-from equipose.nn import Backbone, EquivariantTrunk, PoseHead, SphericalMapper, rotate_s2, rotate_so3
+from equipose.nn import Backbone, EquivariantTrunk, PoseHead, SO3GridActivation, SphericalMapper, rotate_s2, rotate_so3
 from equipose.nn.losses import WignerLoss
 
 from .timing import add_rounds_argument, fmt_range, ratio, summarize, timed_rounds
@@ -109,9 +109,11 @@ def _equivariance_error(resolution: int, rounds: int, seed: int = 0) -> dict:
             errors.append(((trunk(rotate_s2(x, g)) - rotate_so3(y, g)).norm() / y.norm()).item())
         z = trunk.s2_conv(x).float()
         act = trunk.activation.float()
-        t = timed_rounds({"activation": lambda: act(z)}, rounds)["activation"]
+        flat = SO3GridActivation(6, resolution, transform="flat")  # the reference: one (M, grid) matrix each way
+        t = timed_rounds({"activation": lambda: act(z), "flat": lambda: flat(z)}, rounds)
     return {"resolution": resolution, "grid_points": math.prod(act.grid_shape),
-            "relative_error": sum(errors) / len(errors), "activation_ms_batch8": summarize(t["rounds"], scale=1e3)}
+            "relative_error": sum(errors) / len(errors), "activation_ms_batch8": summarize(t["activation"]["rounds"], scale=1e3),
+            "flat_ms_batch8": summarize(t["flat"]["rounds"], scale=1e3), "speedup_over_flat": ratio(t["flat"], t["activation"])}
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -145,9 +147,9 @@ def format_report(r: dict) -> str:
             "",
         ]
     lines.append("Equivariance error of the head (grid ReLU) against the activation resolution")
-    lines.append(f"  {'resolution':>10}{'grid points':>13}{'rel. error':>12}{'ms (b=8)':>22}")
+    lines.append(f"  {'resolution':>10}{'grid points':>13}{'rel. error':>12}{'ms (b=8)':>22}{'flat ms (b=8)':>22}{'ratio':>8}")
     for a in r["activation_resolution"]:
         lines.append(f"  {a['resolution']:>10}{a['grid_points']:>13}{a['relative_error']:>12.2e}"
-                     f"{fmt_range(a['activation_ms_batch8']):>22}")
+                     f"{fmt_range(a['activation_ms_batch8']):>22}{fmt_range(a['flat_ms_batch8']):>22}{a['speedup_over_flat']:>7.1f}×")
     lines += ["", "Goals: " + ", ".join(f"{k}={'yes' if v else ('n/a' if v is None else 'NO')}" for k, v in r["goals"].items())]
     return "\n".join(lines)

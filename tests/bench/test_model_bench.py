@@ -15,4 +15,6 @@ def test_model_bench_cli_small(capsys):
     assert 0 < m["rest_share_of_step"] < 1
     errors = {a["resolution"]: a["relative_error"] for a in r["activation_resolution"]}
     assert errors[10] < errors[4]  # finer activation grids alias less
+    for a in r["activation_resolution"]:  # the separable transform beside the flat reference, in one run
+        assert a["speedup_over_flat"] == a["flat_ms_batch8"]["median"] / a["activation_ms_batch8"]["median"]
     assert r["goals"]["rest_le_15pct_of_step_resnet50"] is None

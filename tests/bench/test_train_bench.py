@@ -98,3 +98,17 @@ def test_a_depthwise_backbones_backward_is_counted_as_twice_its_convolutions_not
     r = json.loads(capsys.readouterr().out)
     forward = sum(r["limit"][k]["gflop"] for k in ("backbone", "reduce", "mapper", "s2_conv", "activation", "so3_conv", "head", "loss"))
     assert forward < r["limit"]["backward"]["gflop"] < 2.5 * forward
+
+
+def test_baseline_times_whole_steps_of_the_same_weights_on_the_reference_paths(capsys):
+    args = ["train", "--json", "--experiment", "none", "--rounds", "2", "--baseline", "--steps-per-round", "2",
+            "--override", "model/backbone=resnet18", "image_size=32", "batch_size=4", "model.channels=16", "lmax=2",
+            "paths.data_dir=/nonexistent"]
+    assert main(args) == 0
+    b = json.loads(capsys.readouterr().out)["baseline"]
+    assert b["reference_paths"] == ["activation: flat Wigner matrix"] and not b["data_on_disk"]  # no data: no data path to swap
+    t = b["seconds_per_step"]
+    assert len(t["ours"]["rounds"]) == len(t["baseline"]["rounds"]) == 2 and b["steps_per_round"] == 2
+    assert b["speedup"] == t["baseline"]["median"] / t["ours"]["median"]
+    # the same weights through the two transforms: the same outputs to float32 rounding
+    assert b["outputs"]["max_abs_difference"] <= 1e-5 * max(1.0, b["outputs"]["max_abs_output"])
