@@ -25,8 +25,8 @@ validation batches, ms per batch).
 
 ``--baseline`` then times whole training steps, data included, of the configured module against
 the same weights on the reference paths — the flat SO(3) activation (one (M, grid) matrix each
-way) and, where the configuration holds its images in memory, images decoded per item by
-worker processes — in ``--rounds`` interleaved rounds of ``--steps-per-round`` steps; it prints
+way), the optimizer's unfused step where the configuration fuses it and, where the configuration
+holds its images in memory, images decoded per item by worker processes — in ``--rounds`` interleaved rounds of ``--steps-per-round`` steps; it prints
 each one's ms per step, the speed-up (ratio of the medians), and how closely the two modules'
 outputs agree on one batch before training.
 """
@@ -34,6 +34,7 @@ outputs agree on one batch before training.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import time
 
@@ -239,6 +240,10 @@ def _reference_paths(module, cfg) -> list[str]:
     if isinstance(act, SO3GridActivation) and act.transform != "flat":
         trunk.activation = SO3GridActivation(act.lmax, act.resolution, transform="flat").to(next(module.parameters()).device)
         changed.append("activation: flat Wigner matrix")
+    factory = getattr(module, "optimizer_factory", None)
+    if isinstance(factory, functools.partial) and factory.keywords.get("fused"):
+        module.optimizer_factory = functools.partial(factory.func, *factory.args, **{**factory.keywords, "fused": False})
+        changed.append("optimizer: one kernel per parameter tensor")
     return changed
 
 
