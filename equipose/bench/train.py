@@ -243,7 +243,7 @@ def _reference_paths(module, cfg) -> list[str]:
     factory = getattr(module, "optimizer_factory", None)
     if isinstance(factory, functools.partial) and factory.keywords.get("fused"):
         module.optimizer_factory = functools.partial(factory.func, *factory.args, **{**factory.keywords, "fused": False})
-        changed.append("optimizer: one kernel per parameter tensor")
+        changed.append("optimizer: unfused (torch's default)")
     return changed
 
 

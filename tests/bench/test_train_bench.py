@@ -106,7 +106,7 @@ def test_baseline_times_whole_steps_of_the_same_weights_on_the_reference_paths(c
             "paths.data_dir=/nonexistent"]
     assert main(args) == 0
     b = json.loads(capsys.readouterr().out)["baseline"]
-    assert b["reference_paths"] == ["activation: flat Wigner matrix", "optimizer: one kernel per parameter tensor"]
+    assert b["reference_paths"] == ["activation: flat Wigner matrix", "optimizer: unfused (torch's default)"]
     assert not b["data_on_disk"]  # no data: no data path to swap
     t = b["seconds_per_step"]
     assert len(t["ours"]["rounds"]) == len(t["baseline"]["rounds"]) == 2 and b["steps_per_round"] == 2
