@@ -11,20 +11,28 @@ its paper rows (``"claims": [...]``), with the constructors below:
 
 **The rule.** Each row of ours is its mean ± sample standard deviation over seeds (``n`` seeds).
 The *gap* of an ordering is how much better ``a`` is than ``b`` (positive: the claim's
-direction), in the metric's units; its *noise* is the larger of the two rows' standard
-deviations. Then:
+direction), in the metric's units. Its 95 % interval over seeds is Welch's: ``gap ± t · SE``
+with ``SE² = s_a²/n_a + s_b²/n_b``, ``t`` the 97.5 % quantile of Student's t with the
+Welch–Satterthwaite degrees of freedom. Welch rather than a bootstrap: a row has 2 to 5 seeds,
+too few for a bootstrap over seeds to have more than a handful of distinct resamples, and the
+seeds, not the test images, are what varies between re-runs (every seed is scored on the same
+test set). The interval's *half-width* ``t · SE`` is the claim's yardstick:
 
-- an ordering **holds** when gap > noise, **does not hold** when −gap > noise, and is
-  **inconclusive** otherwise;
-- an equality is **inconclusive** when |gap| ≤ noise (level within noise is what noise allows,
-  not a proof) and **does not hold** when |gap| > noise — it never "holds";
+- an ordering **holds** when the interval excludes zero in the claim's direction (gap >
+  half-width), **does not hold** when it excludes zero the other way (−gap > half-width), and is
+  **inconclusive** when it straddles zero;
+- an equality is **inconclusive** when its interval holds zero (level within the interval is what
+  the seeds allow, not a proof) and **does not hold** when it excludes zero — it never "holds";
 - "best of" (or "worst of") holds when it holds as an ordering against every other row, does not
-  hold when it does not hold against one of them, and is inconclusive otherwise; its gap is the
-  one against the closest row;
+  hold when it does not hold against one of them, and is inconclusive otherwise; the gap and
+  interval it reports are those of the row that comes closest to refuting it: the smallest
+  gap − half-width, i.e. the lowest end of the pairwise intervals (a refuting row where there
+  is one);
 - a row with fewer than 2 seeds has no spread: the verdict is **insufficient** — unless the table
   declares a ``yardstick`` (the evaluation tables: one checkpoint read out several ways), a row
-  ``(table, label)`` of the same regime whose standard deviation over seeds stands in for the
-  spread of every row of one seed;
+  ``(table, label)`` of the same regime whose spread over its seeds stands in for the spread of
+  one reading: the one-seed row contributes ``s_y²`` (one draw, not a mean) to ``SE²`` and
+  ``n_y − 1`` degrees of freedom;
 - a row whose mean is not a number (a NaN median) makes the verdict **insufficient**, and so
   does a row that the table declares (a paper row, or a value its sweep file lists) but has not
   run yet — a table still landing; a row that nothing declares is an error naming it. The one
@@ -44,9 +52,10 @@ from dataclasses import dataclass, field
 from .errors import ReportError
 
 __all__ = ["Claim", "Stat", "Outcome", "better", "level", "best", "worst", "evaluate", "lower_is_better",
-           "VERDICTS"]
+           "welch_half_width", "VERDICTS", "CONFIDENCE"]
 
 VERDICTS = ("holds", "does not hold", "inconclusive", "insufficient")
+CONFIDENCE = 0.95  # of the intervals the verdicts are read from
 
 
 def lower_is_better(metric: str) -> bool:
@@ -138,15 +147,40 @@ class Stat:
     n: int
 
 
+def welch_half_width(a: tuple, b: tuple, confidence: float = CONFIDENCE) -> float:
+    """Half-width of the ``confidence`` interval of a difference of two means (Welch).
+
+    Parameters
+    ----------
+    a, b : (variance of the value, degrees of freedom)
+        A row of n seeds: ``(s² / n, n − 1)``; a one-seed reading with a yardstick's spread over
+        ``n_y`` seeds: ``(s_y², n_y − 1)``.
+
+    Returns
+    -------
+    float
+        ``t_{(1+confidence)/2, ν} · √(v_a + v_b)`` with the Welch–Satterthwaite
+        ``ν = (v_a + v_b)² / (v_a²/ν_a + v_b²/ν_b)``; 0 when both variances are 0.
+    """
+    from scipy.stats import t
+
+    (va, da), (vb, db) = a, b
+    total = va + vb
+    if total <= 0:
+        return 0.0
+    dof = total**2 / sum(v * v / d for v, d in ((va, da), (vb, db)) if v > 0)
+    return float(t.ppf(0.5 + confidence / 2, dof)) * math.sqrt(total)
+
+
 @dataclass
 class Outcome:
     """A claim's verdict: one of :data:`VERDICTS`, the gap (positive: the claim's direction; an
-    equality: ``a − b``), the noise it was compared with, the row it was decided against, and
-    ``why`` (for "insufficient")."""
+    equality: ``a − b``), the half-width of its 95 % interval (Welch, over seeds), the row it was
+    decided against, and ``why`` (for "insufficient"). The interval is ``gap ± half_width``."""
 
     verdict: str
     gap: float = math.nan
-    noise: float = math.nan
+    half_width: float = math.nan
     against: str | None = None
     why: str = ""
     pairs: dict = field(default_factory=dict)
@@ -170,10 +204,10 @@ def paper_gap(claim: Claim, values: dict) -> tuple[float, str | None]:
     return min(gaps) if gaps else (math.nan, None)
 
 
-def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: str | None = None) -> Outcome:
+def evaluate(claim: Claim, stats: dict, yardstick: Stat | None = None, header: str | None = None) -> Outcome:
     """The verdict of ``claim`` over ``stats`` (``{label: Stat}`` of the metric) by the rule of
-    the module docstring. ``yardstick``: the spread that stands in for a row of one seed;
-    ``header``: the metric's column header (for messages).
+    the module docstring. ``yardstick``: the row (std over its ``n`` seeds) whose spread stands
+    in for a row of one seed; ``header``: the metric's column header (for messages).
 
     Raises
     ------
@@ -190,10 +224,13 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
                               f"(rows: {', '.join(stats) or 'none'}): fix the claim's rows in equipose/report/paper_tables.py.")
 
     def spread(label):
+        """(variance of the row's value, degrees of freedom), or None without a spread."""
         s = stats[label]
         if s.n >= 2:
-            return s.std
-        return yardstick if yardstick is not None and not math.isnan(yardstick) else None
+            return s.std**2 / s.n, s.n - 1
+        if yardstick is not None and yardstick.n >= 2 and not math.isnan(yardstick.std):
+            return yardstick.std**2, yardstick.n - 1
+        return None
 
     def lacking(label):
         """Why ``label`` cannot be compared yet, or None."""
@@ -213,17 +250,17 @@ def evaluate(claim: Claim, stats: dict, yardstick: float | None = None, header: 
     sa = stats[a]
     if claim.kind == "equal":
         b = others[0]
-        gap, noise = sa.mean - stats[b].mean, max(spread(a), spread(b))
-        return Outcome("inconclusive" if abs(gap) <= noise else "does not hold", gap, noise, b)
+        gap, half = sa.mean - stats[b].mean, welch_half_width(spread(a), spread(b))
+        return Outcome("inconclusive" if abs(gap) <= half else "does not hold", gap, half, b)
     sign = -1 if claim.kind == "worst" else 1
     pairs = {}
     for b in others:
         gap = sign * _signed_gap(claim, sa.mean, stats[b].mean)
-        noise = max(spread(a), spread(b))
-        pairs[b] = (gap, noise, "holds" if gap > noise else "does not hold" if -gap > noise else "inconclusive")
+        half = welch_half_width(spread(a), spread(b))
+        pairs[b] = (gap, half, "holds" if gap > half else "does not hold" if -gap > half else "inconclusive")
     verdicts = {p[2] for p in pairs.values()}
     if missing and "does not hold" not in verdicts:  # a best of rows not all decided yet
         return Outcome("insufficient", why=", ".join(missing.values()), pairs=pairs)
     verdict = "does not hold" if "does not hold" in verdicts else "inconclusive" if "inconclusive" in verdicts else "holds"
-    against = min(pairs, key=lambda b: pairs[b][0] - pairs[b][1])  # the closest row: smallest margin over its noise
+    against = min(pairs, key=lambda b: pairs[b][0] - pairs[b][1])  # the lowest end of the pairwise intervals
     return Outcome(verdict, pairs[against][0], pairs[against][1], against, pairs=pairs)

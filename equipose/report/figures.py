@@ -112,13 +112,14 @@ def _suptitle(fig, title: str) -> None:
 
 
 _COLOURS = {"holds": "#55a868", "does not hold": "#c44e52", "inconclusive": "#8c8c8c"}
-_CLIP = 8.0  # gaps beyond ±8 noise units are drawn at the edge (a triangle)
+_CLIP = 8.0  # gaps beyond ±8 half-widths are drawn at the edge (a triangle)
 
 
 def glance_chart(decided: list, path: str):
-    """Each claim's gap over its noise (``gap / noise``: the verdict rule's ratio), one row per
-    claim, one marker per regime (circle: early, square: tier); the claim holds right of +1, does
-    not hold left of −1 (an equality: outside ±1), and is inconclusive between. Claims without a
+    """Each claim's gap over the half-width of its 95 % interval (``gap / half_width``: the
+    verdict rule's ratio), one row per claim, one marker per regime (circle: early, square: tier);
+    the claim holds right of +1 (its interval excludes zero), does not hold left of −1 (an
+    equality: outside ±1), and is inconclusive between. Claims without a
     verdict (insufficient, or a regime not yet run) have no marker.
 
     Parameters
@@ -132,9 +133,9 @@ def glance_chart(decided: list, path: str):
     for (regime, claims), marker in zip(decided, "os"):
         for i, d in enumerate(claims):
             o = d.outcome
-            if o is None or o.verdict == "insufficient" or not o.noise:
+            if o is None or o.verdict == "insufficient" or not o.half_width:
                 continue
-            z = o.gap / o.noise
+            z = o.gap / o.half_width
             clipped = max(-_CLIP, min(_CLIP, z))
             m = marker if clipped == z else (">" if z > 0 else "<")
             ax.plot([clipped], [i], m, color=_COLOURS[o.verdict], markersize=6,
@@ -145,13 +146,13 @@ def glance_chart(decided: list, path: str):
     ax.set_yticks(range(len(names)), names, fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
-    ax.set_xlabel("our gap / noise (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
+    ax.set_xlabel("our gap / half-width of its 95 % interval (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
     handles = [plt.Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
                plt.Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
                *(plt.Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     ax.grid(axis="x", alpha=0.3)
-    ax.set_title("Each claim: our gap in units of the rows' seed spread", fontsize=10)
+    ax.set_title("Each claim: our gap in units of its 95 % interval over seeds (Welch)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     return fig

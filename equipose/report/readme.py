@@ -4,7 +4,7 @@ The template is the hand-written text; every figure in it is a placeholder that 
 fills from a CSV, so that no number of the README is typed by hand:
 
 - ``<!-- glance -->`` (a line of its own) becomes "the results at a glance": a figure
-  (``glance.png``: each claim's gap in units of its noise, per regime) and a table with, per claim,
+  (``glance.png``: each claim's gap in units of its 95 % interval's half-width, per regime) and a table with, per claim,
   the paper's gap and ours with the verdict in each regime — the early-training regime
   (``results/early/``) and the tier (``results/``: "not yet run" until its CSV exists);
 - ``<!-- changed -->`` (a line of its own) becomes "which verdicts changed between the regimes":
@@ -284,13 +284,13 @@ def fill(text: str, results: str, source: str = "README.template.md") -> str:
     return _PLACEHOLDER.sub(one, text)
 
 
-def _gap_cell(d, noise: bool = True) -> str:
+def _gap_cell(d, interval: bool = True) -> str:
     o = d.outcome
     if o is None:
         return _NOT_RUN
     if o.verdict == "insufficient":
         return f"— ({o.why})"
-    return number(d.header, o.gap, signed=True) + (f" (noise {number(d.header, o.noise)})" if noise else "")
+    return number(d.header, o.gap, signed=True) + (f" ± {number(d.header, o.half_width)}" if interval else "")
 
 
 def _paper_cell(d) -> str:
@@ -371,7 +371,7 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
             import matplotlib.pyplot as plt
 
             plt.close(fig)
-            block = f"![each claim's gap in units of its noise, per regime]({figure})\n\n{table}"
+            block = f"![each claim's gap in units of its 95 % interval, per regime]({figure})\n\n{table}"
         text = text.replace("<!-- glance -->", block)
     header = ("<!-- written by `python -m equipose.report --readme` from README.template.md and the tables' CSVs: "
               "edit the template, not this file -->\n")

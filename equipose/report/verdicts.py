@@ -95,7 +95,7 @@ def _header(table: str, claim: Claim) -> str:
                       f"equipose/report/paper_tables.py.")
 
 
-def _yardstick(table: str, folder: str, header: str) -> float | None:
+def _yardstick(table: str, folder: str, header: str) -> Stat | None:
     spec = PAPER_TABLES[table].get("yardstick")
     if not spec:
         return None
@@ -103,7 +103,7 @@ def _yardstick(table: str, folder: str, header: str) -> float | None:
     if other is None or spec[1] not in other.ours or header not in other.ours[spec[1]]:
         return None
     stat = other.ours[spec[1]][header]
-    return stat.std if stat.n >= 2 else None
+    return stat if stat.n >= 2 else None
 
 
 _CONF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "conf")

@@ -86,11 +86,12 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
     table, _ = glance_table(str(results))
     line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
-    # 40 + s against 20 + s: std 1; each verdict links the table it was computed from
-    assert line.endswith("| [**does not hold**](early/methods.md) | +20.0° (noise 1.0°) | [**holds**](methods.md) |")
+    # 40 + s against 20 + s: std 1, 3 seeds each, Welch's 95 % half-width t(0.975, 4)·√(2/3) = 2.3°;
+    # each verdict links the table it was computed from
+    assert line.endswith("| [**does not hold**](early/methods.md) | +20.0° ± 2.3° | [**holds**](methods.md) |")
     (results / "early" / "methods.md").unlink()  # a verdict whose table has no page links nothing
     assert next(row for row in glance_table(str(results))[0].splitlines()
-                if "ours < i2s, asymmetric median" in row).endswith("| **does not hold** | +20.0° (noise 1.0°) | [**holds**](methods.md) |")
+                if "ours < i2s, asymmetric median" in row).endswith("| **does not hold** | +20.0° ± 2.3° | [**holds**](methods.md) |")
     assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
@@ -117,8 +118,8 @@ def test_the_changed_verdicts_are_the_claims_whose_two_regimes_disagree(tmp_path
                            f"{len(early) - len(both)} claims are decided in the early regime only and 0 in the tier only")
     rows = {line.split(" | ")[0].removeprefix("| "): line for line in text.splitlines() if line.startswith("| methods")}
     assert rows["methods: ours < i2s, asymmetric median"].endswith(
-        "| **does not hold** | +20.0° (noise 1.0°) | **holds** | yes |")
-    assert rows["methods: ours < ipdf, asymmetric median"].endswith("| **holds** | +60.0° (noise 1.0°) | **holds** | — |")
+        "| **does not hold** | +20.0° ± 2.3° | **holds** | yes |")
+    assert rows["methods: ours < ipdf, asymmetric median"].endswith("| **holds** | +60.0° ± 2.3° | **holds** | — |")
     assert len(rows) == len(both)
 
 

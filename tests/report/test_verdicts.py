@@ -29,7 +29,10 @@ def test_the_verdict_follows_the_csv_and_swapping_the_rows_flips_it(tmp_path):
     decided = _publish_methods(tmp_path / "a", ours, i2s)["ours < i2s, asymmetric median"]
     assert decided.outcome.verdict == "holds"
     assert decided.outcome.gap == pytest.approx(statistics.mean(i2s) - statistics.mean(ours))
-    assert decided.outcome.noise == pytest.approx(max(statistics.stdev(ours), statistics.stdev(i2s)))
+    from scipy.stats import ttest_ind
+
+    low, high = ttest_ind(i2s, ours, equal_var=False).confidence_interval(0.95)  # Welch's, from the seeds
+    assert decided.outcome.half_width == pytest.approx((high - low) / 2, rel=1e-6)
     assert decided.paper_gap == pytest.approx(15.7 - 15.1)  # the paper's ResNet-50 rows
     swapped = _publish_methods(tmp_path / "b", i2s, ours)["ours < i2s, asymmetric median"]
     assert swapped.outcome.verdict == "does not hold"
@@ -156,7 +159,7 @@ def test_a_best_of_waits_for_every_row_of_its_sweep_and_follows_the_rows(tmp_pat
 
     two = decided({"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0)}, "two")["paper best, asymmetric median"]
     assert two.verdict == "insufficient" and two.why == "uniform not run yet, degree1_heavy not run yet"
-    # one row that beats it beyond the noise settles it, whatever the rows still to come
+    # one row that beats it beyond its interval settles it, whatever the rows still to come
     beaten = decided({"paper": (20.0, 21.0), "wigner_d": (10.0, 11.0), "uniform": (5.0,)}, "beaten")
     assert beaten["paper best, asymmetric median"].verdict == "does not hold"
     assert beaten["paper best, asymmetric median"].against == "wigner_d"
