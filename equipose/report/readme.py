@@ -317,11 +317,47 @@ def glance_table(results: str) -> tuple[str, list]:
         verdict = f"**{d.outcome.verdict}**"
         return f"[{verdict}]({page})" if os.path.isfile(os.path.join(results, page)) else verdict
 
-    for e, t in zip(early, tier):
-        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e), verdict_cell(e, early_folder),
-                 _gap_cell(t), verdict_cell(t, tier_folder)]
+    shared = {regime: same_runs(claims) for regime, claims in decided}
+    (early_name, _), (tier_name, _) = decided
+
+    def shared_note(i, regime):
+        if i not in shared[regime]:
+            return ""
+        j, how = shared[regime][i]
+        return f" ({'the runs of' if how == 'all' else 'shares runs with'} {_claim_label(decided[0][1][j])})"
+
+    for i, (e, t) in enumerate(zip(early, tier)):
+        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e),
+                 verdict_cell(e, early_folder) + shared_note(i, early_name),
+                 _gap_cell(t), verdict_cell(t, tier_folder) + shared_note(i, tier_name)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines), decided
+
+
+def _claim_label(d) -> str:
+    return f"{d.table}: {d.claim.name(d.header)}"
+
+
+def same_runs(claims: list) -> dict:
+    """``{i: (j, how)}``: claim i of the list compares runs of the earlier claim j —
+    ``how = "all"`` when it is the same comparison on the same runs (equal
+    :attr:`~equipose.report.verdicts.Decided.runs`: the same column, the same per-seed values of
+    both rows, e.g. a row shared from another table's records), ``"some"`` when each of its two
+    rows shares seeds with j's (a table that added seeds to a shared row)."""
+    out = {}
+    for i, d in enumerate(claims):
+        if d.outcome is None or d.runs is None:
+            continue
+        for j in range(i):
+            e = claims[j]
+            if e.outcome is None or e.runs is None or e.runs[0] != d.runs[0]:
+                continue
+            if e.runs == d.runs:
+                out[i] = (j, "all")
+                break
+            if all(set(x) & set(y) for x, y in zip(d.runs[1:], e.runs[1:])):
+                out.setdefault(i, (j, "some"))
+    return out
 
 
 def _decided(d) -> bool:
@@ -332,13 +368,25 @@ def changed_verdicts(decided: list) -> str:
     """"Which verdicts changed between the regimes" (markdown) from :func:`glance_table`'s decided
     claims: the claims decided in both regimes (a verdict other than insufficient in each), each
     with both verdicts and gaps and whether it changed, and how many are decided in one only."""
-    (_, early), (_, tier) = decided
-    both = [(e, t) for e, t in zip(early, tier) if _decided(e) and _decided(t)]
-    only_early = sum(_decided(e) and not _decided(t) for e, t in zip(early, tier))
-    only_tier = sum(_decided(t) and not _decided(e) for e, t in zip(early, tier))
+    (early_name, early), (tier_name, tier) = decided
+    repeats = {regime: same_runs(claims) for regime, claims in decided}
+    # a claim that repeats an earlier one's comparison in every regime where it is decided counts once
+    def repeat(i, e, t):
+        where = [r for r, d in ((early_name, e), (tier_name, t)) if _decided(d)]
+        return bool(where) and all(repeats[r].get(i, (None, ""))[1] == "all" for r in where)
+
+    once = [i for i, (e, t) in enumerate(zip(early, tier)) if not repeat(i, e, t)]
+    pairs = [(early[i], tier[i]) for i in once]
+    both = [(e, t) for e, t in pairs if _decided(e) and _decided(t)]
+    only_early = sum(_decided(e) and not _decided(t) for e, t in pairs)
+    only_tier = sum(_decided(t) and not _decided(e) for e, t in pairs)
+    repeated = len(early) - len(once)
     changed = [(e, t) for e, t in both if e.outcome.verdict != t.outcome.verdict]
     one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in the early regime only and "
            f"{only_tier} in the tier only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
+    if repeated:
+        one += (f" {repeated} claim{'s' if repeated != 1 else ''} repeat{'' if repeated != 1 else 's'} another's comparison on the "
+                f"same runs wherever decided (a row shared between tables) and count{'' if repeated != 1 else 's'} once, with it.")
     if not both:
         return f"No claim is decided in both regimes yet: {one}"
     lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "

@@ -83,6 +83,10 @@ class Decided:
     outcome: Outcome | None  # None: the table is not published in this folder
     paper_gap: float
     paper_against: str | None
+    # what the comparison was computed from: the claim's column and both rows' per-seed values
+    # (an ordering or an equality with a seeds CSV); two claims with the same are one comparison
+    # on the same runs (a table's row shared from another's records), which counts once
+    runs: tuple | None = None
 
 
 def _header(table: str, claim: Claim) -> str:
@@ -186,8 +190,24 @@ def decide(table: str, folder: str) -> list[Decided]:
                 outcome = evaluate(claim, stats, _yardstick(table, folder, header), header)
             except ReportError as e:
                 raise ReportError(f"{published.path} (table {table}): {e}") from None
-        out.append(Decided(table, claim, header, outcome, gap, against))
+            runs = _runs(published, claim, header, table)
+        out.append(Decided(table, claim, header, outcome, gap, against, runs if published is not None else None))
     return out
+
+
+def _runs(published: Table, claim: Claim, header: str, table: str) -> tuple | None:
+    """:attr:`Decided.runs` of an ordering or equality: ``(header, a's seeds, b's seeds)`` with
+    each row's ``((seed, value), ...)``; None for a best / worst or without per-seed values."""
+    if claim.kind not in ("order", "equal"):
+        return None
+    aliases = {v: k for k, v in PAPER_TABLES.get(table, {}).get("aliases", {}).items()}
+    values = []
+    for label in claim.rows[:2]:
+        per_seed = published.seeds.get(label, published.seeds.get(aliases.get(label, label), {})).get(header)
+        if not per_seed:
+            return None
+        values.append(tuple(sorted(per_seed.items())))
+    return (header, *values)
 
 
 def decide_folder(folder: str, tables=None) -> list[Decided]:

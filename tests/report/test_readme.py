@@ -358,3 +358,27 @@ def test_the_front_pages_state_sentences_are_the_csvs():
     rerun = _csv("results/harmonic/methods.csv")
     landing = min(int(rerun[m]["jobs_done"]) for m in ("ours", "i2s")) < 3
     assert ("Table 1 is being re-run on the new defaults" in readme) == landing
+
+
+def test_claims_on_the_same_runs_are_marked_and_counted_once():
+    from equipose.report.claims import Outcome, better
+    from equipose.report.readme import same_runs
+    from equipose.report.verdicts import Decided
+
+    def decided(a, b, runs, table="t"):
+        return Decided(table, better(a, b, "asymmetric/median_deg"), "asymmetric median", Outcome("holds", 1.0, 0.5),
+                       float("nan"), None, runs)
+
+    ours, i2s = ((0, 10.0), (1, 12.0)), ((0, 7.0), (1, 8.0))
+    claims = [decided("ours", "i2s", ("asymmetric median", ours, i2s)),
+              decided("50 (ours)", "50 (i2s)", ("asymmetric median", ours, i2s), "fewshot"),  # the same runs
+              decided("dist", "mse", ("asymmetric median", (*ours, (2, 11.0)), i2s)),  # one more seed: shares
+              decided("ours", "i2s", ("Acc@15", ours, i2s)),  # another column: another comparison
+              decided("x", "y", None)]
+    assert same_runs(claims) == {1: (0, "all"), 2: (0, "some")}
+    # against the committed results: Table 1's ours < i2s on the tier is few-shot's 50-view pair
+    _, regimes = glance_table("results")
+    tier = dict(regimes)["tier"]
+    names = [f"{d.table}: {d.claim.name(d.header)}" for d in tier]
+    fewshot = names.index("fewshot: 50 (ours) < 50 (i2s), asymmetric median")
+    assert same_runs(tier)[fewshot] == (names.index("methods: ours < i2s, asymmetric median"), "all")
