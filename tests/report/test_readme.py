@@ -334,17 +334,18 @@ def test_the_rerun_paragraphs_judgements_are_the_csvs():
 def test_the_fidelity_documents_filter_finding_is_the_csvs():
     """docs/fidelity.md's S² filter row: i2s lower with the harmonic filter than in the published
     Table 1; ours higher than the spatial filter with the readout's weights; with those weights both
-    sharper at Acc@3 and Acc@5 than the published Table 1, ours less so than with the spatial filter."""
+    sharper at Acc@3 and Acc@5 than the published Table 1, ours at Acc@5 within 0.01 of the spatial
+    filter with the readout's weights."""
     text = " ".join(open("docs/fidelity.md").read().split())
     assert "image2sphere trains to a lower asymmetric median with it than with the spatial filter" in text
-    assert "and ours at Acc@5 less so than with the spatial filter and the readout's weights" in text
+    assert "and ours at Acc@5 about as sharp as with the spatial filter and the readout's weights (within 0.01 of it)" in text
     new, old, weights = (_csv(f"results/{p}.csv") for p in ("harmonic/methods", "methods", "weights"))
     value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
     assert value(new, "i2s", "asymmetric median") < value(old, "i2s", "asymmetric median")
     assert value(new, "ours", "asymmetric median") > value(weights, "uniform", "asymmetric median")
     for col in ("Acc@3", "Acc@5"):
         assert value(new, "ours", col) > value(old, "ours", col) and value(new, "i2s", col) > value(old, "i2s", col)
-    assert value(new, "ours", "Acc@5") < value(weights, "uniform", "Acc@5")
+    assert abs(value(new, "ours", "Acc@5") - value(weights, "uniform", "Acc@5")) < 0.01
 
 
 def test_the_front_pages_state_sentences_are_the_csvs():
@@ -358,6 +359,21 @@ def test_the_front_pages_state_sentences_are_the_csvs():
     rerun = _csv("results/harmonic/methods.csv")
     landing = min(int(rerun[m]["jobs_done"]) for m in ("ours", "i2s")) < 3
     assert ("Table 1 is being re-run on the new defaults" in readme) == landing
+    if not landing:  # the re-run's sentence: its numbers, "ahead in every seed" and the verdict are the CSVs'
+        m = re.search(r"Table 1 is re-run on the new defaults at (\d) seeds .*?: ours ([\d.]+) ± ([\d.]+)°, image2sphere "
+                      r"([\d.]+) ± ([\d.]+)° on the asymmetric median, image2sphere ahead in every seed but the 95 % "
+                      r"interval of the gap still holding zero", readme)
+        assert m, "the front page's Table 1 re-run sentence is missing"
+        assert int(m[1]) == min(int(rerun[k]["jobs_done"]) for k in ("ours", "i2s"))
+        for k, mean, std in (("ours", m[2], m[3]), ("i2s", m[4], m[5])):
+            assert float(mean) == round(float(rerun[k]["asymmetric median_mean"]), 1)
+            assert float(std) == round(float(rerun[k]["asymmetric median_std"]), 1)
+        seeds = {}
+        with open("results/harmonic/methods.seeds.csv", newline="") as f:
+            for r in csv.DictReader(f):
+                seeds.setdefault(r["setting"], {})[r["seed"]] = float(r["asymmetric median"])
+        assert all(seeds["i2s"][s] < seeds["ours"][s] for s in seeds["ours"])
+        assert fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", "results") == "**inconclusive**"
 
 
 def test_claims_on_the_same_runs_are_marked_and_counted_once():
