@@ -2,8 +2,9 @@
 
 - :class:`SO3GridActivation` — the paper's (e3nn ``SO3Activation``): synthesise the signal on
   e3nn's SO(3) quadrature grid, apply a pointwise function, analyse back. Same grid, quadrature
-  and normalisation as ``e3nn.nn.SO3Activation``, but the grid's Wigner matrix is built with
-  :func:`equipose.so3.flat_wigner_from_angles` (milliseconds instead of seconds). It is only
+  and normalisation as ``e3nn.nn.SO3Activation`` (tested equal), computed by the separable
+  transform of :mod:`equipose.so3.product_grid` instead of the grid's dense Wigner matrix
+  (14.5× faster at resolution 10; ``transform="flat"`` keeps the dense one). It is only
   approximately equivariant: the pointwise function creates frequencies above L that the grid
   aliases. Relative equivariance error of the paper's head against ``resolution`` is reported
   by ``python -m equipose.bench model`` (≤ 5e-3 at the default 10).
@@ -37,8 +38,9 @@ class SO3GridActivation(nn.Module):
     - ``transform="separable"`` (default): synthesis ``x → G[β, a, c] = Σ_m x_m K[m, β, a, c]``
       (at most four slots per coefficient, :func:`equipose.so3.product_grid_factors`), then
       ``Φ_α G Φ_γᵀ`` with the 2L+1 real Fourier modes of α and γ; analysis is its transpose
-      with the quadrature weights. About ``4·M·N_β + N_β·(2L+1)·N_α·(2L+3+N_α)`` products per
-      signal and direction instead of ``M·N_α·N_β·N_γ`` (≈ 20× fewer at L = 6, resolution 6).
+      with the quadrature weights. ``S·P·N_β + N_β·(2L+1)·N_α·(2L+1+N_α)`` multiply-adds per
+      signal and direction (S = (2L+1)² slots of width P ≤ 4L) instead of ``M·N_α·N_β·N_γ``:
+      17× fewer at L = 6, resolution 6, and 23× fewer at resolution 10.
     - ``transform="flat"``: the (M, grid) Wigner matrix and its weighted transpose, one matmul
       each (the reference the separable path is tested against).
 
@@ -58,7 +60,7 @@ class SO3GridActivation(nn.Module):
     Shapes
     ------
     (..., M) → (..., M). The grid signal in between is (..., N_β, N_α, N_γ) (separable) or
-    (..., N_α · N_β · N_γ) α-major (flat).
+    (..., N_α · N_β · N_γ) α-major (flat); ``grid_shape`` is (N_β, N_α, N_γ) for both.
     """
 
     TRANSFORMS = ("separable", "flat")

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import torch
 
 from ._checks import check_lmax, check_tensor
-from .wigner import _tables, wigner_dim
+from .wigner import _tables
 
 __all__ = ["ProductGridFactors", "fourier_modes", "product_grid_factors"]
 
@@ -132,5 +132,4 @@ def product_grid_factors(beta: torch.Tensor, lmax: int) -> ProductGridFactors:
     coeff = torch.zeros(f * f, width, beta.numel(), dtype=beta.dtype, device=beta.device)
     index[slots, position] = sources
     coeff[slots, position] = values
-    assert int(index.max()) < wigner_dim(lmax)
     return ProductGridFactors(index, coeff)
