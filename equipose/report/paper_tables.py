@@ -225,6 +225,22 @@ PAPER_TABLES = {
         "rows": {},
         "wall": True,
     },
+    "convergence_methods": {
+        # Table 1's two leading methods on the new defaults at the tier's budget and at 3× it: the
+        # 14-epoch jobs are the harmonic methods table's (shared), the 42-epoch ones their own
+        "run": Table("convergence", ("method=ours,i2s", "trainer.max_epochs=14,42", "seed=0"), early_experiment=None,
+                     gpu_extra=()),
+        "caption": ("Table 1's ours and image2sphere on the new defaults (the harmonic S² filter, the readout's degree weights) "
+                    "at the tier's 14 epochs and at 3 × 14 = 42, each with its own cosine schedule: Table 1's verdict at both "
+                    "budgets (the tier's convergence rule asks whether tripling moves the median by more than 2°; not a paper table)"),
+        "key": "trainer.max_epochs",
+        "series": "method",
+        "columns": TIER_COLUMNS,
+        "claims": [better(f"{e} (ours)", f"{e} (i2s)", ASYMMETRIC, paper=None, note="Table 1's claim at this budget")
+                   for e in (14, 42)],
+        "rows": {},
+        "wall": True,
+    },
     "spread": {
         # one job per environment (its own SIMD, AVX2, no SIMD past SSE4.2, 2 threads), each its own process
         "run": Table("spread", ("seed=0", "trainer.max_epochs=3"), early_experiment=None, gpu_experiment=None,
