@@ -230,7 +230,7 @@ def _part_flops(module, batch, optimizer) -> dict:
     return out
 
 
-def _reference_paths(module, cfg) -> list[str]:
+def _reference_paths(module) -> list[str]:
     """Put ``module`` on the reference paths in place; the names of what was changed."""
     from equipose.nn import SO3GridActivation
 
@@ -263,7 +263,7 @@ def _against_baseline(cfg, args, device) -> dict:
     ours = instantiate(cfg.module, class_names=list(names), _convert_="all").train().to(device)
     base = instantiate(cfg.module, class_names=list(names), _convert_="all").train().to(device)
     base.load_state_dict(ours.state_dict())
-    changed = _reference_paths(base, cfg)
+    changed = _reference_paths(base)
     root = OmegaConf.select(cfg, "dataset.datamodule.root")
     on_disk = bool(root and os.path.isdir(root))
     batch_size, size = int(cfg.batch_size), int(cfg.image_size)
