@@ -31,15 +31,16 @@ def _float(text: str) -> float:
 
 @dataclass
 class Table:
-    """A published table as read back: ``ours[label][header] = Stat``, the CSV's path, and its
+    """A published table as read back: ``ours[label][header] = Stat``, the CSV's path, its
     per-seed values ``seeds[label][header] = {seed: value}`` (from ``<table>.seeds.csv``; empty
-    without one)."""
+    without one) and ``jobs[label]``, the jobs the row has in its sweeps (finished or not)."""
 
     name: str
     path: str
     ours: dict
     headers: list
     seeds: dict
+    jobs: dict = None
 
 
 def read_table(folder: str, table: str) -> Table | None:
@@ -55,10 +56,12 @@ def read_table(folder: str, table: str) -> Table | None:
     if not rows or "setting" not in rows[0]:
         raise ReportError(f"{path} has no 'setting' column or no rows: re-publish the table with python -m equipose.report.")
     headers = [c[: -len("_mean")] for c in rows[0] if c.endswith("_mean")]
-    ours = {}
+    ours, jobs = {}, {}
     for r in rows:
         if r.get("source") != "ours":
             continue
+        total = _float(r.get("jobs", ""))
+        jobs[r["setting"]] = 0 if math.isnan(total) else int(total)
         n = int(_float(r.get("jobs_done", "")) if not math.isnan(_float(r.get("jobs_done", ""))) else 0)
         ours[r["setting"]] = {h: Stat(_float(r[f"{h}_mean"]), _float(r.get(f"{h}_std", "")), n) for h in headers}
     seeds: dict = {}
@@ -69,7 +72,7 @@ def read_table(folder: str, table: str) -> Table | None:
                 for h, v in r.items():
                     if h not in ("setting", "seed", "job", "status") and v not in ("", None):
                         seeds.setdefault(r["setting"], {}).setdefault(h, {})[r["seed"]] = _float(v)
-    return Table(table, path, ours, headers, seeds)
+    return Table(table, path, ours, headers, seeds, jobs)
 
 
 @dataclass
@@ -190,6 +193,10 @@ def decide(table: str, folder: str) -> list[Decided]:
                 outcome = evaluate(claim, stats, _yardstick(table, folder, header), header)
             except ReportError as e:
                 raise ReportError(f"{published.path} (table {table}): {e}") from None
+            for label in claim.rows:  # a row whose jobs started and none finished: not "not run yet"
+                started = (published.jobs or {}).get(label, 0)
+                if outcome.why and f"{label} not run yet" in outcome.why and started:
+                    outcome.why = outcome.why.replace(f"{label} not run yet", f"{label}: 0 of {started} jobs finished")
             runs = _runs(published, claim, header, table)
         out.append(Decided(table, claim, header, outcome, gap, against, runs if published is not None else None))
     return out

@@ -194,3 +194,20 @@ def test_a_claim_names_the_papers_row_which_each_regime_runs_under_its_own_label
     assert tier["spherical > mlp, Acc@15"].verdict == "does not hold"
     both = decided({"spherical": (40.0, 0.2), "spherical_dense": (10.0, 0.6), "mlp": (20.0, 0.5)}, "both")
     assert both["spherical < mlp, asymmetric median"].gap == pytest.approx(-20.0)
+
+
+def test_a_row_whose_jobs_started_and_none_finished_is_not_called_not_run_yet(tmp_path):
+    # a table published while its 42-epoch jobs ran (1 job each, none finished), beside finished rows
+    lines = ["setting,source,jobs_done,jobs,seeds,asymmetric median_mean,asymmetric median_std",
+             "14 (ours),ours,3,3,0 1 2,10.3,3.9", "14 (i2s),ours,3,3,0 1 2,5.8,0.4",
+             "42 (ours),ours,0,1,,nan,nan", "42 (i2s),ours,0,0,,nan,nan"]
+    (tmp_path / "convergence_methods.csv").write_text("\n".join(lines) + "\n")
+    decided = {d.claim.name(d.header): d for d in decide("convergence_methods", str(tmp_path))}
+    d = decided["42 (ours) < 42 (i2s), asymmetric median"]
+    assert d.outcome.verdict == "insufficient" and d.outcome.why == "42 (ours): 0 of 1 jobs finished"
+    swapped = [line.replace("42 (ours),ours,0,1", "42 (ours),ours,0,0").replace("42 (i2s),ours,0,0", "42 (i2s),ours,0,2")
+               for line in lines]
+    (tmp_path / "convergence_methods.csv").write_text("\n".join(swapped) + "\n")
+    d = {d.claim.name(d.header): d for d in decide("convergence_methods", str(tmp_path))}["42 (ours) < 42 (i2s), asymmetric median"]
+    assert d.outcome.why == "42 (ours) not run yet"  # no job at all: not run yet
+    assert decided["14 (ours) < 14 (i2s), asymmetric median"].outcome.verdict == "inconclusive"
