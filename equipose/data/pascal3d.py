@@ -59,6 +59,7 @@ SYNSETS = {"aeroplane": "02691156", "bicycle": "02834778", "boat": "02858304", "
            "car": "02958343", "chair": "03001627", "diningtable": "04379243", "motorbike": "03790512", "sofa": "04256520",
            "train": "04468005", "tvmonitor": "03211117"}
 _Q = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+_LAYOUT = ("Images", "Annotations", "Image_sets", os.path.join("PASCAL", "VOCdevkit", "VOC2012", "ImageSets", "Main"))
 _SYN = re.compile(r"_a(-?\d+)_e(-?\d+)_t(-?\d+)_d(-?\d+)\.png$")
 
 
@@ -187,7 +188,14 @@ class Pascal3D(Dataset):
                 f"PASCAL3D+ root {root} does not exist. Unpack PASCAL3D+_release1.1 there (Images/<cls>_{{pascal,imagenet}}/, "
                 f"Annotations/<cls>_{{pascal,imagenet}}/*.mat, Image_sets/, PASCAL/VOCdevkit/VOC2012/ImageSets/Main/) or point to "
                 f"it with dataset.datamodule.root=<folder> (RenderForCNN images: dataset.datamodule.synthetic_root=<folder>, "
-                f"or =null to train without them).")
+                f"or =null to train without them). Without the release, dataset.datamodule.stand_in=true renders a stand-in "
+                f"in its layout there on first use (python -m equipose.render pascal3d-synth; no download).")
+        missing = [part for part in _LAYOUT if not os.path.isdir(os.path.join(root, part))]
+        if missing:
+            raise FileNotFoundError(f"{root} is not a PASCAL3D+ release 1.1 folder: it has no {', '.join(missing)} "
+                                    f"(the layout: Images/<cls>_{{pascal,imagenet}}/, Annotations/<cls>_{{pascal,imagenet}}/, "
+                                    f"Image_sets/, PASCAL/VOCdevkit/VOC2012/ImageSets/Main/). Unpack the whole release there, "
+                                    f"or point dataset.datamodule.root to it.")
         classes = PASCAL_CLASSES if classes is None else tuple(classes)
         unknown = sorted(set(classes) - set(PASCAL_CLASSES))
         if unknown:

@@ -287,15 +287,48 @@ class Pascal3DDataModule(_Base):
 
     def __init__(self, root: str, classes=None, image_size: int = 224, synthetic_root: str | None = None,
                  synthetic_ratio: float = 0.75, augment: bool = True, normalize: str = "imagenet", batch_size: int = 64,
-                 num_workers: int = 0, val_fraction: float = 0.05, seed: int = 0, label_frame: str = "object_to_camera"):
+                 num_workers: int = 0, val_fraction: float = 0.05, seed: int = 0, label_frame: str = "object_to_camera",
+                 stand_in: bool = False, render: dict | None = None):
         super().__init__(batch_size, num_workers, val_fraction, seed)
         if check_label_frame(label_frame, "dataset.label_frame") != "object_to_camera":
             raise ValueError("dataset.label_frame: PASCAL3D+ labels are computed from the annotated viewpoints as "
                              "object-to-camera rotations (equipose.data.pascal3d); only 'object_to_camera' applies.")
-        self.root = root
+        self.root, self.stand_in, self.render = root, bool(stand_in), dict(render or {})
         self.options = dict(classes=classes, image_size=image_size, normalize=normalize)
         self.synthetic = dict(synthetic_root=synthetic_root, synthetic_ratio=synthetic_ratio, seed=seed)
         self.augment = augment
+
+    def prepare_data(self):
+        """With ``stand_in``, render the PASCAL3D+-layout stand-in
+        (:func:`equipose.render.pascal_job.render_pascal3d_synth` with ``render``'s settings) into
+        ``root`` — and RenderForCNN's layout into ``synthetic_root`` — when ``root`` is missing or
+        empty; refuse a stand-in rendered with other settings. A folder that holds files and no
+        ``render.json`` (the real release) is used as it is and never written into."""
+        if not self.stand_in:
+            return
+        from equipose.render.jobs import MANIFEST, manifest_differences, read_manifest
+        from equipose.render.pascal_job import pascal3d_synth_settings, render_pascal3d_synth
+
+        wanted = pascal3d_synth_settings(**self.render)
+        synthetic = self.synthetic["synthetic_root"]
+        if not (os.path.isdir(self.root) and os.listdir(self.root)):
+            if synthetic is not None and os.path.isdir(synthetic) and os.listdir(synthetic):
+                synthetic = None  # RenderForCNN images are there already: the release's stand-in alone
+            render_pascal3d_synth(self.root, synthetic, progress=False, **self.render)
+            return
+        found = read_manifest(self.root)
+        if found is None:
+            return  # not a stand-in: a release, read as it is (Pascal3D checks its layout)
+        diff = manifest_differences(found, wanted)
+        if diff:
+            details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
+            raise ValueError(f"{self.root} holds the PASCAL3D+ stand-in rendered with other settings ({details}; see "
+                             f"{os.path.join(self.root, MANIFEST)}). Delete it (and {synthetic}) to re-render it, or set "
+                             f"dataset.datamodule.root to another folder.")
+        if synthetic is not None and not os.path.isdir(synthetic):
+            raise FileNotFoundError(f"{self.root} holds the PASCAL3D+ stand-in but its RenderForCNN images "
+                                    f"(dataset.datamodule.synthetic_root={synthetic}) are missing: delete {self.root} to "
+                                    f"render both, or set dataset.datamodule.synthetic_root=null to train without them.")
 
     def setup(self, stage: str | None = None):
         if self.train_set is None and stage in (None, "fit", "validate"):

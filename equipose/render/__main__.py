@@ -8,6 +8,7 @@ import sys
 
 from .jobs import (MANIFEST, manifest_differences, meshes_settings, modelnet10_synth_settings, read_manifest, render_meshes,
                    render_modelnet10_synth, render_symsol, symsol_settings)
+from .pascal_job import pascal3d_synth_settings, render_pascal3d_synth
 from .renderer import BACKENDS
 from .shapes import MODEL_VERSIONS
 from .solids import SOLIDS
@@ -56,7 +57,15 @@ def main(argv=None) -> int:
     p.add_argument("--shapes", nargs="+", default=list(SOLIDS[:5]), choices=SOLIDS)
     p.add_argument("--train-views", type=int, default=1000)
     p.add_argument("--test-views", type=int, default=100)
+    p = sub.add_parser("pascal3d-synth", parents=[common],
+                       help="procedural PASCAL3D+ classes, release 1.1 layout (--out) and RenderForCNN's (--synthetic-out)")
+    p.add_argument("--synthetic-out", default=None, help="RenderForCNN folder (syn_images_cropped_bkg_overlaid); not rendered if absent")
+    for name, default in (("pascal-train", 40), ("pascal-val", 40), ("imagenet-train", 80), ("imagenet-val", 40),
+                          ("models-per-class", 8), ("synthetic-models-per-class", 10), ("synthetic-views-per-model", 60)):
+        p.add_argument(f"--{name}", type=int, default=default)
     a = parser.parse_args(argv)
+    if a.job == "pascal3d-synth":
+        return _pascal3d_synth(a)
     common_kw = dict(image_size=a.image_size, seed=a.seed, backend=a.backend, progress=not a.no_progress)
     # the job's own settings, given both to its render call and to the --if-missing check
     if a.job == "modelnet10-synth":
@@ -79,6 +88,24 @@ def main(argv=None) -> int:
     else:
         result = render(a.out, **job_kw, **common_kw)
     print(f"rendered with backend {result['backend']} into {a.out}: {result.get('counts', result.get('shapes'))}")
+    if result.get("fallback_reason"):
+        print(f"(EGL unavailable: {result['fallback_reason']})")
+    return 0
+
+
+def _pascal3d_synth(a) -> int:
+    """The pascal3d-synth job: its images have their own sizes (``--image-size`` does not apply)."""
+    job_kw = dict(pascal_train=a.pascal_train, pascal_val=a.pascal_val, imagenet_train=a.imagenet_train,
+                  imagenet_val=a.imagenet_val, models_per_class=a.models_per_class,
+                  synthetic_models_per_class=a.synthetic_models_per_class,
+                  synthetic_views_per_model=a.synthetic_views_per_model, seed=a.seed)
+    if a.if_missing:
+        code = _reuse(a.out, pascal3d_synth_settings(**job_kw))
+        if code is not None:
+            return code
+    result = render_pascal3d_synth(a.out, a.synthetic_out, backend=a.backend, progress=not a.no_progress, **job_kw)
+    where = a.out + (f" and {a.synthetic_out}" if a.synthetic_out else "")
+    print(f"rendered with backend {result['backend']} into {where}: {result['counts']}")
     if result.get("fallback_reason"):
         print(f"(EGL unavailable: {result['fallback_reason']})")
     return 0

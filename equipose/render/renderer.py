@@ -17,7 +17,7 @@ import numpy as np
 
 from .camera import AMBIENT, LIGHT, normalize_vertices
 
-__all__ = ["Renderer", "BACKENDS"]
+__all__ = ["Renderer", "BACKENDS", "create_egl_context"]
 
 BACKENDS = ("auto", "egl", "trimesh")
 
@@ -44,6 +44,26 @@ in vec3 v_color;
 out vec4 f_color;
 void main() { f_color = vec4(v_color, 1.0); }
 """
+
+
+def create_egl_context():
+    """A headless moderngl context on EGL (Mesa llvmpipe without a GPU).
+
+    triton (torch's compiler backend, imported by ``torch._dynamo``) carries its own LLVM, and
+    loading it into a process where Mesa has already loaded LLVM crashes that process; so triton,
+    where it is installed, is loaded first, and the order of later imports no longer matters.
+    """
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("triton") is not None:
+        importlib.import_module("triton")
+    import moderngl
+
+    try:
+        return moderngl.create_standalone_context(backend="egl")
+    except Exception:  # noqa: BLE001 - without the -dev packages the plain names are missing
+        return moderngl.create_standalone_context(backend="egl", libgl="libGL.so.1", libegl="libEGL.so.1")
 
 
 def _face_arrays(vertices, faces, colors):
@@ -85,12 +105,7 @@ class Renderer:
                 self.fallback_reason = str(err)
 
     def _init_egl(self):
-        import moderngl
-
-        try:
-            ctx = moderngl.create_standalone_context(backend="egl")
-        except Exception:  # noqa: BLE001 - without the -dev packages the plain names are missing
-            ctx = moderngl.create_standalone_context(backend="egl", libgl="libGL.so.1", libegl="libEGL.so.1")
+        ctx = create_egl_context()
         self._ctx = ctx
         self._prog = ctx.program(vertex_shader=_VERTEX_SHADER % {"ambient": AMBIENT}, fragment_shader=_FRAGMENT_SHADER)
         self._prog["light"].write(LIGHT.astype("f4").tobytes())

@@ -10,7 +10,7 @@ import pickle
 import numpy as np
 from PIL import Image
 
-__all__ = ["ModelNetLmdbWriter", "write_symsol_split"]
+__all__ = ["ModelNetLmdbWriter", "write_symsol_split", "write_pascal3d_record", "write_pascal3d_image_sets"]
 
 
 class ModelNetLmdbWriter:
@@ -54,3 +54,60 @@ def write_symsol_split(root: str, split: str, images: dict, rotations: dict) -> 
         for i, img in enumerate(imgs):
             Image.fromarray(img).save(os.path.join(folder, f"{name}_{i:05d}.png"))
     np.savez(os.path.join(root, split, "rotations.npz"), **{k: np.asarray(v, np.float32) for k, v in rotations.items()})
+
+
+_PASCAL_OBJECT_FIELDS = ("class", "view", "bbox", "truncated", "occluded", "difficult", "viewpoint", "cad_index")
+
+
+def write_pascal3d_record(path: str, filename: str, folder: str, database: str, size: tuple[int, int], objects: list[dict],
+                          size_field: str = "size") -> None:
+    """A PASCAL3D+ annotation ``.mat`` as the release stores it: the MATLAB struct ``record``
+    with ``filename``, ``folder``, ``database``, the image size and ``objects``, a 1 × N struct
+    array whose elements have ``class``, ``view``, ``bbox`` (x1 y1 x2 y2, 1-based inclusive
+    pixels), ``truncated``, ``occluded``, ``difficult``, ``cad_index`` and the nested struct
+    ``viewpoint`` (``azimuth``, ``azimuth_coarse``, ``elevation``, ``elevation_coarse``, ``theta``
+    in degrees, ``distance``, ``focal``, ``px``, ``py`` (1-based pixels), ``viewport``, ``error``).
+
+    ``size_field``: ``"size"`` writes the VOC struct ``size`` (width, height, depth) of the
+    release's PASCAL annotations, ``"imgsize"`` the ``[width height depth]`` vector of its
+    ImageNet ones.
+    """
+    import scipy.io
+
+    if size_field not in ("size", "imgsize"):
+        raise ValueError(f"size_field must be 'size' or 'imgsize', got {size_field!r}.")
+    objs = np.zeros((1, len(objects)), dtype=[(f, "O") for f in _PASCAL_OBJECT_FIELDS])
+    for i, obj in enumerate(objects):
+        for f in _PASCAL_OBJECT_FIELDS:
+            objs[0, i][f] = obj[f]
+    w, h = size
+    record = {"filename": filename, "folder": folder, "database": database, "objects": objs}
+    if size_field == "size":
+        record["size"] = {"width": float(w), "height": float(h), "depth": 3.0}
+    else:
+        record["imgsize"] = np.array([[w, h, 3]], dtype=np.float64)
+    scipy.io.savemat(path, {"record": record})
+
+
+def write_pascal3d_image_sets(root: str, pascal: dict, imagenet: dict) -> None:
+    """The release's image lists.
+
+    ``pascal`` ``{split: {cls: [image id]}}`` (splits ``train``, ``val``) → VOC's
+    ``PASCAL/VOCdevkit/VOC2012/ImageSets/Main/{cls}_{split}.txt``, one line per image of the
+    split, ``"<id>  1"`` where the image shows ``cls`` and ``"<id> -1"`` where it does not;
+    ``imagenet`` ``{split: {cls: [image id]}}`` → ``Image_sets/{cls}_imagenet_{split}.txt``,
+    one id per line.
+    """
+    main = os.path.join(root, "PASCAL", "VOCdevkit", "VOC2012", "ImageSets", "Main")
+    os.makedirs(main, exist_ok=True)
+    for split, per_class in pascal.items():
+        every = sorted((image_id, cls) for cls, ids in per_class.items() for image_id in ids)
+        for cls in per_class:
+            with open(os.path.join(main, f"{cls}_{split}.txt"), "w") as f:
+                f.writelines(f"{i} {' 1' if c == cls else '-1'}\n" for i, c in every)
+    sets = os.path.join(root, "Image_sets")
+    os.makedirs(sets, exist_ok=True)
+    for split, per_class in imagenet.items():
+        for cls, ids in per_class.items():
+            with open(os.path.join(sets, f"{cls}_imagenet_{split}.txt"), "w") as f:
+                f.writelines(f"{i}\n" for i in ids)
