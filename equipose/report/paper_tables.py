@@ -164,9 +164,15 @@ PAPER_TABLES = {
         "rows": {},
     },
     "pascal_methods": {
-        "caption": "Table 2 and its finer-threshold table (PASCAL3D+, ResNet-101)",
+        # on the CPU tier: the PASCAL3D+ stand-in (python -m equipose.render pascal3d-synth), ours and image2sphere
+        "run": Table("methods", cpu_extra=("method=ours,i2s",), cpu_experiment="cpu_tier_pascal", early_experiment=None,
+                     gpu_experiment="pascal_resnet101"),
+        "caption": ("Table 2 and its finer-threshold table (PASCAL3D+, ResNet-101); on the CPU tier measured on the "
+                    "PASCAL3D+ stand-in — procedural models of the 12 classes rendered in the release's layout "
+                    "(pascal3d-synth), not PASCAL3D+ — ours and image2sphere only"),
         "key": "method",
         "ref_columns": FINE,
+        "claims": [better("ours", "i2s", "median_deg"), better("ours", "i2s", "acc15")],
         "rows": {"ours": (0.153, 0.310, 0.595, 0.754, 0.892, 8.6),
                  "i2s — Klee et al.": (0.134, 0.270, 0.580, 0.716, 0.867, 9.6),
                  "ipdf — Murphy et al.": (0.102, 0.242, 0.524, 0.672, 0.838, 10.2),

@@ -47,10 +47,18 @@ __all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_ver
 
 REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
-GLANCE_ORDER = ("methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
+GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
                 "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
 _PLACEHOLDER = re.compile(r"\{([^{}\n]+)\}")
 _NOT_RUN = "not yet run"
+_NOT_IN_REGIME = "not run in this regime"
+
+
+def runs_in(table: str, regime: str) -> bool:
+    """Whether ``table`` is run in the regime ``early`` or ``tier`` (its ``run`` names an
+    experiment there; a table without a ``run`` is published from jobs run otherwise)."""
+    run = PAPER_TABLES[table].get("run")
+    return run is None or bool(run.early_experiment if regime == "early" else run.cpu_experiment)
 
 
 def _minus(x: float) -> str:
@@ -326,10 +334,14 @@ def glance_table(results: str) -> tuple[str, list]:
         j, how = shared[regime][i]
         return f" ({'the runs of' if how == 'all' else 'shares runs with'} {_claim_label(decided[0][1][j])})"
 
+    def regime_cells(d, folder, regime, i):
+        if not runs_in(d.table, regime):
+            return [_NOT_IN_REGIME, _NOT_IN_REGIME]
+        return [_gap_cell(d), verdict_cell(d, folder) + shared_note(i, regime)]
+
     for i, (e, t) in enumerate(zip(early, tier)):
-        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), _gap_cell(e),
-                 verdict_cell(e, early_folder) + shared_note(i, early_name),
-                 _gap_cell(t), verdict_cell(t, tier_folder) + shared_note(i, tier_name)]
+        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), *regime_cells(e, early_folder, early_name, i),
+                 *regime_cells(t, tier_folder, tier_name, i)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines), decided
 

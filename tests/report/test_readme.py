@@ -95,6 +95,10 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
+    # a table that is not defined in a regime says so there, not "not yet run": the PASCAL3D+ stand-in
+    # is a tier table only (its run names no early experiment)
+    line = next(row for row in table.splitlines() if row.startswith("| pascal_methods: ours < i2s, median"))
+    assert line.endswith("| not run in this regime | not run in this regime | not yet run | not yet run |")
 
 
 def test_the_changed_verdicts_are_the_claims_whose_two_regimes_disagree(tmp_path):
@@ -355,7 +359,11 @@ def test_the_front_pages_state_sentences_are_the_csvs():
     from equipose.report.readme import tier_not_yet_run
 
     readme = " ".join(open("README.md").read().split())
-    assert "Every table of `results/` is published on the tier" in readme and tier_not_yet_run("results") == "none"
+    missing = tier_not_yet_run("results")
+    if missing == "none":
+        assert "Every table of `results/` is published on the tier (" in readme
+    else:  # the tables still to land, named as the report names them
+        assert f"Every table of `results/` is published on the tier but {missing} (" in readme
     rerun = _csv("results/harmonic/methods.csv")
     landing = min(int(rerun[m]["jobs_done"]) for m in ("ours", "i2s")) < 3
     assert ("Table 1 is being re-run on the new defaults" in readme) == landing
