@@ -31,7 +31,7 @@ optimizer steps (``experiment=cpu_early_fewshot_steps``).
 """
 
 from .claims import best, better, level, worst
-from .runs import CACHE_WIGNER, REAL_MESHES_64, SYMSOL_64, Table, capped_dispatch
+from .runs import CACHE_WIGNER, PASCAL3D_SYNTH, REAL_MESHES_64, SYMSOL_64, Table, capped_dispatch
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
            "median": "median_deg", "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": "asymmetric/median_deg"}
@@ -166,7 +166,7 @@ PAPER_TABLES = {
     "pascal_methods": {
         # on the CPU tier: the PASCAL3D+ stand-in (python -m equipose.render pascal3d-synth), ours and image2sphere
         "run": Table("methods", cpu_extra=("method=ours,i2s",), cpu_experiment="cpu_tier_pascal", early_experiment=None,
-                     gpu_experiment="pascal_resnet101"),
+                     gpu_experiment="pascal_resnet101", prepare=PASCAL3D_SYNTH),
         "caption": ("Table 2 and its finer-threshold table (PASCAL3D+, ResNet-101); on the CPU tier measured on the "
                     "PASCAL3D+ stand-in — procedural models of the 12 classes rendered in the release's layout "
                     "(pascal3d-synth), not PASCAL3D+ — ours and image2sphere only"),

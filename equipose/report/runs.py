@@ -57,6 +57,9 @@ CACHE_WIGNER = ("readout.cache_wigner=true",)
 # the SYMSOL I set of the CPU tables, rendered at 64² (reused when already rendered so)
 SYMSOL_64 = (("-m", "equipose.render", "symsol", "--out", "data/symsol_64", "--image-size", "64", "--train-views", "1000",
               "--test-views", "60", "--no-progress", "--if-missing"),)
+# the PASCAL3D+ stand-in of the tier (experiment=cpu_tier_pascal), rendered once before its parallel jobs
+PASCAL3D_SYNTH = (("-m", "equipose.render", "pascal3d-synth", "--out", "data/pascal3d_synth/PASCAL3D+_release1.1",
+                   "--synthetic-out", "data/pascal3d_synth/syn_images_cropped_bkg_overlaid", "--no-progress", "--if-missing"),)
 # the real-mesh check's set (make real-meshes): ten meshes of pybullet's wheel (the realmeshes
 # extra), 700 + 100 views each at 64² (reused when already rendered from the same meshes so)
 REAL_MESHES_64 = (("-m", "equipose.render.third_party", "data/pybullet_meshes"),
