@@ -358,3 +358,20 @@ def test_models_differ_by_seed_and_keep_their_frame():
     nearest = lambda v, w: np.min(np.linalg.norm(v[:, None] - w[None], axis=-1), axis=1).max()  # noqa: E731
     assert nearest(bottle.vertices @ turn.T, bottle.vertices) < 0.05
     assert nearest(car.vertices @ turn.T, car.vertices) > 0.2
+
+
+def test_the_cli_renders_and_reuses_with_if_missing(tmp_path, capsys):
+    from equipose.render.__main__ import main
+
+    out, syn = str(tmp_path / "PASCAL3D+_release1.1"), str(tmp_path / "syn")
+    small = ["--pascal-train", "1", "--pascal-val", "1", "--imagenet-train", "1", "--imagenet-val", "1",
+             "--models-per-class", "1", "--synthetic-models-per-class", "1", "--synthetic-views-per-model", "2", "--no-progress"]
+    assert main(["pascal3d-synth", "--out", out, "--synthetic-out", syn, *small]) == 0
+    printed = capsys.readouterr().out
+    images = sum(len(os.listdir(os.path.join(out, "Images", d))) for d in os.listdir(os.path.join(out, "Images")))
+    assert images == 12 * 4 and f"'images': {images}" in printed and "'synthetic': 24" in printed
+    assert sum(len(files) for _, _, files in os.walk(syn)) == 24 + 1  # and its render.json
+    assert main(["pascal3d-synth", "--out", out, *small, "--if-missing"]) == 0
+    assert "reused" in capsys.readouterr().out
+    assert main(["pascal3d-synth", "--out", out, *small[:-1], "--pascal-val", "2", "--no-progress", "--if-missing"]) == 2
+    assert "pascal_val: 1 there, 2 asked" in capsys.readouterr().err
