@@ -42,7 +42,8 @@ from .matrix_distributions import (
     rotation_laplace_log_density,
     rotation_laplace_log_normalizer,
 )
-from .product_grid import ProductGridFactors, fourier_modes, product_grid_factors
+from .product_grid import (ProductGridFactors, fourier_modes, product_grid_factors, score_at_angles, score_coefficients,
+                           score_on_product_grid)
 from .readout import (
     READOUT_METHODS,
     Readout,
@@ -89,7 +90,8 @@ __all__ = [
     # Wigner-D
     "wigner_dim", "lmax_from_wigner_dim", "flat_wigner", "flat_wigner_from_angles", "wigner_blocks",
     "split_wigner", "rotation_from_wigner", "spherical_harmonics_alpha_beta",
-    "ProductGridFactors", "product_grid_factors", "fourier_modes",
+    "ProductGridFactors", "product_grid_factors", "fourier_modes", "score_coefficients", "score_at_angles",
+    "score_on_product_grid",
     # grids
     "GRID_KINDS", "SO3Grid", "so3_grid", "s2_healpix_grid", "s2_healpix_resolution_deg", "so3_healpix_angles",
     "so3_healpix_grid", "so3_healpix_size", "so3_healpix_resolution_deg", "so3_resolution_deg",

@@ -113,25 +113,3 @@ def running_argmax(scored_chunks) -> tuple[torch.Tensor, torch.Tensor]:
         best = torch.where(better, value, best)
         best_idx = torch.where(better, idx + start, best_idx)
     return best, best_idx
-
-
-@functools.lru_cache(maxsize=8)
-def nested_level_wigner(level: int, lmax: int, dtype: torch.dtype, device: torch.device):
-    """All points of a (coarse) level in nested indexing and their flat Wigner vectors.
-
-    Returns
-    -------
-    pixel, tilt : torch.Tensor
-        Long tensors (N,), NESTED pixel and tilt index of each point.
-    wigner_t : torch.Tensor
-        (M, N) flat Wigner vectors, component-major (ready for ``psi @ wigner_t``).
-    """
-    level = check_level(level)
-    alpha, beta, _ = _nested_s2_angles(level)
-    npix, n_gamma = alpha.shape[0], 6 * 2**level
-    pixel = torch.arange(npix).repeat(n_gamma)
-    tilt = torch.arange(n_gamma).repeat_interleave(npix)
-    gamma = tilt.to(torch.float64) * (2 * math.pi / n_gamma)
-    a, b, g = (x.to(device=device, dtype=dtype) for x in (alpha[pixel], beta[pixel], gamma))
-    w = _flat_wigner_from_angles(a, b, g, lmax)  # (N, M), a view of a contiguous (M, N) buffer
-    return pixel.to(device), tilt.to(device), w.T

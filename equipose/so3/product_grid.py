@@ -22,14 +22,17 @@ the flat image2sphere layout of length ``M = Σ_l (2l+1)²``.
 
 from __future__ import annotations
 
+import functools
+import math
 from typing import NamedTuple
 
 import torch
 
 from ._checks import check_lmax, check_tensor
-from .wigner import _tables
+from .wigner import _tables, lmax_from_wigner_dim
 
-__all__ = ["ProductGridFactors", "fourier_modes", "product_grid_factors"]
+__all__ = ["ProductGridFactors", "fourier_modes", "product_grid_factors", "score_coefficients", "score_at_angles",
+           "score_on_product_grid"]
 
 
 class ProductGridFactors(NamedTuple):
@@ -67,9 +70,18 @@ def fourier_modes(theta: torch.Tensor, lmax: int) -> torch.Tensor:
     check_tensor(theta, "theta")
     if theta.dim() != 1:
         raise ValueError(f"`theta` must have shape (n,), got {tuple(theta.shape)}.")
-    k = torch.arange(lmax + 1, dtype=theta.dtype, device=theta.device)
-    kt = theta[:, None] * k
-    return torch.cat([torch.cos(kt), torch.sin(kt[:, 1:])], dim=1)
+    return _fourier_modes(theta, lmax)
+
+
+@functools.lru_cache(maxsize=64)
+def _frequencies(lmax: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
+    return torch.arange(lmax + 1, dtype=dtype, device=device)
+
+
+def _fourier_modes(theta: torch.Tensor, lmax: int) -> torch.Tensor:
+    """:func:`fourier_modes` of angles of any shape (..., ) → (..., 2L+1), unchecked (hot paths)."""
+    kt = theta[..., None] * _frequencies(lmax, theta.dtype, theta.device)
+    return torch.cat([torch.cos(kt), torch.sin(kt[..., 1:])], dim=-1)
 
 
 def product_grid_factors(beta: torch.Tensor, lmax: int) -> ProductGridFactors:
@@ -133,3 +145,110 @@ def product_grid_factors(beta: torch.Tensor, lmax: int) -> ProductGridFactors:
     index[slots, position] = sources
     coeff[slots, position] = values
     return ProductGridFactors(index, coeff)
+
+
+# --- the score ⟨Ψ̂, Ψ(R)⟩ of a flat Wigner vector as a trigonometric polynomial of the Euler angles ---
+
+@functools.lru_cache(maxsize=16)
+def _score_tables(lmax: int, dtype: torch.dtype, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+    """``index`` (S, P) and ``coeff`` (S, P, 2L+1): slot s = (a, c) of the α and γ modes, the
+    coefficients m reaching it and their weights on the 2L+1 β modes ``fourier_modes(β)``.
+
+    Built in float64 from :func:`product_grid_factors` at the 2L+1 angles ``β_j = 2πj/(2L+1)``,
+    where the β modes form an invertible (2L+1)² matrix F: K(β_j) = B F[:, j], so B = K F⁻¹.
+    """
+    f = 2 * lmax + 1
+    beta = torch.arange(f, dtype=torch.float64) * (2 * math.pi / f)
+    factors = product_grid_factors(beta, lmax)
+    modes = fourier_modes(beta, lmax)  # (f, f): [j, q]
+    coeff = factors.coeff @ torch.linalg.inv(modes).T.contiguous()  # (S, P, f): Σ_j K[.., j] (F⁻¹)[j, q]
+    return factors.index.to(device), coeff.to(device=device, dtype=dtype)
+
+
+def score_coefficients(psi: torch.Tensor) -> torch.Tensor:
+    """The Fourier coefficients of ``g ↦ ⟨Ψ̂, flat_wigner(g)⟩`` in the Euler angles of g.
+
+    For e3nn's Y-X-Y angles (α, β, γ) of g,
+    ``⟨Ψ̂, flat_wigner_from_angles(α, β, γ)⟩ = Σ_{a,q,c} C[a, q, c] φ_a(α) φ_q(β) φ_c(γ)``
+    with ``φ = fourier_modes`` (degree L): a score of (2L+1)³ terms at any rotation, with no
+    Wigner vector built (:func:`score_at_angles`, :func:`score_on_product_grid`).
+
+    Parameters
+    ----------
+    psi : torch.Tensor
+        (B, M) flat Wigner vectors (image2sphere layout), M = Σ_{l≤L} (2l+1)².
+
+    Returns
+    -------
+    torch.Tensor
+        (B, 2L+1, 2L+1, 2L+1): C[b, a, q, c] (α mode, β mode, γ mode).
+    """
+    check_tensor(psi, "psi")
+    if psi.dim() != 2:
+        raise ValueError(f"`psi` must have shape (B, M), got {tuple(psi.shape)}.")
+    return _score_coefficients(psi, lmax_from_wigner_dim(psi.shape[-1]))
+
+
+def _score_coefficients(psi: torch.Tensor, lmax: int) -> torch.Tensor:
+    """:func:`score_coefficients` unchecked (hot paths)."""
+    f = 2 * lmax + 1
+    index, coeff = _score_tables(lmax, psi.dtype, psi.device)
+    gathered = psi[:, index]  # (B, S, P)
+    c = torch.einsum("bsp,spq->bsq", gathered, coeff)  # (B, S = a·f + c, q)
+    return c.view(-1, f, f, f).transpose(2, 3)  # (B, a, q, c)
+
+
+def score_at_angles(coeffs: torch.Tensor, alpha: torch.Tensor, beta: torch.Tensor, gamma: torch.Tensor) -> torch.Tensor:
+    """The score of :func:`score_coefficients` at per-image rotations.
+
+    Parameters
+    ----------
+    coeffs : torch.Tensor
+        (B, F, F, F), F = 2L+1.
+    alpha, beta, gamma : torch.Tensor
+        (B, n) e3nn Y-X-Y angles, radians.
+
+    Returns
+    -------
+    torch.Tensor
+        (B, n): ``⟨Ψ̂_b, flat_wigner_from_angles(α_bi, β_bi, γ_bi)⟩``.
+    """
+    b, f = coeffs.shape[0], coeffs.shape[1]
+    lmax = (f - 1) // 2
+    n = alpha.shape[1]
+    fa, fb, fc = _fourier_modes(torch.stack([alpha, beta, gamma]), lmax).unbind(0)  # (B, n, F) each
+    # Σ_q C[a, q, c] φ_q(β) → (B, n, a·c) (score_coefficients' storage is (B, a, c, q): a view)
+    t = torch.bmm(fb, coeffs.transpose(2, 3).reshape(b, f * f, f).transpose(1, 2))
+    ac = (fa[..., :, None] * fc[..., None, :]).view(b, n, f * f)
+    return (t * ac).sum(-1)
+
+
+def score_on_product_grid(coeffs: torch.Tensor, alpha: torch.Tensor, beta: torch.Tensor, gamma: torch.Tensor) -> torch.Tensor:
+    """The score of :func:`score_coefficients` on a product grid of sphere points × γ.
+
+    Parameters
+    ----------
+    coeffs : torch.Tensor
+        (B, F, F, F), F = 2L+1.
+    alpha, beta : torch.Tensor
+        (P,) the sphere points' angles, radians.
+    gamma : torch.Tensor
+        (T,) radians.
+
+    Returns
+    -------
+    torch.Tensor
+        (B, P, T): the score at (α_p, β_p, γ_t).
+    """
+    lmax = (coeffs.shape[1] - 1) // 2
+    fa, fb = _fourier_modes(alpha, lmax), _fourier_modes(beta, lmax)
+    sphere = (fa[:, :, None] * fb[:, None, :]).flatten(1)  # (P, a·q)
+    return _score_on_product_modes(coeffs, sphere, _fourier_modes(gamma, lmax))
+
+
+def _score_on_product_modes(coeffs: torch.Tensor, sphere: torch.Tensor, gamma_modes: torch.Tensor) -> torch.Tensor:
+    """:func:`score_on_product_grid` from the sphere points' α·β mode products (P, F²) and the
+    γ modes (T, F): (B, P, T)."""
+    b, f = coeffs.shape[0], coeffs.shape[1]
+    u = torch.einsum("baqc,tc->baqt", coeffs, gamma_modes).reshape(b, f * f, -1)  # (B, a·q, T)
+    return sphere @ u

@@ -14,7 +14,10 @@ whose softmax over a grid is the predicted distribution P(R | I) (see
   (symmetric objects) survive to the fine levels. Cost ≈
   ``72 · 8^start_level + 8 · top_k · (level − start_level)`` scores per image instead of
   ``72 · 8^level``; with the defaults (start 2, top-k 8) it returned the flat argmax on
-  99.6 % of noisy test vectors at level 5 (``python -m equipose.bench so3``).
+  99.6 % of noisy test vectors at level 5 (``python -m equipose.bench so3``). Each score is
+  evaluated from Ψ̂'s (2L+1)³ Fourier coefficients in the Euler angles
+  (:func:`equipose.so3.product_grid.score_coefficients`), the start level as a product of its
+  sphere points and tilts: no Wigner vector is built or cached.
 - ``"refine"`` — damped Newton ascent on the rotation manifold from a start rotation (by
   default the hierarchical result): ``R ← R exp(ω̂)``, with the gradient and Hessian in the Lie
   algebra computed exactly from ``D(R exp(ω̂)) = D(R) exp(Σ ω_k X_k)`` — no Euler angles, so
@@ -31,9 +34,10 @@ import math
 import torch
 
 from ._checks import check_level, check_lmax, check_positive_int, check_rotations, check_tensor
-from ._grid_wigner import GridSpec, GridWigner, nested_level_wigner, running_argmax
-from .grids import so3_healpix_children, so3_healpix_nested_angles
-from .rotations import angles_to_matrix
+from ._grid_wigner import GridSpec, GridWigner, running_argmax
+from .grids import _nested_s2_angles, so3_healpix_children, so3_healpix_nested_angles
+from .product_grid import _fourier_modes, _score_coefficients, _score_on_product_modes, score_at_angles
+from .rotations import _angles_to_matrix
 from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
 
 __all__ = ["Readout", "readout", "readout_flat", "readout_hierarchical", "hierarchical_argmax", "readout_refine",
@@ -167,17 +171,33 @@ def readout_hierarchical(
     rotations : (B, 3, 3), scores : (B,)
     """
     lmax = _check_psi(psi, None)
+    coeffs = _score_coefficients(psi, lmax)  # the score as a trigonometric polynomial: no Wigner vectors built
 
     def start(lv):
-        pixel, tilt, w = nested_level_wigner(lv, lmax, psi.dtype, psi.device)
-        return pixel, tilt, psi @ w
+        pixel, tilt, sphere, gamma_modes = _start_tables(lv, lmax, psi.dtype, psi.device)
+        scores = _score_on_product_modes(coeffs, sphere, gamma_modes)  # (B, P, T)
+        return pixel, tilt, scores.transpose(1, 2).reshape(psi.shape[0], -1)  # tilt-major, as (pixel, tilt)
 
     def cells(lv, pixel, tilt):
         a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
-        return torch.einsum("bm,bnm->bn", psi, _flat_wigner_from_angles(a, b, g, lmax))
+        return score_at_angles(coeffs, a, b, g)
 
     rot, score = hierarchical_argmax(start, cells, level, top_k=top_k, start_level=start_level)
     return rot.to(psi.dtype), score
+
+
+@functools.lru_cache(maxsize=32)
+def _start_tables(level: int, lmax: int, dtype: torch.dtype, device: torch.device):
+    """Every point of a level as (pixel, tilt) (N,), tilt-major, with the product-grid modes of
+    its sphere points (P, (2L+1)²) and tilts (T, 2L+1): a few hundred kB, not Wigner vectors."""
+    alpha, beta, _ = _nested_s2_angles(level)
+    npix, n_gamma = alpha.shape[0], 6 * 2**level
+    gamma = torch.arange(n_gamma, dtype=torch.float64) * (2 * math.pi / n_gamma)
+    fa, fb, fc = (_fourier_modes(x, lmax) for x in (alpha, beta, gamma))
+    sphere = (fa[:, :, None] * fb[:, None, :]).flatten(1)
+    pixel = torch.arange(npix).repeat(n_gamma)
+    tilt = torch.arange(n_gamma).repeat_interleave(npix)
+    return pixel.to(device), tilt.to(device), sphere.to(device=device, dtype=dtype), fc.to(device=device, dtype=dtype)
 
 
 @torch.no_grad()
@@ -216,7 +236,7 @@ def hierarchical_argmax(score_level, score_cells, level: int = 5, *, top_k: int 
         scores, idx = scores.topk(kk, dim=1)
         pixel, tilt = pixel.gather(1, idx), tilt.gather(1, idx)
     a, b, g = so3_healpix_nested_angles(level, pixel[:, 0], tilt[:, 0])
-    return angles_to_matrix(a, b, g), scores[:, 0]
+    return _angles_to_matrix(a, b, g), scores[:, 0]
 
 
 @functools.lru_cache(maxsize=16)

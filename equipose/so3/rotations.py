@@ -105,6 +105,20 @@ def angles_to_matrix(alpha: torch.Tensor, beta: torch.Tensor, gamma: torch.Tenso
     return o3.angles_to_matrix(alpha, beta, gamma)
 
 
+def _angles_to_matrix(alpha: torch.Tensor, beta: torch.Tensor, gamma: torch.Tensor) -> torch.Tensor:
+    """:func:`angles_to_matrix` of same-shape tensors in closed form, unchecked (hot paths)::
+
+        R_y(α) R_x(β) R_y(γ) = [[ca cg − sa cb sg,  sa sb,  ca sg + sa cb cg],
+                                [sb sg,             cb,     −sb cg          ],
+                                [−sa cg − ca cb sg, ca sb,  ca cb cg − sa sg]]
+    """
+    ca, sa, cb, sb, cg, sg = torch.cos(alpha), torch.sin(alpha), torch.cos(beta), torch.sin(beta), torch.cos(gamma), torch.sin(gamma)
+    entries = [ca * cg - sa * cb * sg, sa * sb, ca * sg + sa * cb * cg,
+               sb * sg, cb, -sb * cg,
+               -sa * cg - ca * cb * sg, ca * sb, ca * cb * cg - sa * sg]
+    return torch.stack(entries, dim=-1).reshape(*alpha.shape, 3, 3)
+
+
 def matrix_to_angles(rotations: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Rotation matrix to e3nn Y-X-Y Euler angles ``(α, β, γ)``, ``R = R_y(α) R_x(β) R_y(γ)``.
 

@@ -57,3 +57,37 @@ def test_bad_input_names_the_argument():
         so3.fourier_modes(torch.zeros(3, dtype=torch.long), 2)
     with pytest.raises(ValueError, match="lmax"):
         so3.product_grid_factors(torch.zeros(3), -1)
+
+
+@pytest.mark.parametrize("lmax", [0, 2, 6])
+def test_the_score_polynomial_is_the_inner_product_with_the_wigner_vector_float64(lmax):
+    # ⟨Ψ̂, flat_wigner(α, β, γ)⟩ from Ψ̂'s (2L+1)³ Fourier coefficients, at per-image angles and on a product grid
+    gen = torch.Generator().manual_seed(lmax)
+    psi = torch.randn(3, so3.wigner_dim(lmax), dtype=torch.float64, generator=gen)
+    coeffs = so3.score_coefficients(psi)
+    assert coeffs.shape == (3, 2 * lmax + 1, 2 * lmax + 1, 2 * lmax + 1)
+    a = 2 * math.pi * torch.rand(3, 40, dtype=torch.float64, generator=gen)
+    b = math.pi * torch.rand(3, 40, dtype=torch.float64, generator=gen)
+    g = 2 * math.pi * torch.rand(3, 40, dtype=torch.float64, generator=gen)
+    b[:, 0], b[:, 1] = 0.0, math.pi  # the poles
+    ref = torch.einsum("bm,bnm->bn", psi, so3.flat_wigner_from_angles(a, b, g, lmax))
+    assert torch.allclose(so3.score_at_angles(coeffs, a, b, g), ref, atol=1e-11)
+    pa, pb, pg = a[0, :7], b[0, :7], g[0, :5]
+    grid_ref = torch.einsum("bm,ptm->bpt", psi, so3.flat_wigner_from_angles(pa[:, None], pb[:, None], pg[None, :], lmax))
+    assert torch.allclose(so3.score_on_product_grid(coeffs, pa, pb, pg), grid_ref, atol=1e-11)
+
+
+def test_the_score_polynomial_is_exact_at_the_rotation_of_a_wigner_vector():
+    # Ψ = flat_wigner(R): the score at R is ‖Ψ‖² = M, the largest over SO(3)
+    rot = so3.random_rotations(4, generator=torch.Generator().manual_seed(3)).double()
+    psi = so3.flat_wigner(rot, 4)
+    a, b, g = so3.matrix_to_angles(rot)
+    score = so3.score_at_angles(so3.score_coefficients(psi), a[:, None], b[:, None], g[:, None])
+    assert torch.allclose(score[:, 0], torch.full((4,), float(so3.wigner_dim(4)), dtype=torch.float64), atol=1e-9)
+
+
+def test_the_score_refuses_a_psi_of_no_degree():
+    with pytest.raises(ValueError, match="psi"):
+        so3.score_coefficients(torch.zeros(2, 11))  # 1 + 9 + 1: no flat layout
+    with pytest.raises(ValueError, match=r"\(B, M\)"):
+        so3.score_coefficients(torch.zeros(9))

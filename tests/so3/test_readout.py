@@ -125,3 +125,39 @@ def test_bad_input(truth):
         so3.readout(psi, 6, "flat", 1, chunk_size=0)
     with pytest.raises(ValueError, match="non-finite"):
         so3.readout(psi * math.inf, 6)
+
+
+def test_hierarchical_walk_is_the_one_over_wigner_vectors_float64():
+    # the readout scores cells from Ψ̂'s Fourier coefficients; the same walk scoring explicit flat
+    # Wigner vectors (an independent path) lands on the same grid points with the same scores
+    from equipose.so3.grids import _nested_s2_angles
+
+    gen = torch.Generator().manual_seed(5)
+    rot = so3.random_rotations(32, generator=gen).double()
+    psi = so3.flat_wigner(rot, 6) + 0.3 * torch.randn(32, so3.wigner_dim(6), dtype=torch.float64, generator=gen)
+
+    def start(lv):
+        alpha, beta, _ = _nested_s2_angles(lv)
+        npix, n_gamma = alpha.shape[0], 6 * 2**lv
+        pixel, tilt = torch.arange(npix).repeat(n_gamma), torch.arange(n_gamma).repeat_interleave(npix)
+        a, b, g = so3.so3_healpix_nested_angles(lv, pixel, tilt)
+        return pixel, tilt, psi @ so3.flat_wigner_from_angles(a, b, g, 6).T
+
+    def cells(lv, pixel, tilt):
+        a, b, g = so3.so3_healpix_nested_angles(lv, pixel, tilt)
+        return torch.einsum("bm,bnm->bn", psi, so3.flat_wigner_from_angles(a, b, g, 6))
+
+    for start_level, top_k in ((2, 8), (1, 12)):
+        ref_rot, ref_score = so3.hierarchical_argmax(start, cells, 5, top_k=top_k, start_level=start_level)
+        got_rot, got_score = so3.readout_hierarchical(psi, 5, top_k=top_k, start_level=start_level)
+        assert torch.allclose(got_rot, ref_rot, atol=1e-12) and torch.allclose(got_score, ref_score, atol=1e-9)
+
+
+def test_the_closed_form_angles_to_matrix_is_e3nns():
+    from e3nn import o3
+
+    from equipose.so3.rotations import _angles_to_matrix
+
+    gen = torch.Generator().manual_seed(6)
+    a, b, g = (torch.rand(50, dtype=torch.float64, generator=gen) * s for s in (2 * math.pi, math.pi, 2 * math.pi))
+    assert torch.allclose(_angles_to_matrix(a, b, g), o3.angles_to_matrix(a, b, g), atol=1e-14)
