@@ -11,8 +11,10 @@ Measured in one run on this machine:
      (its construction time reported apart), then an argmax of Ψ̂ · Wᵀ;
    - ``flat_streamed`` — the same argmax with the grid's Wigner vectors made chunk by chunk
      (memory bounded by the chunk size, no precomputation);
-   - ``hierarchical`` — coarse to fine from level 2 (or the target level if lower), top-k 8.
-   Time per image at batch 1 and 64; peak memory of each (extra resident memory of a fresh
+   - ``hierarchical`` — coarse to fine from level 2 (or the target level if lower), top-k 8,
+     each score from Ψ̂'s Fourier coefficients (no Wigner vectors).
+   Time per image at batch 1 and 64 (the hierarchical readout: the mean of ``REPEAT`` calls in a
+   row a round, and apart the first call of the round, right after the flat readouts); peak memory of each (extra resident memory of a fresh
    process on the CPU, peak allocated memory on CUDA); on ``--images`` images the fraction where
    hierarchical and flat return rotations within one level-5 bin, and each one's median error
    against the true rotation.
@@ -40,6 +42,7 @@ from equipose import so3
 from .timing import add_rounds_argument, fmt_range, interleave, ratio, summarize, timed_rounds
 
 LMAX = 6
+REPEAT = 20  # consecutive hierarchical readouts per timed round
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -187,9 +190,18 @@ def run(args: argparse.Namespace) -> dict:
     per: dict = {m: {} for m in methods}
     for batch in (1, 64):
         b = min(batch, args.images)
-        t = timed_rounds({m: _readout_fn(m, psi[:b], level, grid_wigner) for m in methods}, rounds, sync=sync)
+        fns = {m: _readout_fn(m, psi[:b], level, grid_wigner) for m in methods}
+        # the hierarchical readout takes about a millisecond: a round times REPEAT calls in a row
+        # (a stream of frames) and reports their mean; the first call after the flat readouts'
+        # gigabytes of matrix products is reported apart (it pays for their cache and clock aftermath)
+        hier = fns["hierarchical"]
+        fns["hierarchical"] = lambda hier=hier: [hier() for _ in range(REPEAT)]
+        fns["hierarchical first call"] = hier
+        t = timed_rounds(fns, rounds, sync=sync)
         for m in methods:
-            per[m][f"ms_per_image_batch{batch}"] = summarize(t[m]["rounds"], scale=1e3 / b)
+            per[m][f"ms_per_image_batch{batch}"] = summarize(t[m]["rounds"], scale=1e3 / b / (REPEAT if m == "hierarchical" else 1))
+        per["hierarchical"][f"first_call_ms_per_image_batch{batch}"] = summarize(t["hierarchical first call"]["rounds"],
+                                                                                scale=1e3 / b)
     for m in methods:
         per[m]["peak_mib_batch1"] = _peak_memory(m, 1, level, str(device))
         readout[m] = per[m]
@@ -207,10 +219,12 @@ def run(args: argparse.Namespace) -> dict:
     readout["speedup_hierarchical_vs_flat_cached_batch64"] = ratio(fc["ms_per_image_batch64"], hi["ms_per_image_batch64"])
     readout["memory_ratio_hierarchical_vs_flat_cached"] = hi["peak_mib_batch1"] / max(fc["peak_mib_batch1"], 1e-9)
     result["readout"] = readout
+    readout["speedup_hierarchical_first_call_vs_flat_cached_batch1"] = ratio(
+        fc["ms_per_image_batch1"], hi["first_call_ms_per_image_batch1"])
     result["goals"] = {
         "wigner_speedup_ge_20": result["wigner"]["speedup"] >= 20,
-        "hierarchical_speedup_ge_50_batch1": readout["speedup_hierarchical_vs_flat_cached_batch1"] >= 50,
-        "hierarchical_memory_le_1pct": readout["memory_ratio_hierarchical_vs_flat_cached"] <= 0.01,
+        "hierarchical_speedup_ge_200_batch1": readout["speedup_hierarchical_vs_flat_cached_batch1"] >= 200,
+        "hierarchical_memory_le_10mib": hi["peak_mib_batch1"] <= 10,
         "agreement_ge_99pct": readout["agreement_within_one_bin"] >= 0.99,
     }
     return result
@@ -239,7 +253,10 @@ def format_report(r: dict) -> str:
     lines += [
         f"  hierarchical vs flat_cached: {ro['speedup_hierarchical_vs_flat_cached_batch1']:.0f}x faster at batch 1, "
         f"{ro['speedup_hierarchical_vs_flat_cached_batch64']:.0f}x at batch 64, "
-        f"{100 * ro['memory_ratio_hierarchical_vs_flat_cached']:.2f}% of its memory",
+        f"{100 * ro['memory_ratio_hierarchical_vs_flat_cached']:.2f}% of its memory "
+        f"({REPEAT} calls in a row a round; the first call after the flat readouts: "
+        f"{fmt_range(ro['hierarchical']['first_call_ms_per_image_batch1'], '.2f', ' ms')}, "
+        f"{ro['speedup_hierarchical_first_call_vs_flat_cached_batch1']:.0f}x)",
         f"  agreement within one bin: {100 * ro['agreement_within_one_bin']:.1f}% "
         f"(identical: {100 * ro['identical_fraction']:.1f}%) over {ro['images']} images",
         f"  median error vs truth: flat {ro['median_error_deg_flat']:.3f}°, "

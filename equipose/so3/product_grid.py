@@ -193,8 +193,7 @@ def _score_coefficients(psi: torch.Tensor, lmax: int) -> torch.Tensor:
     """:func:`score_coefficients` unchecked (hot paths)."""
     f = 2 * lmax + 1
     index, coeff = _score_tables(lmax, psi.dtype, psi.device)
-    gathered = psi[:, index]  # (B, S, P)
-    c = torch.einsum("bsp,spq->bsq", gathered, coeff)  # (B, S = a·f + c, q)
+    c = (psi[:, index, None] * coeff).sum(2)  # (B, S = a·f + c, q): Σ_p Ψ̂[index[s, p]] coeff[s, p, q]
     return c.view(-1, f, f, f).transpose(2, 3)  # (B, a, q, c)
 
 

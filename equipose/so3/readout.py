@@ -179,11 +179,19 @@ def readout_hierarchical(
         return pixel, tilt, scores.transpose(1, 2).reshape(psi.shape[0], -1)  # tilt-major, as (pixel, tilt)
 
     def cells(lv, pixel, tilt):
-        a, b, g = (x.to(psi.dtype) for x in so3_healpix_nested_angles(lv, pixel, tilt))
-        return score_at_angles(coeffs, a, b, g)
+        alpha, beta = _sphere_angles(lv, psi.dtype, psi.device)
+        gamma = tilt.to(psi.dtype) * (2 * math.pi / (6 * 2**lv))  # as so3_healpix_nested_angles
+        return score_at_angles(coeffs, alpha[pixel], beta[pixel], gamma)
 
     rot, score = hierarchical_argmax(start, cells, level, top_k=top_k, start_level=start_level)
     return rot.to(psi.dtype), score
+
+
+@functools.lru_cache(maxsize=32)
+def _sphere_angles(level: int, dtype: torch.dtype, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
+    """(α, β) of a level's sphere pixels in NESTED order, in ``dtype`` on ``device``."""
+    alpha, beta, _ = _nested_s2_angles(level)
+    return alpha.to(device=device, dtype=dtype), beta.to(device=device, dtype=dtype)
 
 
 @functools.lru_cache(maxsize=32)

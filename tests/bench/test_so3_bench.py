@@ -20,6 +20,10 @@ def test_so3_bench_cli_small(capsys):
     assert w["speedup"] == w["e3nn_s"]["median"] / w["ours_s"]["median"]  # the ratio of medians
     assert ro["speedup_hierarchical_vs_flat_cached_batch64"] == (ro["flat_cached"]["ms_per_image_batch64"]["median"]
                                                                  / ro["hierarchical"]["ms_per_image_batch64"]["median"])
+    first = ro["hierarchical"]["first_call_ms_per_image_batch1"]
+    assert len(first["rounds"]) == 2 and ro["speedup_hierarchical_first_call_vs_flat_cached_batch1"] == (
+        ro["flat_cached"]["ms_per_image_batch1"]["median"] / first["median"])
+    assert result["goals"]["hierarchical_memory_le_10mib"] == (ro["hierarchical"]["peak_mib_batch1"] <= 10)
     assert 0.0 <= ro["agreement_within_one_bin"] <= 1.0
     # exact vectors plus mild noise: both readouts land within a level-2 bin of the truth
     assert ro["median_error_deg_flat"] <= 15.0 and ro["median_error_deg_hierarchical"] <= 15.0
