@@ -14,11 +14,9 @@ from __future__ import annotations
 import math
 import textwrap
 
-import matplotlib
 import matplotlib.ticker
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 __all__ = ["bar_chart", "fewshot_curve", "glance_chart", "matching_reference"]
 
@@ -51,7 +49,8 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = plt.subplots(1, len(metrics), figsize=(max(5.0, 1.1 * len(labels)) * len(metrics) / 1.4, 4.2), squeeze=False)
+    fig = Figure(figsize=(max(5.0, 1.1 * len(labels)) * len(metrics) / 1.4, 4.2))  # no pyplot state: nothing to close
+    axes = fig.subplots(1, len(metrics), squeeze=False)
     x = list(range(len(labels)))
     for ax, (header, key) in zip(axes[0], metrics):
         means = [r.get(key, (math.nan, math.nan))[0] for r in rows]
@@ -83,7 +82,8 @@ def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path
     series : dict
         ``{method label: [(views, row), ...]}`` with aggregate rows.
     """
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 4.0), squeeze=False)
+    fig = Figure(figsize=(5.0 * len(metrics), 4.0))
+    axes = fig.subplots(1, len(metrics), squeeze=False)
     for ax, (header, key) in zip(axes[0], metrics):
         for name, points in series.items():
             points = sorted(points, key=lambda p: p[0])
@@ -129,7 +129,8 @@ def glance_chart(decided: list, path: str):
         lists in the same claim order.
     """
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
-    fig, ax = plt.subplots(figsize=(8.0, 0.26 * len(names) + 1.2))
+    fig = Figure(figsize=(8.0, 0.26 * len(names) + 1.2))
+    ax = fig.subplots()
     for (regime, claims), marker in zip(decided, "os"):
         for i, d in enumerate(claims):
             o = d.outcome
@@ -147,9 +148,9 @@ def glance_chart(decided: list, path: str):
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
     ax.set_xlabel("our gap / half-width of its 95 % interval (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
-    handles = [plt.Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
-               plt.Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
-               *(plt.Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
+    handles = [Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
+               Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
+               *(Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     ax.grid(axis="x", alpha=0.3)
     ax.set_title("Each claim: our gap in units of its 95 % interval over seeds (Welch)", fontsize=10)

@@ -197,15 +197,12 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
         write_csv(rows, paths["csv"], table)
         write_seeds_csv(rows, paths["seeds.csv"], table)
         metrics = _plot_metrics(table, rows)
-        if ref.get("curve"):
-            fig = fewshot_curve(_curves(rows, key, series), metrics, ref["caption"], paths["png"])
+        if ref.get("curve"):  # a Figure outside pyplot's state: nothing to close
+            fewshot_curve(_curves(rows, key, series), metrics, ref["caption"], paths["png"])
         else:
-            fig = bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
+            bar_chart(labels, rows, metrics, reference_rows(table), ref["caption"], paths["png"], ref.get("aliases"))
     except OSError as e:
         raise ReportError(f"cannot write {e.filename or out_dir} ({e.strerror}): pass --out a folder you can write.") from None
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
     if records:
         paths["records"] = write_records(jobs, folders, commands, out_dir, table)
     if wandb:

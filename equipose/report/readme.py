@@ -427,10 +427,7 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
         if figure:
             from .figures import glance_chart
 
-            fig = glance_chart(decided, os.path.join(results, figure))
-            import matplotlib.pyplot as plt
-
-            plt.close(fig)
+            glance_chart(decided, os.path.join(results, figure))
             block = f"![each claim's gap in units of its 95 % interval, per regime]({figure})\n\n{table}"
         text = text.replace("<!-- glance -->", block)
     header = ("<!-- written by `python -m equipose.report --readme` from README.template.md and the tables' CSVs: "
