@@ -14,14 +14,11 @@ from __future__ import annotations
 import math
 
 import matplotlib
+import numpy as np
+import torch
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import torch  # noqa: E402
-
-from equipose import so3  # noqa: E402
+from equipose import so3
 
 __all__ = ["plot_so3_distribution", "plot_prediction", "plot_error_histograms", "plot_degree_fit", "ERROR_BINS",
            "mollweide_coords", "close"]
@@ -44,7 +41,7 @@ def _draw(ax, probabilities, grid, truth=None, prediction=None, top: int = 2000)
     idx = torch.argsort(p, descending=True)[:top]
     lon, lat, tilt = mollweide_coords(grid[idx])
     size = (p[idx] / p.max()).numpy() * 200 + 1
-    cmap = plt.get_cmap(CMAP)
+    cmap = matplotlib.colormaps[CMAP]
     ax.scatter(lon, lat, s=size, c=cmap(tilt), linewidths=0, alpha=0.8, label="distribution")
     if truth is not None:
         tlon, tlat, ttilt = mollweide_coords(truth.reshape(-1, 3, 3))
@@ -59,7 +56,7 @@ def _draw(ax, probabilities, grid, truth=None, prediction=None, top: int = 2000)
 def _colour_wheel(fig, rect) -> None:
     ax = fig.add_axes(rect, projection="polar")
     theta = np.linspace(0, 2 * np.pi, 256)
-    ax.scatter(theta, np.ones_like(theta), c=plt.get_cmap(CMAP)(theta / (2 * np.pi)), s=30, linewidths=0)
+    ax.scatter(theta, np.ones_like(theta), c=matplotlib.colormaps[CMAP](theta / (2 * np.pi)), s=30, linewidths=0)
     ax.set_yticks([])
     ax.set_xticks([0, np.pi / 2, np.pi, 3 * np.pi / 2], ["0°", "90°", "180°", "270°"], fontsize=6)
     ax.set_ylim(0, 1.2)
@@ -93,7 +90,7 @@ def plot_so3_distribution(probabilities: torch.Tensor, grid: torch.Tensor, truth
         Its first axes holds the Mollweide plot, with the distribution, truths and prediction
         as its collections 0, 1, 2 (those given).
     """
-    fig = plt.figure(figsize=(8, 4.2))
+    fig = Figure(figsize=(8, 4.2))  # no pyplot state
     ax = fig.add_subplot(111, projection="mollweide")
     _draw(ax, probabilities, grid, truth, prediction, top)
     _colour_wheel(fig, [0.86, 0.05, 0.12, 0.22])
@@ -123,7 +120,7 @@ def plot_prediction(image: np.ndarray, probabilities: torch.Tensor | None, grid:
     matplotlib.figure.Figure
         Axes 0 is the image, axes 1 the Mollweide plot.
     """
-    fig = plt.figure(figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
     ax_img = fig.add_axes([0.02, 0.08, 0.25, 0.84])
     ax_img.imshow(image, cmap="gray" if image.ndim == 2 else None)
     ax_img.set_axis_off()
@@ -132,7 +129,7 @@ def plot_prediction(image: np.ndarray, probabilities: torch.Tensor | None, grid:
     ax = fig.add_axes([0.30, 0.08, 0.58, 0.84], projection="mollweide")
     if probabilities is None:
         plon, plat, ptilt = mollweide_coords(prediction.reshape(-1, 3, 3))
-        ax.scatter(plon, plat, s=220, marker="x", c=[plt.get_cmap(CMAP)(ptilt[0])], linewidths=3, label="prediction")
+        ax.scatter(plon, plat, s=220, marker="x", c=[matplotlib.colormaps[CMAP](ptilt[0])], linewidths=3, label="prediction")
         ax.grid(True, alpha=0.3)
         ax.set_xticklabels([])
     else:
@@ -165,7 +162,8 @@ def plot_error_histograms(errors, classes, class_names, path: str | None = None,
     present = [c for c in range(len(class_names)) if (classes == c).any()]
     cols = min(5, max(1, len(present)))
     rows = max(1, math.ceil(len(present) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    fig = Figure(figsize=(3.2 * cols, 2.4 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax, c in zip(axes.flat, present):
         err = errors[classes == c]
         ax.hist(err, bins=ERROR_BINS, color="tab:blue")
@@ -201,8 +199,6 @@ def plot_degree_fit(values: dict, lmax: int, path: str | None = None, prefix: st
     matplotlib.figure.Figure
         Two axes; their lines' y data are the record's values in degree order.
     """
-    from matplotlib.figure import Figure
-
     degrees = np.arange(lmax + 1)
     read = lambda m: np.array([values[f"{prefix}degree_{m}_l{l}"] for l in degrees], dtype=float)  # noqa: E731
     fig = Figure(figsize=(7.5, 3.0))
@@ -229,4 +225,6 @@ def plot_degree_fit(values: dict, lmax: int, path: str | None = None, prefix: st
 
 
 def close(fig) -> None:
-    plt.close(fig)
+    """Release a figure of this module: they are matplotlib ``Figure`` objects outside pyplot's
+    state, freed with their last reference; kept so that callers need not know."""
+    fig.clear()
