@@ -214,7 +214,7 @@ class EpochProgressLine(L.Callback):
     time — for output that goes to a file or a pipe, where the progress bar shows nothing
     (``make demo > log``)::
 
-        [equipose] epoch 3/50  step 120  train loss 0.8123  val median 45.21°  62.0 s (total 3.1 min)
+        [equipose] epoch 3/50  step 120  train loss 0.8123  val median 45.21°  62.0 s (total 3.1 min, about 49.6 min left)
 
     Parameters
     ----------
@@ -231,7 +231,8 @@ class EpochProgressLine(L.Callback):
     The training loss is the mean of the epoch's per-step losses (rank zero's batches); the
     validation median is the last value of ``monitor`` in ``trainer.callback_metrics`` (this
     epoch's validation, which Lightning runs before ``on_train_epoch_end``); "—" where no
-    validation has run yet. Only rank zero prints. An epoch in which this process ran no
+    validation has run yet. The time left is this process's mean epoch so far times the epochs
+    still to run (``trainer.max_epochs``; none is printed without it). Only rank zero prints. An epoch in which this process ran no
     training batch prints nothing: on a restart from an epoch's last checkpoint, Lightning opens
     that finished epoch again and ends it at once.
     """
@@ -240,7 +241,7 @@ class EpochProgressLine(L.Callback):
         self.always, self._stream, self.monitor = bool(always), stream, monitor
         self._losses: list[float] = []
         self._batches = 0
-        self._fit_start = self._epoch_start = None
+        self._fit_start = self._epoch_start = self._first_epoch = None
 
     @property
     def stream(self):
@@ -254,6 +255,10 @@ class EpochProgressLine(L.Callback):
 
     def on_fit_start(self, trainer, pl_module):
         self._fit_start = time.perf_counter()
+        self._first_epoch = None
+
+    def on_train_start(self, trainer, pl_module):
+        self._first_epoch = trainer.current_epoch  # a resumed run's first epoch in this process
 
     def on_train_epoch_start(self, trainer, pl_module):
         self._losses, self._batches, self._epoch_start = [], 0, time.perf_counter()
@@ -271,10 +276,15 @@ class EpochProgressLine(L.Callback):
         loss = f"{sum(self._losses) / len(self._losses):.4f}" if self._losses else "—"
         val = trainer.callback_metrics.get(self.monitor)
         val = "—" if val is None else f"{float(val):.2f}°"  # a NaN prints as nan°: not hidden
-        took = now - (self._epoch_start or now)
-        total = now - (self._fit_start or now)
+        took = now - (now if self._epoch_start is None else self._epoch_start)
+        total = now - (now if self._fit_start is None else self._fit_start)
+        left = ""
+        if trainer.max_epochs and trainer.max_epochs > 0:  # this process's mean epoch, times the epochs to go
+            done = trainer.current_epoch + 1 - (self._first_epoch or 0)
+            remaining = trainer.max_epochs - trainer.current_epoch - 1
+            left = f", about {total / max(done, 1) * remaining / 60:.1f} min left"
         return (f"[equipose] epoch {trainer.current_epoch + 1}{epochs}  step {trainer.global_step}  train loss {loss}  "
-                f"val median {val}  {took:.1f} s (total {total / 60:.1f} min)")
+                f"val median {val}  {took:.1f} s (total {total / 60:.1f} min{left})")
 
     def on_train_epoch_end(self, trainer, pl_module):
         if self._batches and self._active(trainer):

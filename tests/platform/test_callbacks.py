@@ -1,9 +1,11 @@
 """The progress line per epoch (``EpochProgressLine``): what a user sees when the output is not a terminal."""
 
 import io
+import itertools
 import re
 
 import lightning as L
+import pytest
 import torch
 from torch import nn
 
@@ -55,11 +57,28 @@ def test_one_line_per_epoch_with_the_epochs_mean_loss_and_its_validation_median(
     for epoch, line in enumerate(lines):
         mean = sum(module.losses[epoch]) / len(module.losses[epoch])  # 3 batches per epoch
         m = re.fullmatch(r"\[equipose\] epoch (\d)/2  step (\d+)  train loss ([\d.]+)  val median ([\d.]+)°  "
-                         r"([\d.]+) s \(total ([\d.]+) min\)", line)
+                         r"([\d.]+) s \(total ([\d.]+) min, about ([\d.]+) min left\)", line)
         assert m, line
         assert int(m[1]) == epoch + 1 and int(m[2]) == 3 * (epoch + 1)
         assert m[3] == f"{mean:.4f}" and float(m[4]) == 10.0 * (epoch + 1)
+        # the time left: the mean epoch so far times the epochs to go (none after the last)
+        assert float(m[7]) == pytest.approx(float(m[6]) / (epoch + 1) * (1 - epoch), abs=0.051)
     assert module.losses[0] != module.losses[1]  # the weights moved: the two means are of their own epochs
+
+
+def test_the_time_left_is_the_mean_epoch_times_the_epochs_to_go(monkeypatch):
+    # a clock that moves 90 s at every reading: the epochs take minutes, and the estimate is not 0
+    clock = itertools.count(0.0, 90.0)
+    monkeypatch.setattr("equipose.platform.callbacks.time.perf_counter", lambda: next(clock))
+    out = io.StringIO()
+    _fit(EpochProgressLine(stream=out), epochs=4)
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 4
+    for epoch, line in enumerate(lines):
+        m = re.search(r"\(total ([\d.]+) min, about ([\d.]+) min left\)$", line)
+        total, left = float(m[1]), float(m[2])
+        assert total > 0 and left == pytest.approx(total / (epoch + 1) * (3 - epoch), abs=0.051)
+    assert lines[-1].endswith("about 0.0 min left)")
 
 
 def test_on_a_terminal_it_stays_quiet_unless_asked():
