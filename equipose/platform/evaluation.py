@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import copy
 import inspect
-import json
 import os
 
 from hydra.core.hydra_config import HydraConfig
@@ -16,8 +15,9 @@ from .checkpoints import check_class_names, checkpoint_inputs, load_module, read
 from .folders import check_data_dir, check_data_root
 from .guard import guard_job
 from .module import PoseModule
-from .outputs import FinishedRunError, RunLock, check_writable, config_differences, read_record, write_hydra_files
-from .provenance import data_fingerprint, environment, resolved_config, run_info
+from .ledger import RunFolder, Settings, listed_differences
+from .outputs import FolderConflictError, check_writable, read_record, write_hydra_files
+from .provenance import data_fingerprint, environment, run_info
 from .summary import print_summary
 from .threads import apply_threads
 from .training import data_roots, loggers, output_callbacks
@@ -115,30 +115,25 @@ def _check_checkpoint_path(path: str) -> None:
         raise FileNotFoundError(f"checkpoint {path} does not exist; give ckpt_path=<run folder>/checkpoints/<name>.ckpt.")
 
 
-def _check_folder(out: str, config: dict) -> None:
+def _check_folder(out: str, settings: Settings) -> None:
     """An evaluation writes ``metrics.json`` and ``predictions.csv`` into its folder: a folder
     holding another run's results (a training run, or an evaluation of other settings) is
     refused instead of being overwritten; the same evaluation again replaces its own."""
-    path = os.path.join(out, "metrics.json")
-    if not os.path.isfile(path):
+    folder = RunFolder(out)
+    if not folder.has_record:
         return
-    try:
-        with open(path) as f:
-            done = json.load(f)
-    except (OSError, ValueError):
-        done = None
-    if not isinstance(done, dict) or not isinstance(done.get("config"), dict):
-        raise FinishedRunError(f"{out} holds a metrics.json that is not an evaluation record; nothing was changed there. "
-                               f"Evaluate into another folder (hydra.run.dir=...).")
+    done = folder.record
+    if not isinstance(done.get("config"), dict):
+        raise FolderConflictError(f"{out} holds a metrics.json that is not an evaluation record; nothing was changed there. "
+                                  f"Evaluate into another folder (hydra.run.dir=...).")
     task = done["config"].get("task")
-    if task != config.get("task"):
-        raise FinishedRunError(f"{out} holds the results of a {task} run (metrics.json, predictions.csv); nothing was changed "
-                               f"there. Evaluate into another folder (hydra.run.dir=...).")
-    diff = config_differences(done["config"], config)
+    if task != settings.config.get("task"):
+        raise FolderConflictError(f"{out} holds the results of a {task} run (metrics.json, predictions.csv); nothing was "
+                                  f"changed there. Evaluate into another folder (hydra.run.dir=...).")
+    diff = settings.differences(done)
     if diff:
-        listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:8])
-        raise FinishedRunError(f"{out} holds the results of another run ({listed}); nothing was changed there. Evaluate "
-                               f"into another folder (hydra.run.dir=...).")
+        raise FolderConflictError(f"{out} holds the results of another run ({listed_differences(diff, 8)}); nothing was "
+                                  f"changed there. Evaluate into another folder (hydra.run.dir=...).")
 
 
 @guard_job
@@ -172,8 +167,8 @@ def evaluate(cfg: DictConfig) -> dict | None:
             cfg.dataset = block
         print(f"[equipose] evaluating on the data the checkpoint was trained on ({record}): "
               f"{cfg.dataset.datamodule.get('root')} (dataset=... or dataset.datamodule.root=... to choose other data)")
-    config = resolved_config(cfg)
-    _check_folder(out, config)
+    settings = Settings.of(cfg)
+    _check_folder(out, settings)  # every check before anything is written: a refused evaluation writes nothing
     check_data_dir(OmegaConf.select(cfg, "paths.data_dir"))
     check_data_root(OmegaConf.select(cfg, "dataset.datamodule.root"))
     if cfg.dataset.class_names != "auto":
@@ -197,9 +192,10 @@ def evaluate(cfg: DictConfig) -> dict | None:
                          symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     print(_frames_line(module, cfg))
     info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config(),
-            "config": config, "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)),
+            "config": settings.config, "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)),
             **({"rendered_set": rendered} if rendered is not None else {})}
-    with RunLock(out):
+    with RunFolder(out).lock():
+        _check_folder(out, settings)  # again under the lock: another job may have written there since
         write_hydra_files(cfg, out)
         trainer = instantiate(cfg.trainer, logger=loggers(cfg) or False, callbacks=output_callbacks(info, out))
         trainer.test(module, datamodule)

@@ -11,7 +11,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from .outputs import FinishedRunError, RunLockedError, atomic_write_text
+from .outputs import FolderConflictError, RunLockedError, atomic_write_text
 from .provenance import run_info
 
 __all__ = ["guard_job", "FAILED", "FAILED_EARLIER"]
@@ -25,7 +25,7 @@ def guard_job(fn):
     In a multirun, a failing job writes ``failed.json`` into its folder (the error, its
     traceback and :func:`~equipose.platform.provenance.run_info`) and returns None, so that the
     other jobs go on and Hydra finishes the sweep; a job refused because its folder holds
-    another run or another process (:class:`FinishedRunError`, :class:`RunLockedError`) writes
+    another run or another process (:class:`~equipose.platform.outputs.FolderConflictError`, :class:`RunLockedError`) writes
     nothing there. A job that then runs again in that folder (the sweep re-run, the job resumed)
     renames the earlier attempt's report to ``failed.earlier.json`` — when it finishes, and when
     it fails again (its own report is then ``failed.json``) — so that ``failed.json`` always
@@ -42,7 +42,7 @@ def guard_job(fn):
             if not multirun:
                 raise
             out, num = HydraConfig.get().runtime.output_dir, HydraConfig.get().job.num
-            if isinstance(err, FinishedRunError | RunLockedError):  # another run's folder: write nothing into it
+            if isinstance(err, FolderConflictError | RunLockedError):  # another run's folder: write nothing into it
                 print(f"[equipose] job {num} not run: {err}")
                 return None
             try:

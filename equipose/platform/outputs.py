@@ -8,8 +8,8 @@ fingerprint of each run's configuration so that a re-run skips only what it woul
 - :func:`config_fingerprint` / :func:`config_differences` — a hash of the resolved configuration
   without the keys that do not change results (paths, ``hydra``, ``skip_if_done``, ``resume``,
   ``ckpt_path``, ``sweep_tag``, loggers, progress bar), stored in ``metrics.json``.
-- :func:`check_finished` — whether a folder holds a finished run of these settings (skip), of
-  other settings (:class:`FinishedRunError`, nothing written), or none.
+- what a job does with a folder that holds a run (skip, reuse, resume, refuse) is the run
+  ledger's (:mod:`equipose.platform.ledger`).
 - :func:`write_hydra_files` — ``<run>/.hydra/*.yaml``, written once a run passed its checks.
 """
 
@@ -22,8 +22,8 @@ import os
 import tempfile
 
 __all__ = ["default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
-           "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text", "FinishedRunError",
-           "check_finished", "write_hydra_files", "check_writable", "read_record"]
+           "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text",
+           "write_hydra_files", "check_writable", "read_record", "FolderConflictError", "FinishedRunError"]
 
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a
 # sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
@@ -108,7 +108,8 @@ def ran_these_settings(record: dict, fingerprint: str, config: dict) -> bool:
     """Whether a run's record (``metrics.json``) is of the settings ``fingerprint`` / ``config``:
     the same fingerprint, or the same comparable configuration (a record whose fingerprint
     predates a key of :data:`NEW_KEY_DEFAULTS`, or left out fewer keys, holds another fingerprint
-    for the same settings). What a re-run's skip and a shared run both mean by "the same"."""
+    for the same settings). What a re-run's skip and a shared run both mean by "the same"
+    (:class:`equipose.platform.ledger.Settings`)."""
     if record.get("config_fingerprint") == fingerprint:
         return True
     return isinstance(record.get("config"), dict) and config_differences(record["config"], config) == {}
@@ -277,56 +278,12 @@ def config_differences(old: dict, new: dict) -> dict:
     return {k: (a.get(k, "<absent>"), b.get(k, "<absent>")) for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")}
 
 
-class FinishedRunError(ValueError):
-    """The output folder holds a finished run of other settings (nothing is written there)."""
+class FolderConflictError(ValueError):
+    """A job's folder holds a run it must not touch — a finished run of other settings, an
+    unfinished one of other settings, another task's results — and nothing was written there."""
 
 
-def check_finished(skip_if_done: bool, metrics_path: str, fingerprint: str, config: dict) -> tuple[bool, dict | None]:
-    """Whether ``metrics_path``'s folder holds a finished run, and its results when it ran this
-    configuration (a skip).
-
-    Parameters
-    ----------
-    skip_if_done : bool
-        False: a finished run is re-run over (``(True, None)``).
-    metrics_path : str
-    fingerprint, config : str, dict
-        :func:`config_fingerprint` and the resolved configuration of the run asked for.
-
-    Returns
-    -------
-    (finished, results)
-        ``results`` is ``{"val", "test"}`` of the finished run when it ran these settings (the
-        same fingerprint, or the same comparable configuration: a record whose fingerprint
-        predates a key of :data:`NEW_KEY_DEFAULTS` is compared by its configuration), else None.
-
-    Raises
-    ------
-    FinishedRunError
-        The folder holds a finished run of other settings (the differing keys are named).
-    ValueError
-        The finished run has no configuration record, or its ``metrics.json`` cannot be read.
-    """
-    if not os.path.isfile(metrics_path):
-        return False, None
-    done = _read_json(metrics_path, "it is not a run record this code wrote. Move it away, or choose another folder "
-                                    "(hydra.run.dir=...).")
-    if not isinstance(done, dict) or "test" not in done:
-        return False, None
-    if not skip_if_done:
-        print(f"[equipose] skip_if_done=false: re-running over the finished run in {os.path.dirname(metrics_path)}")
-        return True, None
-    if ran_these_settings(done, fingerprint, config):
-        print(f"[equipose] {metrics_path} exists: skipping (skip_if_done=false reruns)")
-        return True, {"val": done.get("val", {}), "test": done["test"]}
-    if not isinstance(done.get("config"), dict):
-        raise ValueError(f"{metrics_path} holds a finished run without a configuration record, so it cannot be told "
-                         f"whether it ran these settings; pass skip_if_done=false to re-run it there, or choose another folder.")
-    diff = config_differences(done["config"], config)
-    listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
-    raise FinishedRunError(f"{os.path.dirname(metrics_path)} holds a finished run with other settings ({listed}). Nothing was "
-                           f"changed there. Run elsewhere (hydra.run.dir=..., or sweep_tag=... for a sweep) or pass "
-                           f"skip_if_done=false to replace it.")
+FinishedRunError = FolderConflictError  # its earlier name, kept for callers that catch it
 
 
 def check_writable(folder: str, what: str = "run folder") -> None:

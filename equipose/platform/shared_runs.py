@@ -18,7 +18,7 @@ seed, one configuration.
 - :func:`copy_finished_run` — that run copied into a job's folder (``metrics.json`` with
   ``shared_from``, its predictions, plots and checkpoints; ``times.json`` its run time).
 
-"Finished" and "the same settings" are what a re-run's skip means (:func:`check_finished`):
+"Finished" and "the same settings" are what a re-run's skip means (:mod:`equipose.platform.ledger`):
 test metrics in ``metrics.json``, and the same fingerprint or the same comparable configuration.
 """
 
@@ -50,9 +50,11 @@ REQUIRED = ("predictions.csv", os.path.join("checkpoints", "last.ckpt"))
 
 
 def _is_finished(record: dict) -> bool:
-    """Whether a run's record is a finished run's with its configuration (one being written, or
-    not one of ours, is not a candidate)."""
-    return "test" in record and isinstance(record.get("config"), dict)
+    """Whether a run's record is a finished run's (:func:`~equipose.platform.ledger.is_finished`)
+    with its configuration (one being written, or not one of ours, is not a candidate)."""
+    from .ledger import is_finished
+
+    return is_finished(record) and isinstance(record.get("config"), dict)
 
 
 def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None,

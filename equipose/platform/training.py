@@ -17,14 +17,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
 from .folders import check_data_dir, check_data_root
-from .checkpoints import LAST, AtomicCheckpointIO, check_resume, resume_path
+from .checkpoints import LAST, AtomicCheckpointIO, check_resume
 from .guard import guard_job
-from .outputs import (FinishedRunError, RunLock, check_finished, check_writable, config_differences,
-                      config_fingerprint, read_record, write_hydra_files)
-from .provenance import data_fingerprint, environment, resolved_config, run_info
+from .ledger import RunFolder, Settings, decide_training
+from .outputs import write_hydra_files
+from .provenance import data_fingerprint, environment, run_info
 from .resume import ExactResume
 from .schema import check_values
-from .shared_runs import copy_finished_run, copy_in_progress, find_finished_run
+from .shared_runs import copy_finished_run
 from .threads import apply_threads
 from .summary import print_summary
 
@@ -126,40 +126,6 @@ def _callbacks(cfg: DictConfig, with_loggers: bool, info: dict, out: str) -> lis
     return [*result, ExactResume(), *output_callbacks(info, out)]
 
 
-def _check_unfinished(cfg: DictConfig, metrics_path: str, config: dict) -> None:
-    """A folder holding an unfinished run (killed: ``metrics.json`` without test metrics, and
-    ``last.ckpt``) is resumed automatically only by the same settings; a run of other settings
-    would continue that run's checkpoint and replace its record, and is refused, naming the
-    differences. ``ckpt_path=last`` resumes it anyway (e.g. with more epochs: the differences are
-    printed); ``resume=false`` starts afresh there."""
-    out = os.path.dirname(metrics_path)
-    if not os.path.isfile(metrics_path) or not os.path.isfile(os.path.join(out, LAST)):
-        return  # nothing to resume there
-    if cfg.ckpt_path not in (None, "last") or (cfg.ckpt_path is None and not cfg.resume):
-        return  # another checkpoint, or a fresh start, asked for
-    diff = _recorded_differences(metrics_path, config)
-    if not diff:
-        return
-    listed = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in list(diff.items())[:12])
-    if cfg.ckpt_path == "last":
-        print(f"[equipose] ckpt_path=last: resuming {out} with other settings ({listed})")
-        return
-    raise FinishedRunError(f"{out} holds an unfinished run of other settings ({listed}); nothing was changed there. "
-                           f"Run elsewhere (hydra.run.dir=...), resume it as it is (ckpt_path=last), or start afresh "
-                           f"there (resume=false).")
-
-
-def _recorded_differences(metrics_path: str, config: dict) -> dict:
-    recorded = read_record(metrics_path).get("config")
-    return config_differences(recorded, config) if isinstance(recorded, dict) else {}
-
-
-def _recorded_resumes(metrics_path: str) -> list:
-    """The ``resumed`` list of an unfinished run's record (its earlier restarts), else []."""
-    recorded = read_record(metrics_path).get("resumed")
-    return list(recorded) if isinstance(recorded, list) else []
-
-
 def _last_checkpoint(trainer: L.Trainer) -> ModelCheckpoint | None:
     """The callback that writes ``checkpoints/last.ckpt``: conf/callbacks' ``last_checkpoint``
     (``monitor=None``, ``filename=last``: every validation), or a ``save_last`` one."""
@@ -188,15 +154,6 @@ def _save_last(trainer: L.Trainer, out: str) -> None:
     checkpoint.last_model_path = last
 
 
-def _records_dir(cfg: DictConfig) -> str:
-    """``paths.records_dir``, or a ValueError naming the key where the paths config has none."""
-    records = cfg.paths.get("records_dir")
-    if not records:
-        raise ValueError("reuse_records=true needs paths.records_dir (the published records, e.g. "
-                         "paths.records_dir=results/records): add it to your paths config, or set reuse_records=false.")
-    return records
-
-
 @guard_job
 def train(cfg: DictConfig) -> dict | None:
     """Train, then test the best checkpoint.
@@ -217,31 +174,24 @@ def train(cfg: DictConfig) -> dict | None:
         under ``paths.records_dir`` (its metrics only).
     """
     out = HydraConfig.get().runtime.output_dir
-    check_writable(out)
-    metrics_path = os.path.join(out, "metrics.json")
-    config = resolved_config(cfg)
-    fingerprint = config_fingerprint(config)
-    with RunLock(out):
-        finished, done = check_finished(cfg.skip_if_done, metrics_path, fingerprint, config)
-        if done is not None:
-            return done
-        if not finished:
-            _check_unfinished(cfg, metrics_path, config)
-        check_values(cfg)
-        if (cfg.reuse_runs or cfg.reuse_records) and not finished and (not os.path.isfile(os.path.join(out, LAST)) or copy_in_progress(out)):
-            records = _records_dir(cfg) if cfg.reuse_records else None
-            shared = find_finished_run(cfg.paths.log_dir, fingerprint, config, exclude=out, records_dir=records)
-            if shared is not None:
-                write_hydra_files(cfg, out)
-                info = run_info(cfg)
-                return copy_finished_run(shared, out, cfg.paths.log_dir,
-                                         {"overrides": info["overrides"], "output_dir": info["output_dir"]}, records)
+    folder = RunFolder(out)
+    folder.check_writable()
+    settings = Settings.of(cfg)
+    with folder.lock():
+        decision = decide_training(cfg, folder, settings, check=lambda: check_values(cfg))
+        if decision.action == "skip":
+            return decision.results
+        if decision.action == "reuse":
+            write_hydra_files(cfg, out)
+            info = run_info(cfg)
+            return copy_finished_run(decision.source, out, cfg.paths.log_dir,
+                                     {"overrides": info["overrides"], "output_dir": info["output_dir"]}, decision.records_dir)
         apply_threads(cfg)
         L.seed_everything(cfg.seed, workers=True)
         start = time.perf_counter()
         datamodule, module = build_training(cfg)
         timing = {"data_s": time.perf_counter() - start}
-        resume = resume_path(cfg.ckpt_path, cfg.resume, out, finished)
+        resume = decision.checkpoint
         point = None
         if resume is not None:
             point = check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
@@ -250,10 +200,10 @@ def train(cfg: DictConfig) -> dict | None:
         skipped = skipped_items(datamodule)
         for stage, counts in skipped.items():
             print(f"[equipose] {stage} split: skipped " + ", ".join(f"{n} ({reason})" for reason, n in counts.items()))
-        info = {**run_info(cfg), "config_fingerprint": fingerprint, "config": config, "skipped": skipped,
+        info = {**run_info(cfg), "config_fingerprint": settings.fingerprint, "config": settings.config, "skipped": skipped,
                 "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule))}
         if point is not None:  # every restart of this run: where it resumed, with which code
-            info["resumed"] = [*_recorded_resumes(metrics_path), {**point, "git_commit": info.get("git_commit")}]
+            info["resumed"] = [*folder.resumes, {**point, "git_commit": info.get("git_commit")}]
         trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
                               plugins=[AtomicCheckpointIO()])
         start = time.perf_counter()

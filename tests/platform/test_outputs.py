@@ -190,17 +190,17 @@ def test_every_view_of_a_rendered_folder_is_the_same_settings_as_no_selection():
 def test_a_finished_run_recorded_under_an_older_fingerprint_is_still_recognised(tmp_path):
     from omegaconf import OmegaConf
 
-    from equipose.platform.outputs import FinishedRunError, check_finished
+    from equipose.platform.ledger import FolderConflictError, RunFolder, Settings
 
     config = {"task": "train", "seed": 0, "module": {"loss": {"name": "mse"}}}
     path = tmp_path / "metrics.json"
     path.write_text(json.dumps({"test": {"median_deg": 12.0}, "config": config, "config_fingerprint": "0123456789abcdef"}))
     cfg = OmegaConf.create({"skip_if_done": True})
-    finished, done = check_finished(cfg.skip_if_done, str(path), config_fingerprint(config), config)
+    finished, done = RunFolder(str(tmp_path)).finished_run(cfg.skip_if_done, Settings(config))
     assert finished and done["test"] == {"median_deg": 12.0}
     other = {**config, "seed": 1}
-    with pytest.raises(FinishedRunError, match=r"seed: 0 there, 1 now"):
-        check_finished(cfg.skip_if_done, str(path), config_fingerprint(other), other)
+    with pytest.raises(FolderConflictError, match=r"seed: 0 there, 1 now"):
+        RunFolder(str(tmp_path)).finished_run(cfg.skip_if_done, Settings(other))
 
 
 def test_the_same_settings_are_the_same_fingerprint_or_the_same_configuration():
@@ -241,13 +241,13 @@ def test_a_runs_times_are_its_times_json_else_its_files_modification_times(tmp_p
 
 
 def test_a_cut_metrics_json_in_the_run_folder_is_named_not_skipped_or_overwritten(tmp_path):
-    from equipose.platform.outputs import check_finished
+    from equipose.platform.ledger import RunFolder, Settings
 
     path = tmp_path / "metrics.json"
     path.write_text('{"test": {"median_deg": 12.0}, "con')  # a job stopped while writing it
     config = {"task": "train", "seed": 0}
     with pytest.raises(ValueError, match=r"metrics\.json cannot be read \(JSONDecodeError.*not a run record this code wrote"):
-        check_finished(True, str(path), config_fingerprint(config), config)
+        RunFolder(str(tmp_path)).finished_run(True, Settings(config))
     assert path.read_text().endswith('"con')
 
 
