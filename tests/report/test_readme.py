@@ -338,18 +338,18 @@ def test_the_rerun_paragraphs_judgements_are_the_csvs():
 def test_the_fidelity_documents_filter_finding_is_the_csvs():
     """docs/fidelity.md's S² filter row: i2s lower with the harmonic filter than in the published
     Table 1; ours higher than the spatial filter with the readout's weights; with those weights both
-    sharper at Acc@3 and Acc@5 than the published Table 1, ours at Acc@5 within 0.01 of the spatial
-    filter with the readout's weights."""
+    sharper at Acc@3 and Acc@5 than the published Table 1, ours at Acc@5 sharper than the spatial
+    filter with the readout's weights, by less than 0.02."""
     text = " ".join(open("docs/fidelity.md").read().split())
     assert "image2sphere trains to a lower asymmetric median with it than with the spatial filter" in text
-    assert "and ours at Acc@5 about as sharp as with the spatial filter and the readout's weights (within 0.01 of it)" in text
+    assert "and ours at Acc@5 a little sharper than with the spatial filter and the readout's weights (by about 0.01, under 0.02)" in text
     new, old, weights = (_csv(f"results/{p}.csv") for p in ("harmonic/methods", "methods", "weights"))
     value = lambda rows, row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
     assert value(new, "i2s", "asymmetric median") < value(old, "i2s", "asymmetric median")
     assert value(new, "ours", "asymmetric median") > value(weights, "uniform", "asymmetric median")
     for col in ("Acc@3", "Acc@5"):
         assert value(new, "ours", col) > value(old, "ours", col) and value(new, "i2s", col) > value(old, "i2s", col)
-    assert abs(value(new, "ours", "Acc@5") - value(weights, "uniform", "Acc@5")) < 0.01
+    assert 0 < value(new, "ours", "Acc@5") - value(weights, "uniform", "Acc@5") < 0.02
 
 
 def test_the_front_pages_state_sentences_are_the_csvs():
@@ -369,8 +369,8 @@ def test_the_front_pages_state_sentences_are_the_csvs():
     assert ("Table 1 is being re-run on the new defaults" in readme) == landing
     if not landing:  # the re-run's sentence: its numbers, "ahead in every seed" and the verdict are the CSVs'
         m = re.search(r"Table 1 is re-run on the new defaults at (\d) seeds .*?: ours ([\d.]+) ± ([\d.]+)°, image2sphere "
-                      r"([\d.]+) ± ([\d.]+)° on the asymmetric median, image2sphere ahead in every seed but the 95 % "
-                      r"interval of the gap still holding zero", readme)
+                      r"([\d.]+) ± ([\d.]+)° on the asymmetric median, image2sphere ahead in every seed (but|and) the 95 % "
+                      r"interval of the gap (still holding zero|excluding zero)", readme)
         assert m, "the front page's Table 1 re-run sentence is missing"
         assert int(m[1]) == min(int(rerun[k]["jobs_done"]) for k in ("ours", "i2s"))
         for k, mean, std in (("ours", m[2], m[3]), ("i2s", m[4], m[5])):
@@ -381,7 +381,9 @@ def test_the_front_pages_state_sentences_are_the_csvs():
             for r in csv.DictReader(f):
                 seeds.setdefault(r["setting"], {})[r["seed"]] = float(r["asymmetric median"])
         assert all(seeds["i2s"][s] < seeds["ours"][s] for s in seeds["ours"])
-        assert fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", "results") == "**inconclusive**"
+        verdict = fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", "results")
+        # the interval's words are the verdict's: holding zero = inconclusive, excluding it = does not hold
+        assert verdict == {"still holding zero": "**inconclusive**", "excluding zero": "**does not hold**"}[m[7]]
 
 
 def test_claims_on_the_same_runs_are_marked_and_counted_once():
