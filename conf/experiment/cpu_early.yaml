@@ -21,11 +21,7 @@ loss:
 trainer:
   max_epochs: 3
 dataset:
-  datamodule:
-    root: ${paths.data_dir}/modelnet10_synth_${image_size}
+  datamodule:               # version 1 of the models in data/modelnet10_synth_<size>: the dataset's defaults
     render:
-      models_version: 1
-      models_per_class: 20
       test_models_per_class: 3
       train_views: 50
-      test_views: 20

@@ -10,9 +10,7 @@ name: cpu_tier
 dataset:
   datamodule:
     root: ${paths.data_dir}/modelnet10_synth_v2_${image_size}
-    render:
+    render:                  # 20 models a class and 20 test views: the dataset's defaults
       models_version: 2      # desks, monitors and sofas with the parts that tell front from back
-      models_per_class: 20
       test_models_per_class: 3
       train_views: 50
-      test_views: 20

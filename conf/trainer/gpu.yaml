@@ -5,5 +5,4 @@ defaults:
   - cpu
   - _self_
 accelerator: gpu
-devices: 1
 precision: bf16-mixed

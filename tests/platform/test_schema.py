@@ -388,3 +388,61 @@ def test_group_files_set_no_key_to_the_schemas_default(group, schema):
         own = OmegaConf.to_container(OmegaConf.load(path))
         repeated = {k: v for k, v in own.items() if k != "name" and k in defaults and defaults[k] == v}
         assert not repeated, f"{path} repeats the {schema} defaults {repeated}"
+
+
+def _group_file(group: str, name: str) -> dict:
+    """conf/<group>/<name>.yaml flattened, with the files of the same group its defaults list
+    merged under it (a dataset file on another dataset file's settings)."""
+    from equipose.platform.outputs import flatten_config
+
+    own = OmegaConf.to_container(OmegaConf.load(f"{CONF}/{group}/{name}.yaml"))
+    merged: dict = {}
+    for base in own.get("defaults", []):
+        if isinstance(base, str) and base != "_self_" and not base.startswith("/"):
+            merged.update(_group_file(group, base))
+    merged.update(flatten_config({k: v for k, v in own.items() if k != "defaults"}))
+    return merged
+
+
+def test_group_files_on_another_file_of_their_group_pin_only_what_differs():
+    """A dataset file built on another (modelnet10_synth and meshes on modelnet10, symsol2 on
+    symsol1, the few-shot set on modelnet10) sets no key to the value its base gives it."""
+    import glob
+
+    from equipose.platform.outputs import flatten_config
+
+    on_a_base = 0
+    for path in sorted(glob.glob(f"{CONF}/*/*.yaml")):
+        group, name = path.split("/")[-2], os.path.basename(path)[:-5]
+        own = OmegaConf.to_container(OmegaConf.load(path))
+        bases = [b for b in own.get("defaults", []) if isinstance(b, str) and b != "_self_"
+                 and os.path.isfile(f"{CONF}/{group}/{b}.yaml")]
+        for base in bases:
+            on_a_base += 1
+            inherited = _group_file(group, base)
+            own_keys = flatten_config({k: v for k, v in own.items() if k != "defaults"})
+            repeated = {k: v for k, v in own_keys.items() if k in inherited and inherited[k] == v}
+            assert not repeated, f"{path} repeats {repeated} of {group}/{base}"
+    assert on_a_base >= 4
+
+
+def test_experiments_pin_nothing_their_dataset_choice_gives():
+    """An experiment that picks a dataset (``override /dataset: X``) sets no ``dataset.*`` key to
+    the value dataset/X (with its bases) already gives it."""
+    import glob
+
+    from equipose.platform.outputs import flatten_config
+
+    checked = 0
+    for path in sorted(glob.glob(f"{CONF}/experiment/*.yaml")):
+        own = OmegaConf.to_container(OmegaConf.load(path))
+        choice = next((next(iter(d.values())) for d in own.get("defaults", [])
+                       if isinstance(d, dict) and next(iter(d)) == "override /dataset"), None)
+        if choice is None or "dataset" not in own:
+            continue
+        checked += 1
+        given = {f"dataset.{k}": v for k, v in _group_file("dataset", choice).items()}
+        pinned = flatten_config({"dataset": own["dataset"]})
+        repeated = {k: v for k, v in pinned.items() if k in given and given[k] == v}
+        assert not repeated, f"{path} repeats {repeated} of dataset/{choice}"
+    assert checked >= 6
