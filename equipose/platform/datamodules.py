@@ -283,7 +283,11 @@ class SymsolDataModule(_Base):
 class Pascal3DDataModule(_Base):
     """PASCAL3D+ with optional RenderForCNN images; validation holds out real annotated images
     (the synthetic ones stay in training). Labels are computed from the viewpoints as
-    object-to-camera rotations, so ``label_frame`` can only be ``object_to_camera``."""
+    object-to-camera rotations, so ``label_frame`` can only be ``object_to_camera``.
+
+    ``stand_in=True`` renders the PASCAL3D+-layout stand-in into ``root`` (and RenderForCNN's
+    layout into ``synthetic_root``) on first use, with ``render`` (keyword arguments of
+    :func:`equipose.render.pascal_job.render_pascal3d_synth`) — see :meth:`prepare_data`."""
 
     def __init__(self, root: str, classes=None, image_size: int = 224, synthetic_root: str | None = None,
                  synthetic_ratio: float = 0.75, augment: bool = True, normalize: str = "imagenet", batch_size: int = 64,

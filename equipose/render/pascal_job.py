@@ -81,7 +81,19 @@ def _view_name(azimuth: float) -> str:
 
 
 def render_annotated_image(renderer, model, rng):
-    """One annotated image: (RGB (H, W, 3) uint8, the object's record fields)."""
+    """One annotated image of ``model`` at a viewpoint drawn from the release's distribution.
+
+    Returns
+    -------
+    image : (H, W, 3) uint8
+        One of :data:`IMAGE_SIZES`, the object composited over clutter (and a foreground block
+        where it is occluded).
+    fields : dict or None
+        The object's record fields — ``view``, ``bbox`` (x1 y1 x2 y2, 1-based inclusive, of its
+        visible pixels), ``truncated``, ``occluded``, ``difficult`` and ``viewpoint`` (azimuth,
+        elevation, theta in degrees, distance, focal, px, py 1-based, viewport) — or None where
+        nothing of it is visible.
+    """
     width, height = IMAGE_SIZES[int(rng.integers(len(IMAGE_SIZES)))]
     azimuth, elevation, theta = _viewpoint(rng)
     small = rng.random() < 0.05
@@ -132,7 +144,9 @@ def render_annotated_image(renderer, model, rng):
 
 
 def render_synthetic_image(renderer, model, rng):
-    """One RenderForCNN image at integer (azimuth, elevation, theta): RGB uint8 cropped to the object."""
+    """One RenderForCNN image: ``(RGB (h, w, 3) uint8, (azimuth, elevation, theta))`` — integer
+    degrees, as its file name records them — centred on a 128² canvas at distance 3, cropped to
+    the object with a small margin and overlaid on clutter."""
     azimuth, elevation, theta = _viewpoint(rng)
     azimuth, elevation, theta = int(round(azimuth)) % 360, int(round(elevation)), int(round(theta))
     n = _SYNTHETIC_CANVAS
@@ -215,6 +229,9 @@ def render_pascal3d_synth(out: str, synthetic_out: str | None = None, pascal_tra
 
 
 def write_annotated_image(root, cls, source, image_id, image, obj, cad_index):
+    """``Images/<cls>_<source>/<id>.{jpg,JPEG}`` and its ``Annotations/…/<id>.mat`` record, the
+    object (``obj``: :func:`render_annotated_image`'s fields; None: an image without one) of class
+    ``cls`` showing CAD model ``cad_index`` (1-based)."""
     ext = "jpg" if source == "pascal" else "JPEG"
     folder = f"{cls}_{source}"
     for sub in ("Images", "Annotations"):
