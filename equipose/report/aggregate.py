@@ -15,6 +15,7 @@ from collections import defaultdict
 from equipose.platform.outputs import HOW_A_JOB_RUNS, run_times
 
 from .errors import ReportError
+from .formatting import table_number
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
 __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "format_markdown", "write_csv", "write_seeds_csv",
@@ -244,16 +245,6 @@ def _label(setting: tuple, key: str | None, series: str | None = None) -> str:
     return value if curve is None else f"{value} ({curve})"
 
 
-def _number(key: str, value: float, std: float | None = None) -> str:
-    """Accuracies to 4 decimals, angles in degrees to 2, other figures (log-likelihoods) to 2."""
-    if value is None or math.isnan(value):
-        return "n/a"
-    if key.endswith("deg"):
-        return f"{value:.2f}°" + ("" if std is None else f" ± {std:.2f}")
-    digits = 4 if key.split("/")[-1].startswith("acc") else 2
-    return f"{value:.{digits}f}" + ("" if std is None else f" ± {std:.{digits}f}")
-
-
 def _present(rows, columns: dict) -> dict:
     """The columns, less the asymmetric class means where no job of ours recorded them (a
     release without symmetry records); a column some job recorded as NaN stays (it reads "n/a",
@@ -298,7 +289,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
     lines.append("| setting | source | jobs | " + " | ".join(columns) + " |" + (" min / run |" if wall else ""))
     lines.append("|---|---|---|" + "---|" * (len(columns) + wall))
     for r in rows:  # a standard deviation only where there are two values or more
-        cells = [_number(k, r.get(k, (math.nan, math.nan))[0],
+        cells = [table_number(k, r.get(k, (math.nan, math.nan))[0],
                          r.get(k, (math.nan, math.nan))[1] if len(r.get("values", {}).get(k, [0, 0])) > 1 else None)
                  for k in columns.values()]
         status = f"{r['done']}/{r['jobs']}" + (f" ({r['failed']} failed)" if r["failed"] else "") + \
@@ -307,7 +298,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
             cells.append(f"{_minutes_per_run(r):.1f}" if r["done"] else "n/a")
         lines.append(f"| {_label(r['setting'], key, series)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():
-        cells = [_number(k, values.get(k, math.nan)) for k in columns.values()]
+        cells = [table_number(k, values.get(k, math.nan)) for k in columns.values()]
         lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

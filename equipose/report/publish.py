@@ -24,6 +24,7 @@ from .aggregate import (_label, _present, _setting, _value, aggregate, format_ma
                         write_csv, write_seeds_csv)
 from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
+from .formatting import shown_path
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .pooling import check_labels, check_pooling, environments
 from .records import copies_own_record, folder_names, record_folders, records_dir, write_records
@@ -164,8 +165,8 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     seeds = sorted({s for r in rows for s in r["seeds"]})
     columns = _present(rows, table_columns(table))
     notes = nan_notes(rows, columns, label)
-    invocation = invocation or (f"python -m equipose.report {' '.join(_shown(f) for f in folders)} --table {table} "
-                                f"--out {_shown(out_dir)}")
+    invocation = invocation or (f"python -m equipose.report {' '.join(shown_path(f) for f in folders)} --table {table} "
+                                f"--out {shown_path(out_dir)}")
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
              *(f"- command: `{command}`" for command in commands),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
@@ -222,9 +223,9 @@ def _check_no_other_records(jobs: list[dict], folders: list[str], out_dir: str, 
     kept |= {str(j["shared_record"]).split("/")[1] for j in jobs if str(j.get("shared_record", "")).startswith(f"{table}/")}
     others = sorted(existing - kept)
     if others:
-        shown = ", ".join(_shown(os.path.join(root, n)) for n in others)
+        shown = ", ".join(shown_path(os.path.join(root, n)) for n in others)
         raise ReportError(f"{shown}: records of {table} published from another sweep, which publishing "
-                          f"{', '.join(_shown(f) for f in folders)} into {_shown(out_dir)} would delete. Pass those "
+                          f"{', '.join(shown_path(f) for f in folders)} into {shown_path(out_dir)} would delete. Pass those "
                           f"folders too to pool them, or --replace to replace them with these.")
 
 
@@ -236,13 +237,7 @@ def publish_from_records(table: str, out_dir: str, **kw) -> dict:
         raise ReportError(f"no records of the table {table} under {records_dir(out_dir, table)}: publish it from its run "
                           f"folders first (python -m equipose.report <folders> --table {table} --out {out_dir}).")
     return publish(folders, table, out_dir, records=False,
-                   invocation=f"python -m equipose.report --from-records --table {table} --out {_shown(out_dir)}", **kw)
-
-
-def _shown(path: str) -> str:
-    """A path as the markdown states it: relative to the working directory, or its name."""
-    rel = os.path.relpath(path)
-    return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(path))
+                   invocation=f"python -m equipose.report --from-records --table {table} --out {shown_path(out_dir)}", **kw)
 
 
 def _order(label: str):

@@ -39,6 +39,7 @@ import os
 import re
 
 from .errors import ReportError
+from .formatting import minus, paper_number, readme_number, readme_unit
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .verdicts import decide, read_table, sweep_rows
 
@@ -59,42 +60,6 @@ def runs_in(table: str, regime: str) -> bool:
     experiment there; a table without a ``run`` is published from jobs run otherwise)."""
     run = PAPER_TABLES[table].get("run")
     return run is None or bool(run.early_experiment if regime == "early" else run.cpu_experiment)
-
-
-def _minus(x: float) -> str:
-    return x.replace("-", "−") if isinstance(x, str) else x
-
-
-def _digits(header: str) -> int:
-    """Angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods to 0.01."""
-    return 1 if "median" in header else 3 if header.startswith(("Acc", "asymmetric Acc")) else 2
-
-
-def _unit(header: str) -> str:
-    return "°" if "median" in header else ""
-
-
-def number(header: str, value: float, std: float | None = None, digits: int | None = None, signed: bool = False) -> str:
-    """A figure of the README: angles (medians) to 0.1°, accuracies to 0.001, log-likelihoods
-    to 0.01 (:func:`_digits`), ``± std`` where given; minus signs as "−"; "n/a" for NaN."""
-    if value is None or math.isnan(value):
-        return "n/a"
-    d = _digits(header) if digits is None else digits
-    text = f"{value:+.{d}f}" if signed else f"{value:.{d}f}"
-    if std is not None and not math.isnan(std):
-        text += f" ± {std:.{d}f}"
-    return _minus(text + _unit(header))
-
-
-def _paper_number(v: float, header: str, digits: int | None = None) -> str:
-    """A paper figure as the paper prints it: its own decimals (accuracies at least 3)."""
-    if digits is not None:
-        return f"{v:.{digits}f}"
-    text = f"{v:.4f}".rstrip("0").rstrip(".")
-    if header.startswith(("Acc", "asymmetric Acc")):
-        decimals = len(text.partition(".")[2])
-        text = f"{v:.{max(3, decimals)}f}"
-    return text
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -126,7 +91,7 @@ def _value(results: str, body: str, source: str) -> str:
         if row not in refs or key is None or key not in refs[row]:
             raise ReportError(f"{source}: the placeholder {{{body}}}: the paper's {table} table has no value at row {row!r}, "
                               f"column {header!r} (rows: {', '.join(refs)}).")
-        return _minus(_paper_number(refs[row][key], header, digits)) + _unit(header)
+        return minus(paper_number(refs[row][key], header, digits)) + readme_unit(header)
     published = read_table(os.path.join(results, folder), table)
     if published is None:
         if folder == "":
@@ -156,7 +121,7 @@ def _value(results: str, body: str, source: str) -> str:
         a, b = (x.strip() for x in row.split(" minus ", 1))
         # one seed's difference (the same seed of both rows), else the difference of the means
         diff = seed_value(a) - seed_value(b) if seed is not None else stat(a).mean - stat(b).mean
-        text = number(header, abs(diff) if "abs" in opts else diff, digits=digits)
+        text = readme_number(header, abs(diff) if "abs" in opts else diff, digits=digits)
         bound = next((o.split()[1] for o in opts if o.startswith("within ")), None)
         says = next((o.removeprefix("says ").split(" / ") for o in opts if o.startswith("says ")), None)
         if says is not None and (bound is None or len(says) != 2):
@@ -173,22 +138,22 @@ def _value(results: str, body: str, source: str) -> str:
                                       f"that column's value).")
                 return says[0] if abs(diff) <= limit else says[1]
             if not math.isnan(diff):
-                text += f" ({'within' if abs(diff) <= limit else 'more than'} {number(header, limit, digits=digits)})"
+                text += f" ({'within' if abs(diff) <= limit else 'more than'} {readme_number(header, limit, digits=digits)})"
         return text
     s = stat(row)
     if seed is not None:
-        return number(header, seed_value(row), digits=digits)
+        return readme_number(header, seed_value(row), digits=digits)
     if "seeds" in opts:
         values = published.seeds.get(row, {}).get(header, {})
         if not values:
             raise ReportError(f"{source}: the placeholder {{{body}}}: row {row!r}, column {header!r} has no per-seed values in "
                               f"{published.path[:-4]}.seeds.csv: re-publish the table.")
-        return _and([number(header, values[k], digits=digits) for k in sorted(values, key=int)])
+        return _and([readme_number(header, values[k], digits=digits) for k in sorted(values, key=int)])
     if "n" in opts:
         return str(s.n)
     if "std" in opts:
-        return number(header, s.std, digits=digits).removesuffix("°")
-    return number(header, s.mean, s.std if s.n >= 2 and "mean" not in opts else None, digits=digits)
+        return readme_number(header, s.std, digits=digits).removesuffix("°")
+    return readme_number(header, s.mean, s.std if s.n >= 2 and "mean" not in opts else None, digits=digits)
 
 
 def _verdict(results: str, body: str, source: str) -> str:
@@ -298,14 +263,14 @@ def _gap_cell(d, interval: bool = True) -> str:
         return _NOT_RUN
     if o.verdict == "insufficient":
         return f"— ({o.why})"
-    return number(d.header, o.gap, signed=True) + (f" ± {number(d.header, o.half_width)}" if interval else "")
+    return readme_number(d.header, o.gap, signed=True) + (f" ± {readme_number(d.header, o.half_width)}" if interval else "")
 
 
 def _paper_cell(d) -> str:
     if d.claim.paper is None or math.isnan(d.paper_gap):
         return d.claim.note or "—"
     header = d.header.removeprefix("asymmetric ")  # the paper's figures at their own precision
-    return number(header, d.paper_gap, signed=True, digits=4 if header.startswith("Acc") else 2)
+    return readme_number(header, d.paper_gap, signed=True, digits=4 if header.startswith("Acc") else 2)
 
 
 def glance_table(results: str) -> tuple[str, list]:

@@ -31,6 +31,7 @@ import tempfile
 import yaml
 
 from .errors import ReportError
+from .formatting import shown_path
 
 __all__ = ["write_records", "record_folders", "folder_names", "records_dir", "copies_own_record"]
 
@@ -78,11 +79,6 @@ def _position(folder: str) -> float:
     return position if isinstance(position, int) and not isinstance(position, bool) else float("inf")
 
 
-def _display(folder: str) -> str:
-    rel = os.path.relpath(folder)
-    return rel if not rel.startswith("..") else os.path.basename(os.path.normpath(folder))
-
-
 def _recorded_output_dir(text: str) -> str | None:
     """The ``output_dir`` a job's metrics.json / failed.json recorded (the folder as the job saw
     it: another checkout or a link can differ from the folder the report reads)."""
@@ -127,7 +123,7 @@ def _ran_in(folder: str) -> str:
     """Where a sweep ran: a records folder (published again with new seeds) keeps the folder its
     ``sweep.json`` recorded, a run folder is shown as it is read."""
     recorded = _sweep_field(folder, "folder")
-    return recorded if isinstance(recorded, str) and recorded else _display(folder)
+    return recorded if isinstance(recorded, str) and recorded else shown_path(folder)
 
 
 def copies_own_record(job: dict, table: str) -> bool:
