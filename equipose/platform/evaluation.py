@@ -15,7 +15,7 @@ from .checkpoints import check_class_names, checkpoint_inputs, load_module, read
 from .folders import check_data_dir, check_data_root
 from .guard import guard_job
 from .module import PoseModule
-from .ledger import RunFolder, Settings, listed_differences
+from .ledger import METRICS, RunFolder, Settings, listed_differences
 from .outputs import FolderConflictError, check_writable, read_record, write_hydra_files
 from .provenance import data_fingerprint, environment, run_info
 from .summary import print_summary
@@ -75,7 +75,7 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     ValueError
         The record's dataset block does not fit this version's dataset settings (a record of
         older code): naming the record and the way to choose the data outright."""
-    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), "metrics.json")
+    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), METRICS)
     config = read_record(record).get("config")
     config = config if isinstance(config, dict) else {}
     trained = config.get("dataset") if config.get("task") == "train" else None

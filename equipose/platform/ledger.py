@@ -22,14 +22,12 @@ from dataclasses import dataclass
 from omegaconf import DictConfig
 
 from .checkpoints import LAST, resume_path
-from .outputs import (FinishedRunError, FolderConflictError, RunLock, check_writable, config_differences, config_fingerprint,
+from .outputs import (METRICS, FinishedRunError, FolderConflictError, RunLock, check_writable, config_differences, config_fingerprint,
                       ran_these_settings, read_record)
 from .provenance import resolved_config
 
 __all__ = ["METRICS", "LAST", "RunFolder", "Settings", "Decision", "decide_training", "listed_differences",
            "FolderConflictError", "FinishedRunError", "is_finished"]
-
-METRICS = "metrics.json"  # a run's record: its configuration, metrics, times and provenance
 
 
 def is_finished(record: dict) -> bool:

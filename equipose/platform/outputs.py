@@ -21,9 +21,11 @@ import json
 import os
 import tempfile
 
-__all__ = ["default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
+__all__ = ["METRICS", "default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
            "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text",
            "write_hydra_files", "check_writable", "read_record", "FolderConflictError", "FinishedRunError"]
+
+METRICS = "metrics.json"  # a run's record: its configuration, metrics, times and provenance
 
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a
 # sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
@@ -98,7 +100,7 @@ def run_times(folder: str) -> tuple[float | None, float | None]:
             raise ValueError(f"{recorded} is not {{\"start\": seconds, \"end\": seconds}}: re-run the job, or move its "
                              f"folder out of the sweep.")
         return data.get("start"), data.get("end")
-    start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, "metrics.json")
+    start, end = os.path.join(folder, ".hydra", "config.yaml"), os.path.join(folder, METRICS)
     if not (os.path.isfile(start) and os.path.isfile(end)):
         return None, None
     return os.path.getmtime(start), os.path.getmtime(end)

@@ -29,7 +29,7 @@ import json
 import os
 import shutil
 
-from .outputs import atomic_write_text, ran_these_settings, read_record, run_times
+from .outputs import METRICS, atomic_write_text, ran_these_settings, read_record, run_times
 
 __all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS", "RECORD_PATTERN"]
 
@@ -189,7 +189,7 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict, rec
     """
     from lightning.pytorch.utilities.rank_zero import rank_zero_only
 
-    with open(os.path.join(src, "metrics.json")) as f:
+    with open(os.path.join(src, METRICS)) as f:
         record = json.load(f)
     if getattr(rank_zero_only, "rank", 0) != 0:  # the other processes of a multi-process run write nothing
         return {"val": record.get("val", {}), "test": record["test"]}
@@ -210,7 +210,7 @@ def copy_finished_run(src: str, dst: str, log_dir: str, record_fields: dict, rec
     record = {**record, **record_fields, "shared_from": os.path.relpath(src, log_dir)}
     if records_dir is not None and not _outside(src, records_dir):
         record["shared_record"] = os.path.relpath(os.path.realpath(src), os.path.realpath(records_dir))
-    atomic_write_text(os.path.join(dst, "metrics.json"), json.dumps(record, indent=2, default=str))
+    atomic_write_text(os.path.join(dst, METRICS), json.dumps(record, indent=2, default=str))
     print(f"[equipose] the same settings finished in {src}: copied here instead of training again "
           f"(reuse_runs=false{' reuse_records=false' if _outside(src, log_dir) else ''} trains)")
     return {"val": record.get("val", {}), "test": record["test"]}

@@ -19,7 +19,7 @@ from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
 from .folders import check_data_dir, check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume
 from .guard import guard_job
-from .ledger import RunFolder, Settings, decide_training
+from .ledger import METRICS, RunFolder, Settings, decide_training
 from .outputs import write_hydra_files
 from .provenance import data_fingerprint, environment, run_info
 from .resume import ExactResume
@@ -113,7 +113,7 @@ def loggers(cfg: DictConfig) -> list:
 def output_callbacks(info: dict, out: str) -> list:
     """``metrics.json``, ``predictions.csv`` and (Wigner-D models) ``degree_fit.png`` in the run
     folder (every train and eval run)."""
-    return [MetricsJson(os.path.join(out, "metrics.json"), info), PredictionsCsv(os.path.join(out, "predictions.csv")),
+    return [MetricsJson(os.path.join(out, METRICS), info), PredictionsCsv(os.path.join(out, "predictions.csv")),
             DegreeFitPlot(os.path.join(out, "degree_fit.png"))]
 
 

@@ -12,7 +12,7 @@ import math
 import os
 from collections import defaultdict
 
-from equipose.platform.outputs import HOW_A_JOB_RUNS, run_times
+from equipose.platform.outputs import HOW_A_JOB_RUNS, METRICS, run_times
 
 from .errors import ReportError
 from .formatting import table_number
@@ -87,7 +87,7 @@ def load_jobs(folder: str) -> list[dict]:
         path = os.path.join(folder, name)
         if not os.path.isdir(path):
             continue
-        for fname, status in (("metrics.json", "done"), ("failed.json", "failed")):
+        for fname, status in ((METRICS, "done"), ("failed.json", "failed")):
             f = os.path.join(path, fname)
             if os.path.isfile(f):
                 data = read_json(f)

@@ -30,6 +30,8 @@ import tempfile
 
 import yaml
 
+from equipose.platform.outputs import METRICS
+
 from .errors import ReportError
 from .formatting import shown_path
 
@@ -140,7 +142,7 @@ def _own_record(job: dict, root: str, table: str) -> str | None:
         return None
     folder = os.path.normpath(os.path.join(os.path.dirname(root), job["shared_record"]))
     inside = not os.path.relpath(folder, root).startswith("..")
-    return folder if inside and os.path.isfile(os.path.join(folder, "metrics.json")) else None
+    return folder if inside and os.path.isfile(os.path.join(folder, METRICS)) else None
 
 
 def write_records(jobs: list[dict], folders: list[str], commands: list[str], out_dir: str, table: str) -> str:
@@ -173,7 +175,7 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
             shutil.copytree(own, dst)
             continue
         os.makedirs(dst)
-        fname = j.get("file") or ("failed.json" if j["status"] == "failed" else "metrics.json")
+        fname = j.get("file") or ("failed.json" if j["status"] == "failed" else METRICS)
         with open(os.path.join(src, fname)) as f:
             text = f.read()
         with open(os.path.join(dst, fname), "w") as f:
