@@ -30,8 +30,16 @@ views per CAD model with no reference rows, and ``fewshot_steps`` the same sweep
 optimizer steps (``experiment=cpu_early_fewshot_steps``).
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+
 from .claims import best, better, level, worst
 from .runs import CACHE_WIGNER, PASCAL3D_SYNTH, REAL_MESHES_64, SYMSOL_64, Table, capped_dispatch
+
+__all__ = ["PaperTable", "PAPER_TABLES", "table_columns", "reference_rows", "paper_label", "table_claims", "COLUMNS", "SHORT",
+           "FINE", "ASYMMETRIC"]
 
 COLUMNS = {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
            "median": "median_deg", "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": "asymmetric/median_deg"}
@@ -44,7 +52,57 @@ YARDSTICK = ("seeds", "μ ± σ")  # the recipe's seed spread: the yardstick of 
 TIER_COLUMNS = {"Acc@15": "acc15", "Acc@30": "acc30", "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15",
                 "asymmetric Acc@30": "asymmetric/acc30", "asymmetric median": ASYMMETRIC, "asymmetric ≥150°": "asymmetric/flip150"}
 
-PAPER_TABLES = {
+@dataclass(frozen=True)
+class PaperTable(Mapping):
+    """One published table (the module docstring says what each field means).
+
+    Read as a mapping of the fields it was given (``spec["caption"]``, ``spec.get("claims", [])``,
+    ``"run" in spec``), so that a field it does not set reads as absent; built with
+    :meth:`of`, which refuses an unknown field by name.
+    """
+
+    caption: str
+    key: str | None
+    rows: dict = field(default_factory=dict)
+    run: Table | None = None
+    claims: tuple = ()
+    columns: dict | None = None
+    ref_columns: tuple | None = None
+    aliases: dict | None = None
+    per_seed: bool = False
+    curve: bool = False
+    series: str | None = None
+    wall: bool = False
+    environment: tuple | None = None
+    command: str | None = None
+    yardstick: tuple | None = None
+    given: frozenset = field(default=frozenset(), repr=False, compare=False)
+
+    @classmethod
+    def of(cls, **spec) -> PaperTable:
+        names = {f.name for f in fields(cls)} - {"given"}
+        unknown = sorted(set(spec) - names)
+        if unknown:
+            raise TypeError(f"unknown PaperTable field(s) {unknown}; known: {sorted(names)}.")
+        return cls(**spec, given=frozenset(spec))
+
+    def __getitem__(self, name: str):
+        if name not in self.given:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __iter__(self):
+        return iter(sorted(self.given))
+
+    def __len__(self) -> int:
+        return len(self.given)
+
+    def replace(self, **changes) -> PaperTable:
+        """A copy with ``changes`` (fields given too)."""
+        return PaperTable.of(**{**dict(self), **changes})
+
+
+_SPECS = {
     "parametrization": {
         "run": Table("parametrization", early_more_seeds=(("model/head=wigner,rotmat", "seed=3,4"),)),
         "caption": "Table 3: output parametrizations",
@@ -325,6 +383,7 @@ PAPER_TABLES = {
         "rows": {"mse": (-8.88, 4.51, -7.64, -23.52), "dist": (4.84, 3.74, 5.18, 5.61), "joint": (6.20, 6.66, 5.85, 6.11)},
     },
 }
+PAPER_TABLES = {name: PaperTable.of(**spec) for name, spec in _SPECS.items()}
 
 
 def table_columns(table: str | None) -> dict:

@@ -48,7 +48,7 @@ def test_claims_of_rows_the_sweep_has_not_run_yet_are_insufficient_naming_the_ro
 
 
 def test_a_claim_naming_a_metric_its_table_lacks_is_an_error_naming_both(tmp_path, monkeypatch):
-    monkeypatch.setitem(PAPER_TABLES["loss"], "claims", [better("mse", "l1", "acc7")])
+    monkeypatch.setitem(PAPER_TABLES, "loss", PAPER_TABLES["loss"].replace(claims=[better("mse", "l1", "acc7")]))
     with pytest.raises(ReportError, match=r"the claim 'mse > l1, acc7' of the table loss names the metric acc7, which the table loss"):
         decide("loss", str(tmp_path))
 
@@ -133,7 +133,7 @@ def test_a_claim_on_a_row_of_the_sweep_not_run_yet_is_insufficient_and_a_typo_an
     decided = decide("weights", str(tmp_path / "out"))
     assert {d.outcome.verdict for d in decided} == {"insufficient"} and all("degree1_heavy" in d.outcome.why for d in decided)
     claims = [better("paper", "degree_one_heavy", "acc15", paper=None)]
-    monkeypatch.setitem(paper_tables.PAPER_TABLES, "weights", {**paper_tables.PAPER_TABLES["weights"], "claims": claims})
+    monkeypatch.setitem(paper_tables.PAPER_TABLES, "weights", paper_tables.PAPER_TABLES["weights"].replace(claims=claims))
     with pytest.raises(ReportError, match="degree_one_heavy"):
         decide("weights", str(tmp_path / "out"))
 
@@ -211,3 +211,16 @@ def test_a_row_whose_jobs_started_and_none_finished_is_not_called_not_run_yet(tm
     d = {d.claim.name(d.header): d for d in decide("convergence_methods", str(tmp_path))}["42 (ours) < 42 (i2s), asymmetric median"]
     assert d.outcome.why == "42 (ours) not run yet"  # no job at all: not run yet
     assert decided["14 (ours) < 14 (i2s), asymmetric median"].outcome.verdict == "inconclusive"
+
+
+def test_a_paper_table_is_typed_reads_as_the_fields_it_sets_and_refuses_an_unknown_one():
+    from equipose.report.paper_tables import PaperTable
+
+    spec = PAPER_TABLES["methods"]
+    assert isinstance(spec, PaperTable) and spec.caption == spec["caption"] and spec.run.sweep == "methods"
+    assert "aliases" not in spec and spec.get("aliases", {}) == {} and "claims" in spec
+    with pytest.raises(KeyError):
+        spec["aliases"]
+    assert dict(spec.replace(wall=True))["wall"] is True and "wall" not in spec  # a copy; the table is frozen
+    with pytest.raises(TypeError, match=r"unknown PaperTable field\(s\) \['colums'\]"):
+        PaperTable.of(caption="x", key="k", colums={})
