@@ -19,7 +19,7 @@ from .formatting import table_number
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 
 __all__ = ["load_jobs", "load_folders", "aggregate", "environment_label", "format_markdown", "write_csv", "write_seeds_csv",
-           "job_wall_seconds", "read_json", "nan_notes"]
+           "job_wall_seconds", "read_json", "nan_notes", "row_label", "present_columns", "job_setting", "override_value"]
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:
@@ -112,12 +112,12 @@ def load_folders(folders: list[str], per_seed: bool = False, environment: tuple 
     """The jobs of several multirun folders of one table (:func:`load_jobs` of each): a sweep and
     the sweeps that added seeds to some of its rows. A finished (setting, seed) may come from one
     folder only: two runs of it would be averaged as two seeds. ``per_seed``, ``environment``:
-    as :func:`_setting`."""
+    as :func:`job_setting`."""
     jobs, seen = [], {}
     for folder in folders:
         for job in load_jobs(folder):
             if job["status"] == "done":
-                key = (_setting(job, per_seed, environment), _seed(job))
+                key = (job_setting(job, per_seed, environment), _seed(job))
                 if key in seen and not seen[key].startswith(os.path.join(folder, "")):
                     raise ReportError(f"seed {key[1]} of the setting {' '.join(key[0]) or '(defaults)'} is in both "
                                      f"{seen[key]} and {job['dir']}: report each (setting, seed) from one folder.")
@@ -153,7 +153,7 @@ def environment_label(job: dict, fields: tuple) -> str:
     return " · ".join(parts)
 
 
-def _setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
+def job_setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
     """A job's row key: its overrides less the seed and those that say how it ran
     (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted. ``per_seed``: the seed kept (one
     row per seed, the 5-trial table); ``environment``: fields of the job's recorded environment
@@ -202,12 +202,12 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False, environmen
     (seeds) of each test metric in ``columns`` (metrics.json test keys; default: every column
     of every paper table), with ``values`` (the per-seed numbers) and ``wall_s`` (summed).
     ``per_seed``: one row per seed instead (the 5-trial table); ``environment``: one row per
-    recorded environment too (:func:`_setting`)."""
+    recorded environment too (:func:`job_setting`)."""
     if columns is None:
         columns = sorted({k for t in [None, *PAPER_TABLES] for k in table_columns(t).values()})
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for job in jobs:
-        groups[_setting(job, per_seed, environment)].append(job)
+        groups[job_setting(job, per_seed, environment)].append(job)
     rows = []
     for setting, members in groups.items():
         done = sorted((j for j in members if j["status"] == "done"), key=_seed_order)  # values in the order of "seeds"
@@ -224,7 +224,7 @@ def aggregate(jobs: list[dict], columns=None, per_seed: bool = False, environmen
     return rows
 
 
-def _value(setting: tuple, key: str) -> str | None:
+def override_value(setting: tuple, key: str) -> str | None:
     """The value of the setting's ``key=`` override (``True``/``False`` as YAML spells them), or None."""
     for o in setting:
         if o.split("=")[0] == key:
@@ -233,19 +233,19 @@ def _value(setting: tuple, key: str) -> str | None:
     return None
 
 
-def _label(setting: tuple, key: str | None, series: str | None = None) -> str:
+def row_label(setting: tuple, key: str | None, series: str | None = None) -> str:
     """The row's name: the value of its ``key`` override (booleans spelled as in YAML — Hydra
     records ``true`` as ``True`` — so that they meet the paper's rows), else all its overrides;
     with ``series`` (a table whose rows are points of several curves, e.g. the few-shot views of
     each method) the curve's value follows in parentheses: ``3 (i2s)``."""
-    value = _value(setting, key) if key is not None else None
+    value = override_value(setting, key) if key is not None else None
     if value is None:
         return " ".join(setting) or "(defaults)"
-    curve = _value(setting, series) if series is not None else None
+    curve = override_value(setting, series) if series is not None else None
     return value if curve is None else f"{value} ({curve})"
 
 
-def _present(rows, columns: dict) -> dict:
+def present_columns(rows, columns: dict) -> dict:
     """The columns, less the asymmetric class means where no job of ours recorded them (a
     release without symmetry records); a column some job recorded as NaN stays (it reads "n/a",
     with a note)."""
@@ -277,7 +277,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
     :data:`~equipose.report.paper_tables.PAPER_TABLES`), whose reference rows follow ours.
     Columns no row of ours has (the asymmetric class means of a release without symmetry
     records) are left out."""
-    columns = _present(rows, table_columns(table))
+    columns = present_columns(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key, series = (ref["key"], ref.get("series")) if ref else (None, None)
     rows = _with_trial_summary(rows, ref)
@@ -296,7 +296,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
             (f" ({r['running']} running)" if r.get("running") else "")
         if wall:
             cells.append(f"{_minutes_per_run(r):.1f}" if r["done"] else "n/a")
-        lines.append(f"| {_label(r['setting'], key, series)} | ours | {status} | " + " | ".join(cells) + " |")
+        lines.append(f"| {row_label(r['setting'], key, series)} | ours | {status} | " + " | ".join(cells) + " |")
     for label, values in reference_rows(table).items():
         cells = [table_number(k, values.get(k, math.nan)) for k in columns.values()]
         lines.append(f"| {label} | paper | | " + " | ".join(cells) + " |")
@@ -306,7 +306,7 @@ def format_markdown(rows: list[dict], table: str | None = None) -> str:
 def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
     """The table of :func:`format_markdown` as CSV: mean and std columns per metric, and the
     seeds each row averages."""
-    columns = _present(rows, table_columns(table))
+    columns = present_columns(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key, series = (ref["key"], ref.get("series")) if ref else (None, None)
     rows = _with_trial_summary(rows, ref)
@@ -317,7 +317,7 @@ def write_csv(rows: list[dict], path: str, table: str | None = None) -> None:
                     *(["min_per_run"] if wall else [])])
         for r in rows:
             minutes = [_minutes_per_run(r)] if wall else []
-            w.writerow([_label(r["setting"], key, series), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
+            w.writerow([row_label(r["setting"], key, series), "ours", r["done"], r["jobs"], " ".join(map(str, r.get("seeds", []))),
                         *[x for k in columns.values() for x in r.get(k, (math.nan, math.nan))], *minutes])
         for label, values in reference_rows(table).items():
             w.writerow([label, "paper", "", "", "", *[x for k in columns.values() for x in (values.get(k, ""), "")]])
@@ -327,7 +327,7 @@ def write_seeds_csv(rows: list[dict], path: str, table: str | None = None) -> No
     """The per-seed values of every metric of the table, one line per finished job: ``setting``
     (the row's label), ``seed``, ``job`` (its sweep folder and job number) and one column per
     metric header (as in the table's CSV, without ``_mean``)."""
-    columns = _present(rows, table_columns(table))
+    columns = present_columns(rows, table_columns(table))
     ref = PAPER_TABLES.get(table) if table else None
     key, series = (ref["key"], ref.get("series")) if ref else (None, None)
     with open(path, "w", newline="") as f:
@@ -336,5 +336,5 @@ def write_seeds_csv(rows: list[dict], path: str, table: str | None = None) -> No
         for r in rows:
             for j in r.get("members", []):
                 job = f"{os.path.basename(os.path.dirname(j['dir']))}/{j['job']}"
-                w.writerow([_label(r["setting"], key, series), _seed(j), job,
+                w.writerow([row_label(r["setting"], key, series), _seed(j), job,
                             *(_as_float(j["test"][k]) if k in j["test"] else "" for k in columns.values())])

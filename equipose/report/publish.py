@@ -20,8 +20,8 @@ import os
 
 from omegaconf import OmegaConf
 
-from .aggregate import (_label, _present, _setting, _value, aggregate, format_markdown, load_folders, nan_notes, read_json,
-                        write_csv, write_seeds_csv)
+from .aggregate import (aggregate, format_markdown, job_setting, load_folders, nan_notes, override_value, present_columns,
+                        read_json, row_label, write_csv, write_seeds_csv)
 from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .formatting import shown_path
@@ -56,7 +56,7 @@ def table_rows(folders: list[str], table: str | None, allow_mixed_data: bool = F
     ref = PAPER_TABLES[table] if table else {}
     per_seed, environment = bool(ref.get("per_seed")), tuple(ref.get("environment", ()))
     jobs = load_folders(folders, per_seed=per_seed, environment=environment)
-    check_pooling(jobs, lambda j: _setting(j, per_seed, environment), allow_mixed_data,
+    check_pooling(jobs, lambda j: job_setting(j, per_seed, environment), allow_mixed_data,
                   row_key=(ref.get("key"), ref.get("series")))
     return jobs, aggregate(jobs, per_seed=per_seed, environment=environment)
 
@@ -148,7 +148,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     if records and not replace:
         _check_no_other_records(jobs, folders, out_dir, table)
     key, series = ref["key"], ref.get("series")
-    label = lambda r: _label(r["setting"], key, series)  # noqa: E731
+    label = lambda r: row_label(r["setting"], key, series)  # noqa: E731
     check_labels(rows, label)
     rows.sort(key=lambda r: _order(label(r)))
     labels = [label(r) for r in rows]
@@ -163,7 +163,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
     spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]
     seeds = sorted({s for r in rows for s in r["seeds"]})
-    columns = _present(rows, table_columns(table))
+    columns = present_columns(rows, table_columns(table))
     notes = nan_notes(rows, columns, label)
     invocation = invocation or (f"python -m equipose.report {' '.join(shown_path(f) for f in folders)} --table {table} "
                                 f"--out {shown_path(out_dir)}")
@@ -255,8 +255,8 @@ def _curves(rows: list[dict], key: str, series: str | None) -> dict:
     ``series`` (``ours`` where a row does not set it: the recipe's method)."""
     curves: dict = {}
     for r in rows:
-        name = (_value(r["setting"], series) if series else None) or "ours"
-        curves.setdefault(name, []).append((float(_value(r["setting"], key)), r))
+        name = (override_value(r["setting"], series) if series else None) or "ours"
+        curves.setdefault(name, []).append((float(override_value(r["setting"], key)), r))
     return curves
 
 

@@ -26,14 +26,14 @@ def test_bar_chart_bars_are_the_means_and_the_diamonds_the_paper(tmp_path):
 def test_a_boolean_sweep_meets_the_paper_rows_in_the_table_and_the_figure(tmp_path):
     from equipose.report.figures import bar_chart
     from equipose.report.paper_tables import reference_rows
-    from equipose.report.publish import _label
+    from equipose.report.aggregate import row_label
 
     for n, (flag, acc15) in enumerate([("True", 0.30), ("False", 0.10)]):  # how Hydra records model.equivariant=true
         job(tmp_path, n, [f"model.equivariant={flag}", "seed=0"], {**metrics_of(30.0), "acc15": acc15})
     rows = aggregate(load_jobs(str(tmp_path)))
     text = format_markdown(rows, "equivariant")
     assert "| true | ours | 1/1 |" in text and "| false | ours | 1/1 |" in text and "| True |" not in text
-    labels = [_label(r["setting"], "model.equivariant") for r in rows]
+    labels = [row_label(r["setting"], "model.equivariant") for r in rows]
     fig = bar_chart(labels, rows, [("Acc@15", "acc15")], reference_rows("equivariant"), "t", str(tmp_path / "f.png"))
     (diamonds,) = [line for line in fig.axes[0].lines if line.get_marker() == "D"]
     assert list(diamonds.get_ydata()) == [0.6807, 0.1056]  # the paper's equivariant and non-equivariant rows
