@@ -3,6 +3,7 @@ here and compared with the CSV), the verdicts computed, the tier's columns "not 
 its table exists."""
 
 import csv
+import os
 import re
 import shutil
 
@@ -364,6 +365,10 @@ def test_the_front_pages_state_sentences_are_the_csvs():
         assert "Every table of `results/` is published on the tier (" in readme
     else:  # the tables still to land, named as the report names them
         assert f"Every table of `results/` is published on the tier but {missing} (" in readme
+    # "still landing" while a row of the stand-in's table has fewer than the tier's 3 seeds
+    pascal = _csv("results/pascal_methods.csv") if os.path.isfile("results/pascal_methods.csv") else {}
+    landing = bool(pascal) and min(int(r["jobs_done"]) for r in pascal.values()) < 3
+    assert ("the PASCAL3D+ stand-in's, pascal_methods, is still landing" in readme) == landing
     rerun = _csv("results/harmonic/methods.csv")
     landing = min(int(rerun[m]["jobs_done"]) for m in ("ours", "i2s")) < 3
     assert ("Table 1 is being re-run on the new defaults" in readme) == landing
