@@ -413,3 +413,16 @@ def test_claims_on_the_same_runs_are_marked_and_counted_once():
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in tier]
     fewshot = names.index("fewshot: 50 (ours) < 50 (i2s), asymmetric median")
     assert same_runs(tier)[fewshot] == (names.index("methods: ours < i2s, asymmetric median"), "all")
+
+
+def test_the_stand_ins_paragraph_says_what_its_csv_does():
+    """results/README.md's PASCAL3D+ stand-in paragraph: "ours ahead on the mean" on both claims'
+    columns, and "intervals that hold zero" while both verdicts are inconclusive."""
+    text = " ".join(open("results/README.md").read().split())
+    rows = _csv("results/pascal_methods.csv")
+    mean = lambda row, col: float(rows[row][f"{col}_mean"])  # noqa: E731
+    ahead = mean("ours", "median") < mean("i2s", "median") and mean("ours", "Acc@15") > mean("i2s", "Acc@15")
+    assert ("ours ahead on the mean, in the paper's direction" in text) == ahead
+    verdicts = {fill("{verdict:pascal_methods:ours < i2s, median}", "results"),
+                fill("{verdict:pascal_methods:ours > i2s, Acc@15}", "results")}
+    assert ("with intervals that hold zero" in text) == (verdicts == {"**inconclusive**"})
