@@ -310,26 +310,17 @@ class Pascal3DDataModule(_Base):
         ``render.json`` (the real release) is used as it is and never written into."""
         if not self.stand_in:
             return
-        from equipose.render.jobs import MANIFEST, manifest_differences, read_manifest
+        from equipose.render.jobs import read_manifest
         from equipose.render.pascal_job import pascal3d_synth_settings, render_pascal3d_synth
 
-        wanted = pascal3d_synth_settings(**self.render)
         synthetic = self.synthetic["synthetic_root"]
-        if not (os.path.isdir(self.root) and os.listdir(self.root)):
-            if synthetic is not None and os.path.isdir(synthetic) and os.listdir(synthetic):
-                synthetic = None  # RenderForCNN images are there already: the release's stand-in alone
-            render_pascal3d_synth(self.root, synthetic, progress=False, **self.render)
-            return
-        found = read_manifest(self.root)
-        if found is None:
-            return  # not a stand-in: a release, read as it is (Pascal3D checks its layout)
-        diff = manifest_differences(found, wanted)
-        if diff:
-            details = ", ".join(f"{k}: {a!r} on disk, {b!r} asked" for k, (a, b) in diff.items())
-            raise ValueError(f"{self.root} holds the PASCAL3D+ stand-in rendered with other settings ({details}; see "
-                             f"{os.path.join(self.root, MANIFEST)}). Delete it (and {synthetic}) to re-render it, or set "
-                             f"dataset.datamodule.root to another folder.")
-        if synthetic is not None and not os.path.isdir(synthetic):
+        rendered = os.path.isdir(self.root) and bool(os.listdir(self.root))
+        if not rendered and synthetic is not None and os.path.isdir(synthetic) and os.listdir(synthetic):
+            synthetic = None  # RenderForCNN images are there already: the release's stand-in alone
+        # a release there (no render.json) is read as it is: Pascal3D checks its layout
+        render_or_check(self.root, rendered, lambda root, **kw: render_pascal3d_synth(root, synthetic, progress=False, **kw),
+                        pascal3d_synth_settings(**self.render), self.render)
+        if rendered and read_manifest(self.root) is not None and synthetic is not None and not os.path.isdir(synthetic):
             raise FileNotFoundError(f"{self.root} holds the PASCAL3D+ stand-in but its RenderForCNN images "
                                     f"(dataset.datamodule.synthetic_root={synthetic}) are missing: delete {self.root} to "
                                     f"render both, or set dataset.datamodule.synthetic_root=null to train without them.")

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .camera import AMBIENT, LIGHT
-from .renderer import BACKENDS, _face_arrays, create_egl_context
+from .renderer import _face_arrays, choose_backend, create_egl_context
 
 __all__ = ["PerspectiveRenderer"]
 
@@ -60,19 +60,8 @@ class PerspectiveRenderer:
     """
 
     def __init__(self, backend: str = "auto"):
-        if backend not in BACKENDS:
-            raise ValueError(f"`backend` must be one of {BACKENDS}, got {backend!r}.")
         self._ctx, self._fbos = None, {}
-        self.backend, self.fallback_reason = "trimesh", None
-        if backend in ("auto", "egl"):
-            try:
-                self._init_egl()
-                self.backend = "egl"
-            except Exception as err:  # noqa: BLE001 - any EGL failure means: fall back
-                if backend == "egl":
-                    raise RuntimeError(f"EGL rendering is unavailable ({err}); use backend='trimesh' or install "
-                                       f"libegl1, libegl-mesa0 and libgl1-mesa-dri.") from err
-                self.fallback_reason = str(err)
+        self.backend, self.fallback_reason = choose_backend(backend, self._init_egl)
 
     def _init_egl(self):
         ctx = self._ctx = create_egl_context()

@@ -17,7 +17,7 @@ import numpy as np
 
 from .camera import AMBIENT, LIGHT, normalize_vertices
 
-__all__ = ["Renderer", "BACKENDS", "create_egl_context"]
+__all__ = ["Renderer", "BACKENDS", "choose_backend", "create_egl_context"]
 
 BACKENDS = ("auto", "egl", "trimesh")
 
@@ -44,6 +44,24 @@ in vec3 v_color;
 out vec4 f_color;
 void main() { f_color = vec4(v_color, 1.0); }
 """
+
+
+def choose_backend(backend: str, init_egl) -> tuple[str, str | None]:
+    """``(backend, fallback_reason)`` of a renderer asked for ``backend``: ``"egl"`` when
+    ``init_egl()`` succeeds, else ``"trimesh"`` with the reason (``"auto"``), or a RuntimeError
+    naming the packages to install (``"egl"``)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"`backend` must be one of {BACKENDS}, got {backend!r}.")
+    if backend == "trimesh":
+        return "trimesh", None
+    try:
+        init_egl()
+    except Exception as err:  # noqa: BLE001 - any EGL failure means: fall back
+        if backend == "egl":
+            raise RuntimeError(f"EGL rendering is unavailable ({err}); use backend='trimesh' or install "
+                               f"libegl1, libegl-mesa0 and libgl1-mesa-dri.") from err
+        return "trimesh", str(err)
+    return "egl", None
 
 
 def create_egl_context():
@@ -88,21 +106,9 @@ class Renderer:
     """
 
     def __init__(self, size: int = 224, backend: str = "auto", background: float = 0.0):
-        if backend not in BACKENDS:
-            raise ValueError(f"`backend` must be one of {BACKENDS}, got {backend!r}.")
         self.size, self.background = size, background
         self._ctx = None
-        self.backend = "trimesh"
-        self.fallback_reason = None
-        if backend in ("auto", "egl"):
-            try:
-                self._init_egl()
-                self.backend = "egl"
-            except Exception as err:  # noqa: BLE001 - any EGL failure means: fall back
-                if backend == "egl":
-                    raise RuntimeError(f"EGL rendering is unavailable ({err}); use backend='trimesh' or install "
-                                       f"libegl1, libegl-mesa0 and libgl1-mesa-dri.") from err
-                self.fallback_reason = str(err)
+        self.backend, self.fallback_reason = choose_backend(backend, self._init_egl)
 
     def _init_egl(self):
         ctx = create_egl_context()

@@ -12,7 +12,6 @@ memory is ``O(chunk_size · M)`` whatever N is. A grid is given as
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Iterator
 from typing import Union
@@ -20,7 +19,7 @@ from typing import Union
 import torch
 
 from ._checks import check_level, check_positive_int, check_rotations
-from .grids import SO3Grid, _nested_s2_angles, _ring_s2_angles
+from .grids import SO3Grid, _ring_s2_angles
 from .rotations import angles_to_matrix
 from .wigner import _flat_wigner_from_angles, flat_wigner, wigner_dim
 

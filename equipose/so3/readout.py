@@ -38,7 +38,7 @@ from ._grid_wigner import GridSpec, GridWigner, running_argmax
 from .grids import _nested_s2_angles, so3_healpix_children, so3_healpix_nested_angles
 from .product_grid import _fourier_modes, _score_coefficients, _score_on_product_modes, score_at_angles
 from .rotations import _angles_to_matrix
-from .wigner import _flat_wigner_from_angles, _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
+from .wigner import _so3_generators_f64, flat_wigner, lmax_from_wigner_dim, split_wigner
 
 __all__ = ["Readout", "readout", "readout_flat", "readout_hierarchical", "hierarchical_argmax", "readout_refine",
            "READOUT_METHODS"]

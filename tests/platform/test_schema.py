@@ -413,7 +413,7 @@ def test_group_files_on_another_file_of_their_group_pin_only_what_differs():
 
     on_a_base = 0
     for path in sorted(glob.glob(f"{CONF}/*/*.yaml")):
-        group, name = path.split("/")[-2], os.path.basename(path)[:-5]
+        group = path.split("/")[-2]
         own = OmegaConf.to_container(OmegaConf.load(path))
         bases = [b for b in own.get("defaults", []) if isinstance(b, str) and b != "_self_"
                  and os.path.isfile(f"{CONF}/{group}/{b}.yaml")]

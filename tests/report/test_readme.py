@@ -3,6 +3,7 @@ here and compared with the CSV), the verdicts computed, the tier's columns "not 
 its table exists."""
 
 import csv
+import math
 import os
 import re
 import shutil
@@ -426,3 +427,20 @@ def test_the_stand_ins_paragraph_says_what_its_csv_does():
     verdicts = {fill("{verdict:pascal_methods:ours < i2s, median}", "results"),
                 fill("{verdict:pascal_methods:ours > i2s, Acc@15}", "results")}
     assert ("with intervals that hold zero" in text) == (verdicts == {"**inconclusive**"})
+
+
+def test_the_front_pages_tier_job_minutes_are_the_records():
+    """README.md's "20–40 minutes a run on one core since the separable activation" spans the
+    training time (``timing.fit_s``) of the tier jobs measured at that speed: Table 1's seeds 3 and 4
+    (results/harmonic/records/methods/cpu_tier-methods-37b65465), as docs/benchmarks.md quotes them."""
+    import glob
+    import json
+
+    readme = " ".join(open("README.md").read().split())
+    m = re.search(r"14 epochs, (\d+)–(\d+) minutes a run on one core since the separable activation", readme)
+    assert m, "the tier's run time is missing from README.md"
+    minutes = [json.load(open(p))["timing"]["fit_s"] / 60
+               for p in glob.glob("results/harmonic/records/methods/cpu_tier-methods-37b65465/*/metrics.json")]
+    assert len(minutes) == 4
+    assert int(m[1]) <= min(minutes) and max(minutes) <= int(m[2])
+    assert int(m[1]) == 10 * int(min(minutes) // 10) and int(m[2]) == 10 * math.ceil(max(minutes) / 10)
