@@ -43,7 +43,7 @@ TABLES = {name: spec["run"] for name, spec in PAPER_TABLES.items() if "run" in s
 """Every table ``make reproduce`` runs: its :class:`~equipose.report.runs.Table`, defined once
 beside its paper rows and claims (:data:`~equipose.report.paper_tables.PAPER_TABLES`)."""
 REGIMES = ("tier", "early", "gpu")
-ORDER = ("convergence", "seeds", "methods", "convergence_methods", "pascal_methods", "parametrization", "loss", "symsol1",
+ORDER = ("convergence", "seeds", "methods", "convergence_methods", "weight_schedule", "pascal_methods", "parametrization", "loss", "symsol1",
          "symsol1_methods",
          "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "real_meshes", "levers",
          "grid_type", "grid_level", "readout", "spread")

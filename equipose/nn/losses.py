@@ -32,6 +32,11 @@ Wigner regression (:class:`WignerLoss`) — the paper's eq. 1,
   ``[1, 8, 4, 2, 1, 0.5, 0.25]_l / (2l+1)²``, the degree weights of the earlier CPU recipe, which
   weight one degree-1 coefficient ≈ 600× one degree-6 coefficient (docs/fidelity.md); or an
   explicit list of L+1 per-coefficient weights.
+- ``weights_from`` (optional, a schedule; :func:`scheduled_weights`): eq. 1 starts from these
+  weights and moves to ``weights`` over the first ``weights_ramp`` of training (geometrically per
+  degree, the total Σ_l (2l+1)² w_l held at that of ``weights``). ``weights_from=paper`` with the
+  default ``weights`` is the coarse-to-fine candidate: the unit blocks first (the low degrees,
+  which the readings that start fast weigh most), the readout's weights from the ramp's end on.
 
 Symmetric objects (``symmetric``): with a set of K equivalent ground truths (B, K, 3, 3) and its
 sizes ``n_equiv`` (B,) (sets padded to one K per batch), ``sample`` (the default; the paper's and
@@ -80,7 +85,7 @@ from .density_heads import DENSITY_HEADS
 from .heads import PoseHead
 
 __all__ = ["LossOutput", "WignerLoss", "REDUCTIONS", "DistributionLoss", "JointLoss", "ParametrizationLoss", "DensityNLLLoss",
-           "LOSSES", "WEIGHT_PRESETS", "SYMMETRIC_TARGETS", "degree_weights", "sample_equivalent", "build_loss"]
+           "LOSSES", "WEIGHT_PRESETS", "SYMMETRIC_TARGETS", "degree_weights", "scheduled_weights", "sample_equivalent", "build_loss"]
 
 WIGNER_KINDS = ("mse", "l1", "huber", "cosine", "geodesic")
 LOSSES = WIGNER_KINDS + ("dist", "joint", "nll")
@@ -147,6 +152,35 @@ def degree_weights(lmax: int, weights="uniform") -> list[float]:
         raise ValueError(f"loss.weights must have lmax + 1 = {lmax + 1} entries (one per degree l = 0..{lmax}), "
                          f"got {len(w)}.")
     return w
+
+
+def scheduled_weights(start, end, progress: float, ramp: float) -> torch.Tensor:
+    """Per-coefficient weights w_l (L+1,) of a schedule from ``start`` to ``end`` at a point of training.
+
+    w_l(s) = c(s) · start_l^(1−s) · end_l^s with s = min(1, progress / ramp): geometric in each
+    degree, so that a degree's weight moves by the same factor per step; c(s) keeps the total
+    Σ_l (2l+1)² w_l(s) at that of ``end`` (the scale of eq. 1, which SGD's learning rate assumes,
+    is the final weights' throughout). ``ramp = 0`` is ``end`` from the first step.
+
+    Parameters
+    ----------
+    start, end : torch.Tensor
+        Positive per-coefficient weights (L+1,) (:func:`degree_weights`).
+    progress : float
+        Fraction of training done, in [0, 1] (global step / total steps).
+    ramp : float
+        Fraction of training over which the weights move, in [0, 1].
+
+    Returns
+    -------
+    torch.Tensor, shape (L+1,), the dtype of ``end``
+    """
+    s = 1.0 if ramp <= 0 else min(1.0, max(0.0, progress) / ramp)
+    if s >= 1.0:
+        return end
+    sizes = torch.tensor([(2 * l + 1) ** 2 for l in range(end.numel())], dtype=end.dtype, device=end.device)
+    w = start.to(end.dtype) ** (1.0 - s) * end ** s
+    return w * ((sizes * end).sum() / (sizes * w).sum())
 
 
 def _check_symmetric(symmetric: str) -> str:
@@ -268,17 +302,50 @@ class WignerLoss(_SymmetricTargets):
     reduction : {"batch_mean", "mean", "sum"}
         :data:`REDUCTIONS`: the scalar ``loss`` is the batch mean of eq. 1 (``per_sample``), that
         divided by M, or the batch's sum. ``per_sample`` is eq. 1 per sample in every case.
+    weights_from : str or sequence of float, optional
+        A schedule's first weights (:func:`scheduled_weights`): eq. 1 moves from them to
+        ``weights`` over the first ``weights_ramp`` of training, as :meth:`set_progress` is told.
+        None (the default): ``weights`` throughout.
+    weights_ramp : float
+        The fraction of training, in [0, 1], the schedule takes.
     """
 
     def __init__(self, lmax: int, kind: str = "mse", weights="uniform", delta: float = 1.0, symmetric: str = "sample",
-                 reduction: str = "batch_mean"):
+                 reduction: str = "batch_mean", weights_from=None, weights_ramp: float = 0.5):
         super().__init__(symmetric)
         if kind not in WIGNER_KINDS:
             raise ValueError(f"loss.name must be one of {LOSSES}, got {kind!r}.")
+        if not 0.0 <= float(weights_ramp) <= 1.0:
+            raise ValueError(f"loss.weights_ramp must be a fraction of training in [0, 1], got {weights_ramp!r}.")
         self.reduction = _check_reduction(reduction)
+        # ``weights``: the final weights, under the buffer name every earlier checkpoint has
         self.register_buffer("weights", torch.tensor(degree_weights(lmax, weights), dtype=torch.float64))
+        start = None if weights_from is None else torch.tensor(degree_weights(lmax, weights_from), dtype=torch.float64)
+        if start is not None and not (bool((start > 0).all()) and bool((self.weights > 0).all())):
+            raise ValueError("loss.weights_from schedules between positive weights: every w_l of loss.weights_from and "
+                             "loss.weights must be > 0.")
+        self.register_buffer("start_weights", start, persistent=False)  # from the config, as ``weights`` is
+        self.weights_ramp = float(weights_ramp)
+        self.progress = 1.0 if start is None else 0.0
         self.lmax, self.kind, self.delta = lmax, kind, delta
         self.sizes = [(2 * l + 1) ** 2 for l in range(lmax + 1)]
+
+    @property
+    def scheduled(self) -> bool:
+        """True when the weights follow a schedule (``weights_from`` given)."""
+        return self.start_weights is not None
+
+    def set_progress(self, progress: float) -> None:
+        """Tell a scheduled loss how far training is (global step / total steps, in [0, 1])."""
+        self.progress = float(progress)
+
+    @property
+    def current_weights(self) -> torch.Tensor:
+        """The per-coefficient weights w_l (L+1,) eq. 1 uses now: ``weights``, or the schedule's at
+        :attr:`progress` (:func:`scheduled_weights`)."""
+        if self.start_weights is None:
+            return self.weights
+        return scheduled_weights(self.start_weights, self.weights, self.progress, self.weights_ramp)
 
     def per_degree(self, pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Unweighted errors per degree, shape (..., L+1), between flat vectors (..., M): the sum
@@ -308,7 +375,7 @@ class WignerLoss(_SymmetricTargets):
             target = so3.flat_wigner(rots, self.lmax)  # (B, K, M)
             pred = _float32_or_64(pred)
             e = self.per_degree(pred[:, None], target.to(pred.dtype))  # (B, K, L+1)
-            per_set = (e * self.weights.to(e.dtype)).sum(-1)  # (B, K)
+            per_set = (e * self.current_weights.to(e.dtype)).sum(-1)  # (B, K)
             if valid is not None:
                 per_set = per_set.masked_fill(~valid, torch.inf)
             per_sample, best = per_set.min(dim=1)
@@ -481,11 +548,13 @@ class DensityNLLLoss(_SymmetricTargets):
 
 def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 1.0, level: int = 3,
                subset: int | None = None, dist_weight: float = 1.0, samples: int = 4096,
-               symmetric: str = "sample", reduction: str = "batch_mean") -> nn.Module:
+               symmetric: str = "sample", reduction: str = "batch_mean", weights_from=None,
+               weights_ramp: float = 0.5) -> nn.Module:
     """A loss by name for a head (configs): Wigner kinds, ``dist``, ``joint``; for the other
     heads ``mse`` or ``geodesic`` (:class:`ParametrizationLoss`); ``nll`` for the density heads
     (:class:`DensityNLLLoss`). ``symmetric`` (``sample`` | ``set``) is every loss's target among
-    equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`) and
+    equivalent rotations; ``weights`` the Wigner losses' w_l (:func:`degree_weights`),
+    ``weights_from`` and ``weights_ramp`` their schedule (:func:`scheduled_weights`) and
     ``reduction`` their scalar (:data:`REDUCTIONS`)."""
     _check_symmetric(symmetric)
     _check_reduction(reduction)
@@ -500,10 +569,10 @@ def build_loss(name: str, head: nn.Module, *, weights="uniform", delta: float = 
     if head.name != "wigner":
         return ParametrizationLoss(head, name, symmetric)
     if name in WIGNER_KINDS:
-        return WignerLoss(head.lmax, name, weights, delta, symmetric, reduction)
+        return WignerLoss(head.lmax, name, weights, delta, symmetric, reduction, weights_from, weights_ramp)
     if name == "dist":
         return DistributionLoss(head.lmax, level, subset, symmetric)
     if name == "joint":
-        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta, symmetric, reduction),
+        return JointLoss(WignerLoss(head.lmax, "mse", weights, delta, symmetric, reduction, weights_from, weights_ramp),
                          DistributionLoss(head.lmax, level, subset, symmetric), dist_weight, symmetric)
     raise ValueError(f"`loss` must be one of {LOSSES}, got {name!r}.")

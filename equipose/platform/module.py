@@ -180,7 +180,17 @@ class PoseModule(L.LightningModule):
             labels = label_to_network(self._labels(batch).float())
         return self.loss(raw, labels, batch.get("n_equiv"))
 
+    def _schedule_weights(self) -> None:
+        """Tell a loss whose degree weights follow a schedule (``loss.weights_from``,
+        :func:`equipose.nn.losses.scheduled_weights`) how far training is: global step over the
+        trainer's total steps (the same point on a resumed run)."""
+        wigner = getattr(self.loss, "wigner", self.loss)
+        if getattr(wigner, "scheduled", False) and self._trainer is not None:
+            total = max(1, int(self.trainer.estimated_stepping_batches))
+            wigner.set_progress(min(1.0, self.global_step / total))
+
     def training_step(self, batch, batch_idx):
+        self._schedule_weights()
         raw = self(batch["img"], batch["cls"])
         out = self._loss(raw, batch)
         if not torch.isfinite(out.loss):

@@ -57,7 +57,9 @@ NOT_COMPARED_DEEP = ("dataset.datamodule.num_workers", "dataset.datamodule.in_me
 NEW_KEY_DEFAULTS = (("module.compile", False), ("dataset.datamodule.views_per_model", None),
                     ("dataset.datamodule.render.models_version", 1),
                     ("model.s2_filter", "spatial"), ("module.model.s2_filter", "spatial"),
-                    ("loss.reduction", "batch_mean"), ("module.loss.reduction", "batch_mean"))
+                    ("loss.reduction", "batch_mean"), ("module.loss.reduction", "batch_mean"),
+                    ("loss.weights_from", None), ("module.loss.weights_from", None),
+                    ("loss.weights_ramp", 0.5), ("module.loss.weights_ramp", 0.5))
 
 
 def read_record(path: str) -> dict:
@@ -228,10 +230,12 @@ def _without_every_view(cfg: dict) -> dict:
 
 UNUSED_KEYS = ((("model", "head"), ("ipdf", "fisher", "laplace"), "model.s2_filter"),
                (("loss", "name"), ("dist", "nll"), "loss.weights"),
-               (("loss", "name"), ("dist", "nll"), "loss.reduction"))
+               (("loss", "name"), ("dist", "nll"), "loss.reduction"),
+               (("loss", "name"), ("dist", "nll"), "loss.weights_from"),
+               (("loss", "weights_from"), (None,), "loss.weights_ramp"))
 """(where, values, key): ``key`` is left out of the comparison where the key at ``where`` holds
 one of ``values`` — settings the job never reads: the density heads have no S² convolution, the
-distribution and likelihood losses no degree weights. So a change of their defaults (the harmonic
+distribution and likelihood losses no degree weights, a loss without a weight schedule no ramp. So a change of their defaults (the harmonic
 S² filter, the readout's degree weights) leaves the runs that do not use them the same settings."""
 
 

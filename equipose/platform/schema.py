@@ -98,6 +98,8 @@ class LossSchema:
 
     name: LossName = LossName.mse
     weights: Any = "uniform"  # uniform (the readout's) | paper | wigner_d | mean | per_degree | degree1_heavy | [w_0, ..., w_L] (equipose/nn/losses.py)
+    weights_from: Any = None  # a schedule: start from these weights (a preset or a list), reach `weights` after weights_ramp
+    weights_ramp: float = 0.5  # the fraction of training the schedule takes (loss.weights_from set)
     symmetric: SymmetricTarget = SymmetricTarget.sample
     reduction: LossReduction = LossReduction.batch_mean  # the scalar of eq. 1 the optimizer steps on (docs/fidelity.md)
     delta: float = 1.0

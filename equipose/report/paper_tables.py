@@ -305,6 +305,22 @@ _SPECS = {
         "rows": {},
         "wall": True,
     },
+    "weight_schedule": {
+        # the schedule's candidate against the default it would replace: the default's rows are
+        # Table 1's ours runs on the new defaults (shared from results/harmonic/records)
+        "run": Table("weight_schedule", ("seed=0,1,2", "reuse_records=true", "paths.records_dir=results/harmonic/records"),
+                     early_experiment=None, gpu_extra=()),
+        "caption": ("The coarse-to-fine degree weights: eq. 1 with the readout's weights (uniform) throughout (null) against a "
+                    "schedule from the unit blocks (paper, 1/(2l+1)²) to them over the first half of training (paper): the "
+                    "candidate default of the readings that trade early speed for late sharpness (not a paper table)"),
+        "key": "loss.weights_from",
+        "columns": TIER_COLUMNS,
+        "claims": [better("paper", "null", ASYMMETRIC, paper=None, note="not a paper claim: the candidate against the default"),
+                   better("paper", "null", "asymmetric/acc15", paper=None,
+                          note="not a paper claim: the candidate against the default")],
+        "rows": {},
+        "wall": True,
+    },
     "spread": {
         # one job per environment (its own SIMD, AVX2, no SIMD past SSE4.2, 2 threads), each its own process
         "run": Table("spread", ("seed=0", "trainer.max_epochs=3"), early_experiment=None, gpu_experiment=None,

@@ -256,3 +256,58 @@ def test_the_reductions_of_eq1_and_a_bad_name(rot):
         WignerLoss(6, reduction="avg")
     with pytest.raises(ValueError, match=r"loss.reduction must be one of"):
         build_loss("mse", head, reduction="avg")
+
+
+def test_the_weight_schedule_moves_geometrically_at_the_final_scale():
+    """scheduled_weights: the start weights (rescaled) at the first step, the final ones from the
+    ramp's end on, log w_l linear in the ramp's fraction up to one factor, and the total
+    Σ (2l+1)² w_l that of the final weights throughout."""
+    from equipose.nn.losses import degree_weights, scheduled_weights
+
+    start = torch.tensor(degree_weights(6, "paper"), dtype=torch.float64)
+    end = torch.tensor(degree_weights(6, "uniform"), dtype=torch.float64)
+    sizes = torch.tensor([(2 * l + 1) ** 2 for l in range(7)], dtype=torch.float64)
+    w0 = scheduled_weights(start, end, 0.0, 0.5)
+    assert torch.allclose(w0 / w0[0], start / start[0], rtol=1e-12)
+    for progress in (0.5, 0.7, 1.0):
+        assert torch.equal(scheduled_weights(start, end, progress, 0.5), end)
+    assert torch.equal(scheduled_weights(start, end, 0.0, 0.0), end)  # no ramp: the final weights at once
+    for progress in (0.0, 0.1, 0.25, 0.4):
+        w = scheduled_weights(start, end, progress, 0.5)
+        assert math.isclose(float((sizes * w).sum()), float((sizes * end).sum()), rel_tol=1e-12)
+        s = progress / 0.5  # ratio of two degrees: (start ratio)^(1 - s) · (end ratio)^s
+        expected = (start / start[0]) ** (1 - s) * (end / end[0]) ** s
+        assert torch.allclose(w / w[0], expected, rtol=1e-12)
+    # the high degrees gain weight monotonically along the ramp
+    last = [float(scheduled_weights(start, end, p, 0.5)[6] / scheduled_weights(start, end, p, 0.5)[0]) for p in (0, .1, .2, .3, .4, .5)]
+    assert last == sorted(last) and math.isclose(last[0], 1 / 169) and last[-1] == 1.0
+
+
+def test_a_scheduled_loss_is_eq1_with_the_weights_of_its_progress(rot):
+    """WignerLoss(weights_from=...) against eq. 1 written out with the schedule's weights, at three
+    points of training; its state dict is the unscheduled loss's (checkpoints load either way)."""
+    from equipose.nn.losses import degree_weights, scheduled_weights
+
+    psi = so3.flat_wigner(rot.double(), 6)
+    pred = psi + 0.3 * torch.randn(psi.shape, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    loss = WignerLoss(6, "mse", "uniform", weights_from="paper", weights_ramp=0.4)
+    assert loss.scheduled and not WignerLoss(6).scheduled
+    start = torch.tensor(degree_weights(6, "paper"), dtype=torch.float64)
+    end = torch.tensor(degree_weights(6, "uniform"), dtype=torch.float64)
+    for progress in (0.0, 0.2, 0.9):
+        loss.set_progress(progress)
+        w = scheduled_weights(start, end, progress, 0.4)
+        per_coefficient = torch.cat([torch.full(((2 * l + 1) ** 2,), float(wl), dtype=torch.float64) for l, wl in enumerate(w)])
+        expected = (per_coefficient * (pred - psi) ** 2).sum(-1)
+        assert torch.allclose(loss(pred, rot.double()).per_sample, expected, rtol=1e-10)
+    assert torch.allclose(loss(pred, rot.double()).per_sample, WignerLoss(6, "mse")(pred, rot.double()).per_sample)
+    assert loss.state_dict().keys() == WignerLoss(6).state_dict().keys()
+    WignerLoss(6).load_state_dict(loss.state_dict())
+    with pytest.raises(ValueError, match="loss.weights_ramp"):
+        WignerLoss(6, weights_from="paper", weights_ramp=1.5)
+    with pytest.raises(ValueError, match="loss.weights_from schedules between positive weights"):
+        WignerLoss(6, weights_from=[0, 1, 1, 1, 1, 1, 1])
+    with pytest.raises(ValueError, match="loss.weights must be one of"):
+        WignerLoss(6, weights_from="coarse")
+    joint = build_loss("joint", PoseHead("wigner", 6), weights_from="paper", level=1)
+    assert joint.wigner.scheduled and joint.wigner.weights_ramp == 0.5

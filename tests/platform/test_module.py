@@ -198,3 +198,32 @@ def test_channels_last_is_a_layout_not_a_change_of_numbers():
     x = torch.randn(2, 1, 32, 32)
     plain.eval(), nhwc.eval()
     torch.testing.assert_close(nhwc(x), plain(x), atol=1e-5, rtol=1e-4)
+
+
+def test_a_weight_schedule_follows_the_trainers_steps():
+    """loss.weights_from: before each training step the loss is told global step / total steps
+    (the trainer's), so the weights reach loss.weights after the ramp's fraction of the steps."""
+    import lightning as L
+    from torch.utils.data import DataLoader
+
+    from equipose.nn.losses import scheduled_weights
+
+    g = torch.Generator().manual_seed(0)
+    rot = so3.random_rotations(8, generator=g)
+    items = [{"img": torch.rand(3, 32, 32, generator=g), "rot": rot[i], "cls": torch.tensor(0)} for i in range(8)]
+    module = PoseModule(model=dict(MODEL, lmax=2), loss={"name": "mse", "weights_from": "paper", "weights_ramp": 0.5},
+                        class_names=("a",), readout={"method": "hierarchical", "level": 2})
+    seen = []
+
+    class Record(L.Callback):
+        def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+            seen.append((pl_module.loss.progress, pl_module.loss.current_weights.clone()))
+
+    trainer = L.Trainer(accelerator="cpu", max_epochs=2, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, limit_val_batches=0, callbacks=[Record()])
+    trainer.fit(module, DataLoader(items, batch_size=2))  # 4 steps an epoch, 8 in all
+    assert [p for p, _ in seen] == [step / 8 for step in range(8)]
+    loss = module.loss
+    for progress, weights in seen:
+        assert torch.equal(weights, scheduled_weights(loss.start_weights, loss.weights, progress, 0.5))
+    assert not torch.equal(seen[0][1], loss.weights) and torch.equal(seen[-1][1], loss.weights)

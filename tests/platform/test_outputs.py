@@ -173,6 +173,18 @@ def test_a_key_added_later_at_its_default_keeps_older_runs_the_same_settings():
     assert config_differences(v1, v2) == {"dataset.datamodule.render.models_version": ("<absent>", 2)}
 
 
+def test_the_weight_schedule_keys_are_compared_only_where_they_change_the_loss():
+    older = {"task": "train", "seed": 0, "loss": {"name": "mse", "weights": "uniform"}}
+    unscheduled = {**older, "loss": {**older["loss"], "weights_from": None, "weights_ramp": 0.5}}
+    assert config_fingerprint(unscheduled) == config_fingerprint(older)  # Table 1's runs stay the default's
+    # without a schedule the ramp is never read
+    assert config_fingerprint({**older, "loss": {**unscheduled["loss"], "weights_ramp": 0.3}}) == config_fingerprint(older)
+    scheduled = {**older, "loss": {**unscheduled["loss"], "weights_from": "paper"}}
+    assert config_differences(older, scheduled) == {"loss.weights_from": ("<absent>", "paper")}
+    assert config_differences(scheduled, {**older, "loss": {**scheduled["loss"], "weights_ramp": 0.3}}) == {
+        "loss.weights_ramp": ("<absent>", 0.3)}  # at its default (0.5) a key added later reads as absent
+
+
 def test_every_view_of_a_rendered_folder_is_the_same_settings_as_no_selection():
     # the few-shot sweep's 50-view row on a folder rendered with 50 views a model is the default's run
     base = {"task": "train", "seed": 0, "dataset": {"datamodule": {"root": "x", "render": {"train_views": 50}}}}

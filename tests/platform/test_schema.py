@@ -109,7 +109,8 @@ def test_every_sweep_composes_and_names_real_keys(name, tmp_path):
         if "/" in key or key in ("dataset", "loss", "readout", "model", "method", "lever"):
             assert set(values) <= set(_names(key)), (key, values)
         else:
-            assert OmegaConf.select(cfg, key, throw_on_missing=False) is not None or key == "seed", key
+            absent = object()  # a key that exists may hold null (loss.weights_from's default)
+            assert OmegaConf.select(cfg, key, default=absent, throw_on_missing=False) is not absent or key == "seed", key
         job.append(f"{key}={values[-1]}")
     composed = compose_cfg(root, [*base, *job], tmp_path, tmp_path)  # one job of the sweep composes
     OmegaConf.to_container(composed.readout, resolve=True)
