@@ -4,7 +4,7 @@ refuse — decided in one place.
 
 - :class:`RunFolder` — a run folder's file names (:data:`METRICS`, :data:`LAST`), its record
   (``metrics.json``, read once), whether it holds a finished run or a checkpoint to resume, its
-  lock (:class:`~equipose.platform.outputs.RunLock`).
+  lock (:class:`~equipose.platform.outputs.RunLock`) and whether a run holds it now.
 - :class:`Settings` — a job's resolved configuration with its fingerprint: whether a record ran
   these settings, and how another one differs (:func:`listed_differences`, the one wording of
   "key: a there, b now").
@@ -131,6 +131,11 @@ class RunFolder:
 
     def lock(self) -> RunLock:
         return RunLock(self.path)
+
+    @property
+    def is_running(self) -> bool:
+        """Whether a process holds the folder's run lock now (:meth:`RunLock.held`)."""
+        return self.lock().held()
 
     def check_writable(self) -> None:
         check_writable(self.path)

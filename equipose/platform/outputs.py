@@ -192,6 +192,22 @@ class RunLock:
             os.close(self._fd)
             self._fd = None
 
+    def held(self) -> bool:
+        """Whether a process holds the lock now (a run is being written into the folder): a
+        shared lock cannot be taken. False where no run ever took it."""
+        if not os.path.isfile(self.path):
+            return False
+        fd = os.open(self.path, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        else:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            return False
+        finally:
+            os.close(fd)
+
 
 def comparable_config(cfg: dict) -> dict:
     """The resolved configuration (a plain dict) without the keys that do not change results

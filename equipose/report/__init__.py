@@ -1,7 +1,11 @@
 """Reports of sweeps: the paper's tables, their verdicts and ``results/README.md``
 (``python -m equipose.report --help``: :mod:`equipose.report.__main__`).
 
-- :mod:`~equipose.report.aggregate` — a sweep's jobs read and aggregated: mean ± std over seeds;
+- :mod:`~equipose.report.load` — a sweep's jobs read (their records, status and times);
+- :mod:`~equipose.report.rows` — the jobs grouped into :class:`~equipose.report.rows.Row` s by
+  setting; :mod:`~equipose.report.statistics` — mean ± std over seeds and the μ ± σ row;
+- :mod:`~equipose.report.rendering` — rows as markdown and CSV (numbers:
+  :mod:`~equipose.report.formatting`);
 - :mod:`~equipose.report.paper_tables` — the paper's rows and each table's claims;
 - :mod:`~equipose.report.claims` — the verdict rule; :mod:`~equipose.report.verdicts` — a
   published folder's claims decided;
@@ -12,7 +16,9 @@
   from a CSV; :mod:`~equipose.report.figures` — the figures.
 """
 
-from .aggregate import aggregate, format_markdown, load_jobs
 from .errors import ReportError
+from .load import load_jobs
+from .rendering import format_markdown
+from .rows import Row, aggregate
 
-__all__ = ["aggregate", "format_markdown", "load_jobs", "ReportError"]
+__all__ = ["aggregate", "format_markdown", "load_jobs", "Row", "ReportError"]

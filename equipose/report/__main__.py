@@ -32,7 +32,7 @@ import argparse
 import os
 import sys
 
-from .aggregate import format_markdown, write_csv
+from .rendering import format_markdown, write_csv
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES
 

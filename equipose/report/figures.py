@@ -11,7 +11,6 @@ units of its noise (:mod:`equipose.report.claims`).
 
 from __future__ import annotations
 
-import math
 import textwrap
 
 import matplotlib.ticker
@@ -39,7 +38,7 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
     labels : list of str
         Row labels (x axis).
     rows : list of dict
-        :func:`~equipose.report.aggregate.aggregate` rows, in the order of ``labels``.
+        :class:`~equipose.report.rows.Row` s, in the order of ``labels``.
     references : dict
         ``{label: {key: value}}`` paper rows (:func:`~equipose.report.paper_tables.reference_rows`).
     aliases : dict, optional
@@ -53,11 +52,11 @@ def bar_chart(labels: list[str], rows: list[dict], metrics: list[tuple[str, str]
     axes = fig.subplots(1, len(metrics), squeeze=False)
     x = list(range(len(labels)))
     for ax, (header, key) in zip(axes[0], metrics):
-        means = [r.get(key, (math.nan, math.nan))[0] for r in rows]
-        stds = [r.get(key, (math.nan, math.nan))[1] for r in rows]
+        means = [r.mean_std(key)[0] for r in rows]
+        stds = [r.mean_std(key)[1] for r in rows]
         ax.bar(x, means, yerr=stds, capsize=4, color="#4c72b0", alpha=0.85, label="ours (mean ± std)")
         for i, r in enumerate(rows):
-            seeds = r.get("values", {}).get(key, [])
+            seeds = r.values.get(key, [])
             ax.plot([i] * len(seeds), seeds, "k.", markersize=4)
         paper = [(i, (matching_reference(lab, references, aliases) or {}).get(key)) for i, lab in enumerate(labels)]
         paper = [(i, v) for i, v in paper if v is not None]
@@ -80,7 +79,7 @@ def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path
     Parameters
     ----------
     series : dict
-        ``{method label: [(views, row), ...]}`` with aggregate rows.
+        ``{method label: [(views, row), ...]}`` with :class:`~equipose.report.rows.Row` s.
     """
     fig = Figure(figsize=(5.0 * len(metrics), 4.0))
     axes = fig.subplots(1, len(metrics), squeeze=False)
@@ -88,8 +87,8 @@ def fewshot_curve(series: dict, metrics: list[tuple[str, str]], title: str, path
         for name, points in series.items():
             points = sorted(points, key=lambda p: p[0])
             xs = [p[0] for p in points]
-            means = [p[1].get(key, (math.nan, math.nan))[0] for p in points]
-            stds = [p[1].get(key, (math.nan, math.nan))[1] for p in points]
+            means = [p[1].mean_std(key)[0] for p in points]
+            stds = [p[1].mean_std(key)[1] for p in points]
             ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, label=name)
         ax.set_xscale("log")
         views = sorted({p[0] for points in series.values() for p in points})

@@ -132,13 +132,13 @@ def _shown(value) -> str:
     return "(absent or its default)" if value == "<absent>" else repr(value) if isinstance(value, str) else str(value)
 
 
-def check_labels(rows: list[dict], label) -> None:
+def check_labels(rows: list, label) -> None:
     """Refuse two rows of one label (``label(row)``), naming the overrides in which they differ."""
     seen = {}
     for r in rows:
         name = label(r)
         if name in seen:
-            a, b = set(seen[name]["setting"]), set(r["setting"])
+            a, b = set(seen[name].setting), set(r.setting)
             raise ReportError(f"two rows would both read '{name}': their overrides differ in {' '.join(sorted(a - b)) or '(none)'} "
                               f"against {' '.join(sorted(b - a)) or '(none)'}; publish their folders as separate tables "
                               f"(or as one sweep of one recipe).")

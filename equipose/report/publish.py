@@ -20,14 +20,15 @@ import os
 
 from omegaconf import OmegaConf
 
-from .aggregate import (aggregate, format_markdown, job_setting, load_folders, nan_notes, override_value, present_columns,
-                        read_json, row_label, write_csv, write_seeds_csv)
+from .load import load_folders, read_json
 from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .formatting import shown_path
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .pooling import check_labels, check_pooling, environments
 from .records import copies_own_record, folder_names, record_folders, records_dir, write_records
+from .rendering import format_markdown, write_csv, write_seeds_csv
+from .rows import Row, aggregate, job_setting, nan_notes, override_value, present_columns
 
 __all__ = ["publish", "publish_from_records", "sweep_command"]
 
@@ -49,8 +50,8 @@ def sweep_command(folder: str) -> str:
     return " ".join([f"python {task}.py -m", *overrides])
 
 
-def table_rows(folders: list[str], table: str | None, allow_mixed_data: bool = False) -> tuple[list[dict], list[dict]]:
-    """The jobs of ``folders`` (:func:`~equipose.report.aggregate.load_folders`, checked by
+def table_rows(folders: list[str], table: str | None, allow_mixed_data: bool = False) -> tuple[list[dict], list[Row]]:
+    """The jobs of ``folders`` (:func:`~equipose.report.load.load_folders`, checked by
     :func:`~equipose.report.pooling.check_pooling`) and their rows, grouped as ``table`` lays them
     out (one per seed, per recorded environment, or per setting)."""
     ref = PAPER_TABLES[table] if table else {}
@@ -78,11 +79,11 @@ def _span(jobs: list[dict]) -> float | None:
     return max(e for _, e in times) - min(s for s, _ in times) if times else None
 
 
-def _plot_metrics(table: str, rows: list[dict]) -> list[tuple[str, str]]:
+def _plot_metrics(table: str, rows: list[Row]) -> list[tuple[str, str]]:
     columns = table_columns(table)
     if "avg" in columns:  # the SYMSOL tables
         return [("average log-likelihood", "loglik")]
-    asym = any(not math.isnan(r.get("asymmetric/median_deg", (math.nan,))[0]) for r in rows)
+    asym = any(not math.isnan(r.mean_std("asymmetric/median_deg")[0]) for r in rows)
     if asym:
         return [("median error, asymmetric classes (°)", "asymmetric/median_deg"),
                 ("Acc@30°, asymmetric classes", "asymmetric/acc30"), ("Acc@15°, all classes", "acc15")]
@@ -122,7 +123,7 @@ def shared_notes(jobs: list[dict], table: str | None = None) -> list[str]:
 def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool = False, allow_mixed_data: bool = False,
             records: bool = True, invocation: str | None = None, replace: bool = False) -> dict:
     """Write ``<out_dir>/<table>.{md,csv,seeds.csv,png}`` from a multirun folder, or from several
-    (their jobs pooled: :func:`~equipose.report.aggregate.load_folders`, checked by
+    (their jobs pooled: :func:`~equipose.report.load.load_folders`, checked by
     :func:`~equipose.report.pooling.check_pooling`); return their paths. With ``records`` (the
     default) the jobs' records are copied to ``<out_dir>/records/<table>/``.
 
@@ -148,7 +149,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     if records and not replace:
         _check_no_other_records(jobs, folders, out_dir, table)
     key, series = ref["key"], ref.get("series")
-    label = lambda r: row_label(r["setting"], key, series)  # noqa: E731
+    label = lambda r: r.label(key, series)  # noqa: E731
     check_labels(rows, label)
     rows.sort(key=lambda r: _order(label(r)))
     labels = [label(r) for r in rows]
@@ -156,13 +157,13 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     paths = {ext: os.path.join(out_dir, f"{table}.{ext}") for ext in ("md", "csv", "seeds.csv", "png")}
     commits = sorted({(j.get("git_commit") or "?")[:12] + (" (with uncommitted changes)" if j.get("git_dirty") else "")
                       for j in jobs if j["status"] == "done"})
-    wall = sum(r["wall_s"] for r in rows)
+    wall = sum(r.wall_s for r in rows)
     # a shared job's run time is that of the run it copies, trained once for another table or sweep
     shared = shared_jobs(jobs, table)
     shared_wall = sum(j["wall_s"] or 0.0 for j in shared)
     # first start to last end of each folder's sweep (pooled sweeps may have run days apart)
     spans = [_span([j for j in jobs if os.path.dirname(j["dir"]) == os.path.normpath(f)]) for f in folders]
-    seeds = sorted({s for r in rows for s in r["seeds"]})
+    seeds = sorted({s for r in rows for s in r.seeds})
     columns = present_columns(rows, table_columns(table))
     notes = nan_notes(rows, columns, label)
     invocation = invocation or (f"python -m equipose.report {' '.join(shown_path(f) for f in folders)} --table {table} "
@@ -170,7 +171,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
     lines = [f"# {table}", "", f"{ref['caption']}.", "",
              *(f"- command: `{command}`" for command in commands),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
-             f"- jobs: {sum(r['done'] for r in rows)} finished of {sum(r['jobs'] for r in rows)}, seeds {seeds}",
+             f"- jobs: {sum(r.done for r in rows)} finished of {sum(r.jobs for r in rows)}, seeds {seeds}",
              *(f"- environment: {env}" for env in environments(jobs)),
              *(f"- restarted: {note}" for note in restart_notes(jobs)),
              *(f"- shared: {note}" for note in shared_notes(jobs, table)),
@@ -189,7 +190,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
               f"[{table}.seeds.csv]({table}.seeds.csv)):", ""]
     first = _plot_metrics(table, rows)[0][1]
     for lab, r in zip(labels, rows):
-        per_seed = ", ".join(f"seed {s}: {v:.3f}" for s, v in zip(r["seeds"], r["values"].get(first, [])))
+        per_seed = ", ".join(f"seed {s}: {v:.3f}" for s, v in zip(r.seeds, r.values.get(first, [])))
         lines.append(f"- {lab}: " + (per_seed or "no finished job yet"))
     try:
         os.makedirs(out_dir, exist_ok=True)
@@ -250,13 +251,13 @@ def _order(label: str):
         return (1, 0.0, "")
 
 
-def _curves(rows: list[dict], key: str, series: str | None) -> dict:
+def _curves(rows: list[Row], key: str, series: str | None) -> dict:
     """``{curve name: [(x, row), ...]}``: x the value of ``key``, the curve the value of
     ``series`` (``ours`` where a row does not set it: the recipe's method)."""
     curves: dict = {}
     for r in rows:
-        name = (override_value(r["setting"], series) if series else None) or "ours"
-        curves.setdefault(name, []).append((float(override_value(r["setting"], key)), r))
+        name = (override_value(r.setting, series) if series else None) or "ours"
+        curves.setdefault(name, []).append((float(override_value(r.setting, key)), r))
     return curves
 
 

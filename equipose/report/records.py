@@ -12,7 +12,7 @@ Layout of one table's records::
 Machine paths are not kept: the job's folder, the folders its ``paths.*=`` overrides named, the
 checkout it ran from, the working directory and the home directory in the copied files read
 ``<output_dir>``, ``<data_dir>`` (etc.), ``<root_dir>`` and ``<home>``. A records folder has the
-layout of a multirun folder, so :func:`~equipose.report.aggregate.load_jobs` reads it as one, and
+layout of a multirun folder, so :func:`~equipose.report.load.load_jobs` reads it as one, and
 the table rebuilt from it (``python -m equipose.report --from-records``) has the same CSV.
 
 Training jobs with ``reuse_records=true`` read these records back (``paths.records_dir``,
@@ -30,6 +30,7 @@ import tempfile
 
 import yaml
 
+from equipose.platform.guard import FAILED
 from equipose.platform.outputs import METRICS
 
 from .errors import ReportError
@@ -175,7 +176,7 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
             shutil.copytree(own, dst)
             continue
         os.makedirs(dst)
-        fname = j.get("file") or ("failed.json" if j["status"] == "failed" else METRICS)
+        fname = j.get("file") or (FAILED if j["status"] == "failed" else METRICS)
         with open(os.path.join(src, fname)) as f:
             text = f.read()
         with open(os.path.join(dst, fname), "w") as f:

@@ -228,7 +228,7 @@ def test_the_same_settings_are_the_same_fingerprint_or_the_same_configuration():
 
 def test_a_runs_times_are_its_times_json_else_its_files_modification_times(tmp_path):
     from equipose.platform.outputs import run_times
-    from equipose.report.aggregate import job_wall_seconds
+    from equipose.report.load import job_wall_seconds
     from equipose.report.errors import ReportError
 
     (tmp_path / ".hydra").mkdir()

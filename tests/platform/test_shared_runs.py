@@ -128,7 +128,7 @@ def test_reuse_records_copies_a_published_record_where_runs_has_none(tiny_data, 
     """``reuse_records=true`` on a fresh clone (an empty ``runs/``): the job is the published
     record of its settings (written by the report's own :func:`write_records`), copied with its
     metrics and run time; ``reuse_runs=true`` alone trains; a run under ``runs/`` comes first."""
-    from equipose.report.aggregate import load_jobs
+    from equipose.report.load import load_jobs
     from equipose.report.records import write_records
 
     before = tmp_path / "other_machine" / "runs"
@@ -167,7 +167,7 @@ def test_a_table_published_again_from_copies_of_its_own_records_keeps_them_as_it
     """``make reproduce`` on a fresh clone: the table's sweep copies its seeds from the table's
     own records; published again, those jobs are the records as they were (no ``shared_from``
     pointing at a folder the publish replaces), still originals that the next clone can share."""
-    from equipose.report.aggregate import load_jobs
+    from equipose.report.load import load_jobs
     from equipose.report.records import write_records
 
     first, cfg = _job(tmp_path / "other_machine" / "runs", "tier-methods-42792869", tiny_data)

@@ -3,7 +3,8 @@
 import csv
 
 from equipose.report.__main__ import main as report
-from equipose.report.aggregate import aggregate, load_jobs
+from equipose.report.load import load_jobs
+from equipose.report.rows import aggregate
 
 from .jobs import job, metrics_of, write_sweep
 
@@ -36,7 +37,7 @@ def test_publish_writes_the_table_its_provenance_and_a_figure_of_the_same_number
 
 
 def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_path):
-    from equipose.report.aggregate import load_folders
+    from equipose.report.load import load_folders
     from equipose.report.publish import publish
 
     base, more = tmp_path / "cpu_early-methods", tmp_path / "cpu_early-methods-1a2b3c4d"
@@ -44,9 +45,9 @@ def test_a_table_pools_a_sweep_and_the_sweep_that_added_seeds_to_some_rows(tmp_p
     write_sweep(more, [("ours", 2, metrics_of(28.0))])
     (more / "multirun.yaml").write_text("task: train\nhydra:\n  overrides:\n    task:\n    - experiment=cpu_early\n"
                                         "    - sweep=methods\n    - method=ours\n    - seed=2\n    - paths.log_dir=/somewhere\n")
-    rows = {r["setting"]: r for r in aggregate(load_folders([str(base), str(more)]))}
-    assert rows[("method=ours",)]["seeds"] == [0, 1, 2] and rows[("method=ours",)]["median_deg"][0] == 24.0
-    assert rows[("method=fisher",)]["seeds"] == [0, 1]
+    rows = {r.setting: r for r in aggregate(load_folders([str(base), str(more)]))}
+    assert rows[("method=ours",)].seeds == [0, 1, 2] and rows[("method=ours",)].mean_std("median_deg")[0] == 24.0
+    assert rows[("method=fisher",)].seeds == [0, 1]
     md = open(publish([str(base), str(more)], "methods", str(tmp_path / "results"))["md"]).read()
     assert "- command: `python train.py -m experiment=cpu_early sweep=methods`" in md
     assert "- command: `python train.py -m experiment=cpu_early sweep=methods method=ours seed=2`" in md
