@@ -9,7 +9,7 @@
 #   python train.py -m experiment=cpu_early sweep=parametrization|loss|methods|...
 defaults:
   - /recipe/cpu
-  - override /dataset: modelnet10_synth
+  - override /dataset: modelnet10_synth_cpu   # 50 views a model, 3 test models a class; version 1 of the models
   - override /model/mapper: spherical_dense   # every hemisphere point in training
 name: cpu_early
 batch_size: 16
@@ -20,8 +20,3 @@ loss:
   symmetric: set
 trainer:
   max_epochs: 3
-dataset:
-  datamodule:               # version 1 of the models in data/modelnet10_synth_<size>: the dataset's defaults
-    render:
-      test_models_per_class: 3
-      train_views: 50

@@ -5,12 +5,10 @@
 #   python train.py -m experiment=cpu_tier sweep=<table>      # a table, seeds 0,1,2
 defaults:
   - /recipe/cpu
-  - override /dataset: modelnet10_synth
+  - override /dataset: modelnet10_synth_cpu   # 50 views a model, 3 test models a class
 name: cpu_tier
 dataset:
   datamodule:
     root: ${paths.data_dir}/modelnet10_synth_v2_${image_size}
-    render:                  # 20 models a class and 20 test views: the dataset's defaults
+    render:
       models_version: 2      # desks, monitors and sofas with the parts that tell front from back
-      test_models_per_class: 3
-      train_views: 50

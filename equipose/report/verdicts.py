@@ -19,7 +19,7 @@ from .claims import Claim, Outcome, Stat, evaluate, paper_gap
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
 
-__all__ = ["Table", "Decided", "read_table", "decide", "decide_folder", "declared_rows", "sweep_rows"]
+__all__ = ["PublishedTable", "Decided", "read_table", "decide", "decide_folder", "declared_rows", "sweep_rows"]
 
 
 def _float(text: str) -> float:
@@ -30,7 +30,7 @@ def _float(text: str) -> float:
 
 
 @dataclass
-class Table:
+class PublishedTable:
     """A published table as read back: ``ours[label][header] = Stat``, the CSV's path, its
     per-seed values ``seeds[label][header] = {seed: value}`` (from ``<table>.seeds.csv``; empty
     without one) and ``jobs[label]``, the jobs the row has in its sweeps (finished or not)."""
@@ -43,7 +43,7 @@ class Table:
     jobs: dict = None
 
 
-def read_table(folder: str, table: str) -> Table | None:
+def read_table(folder: str, table: str) -> PublishedTable | None:
     """``<folder>/<table>.csv`` (and ``.seeds.csv`` beside it) read back; None when absent."""
     path = os.path.join(folder, f"{table}.csv")
     if not os.path.isfile(path):
@@ -72,7 +72,7 @@ def read_table(folder: str, table: str) -> Table | None:
                 for h, v in r.items():
                     if h not in ("setting", "seed", "job", "status") and v not in ("", None):
                         seeds.setdefault(r["setting"], {}).setdefault(h, {})[r["seed"]] = _float(v)
-    return Table(table, path, ours, headers, seeds, jobs)
+    return PublishedTable(table, path, ours, headers, seeds, jobs)
 
 
 @dataclass
@@ -202,7 +202,7 @@ def decide(table: str, folder: str) -> list[Decided]:
     return out
 
 
-def _runs(published: Table, claim: Claim, header: str, table: str) -> tuple | None:
+def _runs(published: PublishedTable, claim: Claim, header: str, table: str) -> tuple | None:
     """:attr:`Decided.runs` of an ordering or equality: ``(header, a's seeds, b's seeds)`` with
     each row's ``((seed, value), ...)``; None for a best / worst or without per-seed values."""
     if claim.kind not in ("order", "equal"):
