@@ -30,6 +30,8 @@ import time
 
 import torch
 
+from equipose.platform.outputs import METRICS
+
 __all__ = ["add_arguments", "run", "format_report", "epoch_summary"]
 
 SPEED_SUITE = False  # not timed in interleaved rounds (tests/bench/test_timing.py)
@@ -57,7 +59,7 @@ def epoch_summary(run_dir: str) -> dict:
     """A training run folder's epoch: images/s (optimizer steps × batch over the fit time, which
     includes its validation), the peak GPU memory, the loss curve of its CSV log and whether every
     loss was finite, the test median."""
-    with open(os.path.join(run_dir, "metrics.json")) as f:
+    with open(os.path.join(run_dir, METRICS)) as f:
         record = json.load(f)
     losses = []
     for path in sorted(glob.glob(os.path.join(run_dir, "csv", "**", "metrics.csv"), recursive=True)):

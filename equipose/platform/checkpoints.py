@@ -23,13 +23,10 @@ from lightning.pytorch.plugins.io import TorchCheckpointIO
 from equipose.nn.density_heads import DENSITY_HEADS
 
 from .module import DATA_DEFAULTS, PoseModule
-from .outputs import default_file_mode
+from .outputs import LAST, default_file_mode
 
 __all__ = ["AtomicCheckpointIO", "read_checkpoint", "load_module", "checkpoint_inputs", "resume_path", "check_resume",
            "check_class_names", "LAST"]
-
-LAST = os.path.join("checkpoints", "last.ckpt")
-"""A run folder's latest checkpoint, relative to the folder."""
 
 
 class AtomicCheckpointIO(TorchCheckpointIO):

@@ -21,18 +21,13 @@ from dataclasses import dataclass
 
 from omegaconf import DictConfig
 
-from .checkpoints import LAST, resume_path
-from .outputs import (METRICS, FinishedRunError, FolderConflictError, RunLock, check_writable, config_differences, config_fingerprint,
-                      ran_these_settings, read_record)
+from .checkpoints import resume_path
+from .outputs import (LAST, METRICS, FinishedRunError, FolderConflictError, RunLock, check_writable, config_differences,
+                      config_fingerprint, is_finished, ran_these_settings, read_record)
 from .provenance import resolved_config
 
 __all__ = ["METRICS", "LAST", "RunFolder", "Settings", "Decision", "decide_training", "listed_differences",
            "FolderConflictError", "FinishedRunError", "is_finished"]
-
-
-def is_finished(record: dict) -> bool:
-    """Whether a run's record is a finished run's: it holds test metrics."""
-    return isinstance(record, dict) and "test" in record
 
 
 def listed_differences(diff: dict, limit: int = 12) -> str:

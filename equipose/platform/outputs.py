@@ -26,6 +26,14 @@ __all__ = ["METRICS", "default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_t
            "write_hydra_files", "check_writable", "read_record", "FolderConflictError", "FinishedRunError"]
 
 METRICS = "metrics.json"  # a run's record: its configuration, metrics, times and provenance
+LAST = os.path.join("checkpoints", "last.ckpt")  # a run folder's latest checkpoint, relative to the folder
+
+
+def is_finished(record: dict) -> bool:
+    """Whether a run's record is a finished run's: it holds test metrics (the one definition of
+    "finished", for the ledger and the report)."""
+    return isinstance(record, dict) and "test" in record
+
 
 # command-line overrides that say how or where a job runs, not what it computes (prefixes): a
 # sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a

@@ -29,7 +29,7 @@ import json
 import os
 import shutil
 
-from .outputs import METRICS, atomic_write_text, ran_these_settings, read_record, run_times
+from .outputs import LAST, METRICS, atomic_write_text, is_finished, ran_these_settings, read_record, run_times
 
 __all__ = ["find_finished_run", "copy_finished_run", "copy_in_progress", "PATTERNS", "RECORD_PATTERN"]
 
@@ -45,15 +45,13 @@ file (``os.replace``: checkpoints through :class:`~equipose.platform.checkpoints
 ``predictions.csv`` through :func:`~equipose.platform.outputs.atomic_write_text`), so that a later
 run in the copy's folder never changes the source's. Everything else of :data:`COPIED` (figures a
 later run redraws in place, the log it appends to) is copied."""
-REQUIRED = ("predictions.csv", os.path.join("checkpoints", "last.ckpt"))
+REQUIRED = ("predictions.csv", LAST)
 """What a finished run under ``runs/`` must still hold to be copied (a published record is metrics only)."""
 
 
 def _is_finished(record: dict) -> bool:
-    """Whether a run's record is a finished run's (:func:`~equipose.platform.ledger.is_finished`)
+    """Whether a run's record is a finished run's (:func:`~equipose.platform.outputs.is_finished`)
     with its configuration (one being written, or not one of ours, is not a candidate)."""
-    from .ledger import is_finished
-
     return is_finished(record) and isinstance(record.get("config"), dict)
 
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 import glob
 import os
 
+from .outputs import METRICS
+
 __all__ = ["print_summary", "run_outputs"]
 
-_OUTPUTS = ("metrics.json", "predictions.csv", "error_histograms.png", "degree_fit.png", "checkpoints/", "plots/", "csv/", "wandb/")
+_OUTPUTS = (METRICS, "predictions.csv", "error_histograms.png", "degree_fit.png", "checkpoints/", "plots/", "csv/", "wandb/")
 
 
 def run_outputs(out: str) -> list[str]:

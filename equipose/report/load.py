@@ -8,7 +8,7 @@ import json
 import os
 
 from equipose.platform.guard import FAILED
-from equipose.platform.outputs import METRICS, RunLock, run_times
+from equipose.platform.outputs import METRICS, RunLock, is_finished, run_times
 
 from .errors import ReportError
 
@@ -69,7 +69,7 @@ def load_jobs(folder: str) -> list[dict]:
                 data = read_json(f)
                 if not isinstance(data, dict):
                     raise ReportError(f"{f} holds no JSON object: re-run that job, or move its folder out of the sweep.")
-                if status == "done" and "test" not in data:
+                if status == "done" and not is_finished(data):
                     status = "unfinished"
                 if status != "done" and RunLock(path).held():  # an attempt in progress: not (yet) failed
                     status = "running"
