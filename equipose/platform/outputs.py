@@ -21,7 +21,7 @@ import json
 import os
 import tempfile
 
-__all__ = ["METRICS", "default_file_mode", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
+__all__ = ["METRICS", "LAST", "is_finished", "default_file_mode", "HOW_JOBS_RUN", "HOW_A_JOB_RUNS", "run_times", "ran_these_settings", "RunLock", "RunLockedError",
            "config_fingerprint", "config_differences", "comparable_config", "atomic_write_text",
            "write_hydra_files", "check_writable", "read_record", "FolderConflictError", "FinishedRunError"]
 
@@ -35,12 +35,17 @@ def is_finished(record: dict) -> bool:
     return isinstance(record, dict) and "test" in record
 
 
-# command-line overrides that say how or where a job runs, not what it computes (prefixes): a
-# sweep's folder name (schema.sweep_id), the sweep guard's comparison of two sweeps and a
-# table's row labels (equipose.report) leave them out
-HOW_A_JOB_RUNS = ("paths.", "hydra.", "hydra/", "skip_if_done", "reuse_runs", "reuse_records", "resume", "sweep_tag", "threads=")
-NOT_COMPARED = ("paths", "hydra", "skip_if_done", "reuse_runs", "reuse_records", "resume", "ckpt_path", "sweep_tag", "logger",
-                "threads",  # how fast a job runs (equipose.platform.threads), not what it computes
+HOW_JOBS_RUN = ("paths", "hydra", "skip_if_done", "reuse_runs", "reuse_records", "resume", "sweep_tag",
+                "threads")  # threads: how fast a job runs (equipose.platform.threads), not what it computes
+"""The top-level keys that say how or where a job runs, not what it computes — the one list: a
+job's settings (:data:`NOT_COMPARED`) and its overrides (:data:`HOW_A_JOB_RUNS`) both leave them out."""
+# the same keys as command-line overrides (prefixes: ``paths.data_dir=``, ``hydra/launcher=``,
+# ``threads=``): a sweep's folder name (schema.sweep_id), the sweep guard's comparison of two
+# sweeps and a table's row labels (equipose.report) leave them out
+HOW_A_JOB_RUNS = tuple(f"{key}{sep}" for key in HOW_JOBS_RUN for sep in ("=", ".", "/"))
+NOT_COMPARED = (*HOW_JOBS_RUN,
+                "ckpt_path",  # where a training run resumes from (an evaluation compares it: what it measures)
+                "logger",  # where metrics are logged
                 "method")  # the name of the conf/method choice: what it sets (head, loss) is compared
 NOT_COMPARED_NESTED = (("callbacks", "progress"), ("callbacks", "epoch_line"), ("trainer", "enable_progress_bar"),
                        ("trainer", "default_root_dir"),

@@ -295,3 +295,26 @@ def test_the_fused_optimizers_of_conf_take_the_unfused_steps_to_float_rounding(g
         runs.append(params)
     assert max(float((a - b).abs().max()) for a, b in zip(*runs)) <= 1e-6
     assert max(float((a - s).abs().max()) for a, s in zip(runs[0], start)) > 1e-3  # it moved
+
+
+def test_how_a_job_runs_is_one_list_for_settings_overrides_and_folder_names(monkeypatch):
+    """Every key of HOW_JOBS_RUN is left out of a job's settings (its config key), of a table's
+    row (its override, spelled key=, key. or key/) and of a sweep's folder name; a key that says
+    what a job computes is kept in all three."""
+    from equipose.platform import schema
+    from equipose.platform.outputs import HOW_JOBS_RUN
+    from equipose.report.rows import job_setting
+
+    def sweep_id(*args):  # a first resolution each time (the name is kept per process otherwise; undone after the test)
+        monkeypatch.setenv(schema._SWEEP_ENV, "")
+        return schema.sweep_id(*args)
+
+    base = {"task": "train", "seed": 0, "loss": {"name": "mse"}}
+    for key in HOW_JOBS_RUN:
+        assert config_fingerprint({**base, key: "anything"}) == config_fingerprint(base), key
+        spelled = {"paths": "paths.data_dir=/d", "hydra": "hydra/launcher=parallel"}.get(key, f"{key}=1")
+        assert job_setting({"overrides": [spelled, "loss=huber", "seed=1"]}) == ("loss=huber",), spelled
+        assert sweep_id("cpu_tier", "loss", [spelled], "train") == "cpu_tier-loss", spelled
+    assert job_setting({"overrides": ["hydra.sweep.dir=x", "loss=huber"]}) == ("loss=huber",)
+    assert config_fingerprint({**base, "seed": 1}) != config_fingerprint(base)
+    assert sweep_id("cpu_tier", "loss", ["loss.delta=2"], "train") != "cpu_tier-loss"
