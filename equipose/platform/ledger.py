@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from omegaconf import DictConfig
 
@@ -125,12 +125,16 @@ class RunFolder:
                                   f"to replace it.")
 
     def lock(self) -> RunLock:
+        """The folder's run lock (a context manager), once the folder is known to be writable
+        (:func:`~equipose.platform.outputs.check_writable`: a clear error naming it, not one from
+        deep inside the first write)."""
+        self.check_writable()
         return RunLock(self.path)
 
     @property
     def is_running(self) -> bool:
         """Whether a process holds the folder's run lock now (:meth:`RunLock.held`)."""
-        return self.lock().held()
+        return RunLock(self.path).held()
 
     def check_writable(self) -> None:
         check_writable(self.path)
@@ -187,6 +191,10 @@ class Decision:
         ``paths.records_dir`` where ``reuse_records`` searched it.
     checkpoint : str, optional
         The checkpoint fit resumes from.
+    settings : Settings
+        The job's settings the decision was made for (its record's ``config`` and fingerprint).
+    resumed : tuple
+        Where the run in the folder was restarted before (its record's ``resumed``), for a resume.
     """
 
     action: str
@@ -194,6 +202,8 @@ class Decision:
     source: str | None = None
     records_dir: str | None = None
     checkpoint: str | None = None
+    settings: Settings | None = field(default=None, compare=False)
+    resumed: tuple = field(default=(), compare=False)
 
 
 def _check_unfinished(cfg: DictConfig, folder: RunFolder, settings: Settings) -> None:
@@ -225,8 +235,9 @@ def _records_dir(cfg: DictConfig) -> str:
     return records
 
 
-def decide_training(cfg: DictConfig, folder: RunFolder, settings: Settings, check=None) -> Decision:
-    """What a training job does with ``folder``: :class:`Decision`, or a refusal.
+def decide_training(cfg: DictConfig, folder: RunFolder, settings: Settings | None = None, check=None) -> Decision:
+    """What a training job does with ``folder``: :class:`Decision`, or a refusal. ``settings``:
+    the job's (default: :meth:`Settings.of` ``cfg``), returned in the decision.
 
     In order: a finished run of these settings is skipped (of other settings: refused); an
     unfinished one of other settings is refused (:func:`_check_unfinished`); ``check()`` runs
@@ -242,9 +253,10 @@ def decide_training(cfg: DictConfig, folder: RunFolder, settings: Settings, chec
     ValueError
         Its record cannot be read, or a finished record has no configuration.
     """
+    settings = Settings.of(cfg) if settings is None else settings
     finished, results = folder.finished_run(cfg.skip_if_done, settings)
     if results is not None:
-        return Decision("skip", results=results)
+        return Decision("skip", results=results, settings=settings)
     if not finished:
         _check_unfinished(cfg, folder, settings)
     if check is not None:
@@ -256,6 +268,8 @@ def decide_training(cfg: DictConfig, folder: RunFolder, settings: Settings, chec
         source = find_finished_run(cfg.paths.log_dir, settings.fingerprint, settings.config, exclude=folder.path,
                                    records_dir=records)
         if source is not None:
-            return Decision("reuse", source=source, records_dir=records)
+            return Decision("reuse", source=source, records_dir=records, settings=settings)
     checkpoint = resume_path(cfg.ckpt_path, cfg.resume, folder.path, finished)
-    return Decision("resume" if checkpoint else "fresh", checkpoint=checkpoint)
+    if checkpoint is None:
+        return Decision("fresh", settings=settings)
+    return Decision("resume", checkpoint=checkpoint, settings=settings, resumed=tuple(folder.resumes))

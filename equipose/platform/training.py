@@ -19,7 +19,7 @@ from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
 from .folders import check_data_dir, check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume
 from .guard import guard_job
-from .ledger import METRICS, RunFolder, Settings, decide_training
+from .ledger import METRICS, RunFolder, decide_training
 from .outputs import write_hydra_files
 from .provenance import data_fingerprint, environment, run_info
 from .resume import ExactResume
@@ -175,10 +175,9 @@ def train(cfg: DictConfig) -> dict | None:
     """
     out = HydraConfig.get().runtime.output_dir
     folder = RunFolder(out)
-    folder.check_writable()
-    settings = Settings.of(cfg)
     with folder.lock():
-        decision = decide_training(cfg, folder, settings, check=lambda: check_values(cfg))
+        decision = decide_training(cfg, folder, check=lambda: check_values(cfg))
+        settings = decision.settings
         if decision.action == "skip":
             return decision.results
         if decision.action == "reuse":
@@ -203,7 +202,7 @@ def train(cfg: DictConfig) -> dict | None:
         info = {**run_info(cfg), "config_fingerprint": settings.fingerprint, "config": settings.config, "skipped": skipped,
                 "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule))}
         if point is not None:  # every restart of this run: where it resumed, with which code
-            info["resumed"] = [*folder.resumes, {**point, "git_commit": info.get("git_commit")}]
+            info["resumed"] = [*decision.resumed, {**point, "git_commit": info.get("git_commit")}]
         trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
                               plugins=[AtomicCheckpointIO()])
         start = time.perf_counter()

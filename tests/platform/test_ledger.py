@@ -102,3 +102,52 @@ def test_the_folder_reads_its_record_once_and_names_a_cut_one(tmp_path):
 def test_differences_are_listed_in_one_wording():
     assert listed_differences({"seed": (0, 1), "lmax": (6, 4)}) == "seed: 0 there, 1 now; lmax: 6 there, 4 now"
     assert listed_differences({f"k{i}": (i, i + 1) for i in range(20)}, limit=2) == "k0: 0 there, 1 now; k1: 1 there, 2 now"
+
+
+def test_a_decision_carries_its_settings_and_a_resume_its_earlier_restarts(tmp_path):
+    folder = _run(tmp_path / "job", finished=False, checkpoint=True)
+    record = json.loads(open(folder.metrics_path).read())
+    record["resumed"] = [{"global_step": 7, "epoch": 0}]
+    open(folder.metrics_path, "w").write(json.dumps(record))
+    d = decide_training(_cfg(tmp_path), RunFolder(folder.path), Settings(CONFIG))
+    assert d.action == "resume" and d.resumed == ({"global_step": 7, "epoch": 0},)
+    assert d.settings.fingerprint == Settings(CONFIG).fingerprint
+    assert decide_training(_cfg(tmp_path), RunFolder(str(tmp_path / "new")), Settings(CONFIG)).resumed == ()
+
+
+def test_train_enters_the_ledger_three_times_before_fit(tiny_data, tmp_path, monkeypatch):
+    """train(cfg) → fit: the folder, its lock, the decision. Every use training.py makes of the
+    ledger (its names, the folder's attributes) is counted until Lightning's fit starts."""
+    import sys
+
+    import lightning as L
+
+    from equipose.platform import ledger, training
+
+    from .conftest import TINY, compose_cfg
+
+    calls, fitting = [], []
+
+    def from_training() -> bool:
+        return sys._getframe(2).f_code.co_filename == training.__file__ and not fitting
+
+    class Folder(ledger.RunFolder):
+        def __getattribute__(self, name):
+            if from_training():
+                calls.append(f"folder.{name}")
+            return super().__getattribute__(name)
+
+    def folder(*args, **kw):
+        calls.append("RunFolder")
+        return Folder(*args, **kw)
+
+    def decide(*args, **kw):
+        calls.append("decide_training")
+        return ledger.decide_training(*args, **kw)
+
+    monkeypatch.setattr(training, "RunFolder", folder)
+    monkeypatch.setattr(training, "decide_training", decide)
+    fit = L.Trainer.fit
+    monkeypatch.setattr(L.Trainer, "fit", lambda self, *a, **kw: (fitting.append(1), fit(self, *a, **kw))[1])
+    training.train(compose_cfg("train", TINY, tmp_path, tiny_data))
+    assert fitting and calls == ["RunFolder", "folder.lock", "decide_training"]
