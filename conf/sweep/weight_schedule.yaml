@@ -3,8 +3,8 @@
 # with the readout's weights throughout (loss.weights_from=null, the default: Table 1's ours
 # runs, shared from their records) against the schedule that starts from the unit blocks
 # (loss.weights_from=paper) and reaches them after the first half of training (loss.weights_ramp):
-#   python train.py -m experiment=cpu_tier sweep=weight_schedule seed=0,1,2 reuse_runs=true \
-#     reuse_records=true paths.records_dir=results/harmonic/records
+#   python train.py -m experiment=cpu_tier sweep=weight_schedule seed=0,1,2 reuse_runs=true reuse_records=true \
+#     paths.records_dir=results/harmonic/records   (python -m equipose.reproduce weight_schedule)
 hydra:
   sweeper:
     params:
