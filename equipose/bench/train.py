@@ -25,7 +25,9 @@ validation batches, ms per batch).
 
 ``--baseline`` then times whole training steps, data included, of the configured module against
 the same weights on the reference paths — the flat SO(3) activation (one (M, grid) matrix each
-way), the optimizer's unfused step where the configuration fuses it and, where the configuration
+way), the optimizer's unfused step where the configuration fuses it, EfficientNet-Lite0's padding
+modules before its stride-1 convolutions (the package's; equipose pads inside the kernel) and,
+where the configuration
 holds its images in memory, images decoded per item by worker processes — in ``--rounds`` interleaved rounds of ``--steps-per-round`` steps; it prints
 each one's ms per step, the speed-up (ratio of the medians), and how closely the two modules'
 outputs agree on one batch before training.
@@ -240,6 +242,10 @@ def _reference_paths(module) -> list[str]:
     if isinstance(act, SO3GridActivation) and act.transform != "flat":
         trunk.activation = SO3GridActivation(act.lmax, act.resolution, transform="flat").to(next(module.parameters()).device)
         changed.append("activation: flat Wigner matrix")
+    from equipose.nn.efficientnet_lite import unfold_symmetric_padding
+
+    if unfold_symmetric_padding(module.model):
+        changed.append("EfficientNet-Lite0: the package's ZeroPad2d before each stride-1 convolution")
     factory = getattr(module, "optimizer_factory", None)
     if isinstance(factory, functools.partial) and factory.keywords.get("fused"):
         module.optimizer_factory = functools.partial(factory.func, *factory.args, **{**factory.keywords, "fused": False})

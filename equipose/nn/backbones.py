@@ -118,13 +118,14 @@ class Backbone(nn.Module):
             self.feature_size = (image_size // 16, image_size // 16)
 
     def _init_lite0(self, pretrained: bool, image_size: int, stages: int) -> None:
-        from .efficientnet_lite import LITE0_BLOCKS, efficientnet_lite0
+        from .efficientnet_lite import LITE0_BLOCKS, efficientnet_lite0, fold_symmetric_padding
 
         if isinstance(stages, bool) or not isinstance(stages, int) or not 1 <= stages <= LITE0_BLOCKS:
             raise ValueError(f"`stages` (MBConv blocks kept) must be 1..{LITE0_BLOCKS} for efficientnet_lite0, got {stages!r}.")
         net = efficientnet_lite0(pretrained, image_size)
         self.name, self.image_size, self.stages = "efficientnet_lite0", image_size, stages
         self.body = nn.Sequential(net._conv_stem, net._bn0, net._swish, *net._blocks[:stages])
+        fold_symmetric_padding(self.body)  # the same zero padding, one tensor fewer a convolution
         with torch.no_grad():
             training = self.body.training
             out = self.body.eval()(torch.zeros(1, 3, image_size, image_size))

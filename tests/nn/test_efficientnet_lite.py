@@ -52,3 +52,35 @@ def test_the_predictor_trains_on_lite0_features():
     raw.pow(2).mean().backward()
     assert m.backbone.body[0].weight.grad is not None and np.isfinite(raw.detach().numpy()).all()
     assert F.mse_loss(raw, torch.zeros_like(raw)).item() > 0
+
+
+def test_folded_padding_is_the_packages_same_padding_forward_and_backward():
+    """fold_symmetric_padding: the stride-1 convolutions pad inside the kernel; in float64 and in
+    training mode (batch statistics) output and every gradient equal the package's network."""
+    import copy
+
+    from equipose.nn.efficientnet_lite import fold_symmetric_padding
+
+    torch.manual_seed(0)
+    net = efficientnet_lite0(pretrained=False, image_size=64).double().train()
+    body = torch.nn.Sequential(net._conv_stem, net._bn0, net._swish, *net._blocks[:6])
+    folded = copy.deepcopy(body)
+    assert fold_symmetric_padding(folded) == 3  # blocks 1, 3 and 5: 3 × 3, 3 × 3, 5 × 5 at stride 1
+    assert fold_symmetric_padding(folded) == 0  # nothing left to fold
+    assert folded.state_dict().keys() == body.state_dict().keys()
+    stride2 = [m for m in folded.modules() if isinstance(getattr(m, "static_padding", None), torch.nn.ZeroPad2d)]
+    assert len(stride2) == 4 and all(tuple(m.stride) == (2, 2) for m in stride2)  # the stem and blocks 2, 4, 6 keep theirs
+    x = torch.randn(3, 3, 64, 64, dtype=torch.float64)
+    a, b = body(x), folded(x)
+    assert torch.allclose(a, b, rtol=1e-12, atol=1e-12)
+    a.pow(2).sum().backward()
+    b.pow(2).sum().backward()
+    for (name, p), q in zip(body.named_parameters(), folded.parameters()):
+        assert torch.allclose(p.grad, q.grad, rtol=1e-10, atol=1e-12), name
+    from equipose.nn.efficientnet_lite import unfold_symmetric_padding
+
+    assert unfold_symmetric_padding(folded) == 3 and torch.allclose(folded(x), body(x), rtol=1e-12, atol=1e-12)
+    assert [repr(m) for m in folded.modules()] == [repr(m) for m in body.modules()]  # the package's modules again
+    lite = Backbone("efficientnet_lite0", pretrained=False, image_size=64, stages=6)
+    assert not any(isinstance(getattr(m, "static_padding", None), torch.nn.ZeroPad2d) and tuple(m.stride) == (1, 1)
+                   for m in lite.modules())  # the backbone folds its own
