@@ -444,3 +444,17 @@ def test_the_front_pages_tier_job_minutes_are_the_records():
     assert len(minutes) == 4
     assert int(m[1]) <= min(minutes) and max(minutes) <= int(m[2])
     assert int(m[1]) == 10 * int(min(minutes) // 10) and int(m[2]) == 10 * math.ceil(max(minutes) / 10)
+
+
+def test_the_weight_schedule_paragraph_says_what_its_verdicts_and_the_default_are():
+    """results/README.md: "the default stays the readout's weights" only while no verdict of the
+    schedule's table holds, and while the schema's default has no schedule (loss.weights_from
+    null, loss.weights uniform)."""
+    from equipose.platform.schema import LossSchema
+
+    readme = " ".join(open("results/README.md").read().split())
+    assert "so the default stays the readout's weights" in readme
+    verdicts = [fill("{verdict:weight_schedule:paper < null, asymmetric median}", "results"),
+                fill("{verdict:weight_schedule:paper > null, asymmetric Acc@15}", "results")]
+    assert all("holds" not in v or "does not hold" in v for v in verdicts), verdicts
+    assert (LossSchema.weights_from, LossSchema.weights) == (None, "uniform")
