@@ -26,7 +26,7 @@ from .figures import bar_chart, fewshot_curve
 from .formatting import shown_path
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .pooling import check_labels, check_pooling, environments
-from .records import copies_own_record, folder_names, record_folders, records_dir, write_records
+from .records import copies_own_record, folder_names, record_folders, table_records_dir, write_records
 from .rendering import format_markdown, write_csv, write_seeds_csv
 from .rows import Row, aggregate, job_setting, nan_notes, override_value, present_columns
 
@@ -216,7 +216,7 @@ def _check_no_other_records(jobs: list[dict], folders: list[str], out_dir: str, 
     """A ``ReportError`` naming the records folders of ``table`` under ``out_dir`` that publishing
     ``folders`` would delete: those that are not one of ``folders`` (by name, or the folder
     itself), and that no job copies (``shared_record``)."""
-    root = records_dir(out_dir, table)
+    root = table_records_dir(out_dir, table)
     existing = set(folder_names(out_dir, table))
     kept = {os.path.basename(os.path.normpath(f)) for f in folders}
     kept |= {os.path.relpath(os.path.realpath(f), os.path.realpath(root)).split(os.sep)[0] for f in folders
@@ -235,7 +235,7 @@ def publish_from_records(table: str, out_dir: str, **kw) -> dict:
     alone: :func:`publish` of the record folders, which leaves the records as they are."""
     folders = record_folders(out_dir, table)
     if not folders:
-        raise ReportError(f"no records of the table {table} under {records_dir(out_dir, table)}: publish it from its run "
+        raise ReportError(f"no records of the table {table} under {table_records_dir(out_dir, table)}: publish it from its run "
                           f"folders first (python -m equipose.report <folders> --table {table} --out {out_dir}).")
     return publish(folders, table, out_dir, records=False,
                    invocation=f"python -m equipose.report --from-records --table {table} --out {shown_path(out_dir)}", **kw)

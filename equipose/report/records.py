@@ -36,10 +36,10 @@ from equipose.platform.outputs import METRICS
 from .errors import ReportError
 from .formatting import shown_path
 
-__all__ = ["write_records", "record_folders", "folder_names", "records_dir", "copies_own_record"]
+__all__ = ["write_records", "record_folders", "folder_names", "table_records_dir", "copies_own_record"]
 
 
-def records_dir(out_dir: str, table: str) -> str:
+def table_records_dir(out_dir: str, table: str) -> str:
     """``<out_dir>/records/<table>``."""
     return os.path.join(out_dir, "records", table)
 
@@ -47,7 +47,7 @@ def records_dir(out_dir: str, table: str) -> str:
 def folder_names(out_dir: str, table: str) -> list[str]:
     """The names of the sweep folders under ``<out_dir>/records/<table>`` (none where it does not
     exist; a hidden folder, a publication in progress, is not one)."""
-    root = records_dir(out_dir, table)
+    root = table_records_dir(out_dir, table)
     if not os.path.isdir(root):
         return []
     return [n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)) and not n.startswith(".")]
@@ -57,7 +57,7 @@ def record_folders(out_dir: str, table: str) -> list[str]:
     """The sweep folders of a table's records, in the order they were published (each
     ``sweep.json``'s ``position``; by name where a folder has none), so that the rebuilt table
     lists its rows and commands as the published one."""
-    root = records_dir(out_dir, table)
+    root = table_records_dir(out_dir, table)
     folders = folder_names(out_dir, table)
     lost = sorted(n for n in folders if not os.path.isfile(os.path.join(root, n, "sweep.json")))
     if lost:  # its jobs would silently leave the table (its rows' seeds and means with them)
@@ -152,7 +152,7 @@ def write_records(jobs: list[dict], folders: list[str], commands: list[str], out
     of this table's own records (``shared_record``: a sweep re-run on a fresh clone with
     ``reuse_records=true``) is written as that record, unchanged, so that the table keeps its
     runs as its own (a copy of a copy would leave no original for the next clone to share)."""
-    root = records_dir(out_dir, table)
+    root = table_records_dir(out_dir, table)
     parent = os.path.dirname(root)
     try:
         os.makedirs(parent, exist_ok=True)
