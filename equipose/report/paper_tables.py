@@ -309,7 +309,7 @@ _SPECS = {
         # the schedule's candidate against the default it would replace: the default's rows are
         # Table 1's ours runs on the new defaults (shared from results/harmonic/records)
         "run": Table("weight_schedule", ("seed=0,1,2", "paths.records_dir=results/harmonic/records"),
-                     early_experiment=None, gpu_extra=()),
+                     early_experiment=None),  # on the paper recipe: the sweep at its three seeds
         "caption": ("The coarse-to-fine degree weights: eq. 1 with the readout's weights (uniform) throughout (null) against a "
                     "schedule from the unit blocks (paper, 1/(2l+1)²) to them over the first half of training (paper): the "
                     "candidate default of the readings that trade early speed for late sharpness (not a paper table)"),
