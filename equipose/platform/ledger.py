@@ -4,7 +4,7 @@ refuse — decided in one place.
 
 - :class:`RunFolder` — a run folder's file names (:data:`METRICS`, :data:`LAST`), its record
   (``metrics.json``, read once), whether it holds a finished run or a checkpoint to resume, its
-  lock (:class:`~equipose.platform.outputs.RunLock`) and whether a run holds it now.
+  lock (:class:`~equipose.platform.outputs.RunLock`).
 - :class:`Settings` — a job's resolved configuration with its fingerprint: whether a record ran
   these settings, and how another one differs (:func:`listed_differences`, the one wording of
   "key: a there, b now").
@@ -130,11 +130,6 @@ class RunFolder:
         deep inside the first write)."""
         self.check_writable()
         return RunLock(self.path)
-
-    @property
-    def is_running(self) -> bool:
-        """Whether a process holds the folder's run lock now (:meth:`RunLock.held`)."""
-        return RunLock(self.path).held()
 
     def check_writable(self) -> None:
         check_writable(self.path)

@@ -3,7 +3,7 @@
 
 - :mod:`~equipose.report.load` — a sweep's jobs read (their records, status and times);
 - :mod:`~equipose.report.rows` — the jobs grouped into :class:`~equipose.report.rows.Row` s by
-  setting; :mod:`~equipose.report.statistics` — mean ± std over seeds and the μ ± σ row;
+  setting, and the μ ± σ row; :mod:`~equipose.report.statistics` — mean ± std over seeds;
 - :mod:`~equipose.report.rendering` — rows as markdown and CSV (numbers:
   :mod:`~equipose.report.formatting`);
 - :mod:`~equipose.report.paper_tables` — the paper's rows and each table's claims;

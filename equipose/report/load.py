@@ -11,8 +11,9 @@ from equipose.platform.guard import FAILED
 from equipose.platform.outputs import METRICS, RunLock, is_finished, run_times
 
 from .errors import ReportError
+from .rows import job_seed, job_setting
 
-__all__ = ["load_jobs", "load_folders", "read_json", "job_wall_seconds", "job_seed", "seed_order"]
+__all__ = ["load_jobs", "load_folders", "read_json", "job_wall_seconds"]
 
 
 def _times(folder: str) -> tuple[float | None, float | None]:
@@ -48,7 +49,7 @@ def load_jobs(folder: str) -> list[dict]:
     """Every ``<folder>/<n>/metrics.json`` (finished or not) and ``failed.json``, with its
     ``wall_s``, ``start`` and ``end`` (:func:`_times`) and its status: done, unfinished, failed,
     or running (a process holds the job's run lock, whatever an earlier attempt left:
-    :meth:`equipose.platform.outputs.RunLock.held`, as the ledger's ``RunFolder.is_running``).
+    :meth:`equipose.platform.outputs.RunLock.held`).
 
     Raises
     ------
@@ -89,8 +90,6 @@ def load_folders(folders: list[str], per_seed: bool = False, environment: tuple 
     the sweeps that added seeds to some of its rows. A finished (setting, seed) may come from one
     folder only: two runs of it would be averaged as two seeds. ``per_seed``, ``environment``:
     as :func:`~equipose.report.rows.job_setting`."""
-    from .rows import job_setting
-
     jobs, seen = [], {}
     for folder in folders:
         for job in load_jobs(folder):
@@ -102,17 +101,3 @@ def load_folders(folders: list[str], per_seed: bool = False, environment: tuple 
                 seen[key] = job["dir"]
             jobs.append(job)
     return jobs
-
-
-def job_seed(job: dict) -> str:
-    """The job's seed: its ``seed=`` override, else the ``seed`` its metrics.json records."""
-    for o in job.get("overrides", []):
-        if o.startswith("seed="):
-            return o.split("=", 1)[1]
-    return str(job.get("seed", 0))
-
-
-def seed_order(job: dict):
-    """Sort key of jobs by seed: integer seeds in numeric order, then the others by name."""
-    seed = job_seed(job)
-    return (0, int(seed), "") if seed.lstrip("-").isdigit() else (1, 0, seed)

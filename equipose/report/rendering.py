@@ -9,10 +9,9 @@ import math
 import os
 
 from .formatting import table_number
-from .load import job_seed
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
-from .rows import Row, present_columns
-from .statistics import as_float, trial_summary
+from .rows import Row, job_seed, present_columns, trial_summary
+from .statistics import as_float
 
 __all__ = ["format_markdown", "write_csv", "write_seeds_csv"]
 

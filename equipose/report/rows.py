@@ -10,12 +10,11 @@ from dataclasses import dataclass, field
 
 from equipose.platform.outputs import HOW_A_JOB_RUNS
 
-from .load import job_seed, seed_order
 from .paper_tables import PAPER_TABLES, table_columns
 from .statistics import as_float, mean_std
 
-__all__ = ["Row", "aggregate", "job_setting", "environment_label", "override_value", "row_label", "present_columns",
-           "nan_notes"]
+__all__ = ["Row", "aggregate", "trial_summary", "job_setting", "job_seed", "seed_order", "environment_label", "override_value",
+           "row_label", "present_columns", "nan_notes"]
 
 
 @dataclass
@@ -63,6 +62,20 @@ class Row:
     def minutes_per_run(self) -> float:
         """Mean wall time of the finished jobs, in minutes (NaN without one)."""
         return self.wall_s / self.done / 60 if self.done else math.nan
+
+
+def job_seed(job: dict) -> str:
+    """The job's seed: its ``seed=`` override, else the ``seed`` its metrics.json records."""
+    for o in job.get("overrides", []):
+        if o.startswith("seed="):
+            return o.split("=", 1)[1]
+    return str(job.get("seed", 0))
+
+
+def seed_order(job: dict):
+    """Sort key of jobs by seed: integer seeds in numeric order, then the others by name."""
+    seed = job_seed(job)
+    return (0, int(seed), "") if seed.lstrip("-").isdigit() else (1, 0, seed)
 
 
 def environment_label(job: dict, fields: tuple) -> str:
@@ -156,3 +169,17 @@ def nan_notes(rows: list[Row], columns: dict, label) -> list[str]:
                     notes.append(f"{header} of the row {label(r)} is n/a: job {os.path.relpath(j['dir'])} (seed {job_seed(j)}) "
                                  f"recorded {key} = {v!r} in its metrics.json.")
     return notes
+
+
+def trial_summary(rows: list[Row], summarised: bool) -> list[Row]:
+    """A per-seed table's rows (the 5-trial table) or a per-environment one's, and after them one
+    ``μ ± σ`` :class:`Row`: the mean and sample standard deviation over those rows' values of each
+    metric, as the paper's μ and σ rows. ``summarised`` false (any
+    other table) or fewer than two rows: the rows as they are."""
+    if not summarised or len(rows) < 2:
+        return rows
+    values = {k: [v for r in rows for v in r.values.get(k, [])] for k in {k for r in rows for k in r.values}}
+    summary = Row(setting=("μ ± σ",), jobs=sum(r.jobs for r in rows), done=sum(r.done for r in rows),
+                  failed=sum(r.failed for r in rows), running=0, seeds=sorted(s for r in rows for s in r.seeds),
+                  values=values, stats={k: mean_std(v) for k, v in values.items()}, wall_s=sum(r.wall_s for r in rows))
+    return [*rows, summary]
