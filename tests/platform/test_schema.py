@@ -185,13 +185,14 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
     tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_early"], tmp_path, tmp_path)
-    # the tier trains the 14 epochs of results/convergence.md, the demo the 7-epoch row's (its
-    # cosine schedule over them): otherwise the same module
+    # the tier trains the 14 epochs of results/convergence.md, and so does the demo (its seed 0):
+    # the same module, schedule and trainer
     assert (tier.batch_size, tier.trainer.max_epochs, demo.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (
-        8, 14, 7, 16, 3)
+        8, 14, 14, 16, 3)
     demo_module, tier_module = (OmegaConf.to_container(c.module, resolve=True) for c in (demo, tier))
-    assert (demo_module["scheduler"].pop("T_max"), tier_module["scheduler"].pop("T_max")) == (7, 14)
+    assert demo_module["scheduler"]["T_max"] == tier_module["scheduler"]["T_max"] == 14
     assert demo_module == tier_module
+    assert OmegaConf.to_container(demo.trainer, resolve=True) == OmegaConf.to_container(tier.trainer, resolve=True)
     assert (tier.dataset.datamodule.render.models_version, bench.dataset.datamodule.render.models_version) == (2, 1)
     assert tier.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_v2_64"
     assert bench.dataset.datamodule.root == f"{tmp_path}/modelnet10_synth_64"  # where the early tables' runs read it
