@@ -390,6 +390,23 @@ def test_the_front_pages_state_sentences_are_the_csvs():
         verdict = fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", "results")
         # the interval's words are the verdict's: holding zero = inconclusive, excluding it = does not hold
         assert verdict == {"still holding zero": "**inconclusive**", "excluding zero": "**does not hold**"}[m[7]]
+    # Table 1 at three times the tier's budget: seeds, means and stds, the gaps at 14 and 42 epochs
+    # and the interval's words are convergence_methods' CSV and verdict
+    conv = _csv("results/convergence_methods.csv")
+    m = re.search(r"At three times the tier's budget .*? with (\d) seeds? of ours and (\d) of image2sphere, ours "
+                  r"([\d.]+) ± ([\d.]+)° and image2sphere ([\d.]+) ± ([\d.]+)°: the gap of the means (narrows|widens) from "
+                  r"([\d.]+)° to ([\d.]+)° and its 95 % interval (holds zero \(inconclusive\)|excludes zero \(\w[\w ]*\))",
+                  readme)
+    assert m, "the front page's sentence on Table 1 at 42 epochs is missing"
+    mean = {k: float(conv[k]["asymmetric median_mean"]) for k in ("14 (ours)", "14 (i2s)", "42 (ours)", "42 (i2s)")}
+    assert (int(m[1]), int(m[2])) == (int(conv["42 (ours)"]["jobs_done"]), int(conv["42 (i2s)"]["jobs_done"]))
+    for k, mu, sd in (("42 (ours)", m[3], m[4]), ("42 (i2s)", m[5], m[6])):
+        assert (float(mu), float(sd)) == (round(mean[k], 1), round(float(conv[k]["asymmetric median_std"]), 1))
+    gap14, gap42 = mean["14 (ours)"] - mean["14 (i2s)"], mean["42 (ours)"] - mean["42 (i2s)"]
+    assert (float(m[8]), float(m[9])) == (round(gap14, 1), round(gap42, 1))
+    assert m[7] == ("narrows" if abs(gap42) < abs(gap14) else "widens")
+    verdict = fill("{verdict:convergence_methods:42 (ours) < 42 (i2s), asymmetric median}", "results")
+    assert (m[10] == "holds zero (inconclusive)") == (verdict == "**inconclusive**")
 
 
 def test_claims_on_the_same_runs_are_marked_and_counted_once():
