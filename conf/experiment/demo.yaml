@@ -4,7 +4,7 @@
 # (version 2 of the models, 20 CAD models × 50 views per class for training, 3 held-out models × 20
 # views per class for testing), trains the paper's model with the CPU-sized backbone, and evaluates
 # on the held-out models. Its settings are those of the seed-0 `ours` job of the tier's Table 1
-# (results/methods.md).
+# (results/harmonic/methods.md).
 # docs/demo.md has what it measures and how long it takes.
 defaults:
   - cpu_tier
