@@ -406,7 +406,10 @@ def test_the_front_pages_state_sentences_are_the_csvs():
     assert (float(m[8]), float(m[9])) == (round(gap14, 1), round(gap42, 1))
     assert m[7] == ("narrows" if abs(gap42) < abs(gap14) else "widens")
     verdict = fill("{verdict:convergence_methods:42 (ours) < 42 (i2s), asymmetric median}", "results")
-    assert (m[10] == "holds zero (inconclusive)") == (verdict == "**inconclusive**")
+    v = verdict.strip("*")
+    assert m[10] == ("holds zero (inconclusive)" if v == "inconclusive" else f"excludes zero ({v})")
+    # "the tier's rule calling 14 not converged for ours": tripling moved ours' mean by more than 2°
+    assert "the tier's rule calling 14 not converged for ours" not in readme or abs(mean["14 (ours)"] - mean["42 (ours)"]) > 2
 
 
 def test_claims_on_the_same_runs_are_marked_and_counted_once():
