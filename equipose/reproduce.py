@@ -1,14 +1,19 @@
 """``python -m equipose.reproduce TABLE [--early | --gpu] [--out DIR] [--dry-run]``: re-run one
 published table from nothing, rewrite ``<out>/<table>.{md,csv,seeds.csv,png}`` and its records
-(``<out>/records/<table>/``), then ``<out>/README.md`` where ``<out>`` has a
-``README.template.md`` (``make reproduce TABLE=...``).
+(``<out>/records/<table>/``), then ``results/README.md`` (for the tier's and the early regime's
+folders; another ``<out>``'s README where it has a ``README.template.md``; ``make reproduce
+TABLE=...``).
 
 A table runs in one of three regimes, and where it goes says which:
 
-- the **CPU tier** (the default; ``results/``): the CPU recipe on version 2 of modelnet10-synth
-  (``experiment=cpu_tier``; SYMSOL: ``cpu_tier_symsol1``), the paper's method with the departures
-  the CPU forces (``docs/fidelity.md``), three seeds per row, five for the rows whose gap was
-  within their spread over three (a second sweep, ``Table.more_seeds``, pooled by the report);
+- the **CPU tier** (the default; ``results/harmonic/``): the CPU recipe on version 2 of
+  modelnet10-synth (``experiment=cpu_tier``; SYMSOL: ``cpu_tier_symsol1``), the paper's method
+  with the departures the CPU forces (``docs/fidelity.md``), on today's defaults (image2sphere's
+  harmonic S² filter, the readout's degree weights), three seeds per row, five for the rows whose
+  gap was within their spread over three (a second sweep, ``Table.more_seeds``, pooled by the
+  report). The tier tables in ``results/`` itself were measured on the former defaults (the
+  spatial S² filter, the unit-block weights: ``model.s2_filter=spatial loss.weights=paper``) and
+  stay published, labelled so, until their re-run in ``results/harmonic/`` replaces them;
 - the **early-training regime** (``--early``; ``results/early/``): the tables as first measured —
   3 epochs of ``experiment=cpu_early`` (SYMSOL: ``cpu_early_symsol1``) on version 1 of the models,
   with the two departures from the paper named in ``results/early/README.md``; three seeds per
@@ -43,6 +48,8 @@ TABLES = {name: spec["run"] for name, spec in PAPER_TABLES.items() if "run" in s
 """Every table ``make reproduce`` runs: its :class:`~equipose.report.runs.Table`, defined once
 beside its paper rows and claims (:data:`~equipose.report.paper_tables.PAPER_TABLES`)."""
 REGIMES = ("tier", "early", "gpu")
+TARGETS = {"tier": os.path.join("results", "harmonic"), "early": os.path.join("results", "early"), "gpu": os.path.join("results", "gpu")}
+"""Where each regime's tables are published (``--out`` changes it)."""
 ORDER = ("convergence", "seeds", "methods", "convergence_methods", "weight_schedule", "pascal_methods", "parametrization", "loss", "symsol1",
          "symsol1_methods",
          "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "real_meshes", "levers",
@@ -69,10 +76,13 @@ def _sweep_folder(task: str, experiment: str | None, sweep: str, extra: list[str
 # (equipose.platform.shared_runs; reuse_runs is not part of a sweep's folder name). Not the spread:
 # its jobs are one setting trained again in each environment on purpose
 REUSE = "reuse_runs=true"
-# a training sweep's job also takes its settings' published record (results/records) where runs/
-# has no run of them: on a fresh clone a table's new seeds share the rows other tables published.
-# Not an evaluation table's reference, which needs the checkpoint a record does not hold
+# a training sweep's job also takes its settings' published record where runs/ has no run of them:
+# on a fresh clone a table's new seeds share the rows other tables published. The records are
+# those of the folder the table is published in (<out>/records: the regime's own, e.g.
+# results/harmonic/records for the tier). Not an evaluation table's reference, which needs the
+# checkpoint a record does not hold
 RECORDS = "reuse_records=true"
+RECORDS_DIR = "paths.records_dir={}"
 # a CPU regime's training sweeps run two jobs at a time, one thread each (Hydra's joblib
 # launcher, conf/hydra/launcher/parallel.yaml): docs/benchmarks.md measured more jobs an hour
 # so than one job at a time with both cores. Not the evaluation sweeps (each holds a grid's
@@ -85,7 +95,8 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
     """The argument lists (after ``python``) that reproduce ``table`` in ``regime`` (one of
     :data:`REGIMES`: the CPU tier, the early-training regime, the paper's recipe on a GPU), the
     report last (and the README after it where ``out`` holds a ``README.template.md``). ``out``:
-    where the table is published (default ``results``, ``results/early``, ``results/gpu``). A
+    where the table is published (default :data:`TARGETS`: ``results/harmonic``, ``results/early``,
+    ``results/gpu``; a training sweep shares the records published there). A
     table of environments (``spread``) starts each of its commands with the environment variables
     of its job (``NAME=value``, as a shell writes them).
 
@@ -111,7 +122,8 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
     cpu_extra = t.cpu_extra if regime == "tier" or t.early_extra is None else t.early_extra
     extra = [*(t.gpu_extra if gpu else cpu_extra), *device]
     more_seeds = {"tier": t.more_seeds, "early": t.early_more_seeds, "gpu": ()}[regime]
-    target = out or {"tier": "results", "early": "results/early", "gpu": "results/gpu"}[regime]
+    target = out or TARGETS[regime]
+    records = [RECORDS, RECORDS_DIR.format(os.path.join(target, "records"))]
     out = [list(c) for c in t.prepare] if not gpu else []
     sweep = [f"sweep={t.sweep}"] if t.sweep else []
     if t.environments:
@@ -129,15 +141,16 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:
         launcher = [] if gpu else [PARALLEL]
-        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE, RECORDS, *launcher])
+        out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *extra, REUSE, *records, *launcher])
         folders = [_sweep_folder("train", experiment, t.sweep, extra)]
         for more in more_seeds:
-            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, RECORDS, *launcher])
+            out.append(["train.py", "-m", f"experiment={experiment}", *sweep, *more, REUSE, *records, *launcher])
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     # a re-run replaces the table's records of another sweep (a recipe changed since): --replace
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target, "--replace"])
-    # results/README.md quotes the tier's tables and the early regime's (results/early/)
-    readme = "results" if os.path.normpath(target) == os.path.join("results", "early") else target
+    # results/README.md quotes the tier's tables (results/harmonic/, the former defaults' results/)
+    # and the early regime's (results/early/)
+    readme = "results" if os.path.normpath(target) in (TARGETS["early"], TARGETS["tier"]) else target
     if os.path.isfile(os.path.join(ROOT, readme, "README.template.md")):
         out.append(["-m", "equipose.report", "--readme", readme])
     return out
@@ -157,7 +170,7 @@ def main(argv=None) -> int:
     regime = p.add_mutually_exclusive_group()
     regime.add_argument("--early", action="store_true", help="the early-training regime (3 epochs of experiment=cpu_early)")
     regime.add_argument("--gpu", action="store_true", help="the paper's recipe (a machine with a GPU)")
-    p.add_argument("--out", help="publish into this folder (default results/, with --early results/early/, "
+    p.add_argument("--out", help="publish into this folder (default results/harmonic/, with --early results/early/, "
                                  "with --gpu results/gpu/)")
     p.add_argument("--dry-run", action="store_true", help="print the commands only")
     a = p.parse_args(argv)

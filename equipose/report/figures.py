@@ -114,9 +114,14 @@ _COLOURS = {"holds": "#55a868", "does not hold": "#c44e52", "inconclusive": "#8c
 _CLIP = 8.0  # gaps beyond ±8 half-widths are drawn at the edge (a triangle)
 
 
+# each regime's marker and whether it is filled (the keys: equipose.report.readme.REGIMES' names)
+_MARKERS = {"early": ("o", True), "tier": ("s", False), "new defaults": ("D", True)}
+
+
 def glance_chart(decided: list, path: str):
     """Each claim's gap over the half-width of its 95 % interval (``gap / half_width``: the
-    verdict rule's ratio), one row per claim, one marker per regime (circle: early, square: tier);
+    verdict rule's ratio), one row per claim, one marker per regime (filled circle: early, hollow
+    square: the tier's former defaults, filled diamond: the tier's new defaults);
     the claim holds right of +1 (its interval excludes zero), does not hold left of −1 (an
     equality: outside ±1), and is inconclusive between. Claims without a
     verdict (insufficient, or a regime not yet run) have no marker.
@@ -130,7 +135,8 @@ def glance_chart(decided: list, path: str):
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
     fig = Figure(figsize=(8.0, 0.26 * len(names) + 1.2))
     ax = fig.subplots()
-    for (regime, claims), marker in zip(decided, "os"):
+    for regime, claims in decided:
+        marker, filled = _MARKERS[regime]
         for i, d in enumerate(claims):
             o = d.outcome
             if o is None or o.verdict == "insufficient" or not o.half_width:
@@ -139,7 +145,7 @@ def glance_chart(decided: list, path: str):
             clipped = max(-_CLIP, min(_CLIP, z))
             m = marker if clipped == z else (">" if z > 0 else "<")
             ax.plot([clipped], [i], m, color=_COLOURS[o.verdict], markersize=6,
-                    mfc=_COLOURS[o.verdict] if regime == "early" else "none")
+                    mfc=_COLOURS[o.verdict] if filled else "none")
     for x in (-1, 1):
         ax.axvline(x, color="k", lw=0.6, ls="--")
     ax.axvline(0, color="k", lw=0.6)
@@ -147,8 +153,8 @@ def glance_chart(decided: list, path: str):
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
     ax.set_xlabel("our gap / half-width of its 95 % interval (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
-    handles = [Line2D([], [], marker="o", ls="", color="k", label="early (filled)"),
-               Line2D([], [], marker="s", ls="", color="k", mfc="none", label="tier (hollow)"),
+    handles = [*(Line2D([], [], marker=m, ls="", color="k", mfc="k" if filled else "none", label=label)
+                 for (m, filled), label in zip(_MARKERS.values(), ("early", "tier, former defaults", "tier, new defaults"))),
                *(Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     ax.grid(axis="x", alpha=0.3)

@@ -292,8 +292,10 @@ _SPECS = {
     "convergence_methods": {
         # Table 1's two leading methods on the new defaults at the tier's budget and at 3× it: the
         # 14-epoch jobs are the harmonic methods table's (shared), the 42-epoch ones their own
-        "run": Table("convergence", ("method=ours,i2s", "trainer.max_epochs=14,42", "seed=0"), early_experiment=None,
-                     gpu_extra=()),
+        "run": Table("convergence", ("method=ours,i2s", "trainer.max_epochs=14,42", "seed=0,1,2"), early_experiment=None,
+                     gpu_extra=(), former_defaults=False,
+                     # Table 1's seeds 3 and 4 at the tier's budget (shared): its verdict there at five seeds
+                     more_seeds=(("method=ours,i2s", "trainer.max_epochs=14", "seed=3,4"),)),
         "caption": ("Table 1's ours and image2sphere on the new defaults (the harmonic S² filter, the readout's degree weights) "
                     "at the tier's 14 epochs and at 3 × 14 = 42, each with its own cosine schedule: Table 1's verdict at both "
                     "budgets (the tier's convergence rule asks whether tripling moves the median by more than 2°; not a paper table)"),
@@ -308,8 +310,8 @@ _SPECS = {
     "weight_schedule": {
         # the schedule's candidate against the default it would replace: the default's rows are
         # Table 1's ours runs on the new defaults (shared from results/harmonic/records)
-        "run": Table("weight_schedule", ("seed=0,1,2", "paths.records_dir=results/harmonic/records"),
-                     early_experiment=None),  # on the paper recipe: the sweep at its three seeds
+        # (on the paper's recipe: the sweep at its three seeds)
+        "run": Table("weight_schedule", ("seed=0,1,2",), early_experiment=None, former_defaults=False),
         "caption": ("The coarse-to-fine degree weights: eq. 1 with the readout's weights (uniform) throughout (null) against a "
                     "schedule from the unit blocks (paper, 1/(2l+1)²) to them over the first half of training (paper): the "
                     "candidate default of the readings that trade early speed for late sharpness (not a paper table)"),

@@ -5,11 +5,15 @@ fills from a CSV, so that no number of the README is typed by hand:
 
 - ``<!-- glance -->`` (a line of its own) becomes "the results at a glance": a figure
   (``glance.png``: each claim's gap in units of its 95 % interval's half-width, per regime) and a table with, per claim,
-  the paper's gap and ours with the verdict in each regime — the early-training regime
-  (``results/early/``) and the tier (``results/``: "not yet run" until its CSV exists);
+  the paper's gap and ours with the verdict in each regime (:data:`REGIMES`) — the
+  early-training regime (``results/early/``), the tier on its former defaults (``results/``: the
+  spatial S² filter and the unit-block degree weights) and the tier on today's defaults
+  (``results/harmonic/``), each "not yet run" until its CSV exists;
 - ``<!-- changed -->`` (a line of its own) becomes "which verdicts changed between the regimes":
-  of the claims decided in both (a verdict other than insufficient in each), how many changed,
-  a table of them with both gaps, and how many are decided in one regime only;
+  of the claims decided in both the early regime and the tier's former defaults (a verdict other
+  than insufficient in each), how many changed, a table of them with both gaps, and how many are
+  decided in one regime only; ``<!-- changed defaults -->`` the same between the tier's former
+  defaults and its new ones;
 - ``{early/methods:ours:asymmetric median}`` — a row's mean ± std over seeds in a column of a
   published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
@@ -25,7 +29,8 @@ fills from a CSV, so that no number of the README is typed by hand:
 - ``{still to run:methods|3}`` — what a tier table lacks for 3 seeds a row (:func:`still_to_run`):
   its rows are the values its sweep file lists, its seeds those of ``<table>.seeds.csv``, so that
   the state of a table still landing is never typed by hand;
-- ``{tier tables not yet run}`` — the tables the tier runs that are not published yet
+- ``{tier tables not yet run}`` — the tables the tier runs that are not published yet on its
+  former defaults, ``{new defaults tables not yet run}`` those not re-run yet on the new ones
   (:func:`tier_not_yet_run`).
 
 A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
@@ -46,7 +51,13 @@ from .verdicts import decide, read_table, sweep_rows
 __all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "tier_not_yet_run",
            "REGIMES"]
 
-REGIMES = (("early", "early"), ("tier", ""))  # (name, folder under results/)
+REGIMES = (("early", "early"), ("tier", ""), ("new defaults", "harmonic"))
+"""The glance table's regimes, (name, folder under results/): the early-training regime, the tier
+on its former defaults (the spatial S² filter, the unit-block degree weights) and the tier on
+today's (image2sphere's harmonic filter, the readout's weights), where its tables are re-run."""
+# each regime's words: in the glance table's header, and in "decided in ... only"
+_HEADER = {"early": "early", "tier": "tier, former defaults", "new defaults": "tier, new defaults"}
+_IN = {"early": "the early regime", "tier": "the tier's former defaults", "new defaults": "its new defaults"}
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
 GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
                 "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
@@ -56,10 +67,16 @@ _NOT_IN_REGIME = "not run in this regime"
 
 
 def runs_in(table: str, regime: str) -> bool:
-    """Whether ``table`` is run in the regime ``early`` or ``tier`` (its ``run`` names an
-    experiment there; a table without a ``run`` is published from jobs run otherwise)."""
+    """Whether ``table`` is run in the regime ``early``, ``tier`` (the former defaults) or ``new
+    defaults`` (its ``run`` names an experiment there, and for the former defaults was published
+    on them: ``Table.former_defaults``; a table without a ``run`` is published from jobs run
+    otherwise)."""
     run = PAPER_TABLES[table].get("run")
-    return run is None or bool(run.early_experiment if regime == "early" else run.cpu_experiment)
+    if run is None:
+        return True
+    if regime == "early":
+        return bool(run.early_experiment)
+    return bool(run.cpu_experiment) and (regime != "tier" or run.former_defaults)
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -223,12 +240,15 @@ def _table_order() -> list[str]:
     return [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
 
 
-def tier_not_yet_run(results: str) -> str:
-    """The tables the CPU tier runs (their ``run``'s ``cpu_experiment``) that ``results`` has not
-    published (no ``<table>.csv``), in words and in the glance table's order: e.g. "loss, lmax
-    and fewshot"; "none" when every one is published."""
+def tier_not_yet_run(results: str, regime: str = "tier") -> str:
+    """The tables the CPU tier runs (their ``run``'s ``cpu_experiment``) that the regime's folder
+    under ``results`` has not published (no ``<table>.csv``), in words and in the glance table's
+    order: e.g. "loss, lmax and fewshot"; "none" when every one is published. ``regime``: ``tier``
+    (``results/``, the former defaults: the tables published on them, ``Table.former_defaults``)
+    or ``new defaults`` (``results/harmonic/``: every tier table)."""
+    folder = os.path.join(results, dict(REGIMES)[regime])
     missing = [t for t in _table_order() if "run" in PAPER_TABLES[t] and PAPER_TABLES[t]["run"].cpu_experiment
-               and read_table(results, t) is None]
+               and runs_in(t, regime) and read_table(folder, t) is None]
     return _and(missing) if missing else "none"
 
 
@@ -252,6 +272,8 @@ def fill(text: str, results: str, source: str = "README.template.md") -> str:
             return _still(results, body, source)
         if body == "tier tables not yet run":
             return tier_not_yet_run(results)
+        if body == "new defaults tables not yet run":
+            return tier_not_yet_run(results, "new defaults")
         return _value(results, body, source)
 
     return _PLACEHOLDER.sub(one, text)
@@ -278,9 +300,8 @@ def glance_table(results: str) -> tuple[str, list]:
     ``[(regime, [Decided, ...]), ...]``."""
     decided = [(name, [d for t in _table_order() if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
                for name, folder in REGIMES]
-    lines = ["| claim | paper's gap | early: our gap | early: verdict | tier: our gap | tier: verdict |", "|---|---|---|---|---|---|"]
-    (_, early), (_, tier) = decided
-    (_, early_folder), (_, tier_folder) = REGIMES
+    header = ["claim", "paper's gap", *(f"{_HEADER[name]}: {what}" for name, _ in REGIMES for what in ("our gap", "verdict"))]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
     def verdict_cell(d, folder):
         """The verdict, linked to the table it was computed from (where that table's page exists)."""
@@ -291,7 +312,6 @@ def glance_table(results: str) -> tuple[str, list]:
         return f"[{verdict}]({page})" if os.path.isfile(os.path.join(results, page)) else verdict
 
     shared = {regime: same_runs(claims) for regime, claims in decided}
-    (early_name, _), (tier_name, _) = decided
 
     def shared_note(i, regime):
         if i not in shared[regime]:
@@ -304,9 +324,11 @@ def glance_table(results: str) -> tuple[str, list]:
             return [_NOT_IN_REGIME, _NOT_IN_REGIME]
         return [_gap_cell(d), verdict_cell(d, folder) + shared_note(i, regime)]
 
-    for i, (e, t) in enumerate(zip(early, tier)):
-        cells = [f"{e.table}: {e.claim.name(e.header)}", _paper_cell(e), *regime_cells(e, early_folder, early_name, i),
-                 *regime_cells(t, tier_folder, tier_name, i)]
+    for i, row in enumerate(zip(*(claims for _, claims in decided))):
+        first = row[0]
+        cells = [f"{first.table}: {first.claim.name(first.header)}", _paper_cell(first)]
+        for d, (name, folder) in zip(row, REGIMES):
+            cells += regime_cells(d, folder, name, i)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines), decided
 
@@ -342,9 +364,11 @@ def _decided(d) -> bool:
 
 
 def changed_verdicts(decided: list) -> str:
-    """"Which verdicts changed between the regimes" (markdown) from :func:`glance_table`'s decided
-    claims: the claims decided in both regimes (a verdict other than insufficient in each), each
-    with both verdicts and gaps and whether it changed, and how many are decided in one only."""
+    """"Which verdicts changed between the regimes" (markdown) from two regimes of
+    :func:`glance_table`'s decided claims (``decided[:2]``: the early regime and the tier's former
+    defaults; ``decided[1:]``: the former defaults and the new): the claims decided in both (a
+    verdict other than insufficient in each), each with both verdicts and gaps and whether it
+    changed, and how many are decided in one only."""
     (early_name, early), (tier_name, tier) = decided
     repeats = {regime: same_runs(claims) for regime, claims in decided}
     # a claim that repeats an earlier one's comparison in every regime where it is decided counts once
@@ -359,16 +383,17 @@ def changed_verdicts(decided: list) -> str:
     only_tier = sum(_decided(t) and not _decided(e) for e, t in pairs)
     repeated = len(early) - len(once)
     changed = [(e, t) for e, t in both if e.outcome.verdict != t.outcome.verdict]
-    one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in the early regime only and "
-           f"{only_tier} in the tier only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
+    one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in {_IN[early_name]} only and "
+           f"{only_tier} in {_IN[tier_name]} only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
     if repeated:
         one += (f" {repeated} claim{'s' if repeated != 1 else ''} repeat{'' if repeated != 1 else 's'} another's comparison on the "
                 f"same runs wherever decided (a row shared between tables) and count{'' if repeated != 1 else 's'} once, with it.")
     if not both:
         return f"No claim is decided in both regimes yet: {one}"
+    a, b = _HEADER[early_name], _HEADER[tier_name]
     lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "
              f"verdict. {one}", "",
-             "| claim | early: our gap | early: verdict | tier: our gap | tier: verdict | changed |", "|---|---|---|---|---|---|"]
+             f"| claim | {a}: our gap | {a}: verdict | {b}: our gap | {b}: verdict | changed |", "|---|---|---|---|---|---|"]
     for e, t in both:
         lines.append(f"| {e.table}: {e.claim.name(e.header)} | {_gap_cell(e)} | **{e.outcome.verdict}** | {_gap_cell(t)} | "
                      f"**{t.outcome.verdict}** | {'yes' if e.outcome.verdict != t.outcome.verdict else '—'} |")
@@ -384,9 +409,10 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
             text = f.read()
     except OSError as e:
         raise ReportError(f"{template} cannot be read ({e.strerror}): the README is written from it.") from None
-    if "<!-- glance -->" in text or "<!-- changed -->" in text:
+    if any(f"<!-- {k} -->" in text for k in ("glance", "changed", "changed defaults")):
         table, decided = glance_table(results)
-        text = text.replace("<!-- changed -->", changed_verdicts(decided))
+        text = text.replace("<!-- changed -->", changed_verdicts(decided[:2]))
+        text = text.replace("<!-- changed defaults -->", changed_verdicts(decided[1:]))
     if "<!-- glance -->" in text:
         block = table
         if figure:

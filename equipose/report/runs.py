@@ -16,7 +16,8 @@ class Table:
     the tier); ``early_*``: the early-training regime (``early_experiment`` None: not run there;
     ``early_extra`` None: ``cpu_extra``); ``gpu_*``: the paper's recipe. ``evaluation``: the sweep
     evaluates one reference checkpoint (``eval.py -m``), trained first by ``train.py
-    experiment=<experiment>``."""
+    experiment=<experiment>``. ``former_defaults``: the table is published on the tier's former
+    defaults too (``results/``), not only on today's (``results/harmonic/``)."""
 
     # the sweep's name (conf/sweep/<name>.yaml); None: the experiment's own sweep (its seeds)
     sweep: str | None
@@ -35,6 +36,10 @@ class Table:
     # instead of a sweep: one job of the experiment per (environment variables, threads), with
     # ``cpu_extra``, each its own process, in runs/train/multirun/<experiment>-<sweep>/<i>
     environments: tuple = ()
+    # published on the tier's former defaults too (results/: the spatial S² filter and the unit-block
+    # degree weights, the defaults before results/harmonic/); False: a table first measured on the
+    # new defaults, published in results/harmonic/ only
+    former_defaults: bool = True
 
 
 def capped_dispatch(level: str) -> dict:

@@ -82,7 +82,7 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     shutil.copytree("results/early", results / "early")
     table, _ = glance_table(str(results))
     line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
-    assert line.endswith("| [**does not hold**](early/methods.md) | not yet run | not yet run |")
+    assert line.endswith("| [**does not hold**](early/methods.md) | not yet run | not yet run | not yet run | not yet run |")
     jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
                                                                 ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
     publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
@@ -90,17 +90,33 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
     # 40 + s against 20 + s: std 1, 3 seeds each, Welch's 95 % half-width t(0.975, 4)·√(2/3) = 2.3°;
     # each verdict links the table it was computed from
-    assert line.endswith("| [**does not hold**](early/methods.md) | +20.0° ± 2.3° | [**holds**](methods.md) |")
+    assert line.endswith("| [**does not hold**](early/methods.md) | +20.0° ± 2.3° | [**holds**](methods.md) | not yet run | not yet run |")
     (results / "early" / "methods.md").unlink()  # a verdict whose table has no page links nothing
     assert next(row for row in glance_table(str(results))[0].splitlines()
-                if "ours < i2s, asymmetric median" in row).endswith("| **does not hold** | +20.0° ± 2.3° | [**holds**](methods.md) |")
+                if "ours < i2s, asymmetric median" in row).endswith("| **does not hold** | +20.0° ± 2.3° | [**holds**](methods.md) "
+                                                                    "| not yet run | not yet run |")
     assert fill("{verdict:methods:ours < i2s, asymmetric median}", str(results)) == "**holds**"
     assert fill("{verdict:loss:mse > l1, Acc@15}", str(results)) == "not yet run"
     assert fill("{loss:mse:Acc@15}", str(results)) == "not yet run"
     # a table that is not defined in a regime says so there, not "not yet run": the PASCAL3D+ stand-in
     # is a tier table only (its run names no early experiment)
     line = next(row for row in table.splitlines() if row.startswith("| pascal_methods: ours < i2s, median"))
-    assert line.endswith("| not run in this regime | not run in this regime | not yet run | not yet run |")
+    assert line.endswith("| not run in this regime | not run in this regime | not yet run | not yet run | not yet run | not yet run |")
+    # the new defaults' column is results/harmonic/'s: a re-run there gets its own verdict, and the
+    # tables measured on the new defaults only are not run on the former ones
+    jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 45.0), ("i2s", 40.0), ("ipdf", 80.0),
+                                                                ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
+    publish(str(sweep(tmp_path / "runs" / "harmonic-methods", jobs)), "methods", str(results / "harmonic"), records=False)
+    table, decided = glance_table(str(results))
+    line = next(row for row in table.splitlines() if "ours < i2s, asymmetric median" in row)
+    assert line.endswith("| +20.0° ± 2.3° | [**holds**](methods.md) | −5.0° ± 2.3° | [**does not hold**](harmonic/methods.md) |")
+    line = next(row for row in table.splitlines() if row.startswith("| convergence_methods: 42 (ours) < 42 (i2s)"))
+    assert line.endswith("| not run in this regime | not run in this regime | not run in this regime | not run in this regime "
+                         "| not yet run | not yet run |")
+    assert fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", str(results)) == "**does not hold**"
+    text = changed_verdicts(decided[1:])
+    row = next(r for r in text.splitlines() if r.startswith("| methods: ours < i2s, asymmetric median"))
+    assert row.endswith("| +20.0° ± 2.3° | **holds** | −5.0° ± 2.3° | **does not hold** | yes |")
 
 
 def test_the_changed_verdicts_are_the_claims_whose_two_regimes_disagree(tmp_path):
@@ -108,20 +124,21 @@ def test_the_changed_verdicts_are_the_claims_whose_two_regimes_disagree(tmp_path
     shutil.copytree("results/early", results / "early")
     _, decided = glance_table(str(results))
     early = [d for d in decided[0][1] if d.outcome is not None and d.outcome.verdict != "insufficient"]
-    assert changed_verdicts(decided).startswith(f"No claim is decided in both regimes yet: {len(early)} claims are decided "
-                                                f"in the early regime only and 0 in the tier only")
+    assert changed_verdicts(decided[:2]).startswith(f"No claim is decided in both regimes yet: {len(early)} claims are decided "
+                                                    f"in the early regime only and 0 in the tier's former defaults only")
     # the tier's methods: ours 20 + s against i2s 40 + s (early: does not hold), ipdf 80 + s (early: holds)
     jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 20.0), ("i2s", 40.0), ("ipdf", 80.0),
                                                                 ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
     publish(str(sweep(tmp_path / "runs" / "tier-methods", jobs)), "methods", str(results), records=False)
     _, decided = glance_table(str(results))
-    text = changed_verdicts(decided)
-    both = [(e, t) for e, t in zip(*(claims for _, claims in decided))
+    text = changed_verdicts(decided[:2])
+    both = [(e, t) for e, t in zip(*(claims for _, claims in decided[:2]))
             if t.outcome is not None and t.outcome.verdict != "insufficient"]
     flipped = [e.claim.name(e.header) for e, t in both if e.outcome.verdict != t.outcome.verdict]
     assert "ours < i2s, asymmetric median" in flipped and "ours < ipdf, asymmetric median" not in flipped
     assert text.startswith(f"Of the {len(both)} claims decided in both regimes, {len(flipped)} changed verdict. "
-                           f"{len(early) - len(both)} claims are decided in the early regime only and 0 in the tier only")
+                           f"{len(early) - len(both)} claims are decided in the early regime only and 0 in the tier's "
+                           f"former defaults only")
     rows = {line.split(" | ")[0].removeprefix("| "): line for line in text.splitlines() if line.startswith("| methods")}
     assert rows["methods: ours < i2s, asymmetric median"].endswith(
         "| **does not hold** | +20.0° ± 2.3° | **holds** | yes |")
@@ -284,7 +301,7 @@ def test_the_tier_tables_not_yet_run_are_those_without_a_csv(tmp_path):
 
     results = tmp_path / "results"
     shutil.copytree("results", results, ignore=shutil.ignore_patterns("records", "*.png"))
-    tier = [t for t, ref in PAPER_TABLES.items() if "run" in ref and ref["run"].cpu_experiment]
+    tier = [t for t, ref in PAPER_TABLES.items() if "run" in ref and ref["run"].cpu_experiment and ref["run"].former_defaults]
     missing = {t for t in tier if not (results / f"{t}.csv").exists()}
     named = set(re.split(r", | and ", tier_not_yet_run(str(results)))) - {"none"}
     assert named == missing
@@ -295,6 +312,12 @@ def test_the_tier_tables_not_yet_run_are_those_without_a_csv(tmp_path):
         (results / f"{t}.csv").unlink(missing_ok=True)
         shutil.copy("results/methods.csv" if t != "methods" else "results/seeds.csv", results / f"{t}.csv")
     assert tier_not_yet_run(str(results)) == "none"
+    # on the new defaults: every tier table (those first measured on them too), from results/harmonic/
+    every = [t for t, ref in PAPER_TABLES.items() if "run" in ref and ref["run"].cpu_experiment]
+    again = {t for t in every if not (results / "harmonic" / f"{t}.csv").exists()}
+    assert again and set(re.split(r", | and ", tier_not_yet_run(str(results), "new defaults"))) == again
+    assert "convergence_methods" not in again and "convergence_methods" not in tier
+    assert fill("{new defaults tables not yet run}", str(results)) == tier_not_yet_run(str(results), "new defaults")
 
 
 def test_the_front_pages_paper_comparison_and_convergence_state_are_the_csvs():
@@ -392,20 +415,21 @@ def test_the_front_pages_state_sentences_are_the_csvs():
         assert verdict == {"still holding zero": "**inconclusive**", "excluding zero": "**does not hold**"}[m[7]]
     # Table 1 at three times the tier's budget: seeds, means and stds, the gaps at 14 and 42 epochs
     # and the interval's words are convergence_methods' CSV and verdict
-    conv = _csv("results/convergence_methods.csv")
+    conv = _csv("results/harmonic/convergence_methods.csv")
     m = re.search(r"At three times the tier's budget .*? with (\d) seeds? of ours and (\d) of image2sphere, ours "
                   r"([\d.]+) ± ([\d.]+)° and image2sphere ([\d.]+) ± ([\d.]+)°: the gap of the means (narrows|widens) from "
-                  r"([\d.]+)° to ([\d.]+)° and its 95 % interval (holds zero \(inconclusive\)|excludes zero \(\w[\w ]*\))",
-                  readme)
+                  r"([\d.]+)° to ([\d.]+)° and its 95 % interval (holds zero \(inconclusive\)|excludes zero \(\w[\w ]*\))"
+                  r" \(at 14 epochs, on (\d) seeds of each\)", readme)
     assert m, "the front page's sentence on Table 1 at 42 epochs is missing"
     mean = {k: float(conv[k]["asymmetric median_mean"]) for k in ("14 (ours)", "14 (i2s)", "42 (ours)", "42 (i2s)")}
     assert (int(m[1]), int(m[2])) == (int(conv["42 (ours)"]["jobs_done"]), int(conv["42 (i2s)"]["jobs_done"]))
+    assert int(m[11]) == int(conv["14 (ours)"]["jobs_done"]) == int(conv["14 (i2s)"]["jobs_done"])
     for k, mu, sd in (("42 (ours)", m[3], m[4]), ("42 (i2s)", m[5], m[6])):
         assert (float(mu), float(sd)) == (round(mean[k], 1), round(float(conv[k]["asymmetric median_std"]), 1))
     gap14, gap42 = mean["14 (ours)"] - mean["14 (i2s)"], mean["42 (ours)"] - mean["42 (i2s)"]
     assert (float(m[8]), float(m[9])) == (round(gap14, 1), round(gap42, 1))
     assert m[7] == ("narrows" if abs(gap42) < abs(gap14) else "widens")
-    verdict = fill("{verdict:convergence_methods:42 (ours) < 42 (i2s), asymmetric median}", "results")
+    verdict = fill("{verdict:harmonic/convergence_methods:42 (ours) < 42 (i2s), asymmetric median}", "results")
     v = verdict.strip("*")
     assert m[10] == ("holds zero (inconclusive)" if v == "inconclusive" else f"excludes zero ({v})")
     # "the tier's rule calling 14 not converged for ours": tripling moved ours' mean by more than 2°
@@ -474,7 +498,7 @@ def test_the_weight_schedule_paragraph_says_what_its_verdicts_and_the_default_ar
 
     readme = " ".join(open("results/README.md").read().split())
     assert "so the default stays the readout's weights" in readme
-    verdicts = [fill("{verdict:weight_schedule:paper < null, asymmetric median}", "results"),
-                fill("{verdict:weight_schedule:paper > null, asymmetric Acc@15}", "results")]
+    verdicts = [fill("{verdict:harmonic/weight_schedule:paper < null, asymmetric median}", "results"),
+                fill("{verdict:harmonic/weight_schedule:paper > null, asymmetric Acc@15}", "results")]
     assert all("holds" not in v or "does not hold" in v for v in verdicts), verdicts
     assert (LossSchema.weights_from, LossSchema.weights) == (None, "uniform")
