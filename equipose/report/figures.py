@@ -133,10 +133,11 @@ def glance_chart(decided: list, path: str):
         lists in the same claim order.
     """
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
-    fig = Figure(figsize=(8.0, 0.26 * len(names) + 1.2))
+    fig = Figure(figsize=(9.0, 0.26 * len(names) + 1.2))
     ax = fig.subplots()
-    for regime, claims in decided:
+    for k, (regime, claims) in enumerate(decided):
         marker, filled = _MARKERS[regime]
+        offset = (k - (len(decided) - 1) / 2) * 0.22  # each regime a little above or below the claim's line
         for i, d in enumerate(claims):
             o = d.outcome
             if o is None or o.verdict == "insufficient" or not o.half_width:
@@ -144,7 +145,7 @@ def glance_chart(decided: list, path: str):
             z = o.gap / o.half_width
             clipped = max(-_CLIP, min(_CLIP, z))
             m = marker if clipped == z else (">" if z > 0 else "<")
-            ax.plot([clipped], [i], m, color=_COLOURS[o.verdict], markersize=6,
+            ax.plot([clipped], [i + offset], m, color=_COLOURS[o.verdict], markersize=6,
                     mfc=_COLOURS[o.verdict] if filled else "none")
     for x in (-1, 1):
         ax.axvline(x, color="k", lw=0.6, ls="--")
@@ -160,5 +161,5 @@ def glance_chart(decided: list, path: str):
     ax.grid(axis="x", alpha=0.3)
     ax.set_title("Each claim: our gap in units of its 95 % interval over seeds (Welch)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")  # the longest claim names stay whole
     return fig
