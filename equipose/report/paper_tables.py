@@ -357,8 +357,11 @@ _SPECS = {
                     "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [better("paper", "degree1_heavy", "acc15", paper=None, note="not a paper claim: the earlier recipe's list"),
                    better("paper", "degree1_heavy", ASYMMETRIC, paper=None, note="not a paper claim: the earlier recipe's list"),
-                   best("paper", ASYMMETRIC, paper=None, note="not a paper claim: the default's reading against the others"),
-                   best("paper", "acc15", paper=None, note="not a paper claim: the default's reading against the others")],
+                   best("paper", ASYMMETRIC, paper=None, note="not a paper claim: the former default's reading against the others"),
+                   best("paper", "acc15", paper=None, note="not a paper claim: the former default's reading against the others"),
+                   # the new defaults' reading (the readout's weights), against the others
+                   best("uniform", ASYMMETRIC, paper=None, note="not a paper claim: the new default's reading against the others"),
+                   best("uniform", "acc15", paper=None, note="not a paper claim: the new default's reading against the others")],
         "rows": {},
     },
     "levers": {
