@@ -349,7 +349,9 @@ _SPECS = {
         "wall": True,
     },
     "weights": {
-        "run": Table("weights", early_experiment=None),
+        # seeds 3 and 4 of the readings of eq. 1 (the default's, uniform, shared from Table 1's runs):
+        # the readings within their spread over three seeds on the new defaults
+        "run": Table("weights", early_experiment=None, more_seeds=(("loss.weights=paper,wigner_d,uniform", "seed=3,4"),)),
         "caption": "The degree weights w_l of eq. 1: the paper's reading (1/(2l+1)²) and the others (not a paper table: the paper gives no values)",
         "key": "loss.weights",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
