@@ -23,7 +23,7 @@ def _values(spec: str) -> list[str]:
 def _jobs(cmd: list[str], tmp_path) -> tuple[str, list[list[str]]]:
     script = cmd[0].removesuffix(".py")
     args = [a for a in cmd[1:] if a != "-m" and not a.startswith("hydra.run.dir=")]
-    base = [a for a in args if "," not in a.split("=", 1)[1] or a.startswith("loss.weights")]
+    base = [a for a in args if "," not in a.split("=", 1)[1] or a.split("=", 1)[1].startswith("[")]  # a list value is one value
     swept = {a.split("=", 1)[0]: _values(a.split("=", 1)[1]) for a in args if a not in base}
     cfg = compose_cfg(script, base, tmp_path, tmp_path)
     params = {str(k): _values(v) for k, v in (cfg.hydra.sweeper.params or {}).items()}
