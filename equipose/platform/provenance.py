@@ -138,6 +138,27 @@ _SKIPPED_NAMES = ("lock.mdb",)  # LMDB's reader table: rewritten by every reader
 _SKIPPED_DIRS = ("cache",)  # ModelNet10-SO(3)'s prepared copy of its LMDB splits (equipose.data.modelnet.prepare)
 
 
+# a rendered folder's manifest (equipose.render.jobs.MANIFEST) records where a meshes job read its
+# meshes (``folder``, an absolute path): a location, not the content (the meshes' bytes are its
+# ``content``), so two renders of the same meshes from two checkouts are the same data
+_MANIFEST, _LOCATION_KEYS = "render.json", ("folder",)
+
+
+def _manifest_digest(path: str) -> tuple[int, str] | None:
+    """(size, digest) of a ``render.json`` without its location keys; None where it has none (its
+    bytes are hashed as any file's, so the fingerprint of a folder whose manifest records no
+    location is what it always was) or is not a JSON object."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            record = json.load(f)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or not any(k in record for k in _LOCATION_KEYS):
+        return None
+    text = json.dumps({k: v for k, v in record.items() if k not in _LOCATION_KEYS}, sort_keys=True).encode()
+    return len(text), hashlib.sha256(text).hexdigest()
+
+
 def _file_digest(path: str, size: int) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -159,7 +180,9 @@ def data_fingerprint(*roots: str | None) -> str | None:
     not an image (labels, manifests such as ``render.json``, ``viewID2quat.pkl``,
     ``rotations.npz``, annotations, the LMDB of a small set); the first and last MiB of larger
     ones (a large LMDB's ``data.mdb``). Image files (``.png``, ``.jpg``, …) count by path and
-    size only: an image edited in place at the same size is not seen.
+    size only: an image edited in place at the same size is not seen. A ``render.json`` that
+    records where its meshes were read (``folder``) counts without it: the same meshes rendered
+    from another checkout are the same data (a manifest without it counts by its bytes).
 
     Parameters
     ----------
@@ -189,7 +212,11 @@ def data_fingerprint(*roots: str | None) -> str | None:
                 except OSError:  # a dangling link
                     continue
                 rel = os.path.relpath(path, root).replace(os.sep, "/")
-                digest = "-" if name.lower().endswith(IMAGE_SUFFIXES) else _file_digest(path, size)
+                manifest = _manifest_digest(path) if name == _MANIFEST else None
+                if manifest is not None:
+                    size, digest = manifest
+                else:
+                    digest = "-" if name.lower().endswith(IMAGE_SUFFIXES) else _file_digest(path, size)
                 h.update(f"{rel}\0{size}\0{digest}\n".encode())
     return h.hexdigest()[:16] if found else None
 

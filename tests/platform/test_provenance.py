@@ -1,5 +1,6 @@
 """What a run records about its environment and its data (equipose.platform.provenance)."""
 
+import hashlib
 import os
 import platform
 
@@ -134,3 +135,27 @@ def test_a_large_file_counts_by_its_ends(tmp_path, monkeypatch):
     body[-1] ^= 1  # the last bytes: read
     big.write_bytes(bytes(body))
     assert data_fingerprint(str(tmp_path)) != first
+
+
+def test_a_meshes_render_is_the_same_data_wherever_its_meshes_were_read_from(tmp_path):
+    """A meshes job's render.json records the absolute folder it read the meshes from: two renders
+    of the same meshes from two checkouts (byte-identical LMDBs) are one data set; the render's
+    settings still count, and a manifest without a folder counts by its bytes as before."""
+    import json
+
+    def render(root, folder, seed=0):
+        _write(root / "render.json", json.dumps({"job": "meshes", "content": "288aa5ccdbade805", "seed": seed,
+                                                 "folder": folder}, indent=1).encode())
+        _write(root / "train_100V.Rawjpg.lmdb" / "data.mdb", b"records")
+        return data_fingerprint(str(root))
+
+    here = render(tmp_path / "a", "/checkout/one/data/pybullet_meshes")
+    assert render(tmp_path / "b", "/somewhere/else/data/pybullet_meshes") == here
+    assert render(tmp_path / "c", "/checkout/one/data/pybullet_meshes", seed=1) != here
+    plain = tmp_path / "d"
+    _write(plain / "render.json", b'{"seed": 0}')
+    before = data_fingerprint(str(plain))
+    data = b'{"seed": 0}'
+    h = hashlib.sha256(b"\0root\0")
+    h.update(b"render.json\0" + str(len(data)).encode() + b"\0" + hashlib.sha256(data).hexdigest().encode() + b"\n")
+    assert before == h.hexdigest()[:16]  # the bytes, as for any file
