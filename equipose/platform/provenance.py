@@ -138,14 +138,10 @@ _SKIPPED_NAMES = ("lock.mdb",)  # LMDB's reader table: rewritten by every reader
 _SKIPPED_DIRS = ("cache",)  # ModelNet10-SO(3)'s prepared copy of its LMDB splits (equipose.data.modelnet.prepare)
 
 
-# a rendered folder's manifest (equipose.render.jobs.MANIFEST) records where a meshes job read its
-# meshes (``folder``, an absolute path): a location, not the content (the meshes' bytes are its
-# ``content``), so two renders of the same meshes from two checkouts are the same data
-_MANIFEST, _LOCATION_KEYS = "render.json", ("folder",)
-
-
-def _manifest_digest(path: str) -> tuple[int, str] | None:
-    """(size, digest) of a ``render.json`` without its location keys; None where it has none (its
+def _manifest_digest(path: str, location_keys: tuple) -> tuple[int, str] | None:
+    """(size, digest) of a ``render.json`` without its ``location_keys``
+    (:data:`equipose.render.jobs.MANIFEST_LOCATION_KEYS`: where a meshes job read its meshes, not
+    what it rendered); None where it has none (its
     bytes are hashed as any file's, so the fingerprint of a folder whose manifest records no
     location is what it always was) or is not a JSON object."""
     try:
@@ -153,9 +149,9 @@ def _manifest_digest(path: str) -> tuple[int, str] | None:
             record = json.load(f)
     except (OSError, ValueError):
         return None
-    if not isinstance(record, dict) or not any(k in record for k in _LOCATION_KEYS):
+    if not isinstance(record, dict) or not any(k in record for k in location_keys):
         return None
-    text = json.dumps({k: v for k, v in record.items() if k not in _LOCATION_KEYS}, sort_keys=True).encode()
+    text = json.dumps({k: v for k, v in record.items() if k not in location_keys}, sort_keys=True).encode()
     return len(text), hashlib.sha256(text).hexdigest()
 
 
@@ -194,6 +190,8 @@ def data_fingerprint(*roots: str | None) -> str | None:
     str or None
         None when no root is a folder.
     """
+    from equipose.render.jobs import MANIFEST, MANIFEST_LOCATION_KEYS
+
     h = hashlib.sha256()
     found = False
     for root in roots:
@@ -212,7 +210,7 @@ def data_fingerprint(*roots: str | None) -> str | None:
                 except OSError:  # a dangling link
                     continue
                 rel = os.path.relpath(path, root).replace(os.sep, "/")
-                manifest = _manifest_digest(path) if name == _MANIFEST else None
+                manifest = _manifest_digest(path, MANIFEST_LOCATION_KEYS) if name == MANIFEST else None
                 if manifest is not None:
                     size, digest = manifest
                 else:

@@ -22,7 +22,7 @@ from .writers import ModelNetLmdbWriter, write_symsol_split
 
 __all__ = ["render_modelnet10_synth", "render_meshes", "render_symsol", "MANIFEST", "modelnet10_synth_settings", "meshes_settings",
            "read_manifest", "MANIFEST_DEFAULTS", "symsol_settings",
-           "manifest_differences"]
+           "manifest_differences", "MANIFEST_LOCATION_KEYS"]
 
 MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
 # Settings a modelnet10-synth render.json written before they existed lacks, with the value it
@@ -30,6 +30,10 @@ MANIFEST = "render.json"  # what a modelnet10-synth folder was rendered with
 # modelnet10_synth_64 folders rendered before models_version was recorded (version 1), and this lets
 # `make reproduce` run on that same folder instead of refusing it.
 MANIFEST_DEFAULTS = {"models_version": 1}
+# Keys of a render.json that say where its inputs were read (a meshes job's ``folder``, an absolute
+# path), not what was rendered: the same meshes rendered from another checkout are the same data
+# (equipose.platform.provenance.data_fingerprint leaves them out)
+MANIFEST_LOCATION_KEYS = ("folder",)
 
 
 def read_manifest(root: str) -> dict | None:
