@@ -154,8 +154,10 @@ def glance_chart(decided: list, path: str):
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
     ax.set_xlabel("our gap / half-width of its 95 % interval (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
-    handles = [*(Line2D([], [], marker=m, ls="", color="k", mfc="k" if filled else "none", label=label)
-                 for (m, filled), label in zip(_MARKERS.values(), ("early", "tier, former defaults", "tier, new defaults"))),
+    from .readme import REGIME_LABELS
+
+    handles = [*(Line2D([], [], marker=_MARKERS[regime][0], ls="", color="k", mfc="k" if _MARKERS[regime][1] else "none",
+                        label=REGIME_LABELS[regime]) for regime, _ in decided),
                *(Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     ax.grid(axis="x", alpha=0.3)

@@ -49,14 +49,14 @@ from .paper_tables import PAPER_TABLES, reference_rows, table_columns
 from .verdicts import decide, read_table, sweep_rows
 
 __all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "tier_not_yet_run",
-           "REGIMES"]
+           "REGIMES", "REGIME_LABELS"]
 
 REGIMES = (("early", "early"), ("tier", ""), ("new defaults", "harmonic"))
 """The glance table's regimes, (name, folder under results/): the early-training regime, the tier
 on its former defaults (the spatial S² filter, the unit-block degree weights) and the tier on
 today's (image2sphere's harmonic filter, the readout's weights), where its tables are re-run."""
-# each regime's words: in the glance table's header, and in "decided in ... only"
-_HEADER = {"early": "early", "tier": "tier, former defaults", "new defaults": "tier, new defaults"}
+# each regime's name in the glance table's header and the figure's legend; _IN: in "decided in ... only"
+REGIME_LABELS = {"early": "early", "tier": "tier, former defaults", "new defaults": "tier, new defaults"}
 _IN = {"early": "the early regime", "tier": "the tier's former defaults", "new defaults": "its new defaults"}
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
 GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
@@ -300,7 +300,7 @@ def glance_table(results: str) -> tuple[str, list]:
     ``[(regime, [Decided, ...]), ...]``."""
     decided = [(name, [d for t in _table_order() if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
                for name, folder in REGIMES]
-    header = ["claim", "paper's gap", *(f"{_HEADER[name]}: {what}" for name, _ in REGIMES for what in ("our gap", "verdict"))]
+    header = ["claim", "paper's gap", *(f"{REGIME_LABELS[name]}: {what}" for name, _ in REGIMES for what in ("our gap", "verdict"))]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
     def verdict_cell(d, folder):
@@ -390,7 +390,7 @@ def changed_verdicts(decided: list) -> str:
                 f"same runs wherever decided (a row shared between tables) and count{'' if repeated != 1 else 's'} once, with it.")
     if not both:
         return f"No claim is decided in both regimes yet: {one}"
-    a, b = _HEADER[early_name], _HEADER[tier_name]
+    a, b = REGIME_LABELS[early_name], REGIME_LABELS[tier_name]
     lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "
              f"verdict. {one}", "",
              f"| claim | {a}: our gap | {a}: verdict | {b}: our gap | {b}: verdict | changed |", "|---|---|---|---|---|---|"]
