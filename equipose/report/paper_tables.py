@@ -348,6 +348,26 @@ _SPECS = {
         "rows": {},
         "wall": True,
     },
+    "real_meshes_weights": {
+        # item 1's converged-budget check on data the default was not chosen on: the readout's
+        # weights against the unit blocks on the harmonic filter, 14 and 42 epochs; uniform at 14
+        # epochs is the real_meshes table's run on the new defaults (shared)
+        "run": Table("real_meshes_weights", cpu_experiment="cpu_tier_real_meshes", early_experiment=None,
+                     gpu_experiment=None, prepare=REAL_MESHES_64, former_defaults=False),
+        "caption": ("The degree weights on the ten real meshes at the tier's 14 epochs and at 3 × 14 = 42: the readout's "
+                    "weights (uniform, the default) against the unit blocks (paper, 1/(2l+1)²), both on image2sphere's "
+                    "harmonic S² filter, each budget its own cosine schedule — the default's check at a converged budget on "
+                    "data it was not chosen on (not a paper table)"),
+        "key": "trainer.max_epochs",
+        "series": "loss.weights",
+        "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
+                    "median": "median_deg", "≥150°": "flip150"},
+        "claims": [better(f"{e} (uniform)", f"{e} (paper)", metric, paper=None,
+                          note="not a paper claim: the default's weights against the former default's")
+                   for e in (14, 42) for metric in ("median_deg", "acc15")],
+        "rows": {},
+        "wall": True,
+    },
     "weights": {
         # seeds 3 and 4 of the readings of eq. 1 (the default's, uniform, shared from Table 1's runs):
         # the readings within their spread over three seeds on the new defaults
