@@ -52,7 +52,7 @@ TARGETS = {"tier": os.path.join("results", "harmonic"), "early": os.path.join("r
 """Where each regime's tables are published (``--out`` changes it)."""
 ORDER = ("convergence", "seeds", "methods", "convergence_methods", "weight_schedule", "pascal_methods", "parametrization", "loss", "symsol1",
          "symsol1_methods",
-         "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "real_meshes", "real_meshes_weights", "levers",
+         "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "converged_weights", "real_meshes", "real_meshes_weights", "levers",
          "grid_type", "grid_level", "readout", "spread")
 """The order in which ``python -m equipose.reproduce all`` runs the tables: first the
 convergence table, which chooses the tier's schedule and trains the default's first seeds,

@@ -348,6 +348,23 @@ _SPECS = {
         "rows": {},
         "wall": True,
     },
+    "converged_weights": {
+        # item 1's converged-budget check on the tier: the weights table's three leading readings
+        # at 42 epochs; uniform's rows are convergence_methods' 42-epoch ours runs (shared)
+        "run": Table("converged_weights", early_experiment=None, gpu_experiment=None, former_defaults=False),
+        "caption": ("The degree weights on the tier at 3 × its budget, 42 epochs: the readout's weights (uniform, the "
+                    "default) against the unit blocks (paper, 1/(2l+1)²) and the plain D^l matrices (wigner_d, 1/(2l+1)), "
+                    "all on image2sphere's harmonic S² filter — the default's check at a converged budget (not a paper table)"),
+        "key": "loss.weights",
+        "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
+                    "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15", "asymmetric median": ASYMMETRIC,
+                    "asymmetric ≥150°": "asymmetric/flip150"},
+        "claims": [best("uniform", ASYMMETRIC, paper=None, note="not a paper claim: the default's reading against the others"),
+                   best("uniform", "asymmetric/acc15", paper=None,
+                        note="not a paper claim: the default's reading against the others")],
+        "rows": {},
+        "wall": True,
+    },
     "real_meshes_weights": {
         # item 1's converged-budget check on data the default was not chosen on: the readout's
         # weights against the unit blocks on the harmonic filter, 14 and 42 epochs; uniform at 14
