@@ -33,7 +33,8 @@ fills from a CSV, so that no number of the README is typed by hand:
   former defaults, ``{new defaults tables not yet run}`` those not re-run yet on the new ones
   (:func:`tier_not_yet_run`).
 
-A tier placeholder whose table is not published yet reads "not yet run"; any other placeholder
+A tier placeholder (``<table>`` or ``harmonic/<table>``) whose table is not published yet reads
+"not yet run"; any other placeholder
 that names a table, row, column, seed or claim that does not exist is an error naming it.
 """
 
@@ -63,6 +64,9 @@ GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1
                 "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
 _PLACEHOLDER = re.compile(r"\{([^{}\n]+)\}")
 _NOT_RUN = "not yet run"
+# the tier's folders under results/ (its former defaults and its new ones): a placeholder of a table
+# not published there yet reads _NOT_RUN
+_TIER_FOLDERS = frozenset(folder for name, folder in REGIMES if name != "early")
 _NOT_IN_REGIME = "not run in this regime"
 
 
@@ -111,7 +115,7 @@ def _value(results: str, body: str, source: str) -> str:
         return minus(paper_number(refs[row][key], header, digits)) + readme_unit(header)
     published = read_table(os.path.join(results, folder), table)
     if published is None:
-        if folder == "":
+        if folder in _TIER_FOLDERS:
             return _NOT_RUN
         raise ReportError(f"{source}: the placeholder {{{body}}} names {os.path.join(folder, table)}.csv, which does not exist.")
 
@@ -185,7 +189,7 @@ def _verdict(results: str, body: str, source: str) -> str:
                           f"(its claims: {'; '.join(decided)}).")
     outcome = decided[name].outcome
     if outcome is None:
-        if folder == "":
+        if folder in _TIER_FOLDERS:
             return _NOT_RUN
         raise ReportError(f"{source}: the placeholder {{{body}}} names {os.path.join(folder, table)}.csv, which does not exist.")
     return f"**{outcome.verdict}**"

@@ -114,6 +114,11 @@ def test_the_tier_reads_not_yet_run_until_its_table_is_published_then_its_verdic
     assert line.endswith("| not run in this regime | not run in this regime | not run in this regime | not run in this regime "
                          "| not yet run | not yet run |")
     assert fill("{verdict:harmonic/methods:ours < i2s, asymmetric median}", str(results)) == "**does not hold**"
+    # a new-defaults table not re-run yet reads "not yet run" too; the early regime's tables are not landing
+    assert fill("{harmonic/loss:mse:Acc@15}", str(results)) == "not yet run"
+    assert fill("{verdict:harmonic/loss:mse > l1, Acc@15}", str(results)) == "not yet run"
+    with pytest.raises(ReportError, match="early/pascal_methods.csv, which does not exist"):
+        fill("{early/pascal_methods:ours:Acc@15}", str(results))
     text = changed_verdicts(decided[1:])
     row = next(r for r in text.splitlines() if r.startswith("| methods: ours < i2s, asymmetric median"))
     assert row.endswith("| +20.0° ± 2.3° | **holds** | −5.0° ± 2.3° | **does not hold** | yes |")
