@@ -7,7 +7,9 @@ Every ``metrics.json`` (train and eval) carries
 - ``config`` / ``config_fingerprint`` — the resolved configuration (:func:`resolved_config`);
 - ``environment`` — the library versions, CPU and threads that decide the last bits of a result
   (:func:`environment`);
-- ``data_fingerprint`` — a content hash of the data folder it read (:func:`data_fingerprint`).
+- ``data_fingerprint`` — a content hash of the data folder it read (:func:`data_fingerprint`);
+  a record brought to today's definition by :mod:`equipose.platform.refingerprint` also keeps
+  the one it was written with (``data_fingerprint_former``).
 
 Two runs with the same ``config_fingerprint``, ``environment`` and ``data_fingerprint`` give the
 same numbers; a difference between two runs can be traced to one of the three.
@@ -24,7 +26,7 @@ import subprocess
 
 from omegaconf import DictConfig, OmegaConf
 
-__all__ = ["code_version", "environment", "data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
+__all__ = ["code_version", "environment", "data_fingerprint", "former_data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
            "DISPATCH_VARIABLES"]
 
 ENVIRONMENT_KEYS = ("python", "torch", "numpy", "lightning", "e3nn", "cpu", "machine", "numpy_simd", "numpy_simd_baseline",
@@ -190,7 +192,20 @@ def data_fingerprint(*roots: str | None) -> str | None:
     str or None
         None when no root is a folder.
     """
-    from equipose.render.jobs import MANIFEST, MANIFEST_LOCATION_KEYS
+    from equipose.render.jobs import MANIFEST_LOCATION_KEYS
+
+    return _fingerprint(roots, MANIFEST_LOCATION_KEYS)
+
+
+def former_data_fingerprint(*roots: str | None) -> str | None:
+    """:func:`data_fingerprint` as it was defined before a ``render.json``'s ``folder`` was left
+    out: every manifest counted by its bytes. The records of runs written before that carry this
+    hash; :mod:`equipose.platform.refingerprint` finds them by it. Same parameters and returns."""
+    return _fingerprint(roots, ())
+
+
+def _fingerprint(roots: tuple, location_keys: tuple) -> str | None:
+    from equipose.render.jobs import MANIFEST
 
     h = hashlib.sha256()
     found = False
@@ -210,7 +225,7 @@ def data_fingerprint(*roots: str | None) -> str | None:
                 except OSError:  # a dangling link
                     continue
                 rel = os.path.relpath(path, root).replace(os.sep, "/")
-                manifest = _manifest_digest(path, MANIFEST_LOCATION_KEYS) if name == MANIFEST else None
+                manifest = _manifest_digest(path, location_keys) if name == MANIFEST and location_keys else None
                 if manifest is not None:
                     size, digest = manifest
                 else:
