@@ -24,7 +24,7 @@ from omegaconf import DictConfig
 from .checkpoints import resume_path
 from .outputs import (LAST, METRICS, FinishedRunError, FolderConflictError, RunLock, check_writable, config_differences,
                       config_fingerprint, is_finished, ran_these_settings, read_record)
-from .provenance import resolved_config
+from .provenance import configured_data_fingerprint, resolved_config
 
 __all__ = ["METRICS", "LAST", "RunFolder", "Settings", "Decision", "decide_training", "listed_differences",
            "FolderConflictError", "FinishedRunError", "is_finished"]
@@ -261,7 +261,7 @@ def decide_training(cfg: DictConfig, folder: RunFolder, settings: Settings | Non
 
         records = _records_dir(cfg) if cfg.reuse_records else None
         source = find_finished_run(cfg.paths.log_dir, settings.fingerprint, settings.config, exclude=folder.path,
-                                   records_dir=records)
+                                   records_dir=records, data=configured_data_fingerprint(cfg))
         if source is not None:
             return Decision("reuse", source=source, records_dir=records, settings=settings)
     checkpoint = resume_path(cfg.ckpt_path, cfg.resume, folder.path, finished)

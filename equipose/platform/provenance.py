@@ -26,7 +26,7 @@ import subprocess
 
 from omegaconf import DictConfig, OmegaConf
 
-__all__ = ["code_version", "environment", "data_fingerprint", "former_data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
+__all__ = ["code_version", "environment", "data_fingerprint", "former_data_fingerprint", "configured_data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
            "DISPATCH_VARIABLES"]
 
 ENVIRONMENT_KEYS = ("python", "torch", "numpy", "lightning", "e3nn", "cpu", "machine", "numpy_simd", "numpy_simd_baseline",
@@ -195,6 +195,15 @@ def data_fingerprint(*roots: str | None) -> str | None:
     from equipose.render.jobs import MANIFEST_LOCATION_KEYS
 
     return _fingerprint(roots, MANIFEST_LOCATION_KEYS)
+
+
+def configured_data_fingerprint(cfg: DictConfig) -> str | None:
+    """:func:`data_fingerprint` of the folders a training configuration's DataModule reads
+    (``dataset.datamodule.root`` and, for PASCAL3D+, ``synthetic_root``: what
+    ``equipose.platform.training.data_roots`` reads off the built DataModule), before it is built;
+    None where none is a folder yet (a set rendered on first use)."""
+    return data_fingerprint(*(OmegaConf.select(cfg, f"dataset.datamodule.{key}", default=None)
+                              for key in ("root", "synthetic_root")))
 
 
 def former_data_fingerprint(*roots: str | None) -> str | None:

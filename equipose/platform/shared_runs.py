@@ -20,6 +20,8 @@ seed, one configuration.
 
 "Finished" and "the same settings" are what a re-run's skip means (:mod:`equipose.platform.ledger`):
 test metrics in ``metrics.json``, and the same fingerprint or the same comparable configuration.
+A run is shared only on the same data: where the job's data folder exists, a run whose record
+holds another ``data_fingerprint`` is not copied (the same settings read a folder that changed).
 """
 
 from __future__ import annotations
@@ -56,13 +58,14 @@ def _is_finished(record: dict) -> bool:
 
 
 def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: str | None,
-                recorded_time: bool = False) -> list[tuple]:
+                recorded_time: bool = False, data: str | None = None) -> list[tuple]:
     """(restarted, finished at, folder) of every finished, original run of these settings under
     ``root``: finished at the modification time of its ``metrics.json``, or with
     ``recorded_time`` (published records, whose files are as old as the checkout) the end its
     ``times.json`` recorded. A run of ``runs/`` (not ``recorded_time``) that lost a file of
-    :data:`REQUIRED`, and a ``metrics.json`` that cannot be read, are passed over with a line
-    saying so."""
+    :data:`REQUIRED`, a run whose record holds a ``data_fingerprint`` other than ``data`` (where
+    both are known: the same settings on other data), and a ``metrics.json`` that cannot be read,
+    are passed over with a line saying so."""
     found = []
     for pattern in patterns:
         for path in glob.glob(os.path.join(root, pattern)):
@@ -76,6 +79,11 @@ def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: st
             if not _is_finished(record) or "shared_from" in record:
                 continue
             if ran_these_settings(record, fingerprint, config):
+                ran_on = record.get("data_fingerprint")
+                if data is not None and ran_on is not None and ran_on != data:
+                    print(f"[equipose] {folder} ran these settings on other data (data_fingerprint {ran_on}, this job's "
+                          f"{data}): not copied from")
+                    continue
                 lost = [] if recorded_time else [name for name in REQUIRED if not os.path.isfile(os.path.join(folder, name))]
                 if lost:
                     print(f"[equipose] {folder} ran these settings but has lost {', '.join(lost)}: not copied from")
@@ -86,7 +94,7 @@ def _candidates(root: str, patterns, fingerprint: str, config: dict, exclude: st
 
 
 def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str | None = None,
-                      records_dir: str | None = None) -> str | None:
+                      records_dir: str | None = None, data: str | None = None) -> str | None:
     """The folder of a finished run of ``config`` under ``log_dir`` — or, where there is none and
     ``records_dir`` is given, its published record there — or None.
 
@@ -101,6 +109,10 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
     records_dir : str, optional
         ``paths.records_dir`` (``reuse_records=true``); searched with :data:`RECORD_PATTERN`,
         only when ``log_dir`` holds no such run (a run there has its checkpoints).
+    data : str, optional
+        The :func:`~equipose.platform.provenance.data_fingerprint` of the data the job would
+        read; a run recorded on other data is not a candidate. None (the data not there yet, e.g.
+        rendered on first use): not compared.
 
     Returns
     -------
@@ -110,9 +122,9 @@ def find_finished_run(log_dir: str, fingerprint: str, config: dict, exclude: str
         (a record with ``shared_from``) is never a candidate, only the run it copies, so that
         every table that shares a run shares the same one.
     """
-    found = _candidates(log_dir, PATTERNS, fingerprint, config, exclude)
+    found = _candidates(log_dir, PATTERNS, fingerprint, config, exclude, data=data)
     if not found and records_dir is not None:
-        found = _candidates(records_dir, (RECORD_PATTERN,), fingerprint, config, exclude, recorded_time=True)
+        found = _candidates(records_dir, (RECORD_PATTERN,), fingerprint, config, exclude, recorded_time=True, data=data)
     return min(found)[2] if found else None
 
 

@@ -62,12 +62,14 @@ def test_a_job_of_finished_settings_is_that_run_copied_and_other_settings_train(
     assert "shared_from" not in json.load(open(other / "metrics.json"))  # another seed: trained
 
 
-def _record(folder, fingerprint, resumed=None, mtime=1000.0):
+def _record(folder, fingerprint, resumed=None, mtime=1000.0, data_fingerprint=None):
     folder.mkdir(parents=True)
     (folder / "checkpoints").mkdir()
     (folder / "checkpoints" / "last.ckpt").write_bytes(b"weights")
     (folder / "predictions.csv").write_text("key\n")
     data = {"test": {"median_deg": 1.0}, "config": {"seed": 0}, "config_fingerprint": fingerprint}
+    if data_fingerprint is not None:
+        data["data_fingerprint"] = data_fingerprint
     if resumed:
         data["resumed"] = resumed
     (folder / "metrics.json").write_text(json.dumps(data))
@@ -122,6 +124,42 @@ def test_a_run_that_lost_its_checkpoint_or_predictions_is_not_copied_from_and_sa
     find_finished_run(str(tmp_path / "runs"), fp, config)
     assert f"{runs / 'c' / '0' / 'metrics.json'} cannot be read" in capsys.readouterr().out
 
+
+
+def test_a_run_of_the_same_settings_on_other_data_is_not_copied_from_and_says_so(tmp_path, capsys):
+    runs = tmp_path / "runs" / "train" / "multirun"
+    config = {"seed": 0}
+    fp = config_fingerprint(config)
+    _record(runs / "a" / "0", fp, mtime=1000.0, data_fingerprint="aaaaaaaaaaaaaaaa")  # the folder before it changed
+    _record(runs / "b" / "0", fp, mtime=2000.0, data_fingerprint="bbbbbbbbbbbbbbbb")
+    assert find_finished_run(str(tmp_path / "runs"), fp, config, data="bbbbbbbbbbbbbbbb") == str(runs / "b" / "0")
+    assert (f"{runs / 'a' / '0'} ran these settings on other data (data_fingerprint aaaaaaaaaaaaaaaa, this job's "
+            f"bbbbbbbbbbbbbbbb): not copied from") in capsys.readouterr().out
+    assert find_finished_run(str(tmp_path / "runs"), fp, config, data="cccccccccccccccc") is None
+    # the data not there yet (rendered on first use), or a record without a fingerprint: not compared
+    assert find_finished_run(str(tmp_path / "runs"), fp, config, data=None) == str(runs / "a" / "0")
+    _record(runs / "c" / "0", fp, mtime=500.0)
+    assert find_finished_run(str(tmp_path / "runs"), fp, config, data="cccccccccccccccc") == str(runs / "c" / "0")
+
+
+def test_a_job_is_not_a_copy_of_a_run_on_a_data_folder_that_changed_since(tiny_data, tmp_path):
+    """The same settings read the same folder, but its content changed after the run: the job
+    trains instead of copying that run (the record's data_fingerprint against the folder's now)."""
+    log = tmp_path / "runs"
+    first, cfg = _job(log, "tier-convergence", tiny_data)
+    train(cfg)
+    record = json.load(open(first / "metrics.json"))
+    assert record["data_fingerprint"] is not None
+    changed = {**record, "data_fingerprint": "0123456789abcdef"}  # as if the folder held other data when it ran
+    (first / "metrics.json").write_text(json.dumps(changed))
+    again, cfg = _job(log, "tier-seeds", tiny_data, "reuse_runs=true")
+    train(cfg)
+    assert "shared_from" not in json.load(open(again / "metrics.json"))
+    shutil.rmtree(again.parent)
+    (first / "metrics.json").write_text(json.dumps(record))  # the data it ran on: copied
+    copied, cfg = _job(log, "tier-seeds", tiny_data, "reuse_runs=true")
+    train(cfg)
+    assert json.load(open(copied / "metrics.json"))["shared_from"] == "train/multirun/tier-convergence/0"
 
 
 def test_reuse_records_copies_a_published_record_where_runs_has_none(tiny_data, tmp_path):
