@@ -26,8 +26,8 @@ import subprocess
 
 from omegaconf import DictConfig, OmegaConf
 
-__all__ = ["code_version", "environment", "data_fingerprint", "former_data_fingerprint", "configured_data_fingerprint", "run_info", "resolved_config", "ENVIRONMENT_KEYS",
-           "DISPATCH_VARIABLES"]
+__all__ = ["code_version", "environment", "data_fingerprint", "former_data_fingerprint", "configured_data_fingerprint",
+           "run_info", "resolved_config", "ENVIRONMENT_KEYS", "DISPATCH_VARIABLES"]
 
 ENVIRONMENT_KEYS = ("python", "torch", "numpy", "lightning", "e3nn", "cpu", "machine", "numpy_simd", "numpy_simd_baseline",
                     "npy_disable_cpu_features", "torch_cpu_capability", "torch_threads", "torch_interop_threads", "cuda", "gpu", "dispatch_variables")

@@ -76,7 +76,7 @@ def refingerprint(data: str, folders: list[str], dry_run: bool = False) -> list[
                 raise ValueError(f"{path} is not JSON ({e}): restore it before bringing the records over.") from None
             if not isinstance(record, dict) or record.get("data_fingerprint") != former:
                 continue
-            line = re.compile(r'^([ \t]*)"data_fingerprint": "' + former + r'"(,?)$', re.M)
+            line = re.compile(r'^([ \t]*)"data_fingerprint": "' + re.escape(former) + r'"(,?)$', re.M)
             new, n = line.subn(lambda m: f'{m[1]}"data_fingerprint": "{today}",\n{m[1]}"data_fingerprint_former": "{former}"{m[2]}',
                                text)
             if n != 1 or json.loads(new) != {**record, "data_fingerprint": today, "data_fingerprint_former": former}:

@@ -349,8 +349,8 @@ _SPECS = {
         "wall": True,
     },
     "converged_weights": {
-        # item 1's converged-budget check on the tier: the weights table's three leading readings
-        # at 42 epochs; uniform's rows are convergence_methods' 42-epoch ours runs (shared)
+        # the default weights' check at a converged budget on the tier: the weights table's three
+        # leading readings at 42 epochs; uniform's rows are convergence_methods' 42-epoch ours runs (shared)
         "run": Table("converged_weights", early_experiment=None, gpu_experiment=None, former_defaults=False),
         "caption": ("The degree weights on the tier at 3 × its budget, 42 epochs: the readout's weights (uniform, the "
                     "default) against the unit blocks (paper, 1/(2l+1)²) and the plain D^l matrices (wigner_d, 1/(2l+1)), "
@@ -366,9 +366,9 @@ _SPECS = {
         "wall": True,
     },
     "real_meshes_weights": {
-        # item 1's converged-budget check on data the default was not chosen on: the readout's
-        # weights against the unit blocks on the harmonic filter, 14 and 42 epochs; uniform at 14
-        # epochs is the real_meshes table's run on the new defaults (shared)
+        # the default weights' check at a converged budget on data they were not chosen on: the
+        # readout's weights against the unit blocks on the harmonic filter, 14 and 42 epochs;
+        # uniform at 14 epochs is the real_meshes table's run on the new defaults (shared)
         "run": Table("real_meshes_weights", cpu_experiment="cpu_tier_real_meshes", early_experiment=None,
                      gpu_experiment=None, prepare=REAL_MESHES_64, former_defaults=False),
         "caption": ("The degree weights on the ten real meshes at the tier's 14 epochs and at 3 × 14 = 42: the readout's "
