@@ -349,12 +349,12 @@ _SPECS = {
         "wall": True,
     },
     "converged_weights": {
-        # the default weights' check at a converged budget on the tier: the weights table's three
+        # the default weights' check at 3 × the tier's budget, on the tier: the weights table's three
         # leading readings at 42 epochs; uniform's rows are convergence_methods' 42-epoch ours runs (shared)
         "run": Table("converged_weights", early_experiment=None, gpu_experiment=None, former_defaults=False),
         "caption": ("The degree weights on the tier at 3 × its budget, 42 epochs: the readout's weights (uniform, the "
                     "default) against the unit blocks (paper, 1/(2l+1)²) and the plain D^l matrices (wigner_d, 1/(2l+1)), "
-                    "all on image2sphere's harmonic S² filter — the default's check at a converged budget (not a paper table)"),
+                    "all on image2sphere's harmonic S² filter — the default's check at the longer budget (not a paper table)"),
         "key": "loss.weights",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
                     "median": "median_deg", "asymmetric Acc@15": "asymmetric/acc15", "asymmetric median": ASYMMETRIC,
@@ -366,15 +366,14 @@ _SPECS = {
         "wall": True,
     },
     "real_meshes_weights": {
-        # the default weights' check at a converged budget on data they were not chosen on: the
+        # the default weights' check at 3 × the tier's budget on data they were not chosen on: the
         # readout's weights against the unit blocks on the harmonic filter, 14 and 42 epochs;
         # uniform at 14 epochs is the real_meshes table's run on the new defaults (shared)
         "run": Table("real_meshes_weights", cpu_experiment="cpu_tier_real_meshes", early_experiment=None,
                      gpu_experiment=None, prepare=REAL_MESHES_64, former_defaults=False),
         "caption": ("The degree weights on the ten real meshes at the tier's 14 epochs and at 3 × 14 = 42: the readout's "
                     "weights (uniform, the default) against the unit blocks (paper, 1/(2l+1)²), both on image2sphere's "
-                    "harmonic S² filter, each budget its own cosine schedule — the default's check at a converged budget on "
-                    "data it was not chosen on (not a paper table)"),
+                    "harmonic S² filter, each budget its own cosine schedule — the default's check on data it was not chosen on (not a paper table)"),
         "key": "trainer.max_epochs",
         "series": "loss.weights",
         "columns": {"Acc@3": "acc3", "Acc@5": "acc5", "Acc@10": "acc10", "Acc@15": "acc15", "Acc@30": "acc30",
