@@ -213,6 +213,21 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert (m[4], m[5] or m[4]) == (real["jobs_done"], real["jobs"])  # "2 of 3 seeds" while one runs, "3 seeds" when done
 
 
+def test_the_front_pages_weights_sentence_is_the_real_mesh_weights_csv():
+    """README.md's sentence on the degree weights at 42 epochs on the real meshes quotes the two
+    42-epoch rows of results/harmonic/real_meshes_weights.csv (mean ± std as rounded there, and how
+    many seeds each has)."""
+    readme = " ".join(open("README.md").read().split())
+    rows = _csv("results/harmonic/real_meshes_weights.csv")
+    m = re.search(r"the readout's weights reach a class-mean median of ([\d.]+) ± ([\d.]+)° against the unit blocks' "
+                  r"([\d.]+) ± ([\d.]+)° \((\d+) and (\d+) seeds", readme)
+    assert m, "the weights sentence is missing from README.md"
+    for (mean, std, n), name in (((m[1], m[2], m[5]), "42 (uniform)"), ((m[3], m[4], m[6]), "42 (paper)")):
+        row = rows[name]
+        assert (float(mean), float(std)) == (round(float(row["median_mean"]), 1), round(float(row["median_std"]), 1)), name
+        assert n == row["jobs_done"], name
+
+
 def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdicts():
     """README.md's sentence under the results table gives the fewest seeds a row of
     results/methods.csv has, and says ours is ahead of exactly the peers for which the table's
