@@ -21,7 +21,8 @@ the machine's measured matrix-product rate (``--matmul-size`` square float32 pro
 configured threads, the median of several): the part's achieved GFLOP/s and that as a share of
 the rate, so that a part far below it is overhead, not arithmetic. With data on disk,
 ``--val-batches`` times a validation pass too (the module's forward and readout over that many
-validation batches, ms per batch).
+validation batches, ms per batch). ``--backbone-ops N`` lists the backbone's forward and
+backward by ATen operator (torch.profiler's self time per pass, the N costliest).
 
 ``--baseline`` then times whole training steps, data included, of the configured module against
 the same weights on the reference paths — the flat SO(3) activation (one (M, grid) matrix each
@@ -30,7 +31,9 @@ modules before its stride-1 convolutions (the package's; equipose pads inside th
 where the configuration
 holds its images in memory, images decoded per item by worker processes — in ``--rounds`` interleaved rounds of ``--steps-per-round`` steps; it prints
 each one's ms per step, the speed-up (ratio of the medians), and how closely the two modules'
-outputs agree on one batch before training.
+outputs agree on one batch before training. The same rounds time the configured backbone's
+forward and backward alone on the same batches: the reference step over it bounds the speed-up
+of any change after the backbone (``backbone_bound``).
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ import torch
 
 from .timing import fmt_range, interleave, ratio, sample_load, summarize
 
-__all__ = ["add_arguments", "run", "format_report", "matmul_rate", "PARTS"]
+__all__ = ["add_arguments", "run", "format_report", "matmul_rate", "backbone_ops", "PARTS"]
 
 PARTS = ("data", "backbone", "reduce", "mapper", "s2_conv", "activation", "so3_conv", "head", "loss", "backward", "optimizer")
 
@@ -65,6 +68,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "on the reference paths — the flat SO(3) activation, images decoded per item by worker "
                         "processes — in interleaved rounds, with the ratio and the outputs' agreement")
     p.add_argument("--steps-per-round", type=int, default=20, help="--baseline: whole steps per candidate and round")
+    p.add_argument("--backbone-ops", type=int, default=0, metavar="N",
+                   help="also profile the backbone's forward and backward by operator (torch.profiler, its self "
+                        "time) and print the N costliest (default: off)")
 
 
 def matmul_rate(size: int = 1024, repeats: int = 7, device="cpu") -> float:
@@ -194,11 +200,54 @@ def run(args: argparse.Namespace) -> dict:
     if loader is not None and getattr(args, "val_batches", 0):
         validation = _validation_pass(module, dm, int(args.val_batches), device)
     baseline = _against_baseline(cfg, args, device) if getattr(args, "baseline", False) else None
-    return {"baseline": baseline, "matmul_gflop_per_s": rate, "limit": limit, "validation": validation, "experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
+    ops = backbone_ops(m.backbone, batch["img"], top=args.backbone_ops) if getattr(args, "backbone_ops", 0) else None
+    return {"baseline": baseline, "backbone_ops": ops, "matmul_gflop_per_s": rate, "limit": limit, "validation": validation, "experiment": args.experiment, "overrides": list(args.override), "backbone": cfg.model.backbone,
             "backbone_stages": int(cfg.model.backbone_stages), "image_size": size, "batch_size": batch_size,
             "threads": torch.get_num_threads(), "rounds": args.rounds, "data_on_disk": loader is not None,
             "seconds": seconds, "share": {k: v / total for k, v in measured.items()}, "step_seconds": total,
             "images_per_second": batch_size / total, "device": str(device), "throughput": throughput}
+
+
+def backbone_ops(backbone, images: torch.Tensor, top: int = 10, steps: int = 10) -> dict:
+    """The backbone's forward and backward by operator: torch.profiler's self CPU time of each
+    ATen operator over ``steps`` passes (after two untimed ones), per pass.
+
+    Parameters
+    ----------
+    backbone : torch.nn.Module
+        In training mode (batch norm on batch statistics, as in a training step).
+    images : torch.Tensor
+        (B, C, H, W), one batch.
+    top : int
+        How many operators to list, costliest first; the rest are summed as ``other``.
+
+    Returns
+    -------
+    dict
+        ``ops``: a list of ``{"op", "calls", "seconds", "share"}`` per pass; ``profiled_seconds``
+        the sum over every operator (the profiler's own overhead is in it: at one thread it can
+        add a third to the pass); ``pass_seconds`` the median of ``steps`` unprofiled passes.
+    """
+    from torch.profiler import ProfilerActivity, profile
+
+    def one_pass():
+        backbone.zero_grad(set_to_none=True)
+        backbone(images).sum().backward()
+
+    for _ in range(2):
+        one_pass()
+    plain = [_timed(one_pass)[1] for _ in range(steps)]
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(steps):
+            one_pass()
+    rows = sorted(((e.key, e.count / steps, e.self_cpu_time_total / 1e6 / steps) for e in prof.key_averages()
+                   if e.self_cpu_time_total > 0), key=lambda r: -r[2])
+    total = sum(r[2] for r in rows)
+    listed = [{"op": k, "calls": c, "seconds": t, "share": t / total} for k, c, t in rows[:top]]
+    rest = sum(r[2] for r in rows[top:])
+    if rest:
+        listed.append({"op": "other", "calls": sum(r[1] for r in rows[top:]), "seconds": rest, "share": rest / total})
+    return {"ops": listed, "profiled_seconds": total, "pass_seconds": summarize(plain)["median"], "steps": steps}
 
 
 def _part_flops(module, batch, optimizer) -> dict:
@@ -317,13 +366,31 @@ def _against_baseline(cfg, args, device) -> dict:
             torch.cuda.synchronize()
         return (time.perf_counter() - t0) / n
 
-    for name in modules:  # warm-up: allocations, lazy tables, the workers' start
-        steps(name, 3)
+    feeds["backbone"] = batches(memory)
+
+    def backbone_steps(n: int) -> float:
+        """The configured backbone's forward and backward alone (a sum of its map as the loss) on
+        the same batches: what a step costs with everything after the backbone free."""
+        backbone, feed = ours.model.backbone, feeds["backbone"]
+        t0 = time.perf_counter()
+        for _ in range(n):
+            img = next(feed)["img"].to(device)
+            backbone.zero_grad(set_to_none=True)
+            backbone(img).sum().backward()
+        if _SYNC["cuda"]:
+            torch.cuda.synchronize()
+        return (time.perf_counter() - t0) / n
+
+    timed = {**{name: (lambda n, name=name: steps(name, n)) for name in modules}, "backbone": backbone_steps}
+    for fn in timed.values():  # warm-up: allocations, lazy tables, the workers' start
+        fn(3)
     per = max(1, int(getattr(args, "steps_per_round", 20)))
-    raw = interleave({name: (lambda name=name: steps(name, per)) for name in modules}, args.rounds)
+    raw = interleave({name: (lambda fn=fn: fn(per)) for name, fn in timed.items()}, args.rounds)
     times = {name: summarize(v) for name, v in raw.items()}
+    backbone = times.pop("backbone")
     return {"reference_paths": changed, "data_on_disk": on_disk, "steps_per_round": per, "seconds_per_step": times,
-            "speedup": ratio(times["baseline"], times["ours"]), "outputs": agreement}
+            "speedup": ratio(times["baseline"], times["ours"]), "outputs": agreement,
+            "backbone_seconds_per_step": backbone, "backbone_bound": ratio(times["baseline"], backbone)}
 
 
 def _validation_pass(module, datamodule, batches: int, device) -> dict:
@@ -413,6 +480,17 @@ def format_report(r: dict) -> str:
             lines.append(f"    {name:<10}{fmt_range(summarize(t[name]['rounds'], scale=1e3)):>26} ms/step")
         lines.append(f"    speed-up {b['speedup']:.2f}× (ratio of the medians); outputs on one batch agree to "
                      f"{b['outputs']['max_abs_difference']:.1e} (largest |output| {b['outputs']['max_abs_output']:.2f})")
+        if b.get("backbone_seconds_per_step"):
+            lines.append(f"    the backbone's forward and backward alone, same batches and rounds: "
+                         f"{fmt_range(summarize(b['backbone_seconds_per_step']['rounds'], scale=1e3))} ms/step — "
+                         f"with the backbone as it is, no step can be more than {b['backbone_bound']:.2f}× faster "
+                         f"than the reference paths' step")
+    if r.get("backbone_ops"):
+        o = r["backbone_ops"]
+        lines.append(f"  the backbone's forward and backward by operator (torch.profiler self time, {o['steps']} passes; "
+                     f"{1e3 * o['pass_seconds']:.1f} ms a pass unprofiled, {1e3 * o['profiled_seconds']:.1f} ms profiled):")
+        for op in o["ops"]:
+            lines.append(f"    {op['op']:<40}{op['calls']:>7.0f} calls {1e3 * op['seconds']:>8.2f} ms {100 * op['share']:>6.1f}%")
     if r.get("throughput"):
         t = r["throughput"]
         lines.append(f"  whole steps for {t['seconds']:.0f} s: {t['steps']} steps, "

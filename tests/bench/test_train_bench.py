@@ -1,5 +1,8 @@
 import json
 
+import pytest
+import torch
+
 from equipose.bench.__main__ import main
 from equipose.bench.train import PARTS
 
@@ -111,5 +114,26 @@ def test_baseline_times_whole_steps_of_the_same_weights_on_the_reference_paths(c
     t = b["seconds_per_step"]
     assert len(t["ours"]["rounds"]) == len(t["baseline"]["rounds"]) == 2 and b["steps_per_round"] == 2
     assert b["speedup"] == t["baseline"]["median"] / t["ours"]["median"]
+    # the backbone alone, timed in the same rounds: the bound of any change after it
+    assert len(b["backbone_seconds_per_step"]["rounds"]) == 2
+    assert b["backbone_bound"] == t["baseline"]["median"] / b["backbone_seconds_per_step"]["median"]
     # the same weights through the two transforms: the same outputs to float32 rounding
     assert b["outputs"]["max_abs_difference"] <= 1e-5 * max(1.0, b["outputs"]["max_abs_output"])
+
+
+def test_backbone_ops_count_every_convolution_of_the_backbone_once_a_pass():
+    from equipose.bench.train import backbone_ops
+    from equipose.nn.backbones import Backbone
+
+    backbone = Backbone("resnet18", pretrained=False, image_size=32, stages=2).train()
+    r = backbone_ops(backbone, torch.rand(2, 3, 32, 32), top=1000, steps=3)
+    calls = {op["op"]: op["calls"] for op in r["ops"]}
+    convs = sum(isinstance(mod, torch.nn.Conv2d) for mod in backbone.modules())
+    norms = sum(isinstance(mod, torch.nn.BatchNorm2d) for mod in backbone.modules())
+    assert convs > 0 and calls["aten::convolution_backward"] == convs  # one backward per convolution module
+    assert calls["aten::native_batch_norm_backward"] == norms
+    assert sum(op["seconds"] for op in r["ops"]) == pytest.approx(r["profiled_seconds"])
+    assert sum(op["share"] for op in r["ops"]) == pytest.approx(1.0)
+    top = backbone_ops(backbone, torch.rand(2, 3, 32, 32), top=3, steps=2)["ops"]
+    assert len(top) == 4 and top[-1]["op"] == "other"  # the three costliest and the rest
+    assert top[0]["seconds"] >= top[1]["seconds"] >= top[2]["seconds"]
