@@ -361,7 +361,12 @@ _SPECS = {
                     "asymmetric ≥150°": "asymmetric/flip150"},
         "claims": [best("uniform", ASYMMETRIC, paper=None, note="not a paper claim: the default's reading against the others"),
                    best("uniform", "asymmetric/acc15", paper=None,
-                        note="not a paper claim: the default's reading against the others")],
+                        note="not a paper claim: the default's reading against the others"),
+                   # the real-mesh table's pair on the tier: the default's weights against the former default's
+                   better("uniform", "paper", ASYMMETRIC, paper=None,
+                          note="not a paper claim: the default's weights against the former default's"),
+                   better("uniform", "paper", "asymmetric/acc15", paper=None,
+                          note="not a paper claim: the default's weights against the former default's")],
         "rows": {},
         "wall": True,
     },
