@@ -228,6 +228,24 @@ def test_the_front_pages_weights_sentence_is_the_real_mesh_weights_csv():
         assert n == row["jobs_done"], name
 
 
+def test_the_front_pages_tier_weights_sentence_is_the_converged_weights_csv():
+    """README.md's sentence on the degree weights on the tier at 42 epochs quotes the three rows of
+    results/harmonic/converged_weights.csv (asymmetric median, mean ± std as rounded there, and
+    how many seeds each has)."""
+    readme = " ".join(open("README.md").read().split())
+    rows = _csv("results/harmonic/converged_weights.csv")
+    m = re.search(r"on the tier at 42 epochs they reach an asymmetric median of ([\d.]+) ± ([\d.]+)° against the unit "
+                  r"blocks' ([\d.]+) ± ([\d.]+)° and the plain D\^l's ([\d.]+) ± ([\d.]+)° \((\d+), (\d+) and (\d+) seeds",
+                  readme)
+    assert m, "the tier's weights sentence is missing from README.md"
+    for (mean, std, n), name in (((m[1], m[2], m[7]), "uniform"), ((m[3], m[4], m[8]), "paper"),
+                                 ((m[5], m[6], m[9]), "wigner_d")):
+        row = rows[name]
+        assert (float(mean), float(std)) == (round(float(row["asymmetric median_mean"]), 1),
+                                             round(float(row["asymmetric median_std"]), 1)), name
+        assert n == row["jobs_done"], name
+
+
 def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdicts():
     """README.md's sentence under the results table gives the fewest seeds a row of
     results/methods.csv has, and says ours is ahead of exactly the peers for which the table's
