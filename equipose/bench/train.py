@@ -208,6 +208,14 @@ def run(args: argparse.Namespace) -> dict:
             "images_per_second": batch_size / total, "device": str(device), "throughput": throughput}
 
 
+def _backbone_pass(backbone, images: torch.Tensor) -> None:
+    """One forward and backward of ``backbone`` alone on ``images`` (the sum of its feature map as
+    the loss): the backbone's share of a training step, as ``backbone_ops`` profiles it and
+    ``--baseline`` times it."""
+    backbone.zero_grad(set_to_none=True)
+    backbone(images).sum().backward()
+
+
 def backbone_ops(backbone, images: torch.Tensor, top: int = 10, steps: int = 10) -> dict:
     """The backbone's forward and backward by operator: torch.profiler's self CPU time of each
     ATen operator over ``steps`` passes (after two untimed ones), per pass.
@@ -231,8 +239,7 @@ def backbone_ops(backbone, images: torch.Tensor, top: int = 10, steps: int = 10)
     from torch.profiler import ProfilerActivity, profile
 
     def one_pass():
-        backbone.zero_grad(set_to_none=True)
-        backbone(images).sum().backward()
+        _backbone_pass(backbone, images)
 
     for _ in range(2):
         one_pass()
@@ -374,9 +381,7 @@ def _against_baseline(cfg, args, device) -> dict:
         backbone, feed = ours.model.backbone, feeds["backbone"]
         t0 = time.perf_counter()
         for _ in range(n):
-            img = next(feed)["img"].to(device)
-            backbone.zero_grad(set_to_none=True)
-            backbone(img).sum().backward()
+            _backbone_pass(backbone, next(feed)["img"].to(device))
         if _SYNC["cuda"]:
             torch.cuda.synchronize()
         return (time.perf_counter() - t0) / n

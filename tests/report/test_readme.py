@@ -213,6 +213,16 @@ def test_the_front_pages_tier_sentence_is_the_convergence_and_real_mesh_csvs():
     assert (m[4], m[5] or m[4]) == (real["jobs_done"], real["jobs"])  # "2 of 3 seeds" while one runs, "3 seeds" when done
 
 
+def _assert_quoted(rows, quoted, column):
+    """Each ``(mean, std, seeds)`` quoted for a row name is that row's ``column`` mean ± std as
+    rounded to one decimal, and its number of finished jobs."""
+    for name, (mean, std, n) in quoted.items():
+        row = rows[name]
+        assert (float(mean), float(std)) == (round(float(row[f"{column}_mean"]), 1),
+                                             round(float(row[f"{column}_std"]), 1)), name
+        assert n == row["jobs_done"], name
+
+
 def test_the_front_pages_weights_sentence_is_the_real_mesh_weights_csv():
     """README.md's sentence on the degree weights at 42 epochs on the real meshes quotes the two
     42-epoch rows of results/harmonic/real_meshes_weights.csv (mean ± std as rounded there, and how
@@ -222,10 +232,7 @@ def test_the_front_pages_weights_sentence_is_the_real_mesh_weights_csv():
     m = re.search(r"the readout's weights reach a class-mean median of ([\d.]+) ± ([\d.]+)° against the unit blocks' "
                   r"([\d.]+) ± ([\d.]+)° \((\d+) and (\d+) seeds", readme)
     assert m, "the weights sentence is missing from README.md"
-    for (mean, std, n), name in (((m[1], m[2], m[5]), "42 (uniform)"), ((m[3], m[4], m[6]), "42 (paper)")):
-        row = rows[name]
-        assert (float(mean), float(std)) == (round(float(row["median_mean"]), 1), round(float(row["median_std"]), 1)), name
-        assert n == row["jobs_done"], name
+    _assert_quoted(rows, {"42 (uniform)": (m[1], m[2], m[5]), "42 (paper)": (m[3], m[4], m[6])}, "median")
 
 
 def test_the_front_pages_tier_weights_sentence_is_the_converged_weights_csv():
@@ -238,12 +245,8 @@ def test_the_front_pages_tier_weights_sentence_is_the_converged_weights_csv():
                   r"blocks' ([\d.]+) ± ([\d.]+)° and the plain D\^l's ([\d.]+) ± ([\d.]+)° \((\d+), (\d+) and (\d+) seeds",
                   readme)
     assert m, "the tier's weights sentence is missing from README.md"
-    for (mean, std, n), name in (((m[1], m[2], m[7]), "uniform"), ((m[3], m[4], m[8]), "paper"),
-                                 ((m[5], m[6], m[9]), "wigner_d")):
-        row = rows[name]
-        assert (float(mean), float(std)) == (round(float(row["asymmetric median_mean"]), 1),
-                                             round(float(row["asymmetric median_std"]), 1)), name
-        assert n == row["jobs_done"], name
+    _assert_quoted(rows, {"uniform": (m[1], m[2], m[7]), "paper": (m[3], m[4], m[8]),
+                          "wigner_d": (m[5], m[6], m[9])}, "asymmetric median")
 
 
 def test_the_front_pages_tier_methods_sentence_is_the_methods_csv_and_its_verdicts():
