@@ -179,7 +179,10 @@ _SPECS = {
     "mapper": {
         # the early recipe's spherical mapper (every hemisphere point) against the MLP
         "run": Table("mapper", early_extra=("model/mapper=spherical_dense,mlp",),  # the early recipe's mapper against the MLP
-                     early_more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),)),
+                     early_more_seeds=(("model/mapper=spherical_dense,mlp", "seed=3,4"),),
+                     # on the tier its claims straddle zero at three seeds: seeds 3 and 4 (spherical's are
+                     # Table 1's ours runs of those seeds, shared)
+                     more_seeds=(("model/mapper=spherical,mlp", "seed=3,4"),)),
         "caption": "Appendix table: spherical against MLP mapper (paper rows: its 20-shot group, then its full-set group)",
         "key": "model/mapper",
         # the claims name the paper's rows: the early recipe's spherical_dense row meets them through
