@@ -112,7 +112,9 @@ _SPECS = {
                  "axis_angle": (0.0124, 0.0815, 88.66), "rotmat": (0.3909, 0.5682, 37.54)},
     },
     "loss": {
-        "run": Table("loss"),
+        # on the tier the rows of its claims get seeds 3 and 4 (mse's are Table 1's ours runs of those
+        # seeds, shared): at three seeds the default's slow seed 0 puts every interval across zero
+        "run": Table("loss", more_seeds=(("loss=mse,l1,huber,cosine,geodesic", "seed=3,4"),)),
         "caption": "Table 4: loss functions",
         "key": "loss",
         # the paper's text: "While Huber and L1 losses are alternatives, they do not perform as well as MSE" (on
