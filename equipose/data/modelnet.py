@@ -38,6 +38,7 @@ from torch.utils.data import Dataset
 from equipose import so3
 from equipose.so3._checks import check_rotations
 
+from ._lmdb import LmdbReader, close_lmdb_environments
 from .images import decode_image, to_tensor
 from .label_frame import check_label_frame, to_object_to_camera
 
@@ -138,7 +139,7 @@ class SplitIndex:
         table = read_quaternions(os.path.join(src, "viewID2quat.pkl"))
         if not table:
             raise ValueError(f"{src}: viewID2quat.pkl lists no image; the split is empty.")
-        stored = _Lmdb(src).keys()
+        stored = LmdbReader(src).keys()
         unlabelled = sorted(stored - set(table))
         if unlabelled:
             raise ValueError(f"{src}: {len(unlabelled)} image(s) have no quaternion in viewID2quat.pkl (first: "
@@ -172,74 +173,6 @@ class SplitIndex:
                  classes=np.array(self.classes), rots=self.rots)
 
 
-_ENVS: dict[tuple[str, int], object] = {}  # (LMDB path, process id) → its open read-only environment
-
-
-def close_lmdb_environments() -> None:
-    """Close this process's open LMDB environments (they reopen on the next read). Called before
-    DataLoader workers are forked: a child that inherits an open environment cannot open the
-    same LMDB again ("already open in this process")."""
-    pid = os.getpid()
-    for key in [k for k in _ENVS if k[1] == pid]:
-        _ENVS.pop(key).close()
-
-
-class _Lmdb:
-    """A read-only LMDB, opened lazily once per process and path (LMDB forbids opening one
-    environment twice in a process; DataLoader workers each open their own)."""
-
-    def __init__(self, path: str):
-        self.path = path
-
-    def _open(self):
-        """A new read-only environment, refused when ``data.mdb`` is shorter than its pages
-        (a truncated file would be memory-mapped and crash the process with SIGBUS on read)."""
-        import lmdb
-
-        try:
-            env = lmdb.open(self.path, readonly=True, lock=False, readahead=False, meminit=False)
-        except lmdb.Error as err:
-            raise ValueError(f"{self.path} is not a readable LMDB ({err}).") from err
-        need = (env.info()["last_pgno"] + 1) * env.stat()["psize"]
-        size = os.path.getsize(os.path.join(self.path, "data.mdb"))
-        if size < need:
-            env.close()
-            raise ValueError(f"{self.path}/data.mdb is truncated: {size} bytes, its pages need {need}. Copy or "
-                             f"unpack the LMDB again.")
-        return env
-
-    def _env(self):
-        key = (os.path.realpath(self.path), os.getpid())
-        if key not in _ENVS:
-            _ENVS[key] = self._open()
-        return _ENVS[key]
-
-    def keys(self) -> set:
-        """Every key stored in the LMDB (read with an environment of its own, closed again, so
-        that DataLoader workers forked later open theirs)."""
-        cached = _ENVS.get((os.path.realpath(self.path), os.getpid()))
-        env = cached or self._open()
-        try:
-            with env.begin(buffers=False) as txn:
-                return {bytes(k).decode("utf8") for k in txn.cursor().iternext(keys=True, values=False)}
-        finally:
-            if cached is None:
-                env.close()
-
-    def get(self, key: str) -> bytes:
-        import lmdb
-
-        env = self._env()
-        try:
-            with env.begin(buffers=False) as txn:
-                data = txn.get(key.encode("utf8"))
-        except lmdb.Error as err:
-            raise ValueError(f"{self.path}: reading {key!r} failed, the LMDB is truncated or corrupt ({err}).") from err
-        if data is None:
-            raise KeyError(f"{self.path} has no image for key {key!r} (listed in viewID2quat.pkl).")
-        return data
-
-
 def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progress: bool = True) -> dict:
     """Convert the LMDB splits under ``root`` into the local cache; returns counts per split."""
     counts = {}
@@ -249,7 +182,7 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
             continue
         index = SplitIndex.from_lmdb(src, skip_invalid)
         keys = index.keys
-        db = _Lmdb(src)
+        db = LmdbReader(src)
         out = os.path.join(root, "cache", split)
         os.makedirs(out, exist_ok=True)
         first = decode_image(db.get(keys[0]), keys[0]) if keys else np.zeros((224, 224), np.uint8)
@@ -265,6 +198,7 @@ def prepare(root: str, splits=tuple(SPLITS), skip_invalid: bool = False, progres
             if img.shape != first.shape:
                 raise ValueError(f"{src}: image {key!r} is {img.shape}, others are {first.shape}.")
             images[i] = img
+        db.close()
         images.flush()
         del images
         index.save(out)
@@ -338,7 +272,7 @@ class ModelNet10SO3(Dataset):
         elif self.source == "lmdb":
             where = lmdb_dir(root, split)
             index = SplitIndex.from_lmdb(where, skip_invalid)
-            self._lmdb = _Lmdb(where)
+            self._lmdb = LmdbReader(where)
         else:
             where = os.path.join(root, NPZ_FILES[split])
             data = np.load(where)
@@ -447,6 +381,8 @@ class ModelNet10SO3(Dataset):
                                  f"{first.shape[1]}×{first.shape[0]}; a split of mixed sizes cannot be held in memory "
                                  f"(set dataset.datamodule.in_memory=false).")
             images[int(self.indices[i])] = image
+        if self._lmdb is not None:
+            self._lmdb.close()  # the environment closes with its last reader
         self._images, self._lmdb = images, None
         return self
 

@@ -19,7 +19,6 @@ from torch.utils.data import DataLoader, Sampler, Subset
 
 from equipose.data import ModelNet10SO3, Pascal3D, Symsol, collate_symsol
 from equipose.data.label_frame import check_label_frame
-from equipose.data.modelnet import close_lmdb_environments
 
 __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
 
@@ -124,8 +123,6 @@ class _Base(L.LightningDataModule):
         self._train_position = dict(state.get("train_position") or {"epoch": 0, "start": 0})
 
     def _loader(self, dataset, shuffle: bool) -> DataLoader:
-        if self.num_workers > 0:  # the workers open their own (a forked child cannot reopen an inherited one)
-            close_lmdb_environments()
         sampler = None
         if shuffle:  # the training loader: from the restored position once, then from the start of each epoch
             sampler = EpochSeededSampler(len(dataset), self.seed, **self._train_position)

@@ -181,18 +181,17 @@ def _subset_train_20v(out: str, views: int) -> None:
     """``train_20V`` = the first ``views`` views of every training model (copied, not re-rendered)."""
     import pickle
 
-    import lmdb
+    from equipose.data import LmdbReader
 
     src = os.path.join(out, "train_100V.Rawjpg.lmdb")
     with open(os.path.join(src, "viewID2quat.pkl"), "rb") as f:
         quats = pickle.load(f, encoding="latin1")
     keep = {k: q for k, q in quats.items() if int(k.rsplit(".v", 1)[1]) <= views}
     writer = ModelNetLmdbWriter(out, "train_20V")
-    env = lmdb.open(src, readonly=True, lock=False)
-    with env.begin() as txn:
-        for k, q in keep.items():
-            writer.add_encoded(k, txn.get(k.encode("utf8")), q)
-    env.close()
+    reader = LmdbReader(src)
+    for k, q in keep.items():
+        writer.add_encoded(k, reader.get(k), q)
+    reader.close()
     writer.close()
 
 

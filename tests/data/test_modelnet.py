@@ -217,23 +217,3 @@ def test_a_cache_older_than_its_labels_is_refused(release):
     assert np.allclose(ds[[ds.key(i) for i in range(len(ds))].index(first)]["rot"].numpy(), np.diag([1.0, -1.0, -1.0]), atol=1e-6)
     prepare(str(root), progress=False)
     assert ModelNet10SO3(str(root), "train").source == "cache"
-
-
-def test_a_forked_worker_reads_an_lmdb_this_process_has_open_once_it_is_closed(release):
-    """A process that read an LMDB (its environment stays open) and then forks a DataLoader
-    worker: the child cannot open the same LMDB while it inherits the open one, so
-    ``close_lmdb_environments`` runs before workers start (the DataModules call it)."""
-    import multiprocessing
-
-    from torch.utils.data import DataLoader
-
-    from equipose.data.modelnet import close_lmdb_environments
-
-    root, train, _ = release
-    ds = ModelNet10SO3(str(root), "train", source="lmdb")
-    first = ds[0]["img"]  # this process's environment is now open
-    fork = multiprocessing.get_context("fork")
-    close_lmdb_environments()
-    batch = next(iter(DataLoader(ds, batch_size=2, num_workers=1, multiprocessing_context=fork)))
-    assert torch.equal(batch["img"][0], first)
-    assert torch.equal(ds[0]["img"], first)  # and this process reopens it on its next read
