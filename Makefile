@@ -65,7 +65,7 @@ real-meshes: setup ## Render the real-mesh check set: ten third-party meshes of 
 	$(PY) -m equipose.render meshes data/pybullet_meshes --out data/real_meshes_64 --image-size 64 --train-views 700 --test-views 100 --no-progress --if-missing
 
 TABLE ?= methods
-reproduce: setup ## Re-run one table on the CPU tier and rewrite results/harmonic/<TABLE>.* (TABLE=methods|parametrization|loss|...)
+reproduce: setup ## Re-run one table on the CPU tier and rewrite results/<TABLE>.* (TABLE=methods|parametrization|loss|...)
 	$(PY) -m equipose.reproduce $(TABLE)
 
 reproduce-all: setup ## Re-run every table of the CPU tier, in the order of the claims' weight (days on 2 cores; each sweep resumes where it stopped)

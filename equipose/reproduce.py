@@ -6,14 +6,14 @@ TABLE=...``).
 
 A table runs in one of three regimes, and where it goes says which:
 
-- the **CPU tier** (the default; ``results/harmonic/``): the CPU recipe on version 2 of
+- the **CPU tier** (the default; ``results/``): the CPU recipe on version 2 of
   modelnet10-synth (``experiment=cpu_tier``; SYMSOL: ``cpu_tier_symsol1``), the paper's method
   with the departures the CPU forces (``docs/fidelity.md``), on today's defaults (image2sphere's
   harmonic S² filter, the readout's degree weights), three seeds per row, five for the rows whose
   gap was within their spread over three (a second sweep, ``Table.more_seeds``, pooled by the
-  report). The tier tables in ``results/`` itself were measured on the former defaults (the
-  spatial S² filter, the unit-block weights: ``model.s2_filter=spatial loss.weights=paper``) and
-  stay published, labelled so, until their re-run in ``results/harmonic/`` replaces them;
+  report; a second look, which the verdict rule pays for). The tables of the former defaults (the
+  spatial S² filter, the unit-block weights) stay in ``results/former/``, rebuildable from their
+  records (``python -m equipose.report --from-records --out results/former``), not re-run here;
 - the **early-training regime** (``--early``; ``results/early/``): the tables as first measured —
   3 epochs of ``experiment=cpu_early`` (SYMSOL: ``cpu_early_symsol1``) on version 1 of the models,
   with the two departures from the paper named in ``results/early/README.md``; three seeds per
@@ -37,6 +37,7 @@ import subprocess
 import sys
 
 from equipose.report.paper_tables import PAPER_TABLES
+from equipose.report.regimes import RESULTS, regime as _regime
 from equipose.report.runs import Table, capped_dispatch
 
 __all__ = ["Table", "TABLES", "REGIMES", "ORDER", "commands", "main"]
@@ -48,8 +49,9 @@ TABLES = {name: spec["run"] for name, spec in PAPER_TABLES.items() if "run" in s
 """Every table ``make reproduce`` runs: its :class:`~equipose.report.runs.Table`, defined once
 beside its paper rows and claims (:data:`~equipose.report.paper_tables.PAPER_TABLES`)."""
 REGIMES = ("tier", "early", "gpu")
-TARGETS = {"tier": os.path.join("results", "harmonic"), "early": os.path.join("results", "early"), "gpu": os.path.join("results", "gpu")}
-"""Where each regime's tables are published (``--out`` changes it)."""
+TARGETS = {"tier": _regime("today").path, "early": _regime("early").path, "gpu": _regime("gpu").path}
+"""Where each regime's tables are published (``--out`` changes it), from the regime table
+(:data:`equipose.report.regimes.REGIMES`: ``tier`` is today's defaults)."""
 ORDER = ("convergence", "seeds", "methods", "convergence_methods", "weight_schedule", "pascal_methods", "parametrization", "loss", "symsol1",
          "symsol1_methods",
          "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "converged_weights", "real_meshes", "real_meshes_weights", "levers",
@@ -79,7 +81,7 @@ REUSE = "reuse_runs=true"
 # a training sweep's job also takes its settings' published record where runs/ has no run of them:
 # on a fresh clone a table's new seeds share the rows other tables published. The records are
 # those of the folder the table is published in (<out>/records: the regime's own, e.g.
-# results/harmonic/records for the tier). Not an evaluation table's reference, which needs the
+# results/records for the tier). Not an evaluation table's reference, which needs the
 # checkpoint a record does not hold
 RECORDS = "reuse_records=true"
 RECORDS_DIR = "paths.records_dir={}"
@@ -95,7 +97,7 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
     """The argument lists (after ``python``) that reproduce ``table`` in ``regime`` (one of
     :data:`REGIMES`: the CPU tier, the early-training regime, the paper's recipe on a GPU), the
     report last (and the README after it where ``out`` holds a ``README.template.md``). ``out``:
-    where the table is published (default :data:`TARGETS`: ``results/harmonic``, ``results/early``,
+    where the table is published (default :data:`TARGETS`: ``results``, ``results/early``,
     ``results/gpu``; a training sweep shares the records published there). A
     table of environments (``spread``) starts each of its commands with the environment variables
     of its job (``NAME=value``, as a shell writes them).
@@ -148,9 +150,8 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
             folders.append(_sweep_folder("train", experiment, t.sweep, list(more)))
     # a re-run replaces the table's records of another sweep (a recipe changed since): --replace
     out.append(["-m", "equipose.report", *folders, "--table", table, "--out", target, "--replace"])
-    # results/README.md quotes the tier's tables (results/harmonic/, the former defaults' results/)
-    # and the early regime's (results/early/)
-    readme = "results" if os.path.normpath(target) in (TARGETS["early"], TARGETS["tier"]) else target
+    # results/README.md quotes today's tables (results/) and the earlier regimes' (results/early/, results/former/)
+    readme = RESULTS if os.path.normpath(target) in (TARGETS["early"], TARGETS["tier"]) else target
     if os.path.isfile(os.path.join(ROOT, readme, "README.template.md")):
         out.append(["-m", "equipose.report", "--readme", readme])
     return out
@@ -170,7 +171,7 @@ def main(argv=None) -> int:
     regime = p.add_mutually_exclusive_group()
     regime.add_argument("--early", action="store_true", help="the early-training regime (3 epochs of experiment=cpu_early)")
     regime.add_argument("--gpu", action="store_true", help="the paper's recipe (a machine with a GPU)")
-    p.add_argument("--out", help="publish into this folder (default results/harmonic/, with --early results/early/, "
+    p.add_argument("--out", help="publish into this folder (default results/, with --early results/early/, "
                                  "with --gpu results/gpu/)")
     p.add_argument("--dry-run", action="store_true", help="print the commands only")
     a = p.parse_args(argv)

@@ -111,27 +111,30 @@ def _suptitle(fig, title: str) -> None:
 
 
 _COLOURS = {"holds": "#55a868", "does not hold": "#c44e52", "inconclusive": "#8c8c8c"}
-_CLIP = 8.0  # gaps beyond ±8 half-widths are drawn at the edge (a triangle)
+_CLIP = 6.0  # −log10 p beyond 6 is drawn at the edge (a triangle)
 
 
-# each regime's marker and whether it is filled (the keys: equipose.report.readme.REGIMES' names)
-_MARKERS = {"early": ("o", True), "tier": ("s", False), "new defaults": ("D", True)}
+# each regime's marker and whether it is filled (the keys: equipose.report.regimes.REGIMES' names)
+_MARKERS = {"today": ("D", True), "former": ("s", False), "early": ("o", True)}
 
 
 def glance_chart(decided: list, path: str):
-    """Each claim's gap over the half-width of its 95 % interval (``gap / half_width``: the
-    verdict rule's ratio), one row per claim, one marker per regime (filled circle: early, hollow
-    square: the tier's former defaults, filled diamond: the tier's new defaults);
-    the claim holds right of +1 (its interval excludes zero), does not hold left of −1 (an
-    equality: outside ±1), and is inconclusive between. Claims without a
-    verdict (insufficient, or a regime not yet run) have no marker.
+    """Each claim's evidence as the verdict rule reads it: ``±(−log10 p̃)``, ``p̃`` its
+    Holm-adjusted p, positive in the direction of its gap (an equality: positive toward "≈"),
+    one row per claim, one marker per regime; the claim is decided beyond the dashed lines
+    (``−log10 α``: 0.05, or 0.025 a look for a table given seeds after looking, dotted).
+    Claims without a verdict (insufficient, or a regime not yet run) have no marker.
 
     Parameters
     ----------
     decided : list of (str, list)
         ``[(regime, [Decided, ...]), ...]`` (:func:`equipose.report.readme.glance_table`), the
-        lists in the same claim order.
+        lists in the same claim order; the regimes named as in :data:`equipose.report.regimes.REGIMES`.
     """
+    import math
+
+    from .regimes import regime as regime_of
+
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
     fig = Figure(figsize=(9.0, 0.26 * len(names) + 1.2))
     ax = fig.subplots()
@@ -140,28 +143,28 @@ def glance_chart(decided: list, path: str):
         offset = (k - (len(decided) - 1) / 2) * 0.22  # each regime a little above or below the claim's line
         for i, d in enumerate(claims):
             o = d.outcome
-            if o is None or o.verdict == "insufficient" or not o.half_width:
+            if o is None or o.verdict == "insufficient" or math.isnan(o.p_adjusted):
                 continue
-            z = o.gap / o.half_width
+            z = (1 if o.direction == "holds" else -1) * -math.log10(max(o.p_adjusted, 1e-300))
             clipped = max(-_CLIP, min(_CLIP, z))
             m = marker if clipped == z else (">" if z > 0 else "<")
             ax.plot([clipped], [i + offset], m, color=_COLOURS[o.verdict], markersize=6,
                     mfc=_COLOURS[o.verdict] if filled else "none")
-    for x in (-1, 1):
-        ax.axvline(x, color="k", lw=0.6, ls="--")
+    for alpha, style in ((0.05, "--"), (0.025, ":")):
+        for sign in (-1, 1):
+            ax.axvline(sign * -math.log10(alpha), color="k", lw=0.6, ls=style)
     ax.axvline(0, color="k", lw=0.6)
     ax.set_yticks(range(len(names)), names, fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(-_CLIP - 0.5, _CLIP + 0.5)
-    ax.set_xlabel("our gap / half-width of its 95 % interval (positive: the claim's direction; beyond ±8 at the edge)", fontsize=8)
-    from .readme import REGIME_LABELS
-
+    ax.set_xlabel("±(−log10 of the Holm-adjusted p): positive toward the claim, negative against it (beyond ±6 at the edge)",
+                  fontsize=8)
     handles = [*(Line2D([], [], marker=_MARKERS[regime][0], ls="", color="k", mfc="k" if _MARKERS[regime][1] else "none",
-                        label=REGIME_LABELS[regime]) for regime, _ in decided),
+                        label=regime_of(regime).label) for regime, _ in decided),
                *(Line2D([], [], marker="o", ls="", color=c, label=v) for v, c in _COLOURS.items())]
     ax.legend(handles=handles, fontsize=7, loc="lower right")
     ax.grid(axis="x", alpha=0.3)
-    ax.set_title("Each claim: our gap in units of its 95 % interval over seeds (Welch)", fontsize=10)
+    ax.set_title("Each claim's evidence under the verdict rule (Holm within its table, α = 0.05 a table)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")  # the longest claim names stay whole
     return fig

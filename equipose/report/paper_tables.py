@@ -76,6 +76,7 @@ class PaperTable(Mapping):
     environment: tuple | None = None
     command: str | None = None
     yardstick: tuple | None = None
+    paired: bool | None = None  # rows read from the same runs (default: the evaluation tables)
     given: frozenset = field(default=frozenset(), repr=False, compare=False)
 
     @classmethod
@@ -314,7 +315,7 @@ _SPECS = {
     },
     "weight_schedule": {
         # the schedule's candidate against the default it would replace: the default's rows are
-        # Table 1's ours runs on the new defaults (shared from results/harmonic/records)
+        # Table 1's ours runs on the new defaults (shared from results/records)
         # (on the paper's recipe: the sweep at its three seeds)
         "run": Table("weight_schedule", ("seed=0,1,2",), early_experiment=None, former_defaults=False),
         "caption": ("The coarse-to-fine degree weights: eq. 1 with the readout's weights (uniform) throughout (null) against a "

@@ -4,16 +4,17 @@ The template is the hand-written text; every figure in it is a placeholder that 
 fills from a CSV, so that no number of the README is typed by hand:
 
 - ``<!-- glance -->`` (a line of its own) becomes "the results at a glance": a figure
-  (``glance.png``: each claim's gap in units of its 95 % interval's half-width, per regime) and a table with, per claim,
-  the paper's gap and ours with the verdict in each regime (:data:`REGIMES`) — the
-  early-training regime (``results/early/``), the tier on its former defaults (``results/``: the
-  spatial S² filter and the unit-block degree weights) and the tier on today's defaults
-  (``results/harmonic/``), each "not yet run" until its CSV exists;
+  (``glance.png``: each claim's evidence, ``±(−log10 p̃)``, today's regime) and a table of today's
+  claims (``results/``) with the paper's gap, ours with its 95 % interval, the test, the
+  Holm-adjusted p and the verdict, "not yet run" until a table's CSV exists;
 - ``<!-- changed -->`` (a line of its own) becomes "which verdicts changed between the regimes":
-  of the claims decided in both the early regime and the tier's former defaults (a verdict other
-  than insufficient in each), how many changed, a table of them with both gaps, and how many are
-  decided in one regime only; ``<!-- changed defaults -->`` the same between the tier's former
-  defaults and its new ones;
+  of the claims decided in both the early regime (``results/early/``) and the tier's former
+  defaults (``results/former/``), how many changed and a table of those, and how many are decided
+  in one regime only; ``<!-- changed defaults -->`` the same between the former defaults and
+  today's (``results/``);
+- ``<!-- rule changes -->`` becomes the claims whose verdict the rule of
+  :mod:`equipose.report.claims` changed from the former rule's (one Welch interval a claim, no
+  multiplicity control: ``results/former_rule_verdicts.csv``), per regime;
 - ``{early/methods:ours:asymmetric median}`` — a row's mean ± std over seeds in a column of a
   published table (``early/<table>`` the early regime, ``<table>`` the tier, ``paper/<table>`` the
   paper's value, from :data:`~equipose.report.paper_tables.PAPER_TABLES`). Options after ``|``:
@@ -47,18 +48,19 @@ import re
 from .errors import ReportError
 from .formatting import minus, paper_number, readme_number, readme_unit
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
+from .regimes import REGIMES as _REGIME_TABLE
 from .verdicts import decide, read_table, sweep_rows
 
-__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "still_to_run", "tier_not_yet_run",
-           "REGIMES", "REGIME_LABELS"]
+__all__ = ["render_readme", "write_readme", "fill", "glance_table", "changed_verdicts", "rule_changes", "claims_rows",
+           "write_claims", "still_to_run", "tier_not_yet_run", "REGIMES", "CLAIMS_CSV", "FORMER_RULE_CSV"]
 
-REGIMES = (("early", "early"), ("tier", ""), ("new defaults", "harmonic"))
-"""The glance table's regimes, (name, folder under results/): the early-training regime, the tier
-on its former defaults (the spatial S² filter, the unit-block degree weights) and the tier on
-today's (image2sphere's harmonic filter, the readout's weights), where its tables are re-run."""
-# each regime's name in the glance table's header and the figure's legend; _IN: in "decided in ... only"
-REGIME_LABELS = {"early": "early", "tier": "tier, former defaults", "new defaults": "tier, new defaults"}
-_IN = {"early": "the early regime", "tier": "the tier's former defaults", "new defaults": "its new defaults"}
+REGIMES = tuple((r.name, r.folder) for r in _REGIME_TABLE if r.name != "gpu")
+"""The CPU regimes, (name, folder under results/), from :data:`equipose.report.regimes.REGIMES`:
+today's defaults (the root), the tier's former defaults (``former``) and early training (``early``)."""
+_LABELS = {r.name: r.label for r in _REGIME_TABLE}
+_IN = {r.name: r.label for r in _REGIME_TABLE}
+CLAIMS_CSV = "claims.csv"  # every claim of every regime, under results/
+FORMER_RULE_CSV = "former_rule_verdicts.csv"  # the verdicts of the former rule (one Welch interval a claim)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
 GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
                 "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
@@ -71,16 +73,15 @@ _NOT_IN_REGIME = "not run in this regime"
 
 
 def runs_in(table: str, regime: str) -> bool:
-    """Whether ``table`` is run in the regime ``early``, ``tier`` (the former defaults) or ``new
-    defaults`` (its ``run`` names an experiment there, and for the former defaults was published
-    on them: ``Table.former_defaults``; a table without a ``run`` is published from jobs run
-    otherwise)."""
+    """Whether ``table`` is run in the regime ``today``, ``former`` or ``early`` (its ``run``
+    names an experiment there, and for the former defaults was published on them:
+    ``Table.former_defaults``; a table without a ``run`` is published from jobs run otherwise)."""
     run = PAPER_TABLES[table].get("run")
     if run is None:
         return True
     if regime == "early":
         return bool(run.early_experiment)
-    return bool(run.cpu_experiment) and (regime != "tier" or run.former_defaults)
+    return bool(run.cpu_experiment) and (regime != "former" or run.former_defaults)
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -244,12 +245,12 @@ def _table_order() -> list[str]:
     return [*GLANCE_ORDER, *(t for t in PAPER_TABLES if t not in GLANCE_ORDER)]
 
 
-def tier_not_yet_run(results: str, regime: str = "tier") -> str:
+def tier_not_yet_run(results: str, regime: str = "today") -> str:
     """The tables the CPU tier runs (their ``run``'s ``cpu_experiment``) that the regime's folder
     under ``results`` has not published (no ``<table>.csv``), in words and in the glance table's
-    order: e.g. "loss, lmax and fewshot"; "none" when every one is published. ``regime``: ``tier``
-    (``results/``, the former defaults: the tables published on them, ``Table.former_defaults``)
-    or ``new defaults`` (``results/harmonic/``: every tier table)."""
+    order: e.g. "loss, lmax and fewshot"; "none" when every one is published. ``regime``:
+    ``today`` (``results/``: every tier table) or ``former`` (``results/former/``: the tables
+    published on the former defaults, ``Table.former_defaults``)."""
     folder = os.path.join(results, dict(REGIMES)[regime])
     missing = [t for t in _table_order() if "run" in PAPER_TABLES[t] and PAPER_TABLES[t]["run"].cpu_experiment
                and runs_in(t, regime) and read_table(folder, t) is None]
@@ -274,10 +275,10 @@ def fill(text: str, results: str, source: str = "README.template.md") -> str:
             return _verdict(results, body, source)
         if body.startswith("still to run:"):
             return _still(results, body, source)
-        if body == "tier tables not yet run":
+        if body == "tables not yet run":
             return tier_not_yet_run(results)
-        if body == "new defaults tables not yet run":
-            return tier_not_yet_run(results, "new defaults")
+        if body == "former tables not yet run":
+            return tier_not_yet_run(results, "former")
         return _value(results, body, source)
 
     return _PLACEHOLDER.sub(one, text)
@@ -299,41 +300,44 @@ def _paper_cell(d) -> str:
     return readme_number(header, d.paper_gap, signed=True, digits=4 if header.startswith("Acc") else 2)
 
 
+def _decided_regimes(results: str) -> list:
+    """``[(regime, [Decided, ...]), ...]`` of every CPU regime, the claims in the glance order."""
+    return [(name, [d for t in _table_order() if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
+            for name, folder in REGIMES]
+
+
+def _p_cell(o) -> str:
+    if o is None or o.verdict == "insufficient" or math.isnan(o.p_adjusted):
+        return "—"
+    return f"{_p(o.p_adjusted)}" + (f" (α {o.alpha:g})" if o.alpha != 0.05 else "")
+
+
+def _p(p: float) -> str:
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
 def glance_table(results: str) -> tuple[str, list]:
-    """The at-a-glance table (markdown) and the decided claims of every regime
-    ``[(regime, [Decided, ...]), ...]``."""
-    decided = [(name, [d for t in _table_order() if PAPER_TABLES[t].get("claims") for d in decide(t, os.path.join(results, folder))])
-               for name, folder in REGIMES]
-    header = ["claim", "paper's gap", *(f"{REGIME_LABELS[name]}: {what}" for name, _ in REGIMES for what in ("our gap", "verdict"))]
+    """The at-a-glance table of today's claims (markdown; ``results/``) and the decided claims of
+    every regime ``[(regime, [Decided, ...]), ...]`` (today's first)."""
+    decided = _decided_regimes(results)
+    name, folder = REGIMES[0]
+    header = ["claim", "paper's gap", "our gap, 95 % interval", "test", "Holm p", "verdict"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-
-    def verdict_cell(d, folder):
-        """The verdict, linked to the table it was computed from (where that table's page exists)."""
-        if d.outcome is None:
-            return _NOT_RUN
+    shared = same_runs(decided[0][1])
+    for i, d in enumerate(decided[0][1]):
+        if not runs_in(d.table, name):
+            continue
+        o = d.outcome
         page = os.path.join(folder, f"{d.table}.md")
-        verdict = f"**{d.outcome.verdict}**"
-        return f"[{verdict}]({page})" if os.path.isfile(os.path.join(results, page)) else verdict
-
-    shared = {regime: same_runs(claims) for regime, claims in decided}
-
-    def shared_note(i, regime):
-        if i not in shared[regime]:
-            return ""
-        j, how = shared[regime][i]
-        return f" ({'the runs of' if how == 'all' else 'shares runs with'} {_claim_label(decided[0][1][j])})"
-
-    def regime_cells(d, folder, regime, i):
-        if not runs_in(d.table, regime):
-            return [_NOT_IN_REGIME, _NOT_IN_REGIME]
-        return [_gap_cell(d), verdict_cell(d, folder) + shared_note(i, regime)]
-
-    for i, row in enumerate(zip(*(claims for _, claims in decided))):
-        first = row[0]
-        cells = [f"{first.table}: {first.claim.name(first.header)}", _paper_cell(first)]
-        for d, (name, folder) in zip(row, REGIMES):
-            cells += regime_cells(d, folder, name, i)
-        lines.append("| " + " | ".join(cells) + " |")
+        verdict = _NOT_RUN if o is None else f"**{o.verdict}**" + (" (t only)" if o.normality_only else "")
+        if o is not None and os.path.isfile(os.path.join(results, page)):
+            verdict = f"[{verdict}]({page})"
+        if i in shared:
+            j, how = shared[i]
+            verdict += f" ({'the runs of' if how == 'all' else 'shares runs with'} {_claim_label(decided[0][1][j])})"
+        test = "—" if o is None or o.verdict == "insufficient" else o.test + (f", ±{readme_number(d.header, o.margin)}"
+                                                                              if not math.isnan(o.margin) else "")
+        lines.append(f"| {_claim_label(d)} | {_paper_cell(d)} | {_gap_cell(d)} | {test} | {_p_cell(o)} | {verdict} |")
     return "\n".join(lines), decided
 
 
@@ -368,40 +372,115 @@ def _decided(d) -> bool:
 
 
 def changed_verdicts(decided: list) -> str:
-    """"Which verdicts changed between the regimes" (markdown) from two regimes of
-    :func:`glance_table`'s decided claims (``decided[:2]``: the early regime and the tier's former
-    defaults; ``decided[1:]``: the former defaults and the new): the claims decided in both (a
-    verdict other than insufficient in each), each with both verdicts and gaps and whether it
-    changed, and how many are decided in one only."""
-    (early_name, early), (tier_name, tier) = decided
+    """"Which verdicts changed between two regimes" (markdown) from two regimes of
+    :func:`glance_table`'s decided claims (e.g. the early regime and the former defaults): how many
+    claims are decided in both (a verdict other than insufficient in each) and how many of those
+    changed, a table of the changed ones with both gaps, and how many are decided in one only."""
+    (first_name, first), (second_name, second) = decided
     repeats = {regime: same_runs(claims) for regime, claims in decided}
+
     # a claim that repeats an earlier one's comparison in every regime where it is decided counts once
     def repeat(i, e, t):
-        where = [r for r, d in ((early_name, e), (tier_name, t)) if _decided(d)]
+        where = [r for r, d in ((first_name, e), (second_name, t)) if _decided(d)]
         return bool(where) and all(repeats[r].get(i, (None, ""))[1] == "all" for r in where)
 
-    once = [i for i, (e, t) in enumerate(zip(early, tier)) if not repeat(i, e, t)]
-    pairs = [(early[i], tier[i]) for i in once]
+    once = [i for i, (e, t) in enumerate(zip(first, second)) if not repeat(i, e, t)]
+    pairs = [(first[i], second[i]) for i in once]
     both = [(e, t) for e, t in pairs if _decided(e) and _decided(t)]
-    only_early = sum(_decided(e) and not _decided(t) for e, t in pairs)
-    only_tier = sum(_decided(t) and not _decided(e) for e, t in pairs)
-    repeated = len(early) - len(once)
+    only_first = sum(_decided(e) and not _decided(t) for e, t in pairs)
+    only_second = sum(_decided(t) and not _decided(e) for e, t in pairs)
+    repeated = len(first) - len(once)
     changed = [(e, t) for e, t in both if e.outcome.verdict != t.outcome.verdict]
-    one = (f"{only_early} claim{'s are' if only_early != 1 else ' is'} decided in {_IN[early_name]} only and "
-           f"{only_tier} in {_IN[tier_name]} only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
+    a, b = _LABELS[first_name], _LABELS[second_name]
+    one = (f"{only_first} claim{'s are' if only_first != 1 else ' is'} decided in {a} only and "
+           f"{only_second} in {b} only (its table not published in the other regime, or a row there with fewer than 2 seeds).")
     if repeated:
         one += (f" {repeated} claim{'s' if repeated != 1 else ''} repeat{'' if repeated != 1 else 's'} another's comparison on the "
                 f"same runs wherever decided (a row shared between tables) and count{'' if repeated != 1 else 's'} once, with it.")
     if not both:
         return f"No claim is decided in both regimes yet: {one}"
-    a, b = REGIME_LABELS[early_name], REGIME_LABELS[tier_name]
-    lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both regimes, {len(changed)} changed "
-             f"verdict. {one}", "",
-             f"| claim | {a}: our gap | {a}: verdict | {b}: our gap | {b}: verdict | changed |", "|---|---|---|---|---|---|"]
-    for e, t in both:
-        lines.append(f"| {e.table}: {e.claim.name(e.header)} | {_gap_cell(e)} | **{e.outcome.verdict}** | {_gap_cell(t)} | "
-                     f"**{t.outcome.verdict}** | {'yes' if e.outcome.verdict != t.outcome.verdict else '—'} |")
+    lines = [f"Of the {len(both)} claim{'s' if len(both) != 1 else ''} decided in both, {len(changed)} changed verdict. {one}"]
+    if changed:
+        lines += ["", f"| claim | {a}: our gap | verdict | {b}: our gap | verdict |", "|---|---|---|---|---|"]
+        lines += [f"| {_claim_label(e)} | {_gap_cell(e)} | **{e.outcome.verdict}** | {_gap_cell(t)} | **{t.outcome.verdict}** |"
+                  for e, t in changed]
     return "\n".join(lines)
+
+
+def _former_rule(results: str) -> dict:
+    """``{(regime, table, claim name): verdict}`` of the former rule, from ``<results>/former_rule_verdicts.csv``."""
+    import csv
+
+    path = os.path.join(results, FORMER_RULE_CSV)
+    try:
+        with open(path, newline="") as f:
+            return {(r["regime"], r["table"], r["claim"]): r["verdict"] for r in csv.DictReader(f)}
+    except (OSError, KeyError) as e:
+        raise ReportError(f"{path} cannot be read as the former rule's verdicts ({e}): restore it from git.") from None
+
+
+def rule_changes(results: str, decided: list | None = None) -> str:
+    """The claims whose verdict the rule changed from the former rule's (markdown): per regime, how
+    many of the former rule's decided claims are re-decided, how many changed, and a table of them
+    with the test, the p before and after Holm and the α."""
+    decided = decided or _decided_regimes(results)
+    former = _former_rule(results)
+    lines, rows = [], []
+    for name, claims in decided:
+        seen = changed = 0
+        for d in claims:
+            before = former.get((name, d.table, d.claim.name(d.header)))
+            if before is None or d.outcome is None:
+                continue
+            seen += 1
+            after = d.outcome.verdict
+            if after != before:
+                changed += 1
+                o = d.outcome
+                why = "—" if after == "insufficient" else f"{o.test}, p {_p(o.p)}, Holm {_p(o.p_adjusted)}, α {o.alpha:g}"
+                rows.append(f"| {_LABELS[name]} | {_claim_label(d)} | {before} | **{after}** | {why} |")
+        lines.append(f"{_LABELS[name]}: {changed} of {seen} claims changed verdict.")
+    table = ["", "| regime | claim | former rule | this rule | test, p, Holm p, α |", "|---|---|---|---|---|", *rows] if rows else []
+    return "\n".join([" ".join(lines), *table])
+
+
+CLAIMS_COLUMNS = ("regime", "table", "family", "claim", "metric", "gap", "low", "high", "test", "paired", "p", "p_adjusted",
+                  "alpha", "margin", "exact_p", "normality_only", "against", "seeds", "verdict", "why")
+
+
+def claims_rows(results: str, decided: list | None = None) -> list[dict]:
+    """Every claim of every CPU regime as a row of :data:`CLAIMS_COLUMNS` (``claims.csv``): the
+    family is the table in its regime (Holm within it)."""
+    decided = decided or _decided_regimes(results)
+
+    def num(x, digits=6):
+        return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}g}"
+
+    out = []
+    for name, claims in decided:
+        for d in claims:
+            o = d.outcome
+            if o is None:
+                continue
+            out.append({"regime": name, "table": d.table, "family": f"{name}/{d.table}", "claim": d.claim.name(d.header),
+                        "metric": d.claim.metric, "gap": num(o.gap), "low": num(o.low), "high": num(o.high), "test": o.test,
+                        "paired": "yes" if o.paired else "no" if o.test else "", "p": num(o.p), "p_adjusted": num(o.p_adjusted),
+                        "alpha": num(o.alpha) if o.test else "", "margin": num(o.margin), "exact_p": num(o.exact_p),
+                        "normality_only": ("yes" if o.normality_only else "no") if o.test else "", "against": o.against or "",
+                        "seeds": " ".join(map(str, o.seeds)), "verdict": o.verdict, "why": o.why})
+    return out
+
+
+def write_claims(results: str, decided: list | None = None) -> str:
+    """Write ``<results>/claims.csv`` (:func:`claims_rows`); return its path."""
+    import csv
+
+    path = os.path.join(results, CLAIMS_CSV)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CLAIMS_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(claims_rows(results, decided))
+    return path
 
 
 def render_readme(results: str, template: str | None = None, figure: str | None = "glance.png") -> str:
@@ -413,17 +492,20 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
             text = f.read()
     except OSError as e:
         raise ReportError(f"{template} cannot be read ({e.strerror}): the README is written from it.") from None
-    if any(f"<!-- {k} -->" in text for k in ("glance", "changed", "changed defaults")):
+    if any(f"<!-- {k} -->" in text for k in ("glance", "changed", "changed defaults", "rule changes")):
         table, decided = glance_table(results)
-        text = text.replace("<!-- changed -->", changed_verdicts(decided[:2]))
-        text = text.replace("<!-- changed defaults -->", changed_verdicts(decided[1:]))
+        by_name = dict(decided)
+        text = text.replace("<!-- changed -->", changed_verdicts([("early", by_name["early"]), ("former", by_name["former"])]))
+        text = text.replace("<!-- changed defaults -->", changed_verdicts([("former", by_name["former"]), ("today", by_name["today"])]))
+        if "<!-- rule changes -->" in text:
+            text = text.replace("<!-- rule changes -->", rule_changes(results, decided))
     if "<!-- glance -->" in text:
         block = table
         if figure:
             from .figures import glance_chart
 
-            glance_chart(decided, os.path.join(results, figure))
-            block = f"![each claim's gap in units of its 95 % interval, per regime]({figure})\n\n{table}"
+            glance_chart(decided[:1], os.path.join(results, figure))
+            block = f"![each of today's claims: the evidence under the verdict rule]({figure})\n\n{table}"
         text = text.replace("<!-- glance -->", block)
     header = ("<!-- written by `python -m equipose.report --readme` from README.template.md and the tables' CSVs: "
               "edit the template, not this file -->\n")
@@ -431,8 +513,10 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
 
 
 def write_readme(results: str) -> str:
-    """Write ``<results>/README.md`` (:func:`render_readme`); return its path."""
+    """Write ``<results>/README.md`` (:func:`render_readme`) and ``<results>/claims.csv``
+    (:func:`write_claims`); return the README's path."""
     text = render_readme(results)
+    write_claims(results)
     path = os.path.join(results, "README.md")
     try:
         with open(path, "w") as f:

@@ -17,7 +17,7 @@ class Table:
     ``early_extra`` None: ``cpu_extra``); ``gpu_*``: the paper's recipe. ``evaluation``: the sweep
     evaluates one reference checkpoint (``eval.py -m``), trained first by ``train.py
     experiment=<experiment>``. ``former_defaults``: the table is published on the tier's former
-    defaults too (``results/``), not only on today's (``results/harmonic/``)."""
+    defaults too (``results/former/``), not only on today's (``results/``)."""
 
     # the sweep's name (conf/sweep/<name>.yaml); None: the experiment's own sweep (its seeds)
     sweep: str | None
@@ -36,9 +36,9 @@ class Table:
     # instead of a sweep: one job of the experiment per (environment variables, threads), with
     # ``cpu_extra``, each its own process, in runs/train/multirun/<experiment>-<sweep>/<i>
     environments: tuple = ()
-    # published on the tier's former defaults too (results/: the spatial S² filter and the unit-block
-    # degree weights, the defaults before results/harmonic/); False: a table first measured on the
-    # new defaults, published in results/harmonic/ only
+    # published on the tier's former defaults too (the spatial S² filter and the unit-block
+    # degree weights: results/former/); False: a table first measured on the
+    # new defaults, published in results/ only
     former_defaults: bool = True
 
 

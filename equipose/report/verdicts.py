@@ -15,7 +15,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from .claims import Claim, Outcome, Stat, evaluate, paper_gap
+from .claims import Claim, Outcome, Stat, decide_family, evaluate, paper_gap, table_alpha
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
 
@@ -190,7 +190,8 @@ def decide(table: str, folder: str) -> list[Decided]:
                                    gap, against))
                 continue
             try:
-                outcome = evaluate(claim, stats, _yardstick(table, folder, header), header)
+                outcome = evaluate(claim, stats, _yardstick(table, folder, header), header,
+                                   samples=_samples(published, table, header), paired=is_paired(table))
             except ReportError as e:
                 raise ReportError(f"{published.path} (table {table}): {e}") from None
             for label in claim.rows:  # a row whose jobs started and none finished: not "not run yet"
@@ -199,6 +200,25 @@ def decide(table: str, folder: str) -> list[Decided]:
                     outcome.why = outcome.why.replace(f"{label} not run yet", f"{label}: 0 of {started} jobs finished")
             runs = _runs(published, claim, header, table)
         out.append(Decided(table, claim, header, outcome, gap, against, runs if published is not None else None))
+    if published is not None:  # the table's family: Holm over its decided claims, α split over its looks
+        alpha, _ = table_alpha([stat.n for cols in published.ours.values() for stat in cols.values()])
+        decide_family([d.outcome for d in out if d.outcome is not None], alpha)
+    return out
+
+
+def is_paired(table: str) -> bool:
+    """Whether a table's rows are read from the same trained runs (an evaluation table: one
+    checkpoint per seed read several ways), so that its claims are tested on per-seed differences."""
+    spec = PAPER_TABLES[table]
+    run = spec.get("run")
+    return bool(spec.get("paired", run is not None and run.evaluation))
+
+
+def _samples(published: PublishedTable, table: str, header: str) -> dict:
+    """``{label: {seed: value}}`` of one column, also under the labels of the table's aliases."""
+    aliases = PAPER_TABLES.get(table, {}).get("aliases", {})
+    out = {label: cols[header] for label, cols in published.seeds.items() if header in cols}
+    out.update({aliases[label]: v for label, v in list(out.items()) if label in aliases and aliases[label] not in out})
     return out
 
 

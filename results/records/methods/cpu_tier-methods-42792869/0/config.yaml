@@ -7,10 +7,19 @@ callbacks:
     filename: epoch{epoch:03d}
     mode: min
     monitor: val/median_deg
-    save_last: true
+    save_last: false
+    save_on_train_epoch_end: false
   epoch_line:
     _target_: equipose.platform.callbacks.EpochProgressLine
     always: false
+  last_checkpoint:
+    _target_: lightning.pytorch.callbacks.ModelCheckpoint
+    dirpath: <output_dir>/checkpoints
+    enable_version_counter: false
+    filename: last
+    monitor: null
+    save_on_train_epoch_end: false
+    save_top_k: 1
   lr_monitor:
     _target_: lightning.pytorch.callbacks.LearningRateMonitor
     logging_interval: epoch
@@ -72,11 +81,12 @@ loss:
   dist_weight: 1.0
   level: 3
   name: mse
+  reduction: batch_mean
   samples: 4096
   subset: null
   symmetric: sample
-  weights: paper
-method: null
+  weights: uniform
+method: ours
 model:
   activation: grid_relu
   activation_resolution: 6
@@ -98,6 +108,7 @@ model:
     train_subset: 20
   num_classes: 0
   pretrained: true
+  s2_filter: harmonic
   so3_kernel_max_beta: 0.39269908169872414
 module:
   _target_: equipose.platform.PoseModule
@@ -125,10 +136,11 @@ module:
     dist_weight: 1.0
     level: 3
     name: mse
+    reduction: batch_mean
     samples: 4096
     subset: null
     symmetric: sample
-    weights: paper
+    weights: uniform
   model:
     activation: grid_relu
     activation_resolution: 6
@@ -150,6 +162,7 @@ module:
       train_subset: 20
     num_classes: 0
     pretrained: true
+    s2_filter: harmonic
     so3_kernel_max_beta: 0.39269908169872414
   optimizer:
     _partial_: true
@@ -182,6 +195,7 @@ paths:
   data_dir: <data_dir>
   log_dir: <log_dir>
   output_dir: <output_dir>
+  records_dir: <root_dir>/results/records
   root_dir: <root_dir>
 readout:
   cache_dtype: float32
@@ -195,6 +209,8 @@ readout:
   refine_steps: 10
   top_k: 8
 resume: true
+reuse_records: false
+reuse_runs: true
 scheduler:
   T_max: 14
   _partial_: true
@@ -203,6 +219,7 @@ seed: 0
 skip_if_done: true
 sweep_tag: ''
 task: train
+threads: null
 trainer:
   _target_: lightning.Trainer
   accelerator: cpu

@@ -81,10 +81,11 @@ loss:
   dist_weight: 1.0
   level: 3
   name: dist
+  reduction: batch_mean
   samples: 4096
   subset: null
   symmetric: sample
-  weights: paper
+  weights: uniform
 method: i2s
 model:
   activation: grid_relu
@@ -107,6 +108,7 @@ model:
     train_subset: 20
   num_classes: 0
   pretrained: true
+  s2_filter: harmonic
   so3_kernel_max_beta: 0.39269908169872414
 module:
   _target_: equipose.platform.PoseModule
@@ -134,10 +136,11 @@ module:
     dist_weight: 1.0
     level: 3
     name: dist
+    reduction: batch_mean
     samples: 4096
     subset: null
     symmetric: sample
-    weights: paper
+    weights: uniform
   model:
     activation: grid_relu
     activation_resolution: 6
@@ -159,6 +162,7 @@ module:
       train_subset: 20
     num_classes: 0
     pretrained: true
+    s2_filter: harmonic
     so3_kernel_max_beta: 0.39269908169872414
   optimizer:
     _partial_: true
@@ -191,6 +195,7 @@ paths:
   data_dir: <data_dir>
   log_dir: <log_dir>
   output_dir: <output_dir>
+  records_dir: <root_dir>/results/records
   root_dir: <root_dir>
 readout:
   cache_dtype: float32
@@ -204,6 +209,7 @@ readout:
   refine_steps: 10
   top_k: 8
 resume: true
+reuse_records: false
 reuse_runs: true
 scheduler:
   T_max: 14
@@ -213,7 +219,7 @@ seed: 0
 skip_if_done: true
 sweep_tag: ''
 task: train
-threads: 1
+threads: null
 trainer:
   _target_: lightning.Trainer
   accelerator: cpu
