@@ -1,5 +1,5 @@
 # @package _global_
-# The real-mesh check (results/real_meshes.md): the CPU tier's recipe on ten third-party meshes
+# The real-mesh check (results/former/real_meshes.md): the CPU tier's recipe on ten third-party meshes
 # that the recipe was not designed on (pybullet's wheel, rendered by make real-meshes into the
 # ModelNet10-SO(3) layout, 700 + 100 views each at 64²), three seeds:
 #   make real-meshes

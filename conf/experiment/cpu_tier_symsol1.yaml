@@ -1,8 +1,8 @@
 # @package _global_
 # The CPU recipe (conf/recipe/cpu.yaml) on SYMSOL I at 64², rendered on first use:
 #   python train.py experiment=cpu_tier_symsol1                       # one run, seed 0
-#   python train.py -m experiment=cpu_tier_symsol1 sweep=symsol_loss   # results/symsol1.md
-#   python train.py -m experiment=cpu_tier_symsol1 sweep=methods       # results/symsol1_methods.md
+#   python train.py -m experiment=cpu_tier_symsol1 sweep=symsol_loss   # results/former/symsol1.md
+#   python train.py -m experiment=cpu_tier_symsol1 sweep=methods       # results/former/symsol1_methods.md
 # The data: the five SYMSOL I shapes, 1 000 training and 60 test views each, and the
 # log-likelihood read on the level-3 grid (36 864 cells) instead of the paper's level 5
 # (docs/fidelity.md).

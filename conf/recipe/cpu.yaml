@@ -4,7 +4,7 @@
 # with 20 random hemisphere points in training) at the size two CPU cores train to convergence. Every departure from the paper
 # here is forced by the CPU and listed in docs/fidelity.md (b) with its measured effect: the
 # backbone (EfficientNet-Lite0 with ImageNet weights from its wheel, cut after block 6), 64²
-# images, batch 8, AdamW + cosine, the epochs (chosen by results/convergence.md), 256 channels,
+# images, batch 8, AdamW + cosine, the epochs (chosen by results/former/convergence.md), 256 channels,
 # a 6-point SO(3) activation grid and the hierarchical readout to level 4.
 # Used by experiment=cpu_tier (modelnet10-synth), cpu_tier_symsol1 (SYMSOL I), cpu_tier_meshes
 # (your meshes) and, with its departures, cpu_early (results/early).
@@ -22,7 +22,7 @@ model:
 readout:
   level: 4
 trainer:
-  max_epochs: 14         # results/convergence.md: 13.4 ± 0.5° at 14 epochs, 23.1 ± 2.8° at 7
+  max_epochs: 14         # results/former/convergence.md: 13.4 ± 0.5° at 14 epochs, 23.1 ± 2.8° at 7
 dataset:
   datamodule:
     normalize: imagenet      # the pretrained backbone's input statistics (gray as three channels)

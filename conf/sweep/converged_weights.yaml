@@ -1,5 +1,5 @@
 # @package _global_
-# The degree weights on the tier at 3 × its budget (results/harmonic/converged_weights.md): the
+# The degree weights on the tier at 3 × its budget (results/converged_weights.md): the
 # readout's weights (uniform, the default) against the unit blocks (paper) and the plain D^l
 # matrices (wigner_d) on image2sphere's harmonic S² filter, 42 epochs, the recipe's three seeds
 # (uniform's rows are the 42-epoch ours runs of convergence_methods, shared):

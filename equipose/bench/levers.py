@@ -14,7 +14,7 @@ are printed, images/s as a ratio of medians to the first lever's (``none``: the 
 is; :mod:`equipose.bench.timing`).
 
 What this does not measure is what a lever does to accuracy: ``python train.py -m
-experiment=cpu_early sweep=levers`` trains each to the end (``results/levers.md``).
+experiment=cpu_early sweep=levers`` trains each to the end (``results/early/levers.md``).
 """
 
 from __future__ import annotations

@@ -397,6 +397,8 @@ def evaluate(claim: Claim, stats: dict, yardstick: Stat | None = None, header: s
         test, exact, seeds = _compare(claim, a, b, stats, samples, paired, spread)
         tests[b] = (test, exact, seeds)
         pairs[b] = (test.gap, (test.high - test.low) / 2, test.p)
+    if not pairs:
+        return Outcome("insufficient", why=", ".join(missing.values()))
     ahead = [b for b in others if pairs[b][0] < 0]  # rows that beat a (a "worst": rows worse than a)
     k = len(pairs)
     if ahead:  # refuted by the strongest of them, Bonferroni over the k pairs

@@ -513,10 +513,13 @@ def render_readme(results: str, template: str | None = None, figure: str | None 
 
 
 def write_readme(results: str) -> str:
-    """Write ``<results>/README.md`` (:func:`render_readme`) and ``<results>/claims.csv``
-    (:func:`write_claims`); return the README's path."""
+    """Write ``<results>/README.md`` (:func:`render_readme`), and where its template holds the
+    glance (``results/``, the regimes' root) ``<results>/claims.csv`` (:func:`write_claims`);
+    return the README's path."""
     text = render_readme(results)
-    write_claims(results)
+    template = os.path.join(results, "README.template.md")
+    if "<!-- glance -->" in open(template).read():
+        write_claims(results)
     path = os.path.join(results, "README.md")
     try:
         with open(path, "w") as f:

@@ -185,7 +185,7 @@ def test_cpu_early_is_the_tiers_network_with_the_early_tables_departures(tmp_pat
     tier = compose_cfg("train", ["experiment=cpu_tier"], tmp_path, tmp_path)
     demo = compose_cfg("train", ["experiment=demo"], tmp_path, tmp_path)
     bench = compose_cfg("train", ["experiment=cpu_early"], tmp_path, tmp_path)
-    # the tier trains the 14 epochs of results/convergence.md, and so does the demo (its seed 0):
+    # the tier trains the 14 epochs of results/former/convergence.md, and so does the demo (its seed 0):
     # the same module, schedule and trainer
     assert (tier.batch_size, tier.trainer.max_epochs, demo.trainer.max_epochs, bench.batch_size, bench.trainer.max_epochs) == (
         8, 14, 14, 16, 3)

@@ -1,4 +1,5 @@
 """The figures draw the table's numbers: bars the means, diamonds the paper's rows."""
+import pytest
 
 from equipose.report.load import load_jobs
 from equipose.report.rendering import format_markdown
@@ -54,10 +55,12 @@ def test_the_recipes_spherical_mapper_meets_the_papers_spherical_row(tmp_path):
     assert list(diamonds.get_xdata()) == [0, 1] and list(diamonds.get_ydata()) == [22.27, 44.52]
 
 
-def test_the_glance_figure_puts_each_regimes_verdict_at_its_gap_over_its_half_width(tmp_path):
-    """One marker per regime and claim, at gap / half-width (the verdict rule's ratio) on the
-    claim's row, each regime a little apart on it and with its own marker: the early regime's
-    circle, the former defaults' square, the new defaults' diamond; its colour the verdict's."""
+def test_the_glance_figure_puts_each_regimes_verdict_at_its_signed_holm_evidence(tmp_path):
+    """One marker per regime and claim, at ±(−log10 p̃) (p̃ Holm-adjusted, the sign the claim's
+    direction) on the claim's row, each regime a little apart on it and with its own marker:
+    today's diamond, the former defaults' square, the early regime's circle; its colour the
+    verdict's; the decision lines at −log10 0.05 and −log10 0.025."""
+    import math
     import shutil
 
     from equipose.report.figures import _COLOURS, glance_chart
@@ -70,18 +73,23 @@ def test_the_glance_figure_puts_each_regimes_verdict_at_its_gap_over_its_half_wi
     shutil.copytree("results/early", results / "early", ignore=shutil.ignore_patterns("records", "*.png"))
     jobs = [(m, s, metrics(60.0, asym=base + s)) for m, base in (("ours", 45.0), ("i2s", 40.0), ("ipdf", 80.0),
                                                                 ("fisher", 50.0), ("laplace", 60.0)) for s in range(3)]
-    publish(str(sweep(tmp_path / "runs" / "harmonic-methods", jobs)), "methods", str(results / "harmonic"), records=False)
+    publish(str(sweep(tmp_path / "runs" / "today-methods", jobs)), "methods", str(results), records=False)
     _, decided = glance_table(str(results))
+    assert [name for name, _ in decided] == ["today", "former", "early"]
     fig = glance_chart(decided, str(tmp_path / "glance.png"))
     names = [f"{d.table}: {d.claim.name(d.header)}" for d in decided[0][1]]
     row = names.index("methods: ours < i2s, asymmetric median")
     here = [line for line in fig.axes[0].lines if len(line.get_xdata()) == 1 and abs(line.get_ydata()[0] - row) < 0.5]
     by_marker = {line.get_marker(): line for line in here}
-    early = decided[0][1][row].outcome
-    new = decided[2][1][row].outcome  # ours 45 + s against i2s 40 + s: −5.0° ± 2.3°, does not hold
+    today, early = decided[0][1][row].outcome, decided[2][1][row].outcome
     assert set(by_marker) == {"o", "D"}  # the former defaults have no table here: no square
-    assert by_marker["o"].get_xdata()[0] == early.gap / early.half_width
-    assert by_marker["D"].get_xdata()[0] == new.gap / new.half_width and new.verdict == "does not hold"
+    # ours 45 + s against i2s 40 + s: −5.0° ± 2.3°, against the claim, decided
+    assert today.verdict == "does not hold" and today.direction == "does not hold"
+    assert by_marker["D"].get_xdata()[0] == pytest.approx(math.log10(today.p_adjusted))
+    sign = 1 if early.direction == "holds" else -1
+    assert by_marker["o"].get_xdata()[0] == pytest.approx(-sign * math.log10(early.p_adjusted))
     assert by_marker["D"].get_color() == _COLOURS["does not hold"]
-    assert by_marker["o"].get_ydata()[0] < row < by_marker["D"].get_ydata()[0]
+    assert by_marker["D"].get_ydata()[0] < row < by_marker["o"].get_ydata()[0]
+    verticals = {round(float(line.get_xdata()[0]), 4) for line in fig.axes[0].lines if len(line.get_xdata()) == 2}
+    assert {round(-math.log10(a) * s, 4) for a in (0.05, 0.025) for s in (-1, 1)} <= verticals
     assert (tmp_path / "glance.png").stat().st_size > 0

@@ -56,7 +56,7 @@ def test_every_job_of_a_reproduce_table_composes(table, regime, tmp_path):
     if not gpu:  # results/ has a README template: the README is rewritten after the table
         assert cmds[-1] == ["-m", "equipose.report", "--readme", "results"]
         cmds = cmds[:-1]
-    target = {"tier": "results/harmonic", "early": "results/early", "gpu": "results/gpu"}[regime]
+    target = {"tier": "results", "early": "results/early", "gpu": "results/gpu"}[regime]
     assert cmds[-1][:2] == ["-m", "equipose.report"] and cmds[-1][-3:] == ["--out", target, "--replace"]
     assert all(f"experiment={getattr(TABLES[table], _EXPERIMENT[regime])}" in c for c in cmds if "train.py" in c)
     runs = [c[next(i for i, a in enumerate(c) if a.endswith(".py")):] for c in cmds if "train.py" in c or "eval.py" in c]
@@ -131,7 +131,7 @@ def test_a_table_not_run_in_a_regime_says_where_it_runs():
                          + [(t, "tier") for t in sorted(TABLES) if TABLES[t].more_seeds])
 def test_added_seeds_are_new_seeds_of_the_tables_own_rows_and_the_report_pools_them(table, regime, tmp_path):
     cmds = commands(table, regime)
-    out = {"early": "results/early", "tier": "results/harmonic"}[regime]
+    out = {"early": "results/early", "tier": "results"}[regime]
     base, *more = [c for c in cmds if c[0] == "train.py"]
     assert len(more) == len({"early": TABLES[table].early_more_seeds, "tier": TABLES[table].more_seeds}[regime])
     # a row: its overrides but the seed, in any order (a value swept in the base sweep may be fixed in an added one)
@@ -164,7 +164,7 @@ def test_the_spread_table_runs_one_process_per_environment_with_its_variables(mo
     assert len(runs) == len(TABLES["spread"].environments) == 4
     folders = {c[-1] for c in runs}
     assert folders == {f"hydra.run.dir=runs/train/multirun/cpu_tier-spread/{i}" for i in range(4)}
-    assert cmds[-2] == ["-m", "equipose.report", "runs/train/multirun/cpu_tier-spread", "--table", "spread", "--out", "results/harmonic", "--replace"]
+    assert cmds[-2] == ["-m", "equipose.report", "runs/train/multirun/cpu_tier-spread", "--table", "spread", "--out", "results", "--replace"]
     variables = [c[:c.index("train.py")] for c in runs]
     assert variables[0] == variables[3] == []  # this machine's own dispatch
     assert variables[1] == ["ATEN_CPU_CAPABILITY=avx2", "ONEDNN_MAX_CPU_ISA=AVX2", "MKL_ENABLE_INSTRUCTIONS=AVX2"]
@@ -191,9 +191,9 @@ def test_tables_share_the_runs_of_their_settings_but_the_spread_trains_each_envi
         assert trains and all("reuse_runs=true" in c for c in trains), table
         # a sweep's jobs also take published records (metrics only); a reference, whose checkpoint is evaluated, not
         assert all(("reuse_records=true" in c) == ("-m" in c) for c in trains), table
-        # ... those published where the table goes: the tier's new defaults (results/harmonic/), not
+        # ... those published where the table goes: the tier's new defaults (results/), not
         # the former defaults' records of results/
-        assert all(("paths.records_dir=results/harmonic/records" in c) == ("-m" in c) for c in trains), table
+        assert all(("paths.records_dir=results/records" in c) == ("-m" in c) for c in trains), table
     early = [c for c in commands("methods", "early") if "train.py" in c]
     assert early and all("paths.records_dir=results/early/records" in c for c in early)
     spread = [c for c in commands("spread") if "train.py" in c]

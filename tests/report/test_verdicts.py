@@ -165,7 +165,9 @@ def test_a_best_of_waits_for_every_row_of_its_sweep_and_follows_the_rows(tmp_pat
     assert beaten["paper best, asymmetric median"].against == "wigner_d"
     level = decided({"paper": (10.0, 12.0), "wigner_d": (11.0, 13.0)}, "level")["paper best, asymmetric median"]
     assert level.verdict == "insufficient"  # inconclusive against wigner_d, two rows to come
-    rows = {"paper": (10.0, 11.0), "wigner_d": (20.0, 21.0), "uniform": (15.0, 16.0), "degree1_heavy": (40.0, 41.0)}
+    # three seeds a row, 5° apart with a spread of 0.2°: every pair decided under Holm over the table's claims
+    rows = {"paper": (10.0, 10.2, 10.4), "wigner_d": (20.0, 20.2, 20.4), "uniform": (15.0, 15.2, 15.4),
+            "degree1_heavy": (40.0, 40.2, 40.4)}
     four = decided(rows, "four")
     assert four["paper best, asymmetric median"].verdict == "holds"
     assert four["paper best, asymmetric median"].against == "uniform" and four["paper best, asymmetric median"].gap == pytest.approx(5.0)
