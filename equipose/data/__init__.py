@@ -4,6 +4,7 @@ Items are dicts: ``img`` (C, H, W) float, ``rot`` (3, 3) float (object rotation 
 frame), ``cls`` (int), and for SYMSOL ``rot_equiv`` (n, 3, 3).
 """
 
+from ._draws import EpochIndex, EpochSubset, item_rng
 from ._lmdb import LmdbReader, close_lmdb_environments, open_lmdb_environments
 from .images import IMAGENET_MEAN, IMAGENET_STD, NORMALIZATIONS, decode_image, to_tensor
 from .modelnet import CLASSES as MODELNET10_CLASSES
@@ -16,6 +17,6 @@ __all__ = [
     "ModelNet10SO3", "MODELNET10_CLASSES", "FEW_SHOT_VIEWS",
     "Pascal3D", "PASCAL_CLASSES", "viewpoint_to_rotation",
     "Symsol", "SYMSOL_I", "SYMSOL_II", "SYMSOL_SHAPES", "collate_symsol",
-    "LmdbReader", "open_lmdb_environments", "close_lmdb_environments",
+    "EpochIndex", "EpochSubset", "item_rng", "LmdbReader", "open_lmdb_environments", "close_lmdb_environments",
     "decode_image", "to_tensor", "NORMALIZATIONS", "IMAGENET_MEAN", "IMAGENET_STD",
 ]

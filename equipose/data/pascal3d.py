@@ -49,6 +49,7 @@ import torch
 from PIL import Image
 from torch.utils.data import Dataset
 
+from ._draws import item_rng
 from .images import to_tensor
 
 __all__ = ["Pascal3D", "PASCAL_CLASSES", "SYNSETS", "viewpoint_to_rotation", "box_centre_correction", "parse_synthetic_name"]
@@ -169,7 +170,9 @@ class Pascal3D(Dataset):
     perspective_correction : bool
         Turn the label to the virtual camera looking at the box centre (see the module docstring).
     seed : int
-        Seeds the choice of synthetic images.
+        Seeds the choice of synthetic images, and with the epoch and the item every draw of the
+        augmentation (box jitter, flip; :func:`equipose.data.item_rng`): an epoch's items repeat
+        to the digit, in any worker.
 
     Items
     -----
@@ -204,7 +207,7 @@ class Pascal3D(Dataset):
             raise ValueError(f"`synthetic_ratio` must be in [0, 1), got {synthetic_ratio}.")
         self.root, self.split, self.image_size, self.normalize = root, split, image_size, normalize
         self.augment = (split == "train") if augment is None else augment
-        self.jitter = jitter
+        self.jitter, self.seed = jitter, int(seed)
         self.perspective_correction = perspective_correction
         self.skipped: Counter = Counter()
         self.items: list[dict] = []
@@ -282,7 +285,10 @@ class Pascal3D(Dataset):
         return os.path.basename(self.synthetic[i - self.n_real][0]) if i >= self.n_real else self.items[i]["key"]
 
     def __getitem__(self, i: int) -> dict:
-        rng = np.random.default_rng() if self.augment else None
+        """Item ``i`` (an ``int``, or an :class:`~equipose.data.EpochIndex` that carries the epoch
+        its augmentation is drawn for)."""
+        rng = item_rng(self.seed, i) if self.augment else None
+        i = int(i)
         if i >= self.n_real:
             path, cls = self.synthetic[i - self.n_real]
             az, el, th = parse_synthetic_name(os.path.basename(path))

@@ -15,9 +15,9 @@ import os
 import lightning as L
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Sampler, Subset
+from torch.utils.data import DataLoader, Sampler
 
-from equipose.data import ModelNet10SO3, Pascal3D, Symsol, collate_symsol
+from equipose.data import EpochIndex, EpochSubset, ModelNet10SO3, Pascal3D, Symsol, collate_symsol
 from equipose.data.label_frame import check_label_frame
 
 __all__ = ["ModelNet10DataModule", "Pascal3DDataModule", "SymsolDataModule", "EpochSeededSampler"]
@@ -72,8 +72,10 @@ class EpochSeededSampler(Sampler):
         self.epoch = epoch
 
     def __iter__(self):
+        """The epoch's indices, each an :class:`~equipose.data.EpochIndex` (the epoch a dataset's
+        augmentation is drawn for)."""
         gen = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
-        order = torch.randperm(self.n, generator=gen).tolist()
+        order = [EpochIndex(i, self.epoch) for i in torch.randperm(self.n, generator=gen).tolist()]
         if self._resume is not None:
             epoch, start = self._resume
             self._resume = None
@@ -141,7 +143,7 @@ class _Base(L.LightningDataModule):
     def test_dataloader(self):
         return self._loader(self.test_set, False)
 
-    def _split(self, dataset, groups: list) -> tuple[Subset, Subset]:
+    def _split(self, dataset, groups: list) -> tuple[EpochSubset, EpochSubset]:
         """Hold out ``val_fraction`` of the distinct ``groups`` (one label per item)."""
         unique = sorted(set(groups))
         rng = np.random.default_rng(self.seed)
@@ -149,7 +151,7 @@ class _Base(L.LightningDataModule):
         val_groups = set(np.asarray(unique, dtype=object)[rng.permutation(len(unique))[:n_val]].tolist())
         val = [i for i, g in enumerate(groups) if g in val_groups]
         train = [i for i, g in enumerate(groups) if g not in val_groups]
-        return Subset(dataset, train), Subset(dataset, val)
+        return EpochSubset(dataset, train), EpochSubset(dataset, val)
 
 
 class ModelNet10DataModule(_Base):
@@ -331,7 +333,7 @@ class Pascal3DDataModule(_Base):
             real_groups = [it["key"].split("#")[0] for it in plain.items]  # one group per annotated image
             real_train, real_val = self._split(plain, real_groups)
             synthetic = list(range(train.n_real, len(train)))
-            self.train_set = Subset(train, list(real_train.indices) + synthetic)
+            self.train_set = EpochSubset(train, list(real_train.indices) + synthetic)
             self.val_set = real_val
         if self.test_set is None and stage in (None, "test", "predict", "fit", "validate"):
             self.test_set = Pascal3D(self.root, "test", augment=False, **self.options)

@@ -20,7 +20,7 @@ from .outputs import FolderConflictError, check_writable, read_record, write_hyd
 from .provenance import data_fingerprint, environment, run_info
 from .summary import print_summary
 from .threads import apply_threads
-from .training import data_roots, loggers, output_callbacks
+from .run_parts import data_kind, data_roots, finish_loggers, loggers, output_callbacks
 
 __all__ = ["evaluate"]
 
@@ -63,12 +63,12 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     beside ``checkpoints/``), with this command line's ``dataset.*`` overrides on top — or None
     where there is no such record, or the command chose another dataset (``dataset=``).
 
-    A checkpoint is evaluated on the data it was trained on unless told otherwise: the default
-    ``dataset`` group names a family (``modelnet10_synth``), and a run of ``experiment=cpu_tier``
-    trained on another member of it (version 2 of the models, in its own folder). The recorded
-    root moves with the data folder (``<data_dir>`` of the record → this run's
-    ``paths.data_dir``); the loader workers and batch size stay this command's. Returns the
-    block and the record's path.
+    A checkpoint is evaluated on the data it was trained on unless told otherwise, whatever the
+    dataset (ModelNet10, PASCAL3D+ or its stand-in, SYMSOL, meshes): of the same dataset as
+    eval.yaml's default the recorded block is merged into it; of another, it replaces it whole
+    (its DataModule and its settings). The recorded root moves with the data folder
+    (``<data_dir>`` of the record → this run's ``paths.data_dir``); the loader workers and batch
+    size stay this command's. Returns the block and the record's path.
 
     Raises
     ------
@@ -79,24 +79,34 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     config = read_record(record).get("config")
     config = config if isinstance(config, dict) else {}
     trained = config.get("dataset") if config.get("task") == "train" else None
-    if not isinstance(trained, dict) or trained.get("name") != cfg.dataset.name:
+    if not isinstance(trained, dict):
         return None
     given = [o.split("=", 1)[0].lstrip("+~") for o in HydraConfig.get().overrides.task]
     if "dataset" in given:
         return None  # a dataset chosen on the command line is evaluated as chosen
     trained = copy.deepcopy(trained)
     node = trained.get("datamodule") or {}
-    root = node.get("root")
     # a record writes the run's folders as <data_dir>, <root_dir>, ... (provenance.resolved_config)
     folders = {f"<{k}>": str(cfg.paths[k]) for k in ("data_dir", "root_dir", "log_dir") if cfg.paths.get(k)}
     folders["<output_dir>"] = os.path.dirname(record)
-    for placeholder, folder in folders.items():
-        if isinstance(root, str) and (root == placeholder or root.startswith(placeholder + "/")):
-            node["root"] = folder + root[len(placeholder):]
+    for key, value in node.items():  # the root, and every other folder it names (PASCAL3D+'s synthetic images)
+        for placeholder, folder in folders.items():
+            if isinstance(value, str) and (value == placeholder or value.startswith(placeholder + "/")):
+                node[key] = folder + value[len(placeholder):]
     for key in ("num_workers", "batch_size"):  # how fast this machine reads, not which data
         node.pop(key, None)
     try:
-        block = OmegaConf.merge(cfg.dataset, trained)
+        if trained.get("name") == cfg.dataset.name:
+            block = OmegaConf.merge(cfg.dataset, trained)
+        else:  # another dataset: its block whole, on the schema of eval.yaml's
+            block = copy.deepcopy(cfg.dataset)
+            with open_dict(block):
+                for key in [k for k in block if k not in trained and k != "datamodule"]:
+                    del block[key]
+                block.datamodule = trained.get("datamodule") or {}
+                for key, value in trained.items():
+                    if key != "datamodule":
+                        block[key] = value
     except (ValidationError, KeyError) as err:
         raise ValueError(f"the dataset settings of {record} do not fit this version's ({type(err).__name__}: "
                          f"{str(err).splitlines()[0]}); choose the data outright: dataset=<name> with "
@@ -150,6 +160,8 @@ def evaluate(cfg: DictConfig) -> dict | None:
     A model with a class embedding is evaluated only on its own class list. In a multirun a
     failing job writes ``failed.json`` and the others go on (:func:`~equipose.platform.guard.guard_job`).
     """
+    if OmegaConf.is_missing(cfg, "ckpt_path"):
+        raise FileNotFoundError("eval.py needs a checkpoint: python eval.py ckpt_path=<run folder>/checkpoints/last.ckpt.")
     _check_checkpoint_path(cfg.ckpt_path)
     apply_threads(cfg)
     out = HydraConfig.get().runtime.output_dir
@@ -157,6 +169,9 @@ def evaluate(cfg: DictConfig) -> dict | None:
     ckpt = read_checkpoint(cfg.ckpt_path)
     hp = ckpt["hyper_parameters"]
     image_size, data = checkpoint_inputs(hp)
+    if cfg.image_size is not None and int(cfg.image_size) != int(image_size):
+        raise ValueError(f"image_size={cfg.image_size} does not match the checkpoint's {image_size} ({cfg.ckpt_path}): "
+                         f"leave image_size out (the checkpoint's is used).")
     if cfg.image_size is None:
         with open_dict(cfg):
             cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
@@ -177,6 +192,8 @@ def evaluate(cfg: DictConfig) -> dict | None:
     overrides, rendered = _input_overrides(cfg, image_size, data), _rendered_record(cfg)
     if rendered is not None:  # a rendered set on disk is evaluated as it is (its settings need not be repeated)
         overrides["render"] = None
+        if "stand_in" in inspect.signature(get_class(cfg.dataset.datamodule._target_)).parameters:
+            overrides["stand_in"] = False  # the PASCAL3D+ stand-in there: read, never rendered or re-checked
         print(f"[equipose] evaluating {cfg.dataset.datamodule.root} as rendered there: "
               f"{ {k: rendered[k] for k in ('test_models_per_class', 'test_views', 'image_size') if k in rendered} }")
     datamodule = instantiate(cfg.dataset.datamodule, **overrides)
@@ -191,13 +208,21 @@ def evaluate(cfg: DictConfig) -> dict | None:
     module = load_module(cfg.ckpt_path, ckpt, readout=readout, loglik_level=cfg.dataset.get("loglik_level"), class_names=names,
                          symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     print(_frames_line(module, cfg))
+    kind = data_kind(cfg, datamodule)
+    if kind["stand_in"]:
+        print(f"[equipose] data: {kind['label']} — a rendered stand-in, not the release")
     info = {**run_info(cfg), "ckpt_path": os.path.abspath(cfg.ckpt_path), "readout": module.readout.config(),
             "config": settings.config, "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)),
-            **({"rendered_set": rendered} if rendered is not None else {})}
+            "data": kind, **({"rendered_set": rendered} if rendered is not None else {})}
     with RunFolder(out).lock():
         _check_folder(out, settings)  # again under the lock: another job may have written there since
         write_hydra_files(cfg, out)
-        trainer = instantiate(cfg.trainer, logger=loggers(cfg) or False, callbacks=output_callbacks(info, out))
-        trainer.test(module, datamodule)
+        active = loggers(cfg, "eval", {**settings.config, "data_fingerprint": info["data_fingerprint"],
+                                       "stand_in": kind["stand_in"], "data": kind["label"], "ckpt_path": info["ckpt_path"]}, kind)
+        try:
+            trainer = instantiate(cfg.trainer, logger=active or False, callbacks=output_callbacks(info, out))
+            trainer.test(module, datamodule)
+        finally:
+            finish_loggers(active)
     print_summary(module.test_results, module.class_names, out)
     return module.test_results

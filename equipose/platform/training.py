@@ -15,7 +15,7 @@ from hydra.utils import get_class, instantiate
 from lightning.pytorch.callbacks import ModelCheckpoint, WeightAveraging
 from omegaconf import DictConfig, OmegaConf
 
-from .callbacks import DegreeFitPlot, MetricsJson, PredictionsCsv
+from .callbacks import MetricsJson
 from .folders import check_data_dir, check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume
 from .guard import guard_job
@@ -23,12 +23,13 @@ from .ledger import METRICS, RunFolder, decide_training
 from .outputs import write_hydra_files
 from .provenance import data_fingerprint, environment, run_info
 from .resume import ExactResume
+from .run_parts import data_kind, data_roots, finish_loggers, loggers, output_callbacks
 from .schema import check_values
 from .shared_runs import copy_finished_run
 from .threads import apply_threads
 from .summary import print_summary
 
-__all__ = ["train", "build_training", "skipped_items", "data_roots"]
+__all__ = ["train", "build_training", "skipped_items"]
 
 
 def _check_splits(cfg: DictConfig, datamodule, stages=("train", "test")) -> None:
@@ -53,11 +54,6 @@ def skipped_items(datamodule) -> dict:
         if counts:
             out[stage] = dict(counts) if isinstance(counts, dict) else {"invalid quaternion": int(counts)}
     return out
-
-
-def data_roots(datamodule) -> tuple:
-    """The folders a DataModule reads (``root``, and PASCAL3D+'s synthetic images)."""
-    return (getattr(datamodule, "root", None), (getattr(datamodule, "synthetic", None) or {}).get("synthetic_root"))
 
 
 def _class_names(cfg: DictConfig, datamodule) -> tuple:
@@ -103,18 +99,6 @@ def build_training(cfg: DictConfig) -> tuple:
     module = instantiate(cfg.module, class_names=_class_names(cfg, datamodule), data=data, _convert_="all",
                          symmetric_classes=getattr(datamodule, "symmetric_classes", None))
     return datamodule, module
-
-
-def loggers(cfg: DictConfig) -> list:
-    """The configured Lightning loggers (``logger=none``: none)."""
-    return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
-
-
-def output_callbacks(info: dict, out: str) -> list:
-    """``metrics.json``, ``predictions.csv`` and (Wigner-D models) ``degree_fit.png`` in the run
-    folder (every train and eval run)."""
-    return [MetricsJson(os.path.join(out, METRICS), info), PredictionsCsv(os.path.join(out, "predictions.csv")),
-            DegreeFitPlot(os.path.join(out, "degree_fit.png"))]
 
 
 def _callbacks(cfg: DictConfig, with_loggers: bool, info: dict, out: str) -> list:
@@ -195,39 +179,53 @@ def train(cfg: DictConfig) -> dict | None:
         if resume is not None:
             point = check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
         write_hydra_files(cfg, out)
-        active = loggers(cfg)
+        kind = data_kind(cfg, datamodule)
         skipped = skipped_items(datamodule)
         for stage, counts in skipped.items():
             print(f"[equipose] {stage} split: skipped " + ", ".join(f"{n} ({reason})" for reason, n in counts.items()))
         info = {**run_info(cfg), "config_fingerprint": settings.fingerprint, "config": settings.config, "skipped": skipped,
-                "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule))}
+                "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)), "data": kind}
+        if kind["stand_in"]:
+            print(f"[equipose] data: {kind['label']} — a rendered stand-in, not the release")
+        active = loggers(cfg, "train", {**settings.config, "data_fingerprint": info["data_fingerprint"],
+                                         "stand_in": kind["stand_in"], "data": kind["label"]}, kind)
         if point is not None:  # every restart of this run: where it resumed, with which code
             info["resumed"] = [*decision.resumed, {**point, "git_commit": info.get("git_commit")}]
-        trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
-                              plugins=[AtomicCheckpointIO()])
-        start = time.perf_counter()
-        with warnings.catch_warnings():
-            # the DataModule restores the sampler's position itself (its state_dict), which
-            # Lightning's check for a resumable DataLoader does not see
-            warnings.filterwarnings("ignore", message="You're resuming from a checkpoint that ended before the epoch ended")
-            trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
-        timing["fit_s"] = time.perf_counter() - start
-        _save_last(trainer, out)
-        best = _best_checkpoint(trainer)
-        if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
-            # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
-            # puts the raw ones back (for resuming); test the average, as eval.py and predict load it
-            module.load_state_dict(torch.load(best, map_location="cpu", weights_only=True)["state_dict"])
-            best = None
-        start = time.perf_counter()
-        trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
-        timing["test_s"] = time.perf_counter() - start
-        # on a GPU, the peak memory the run allocated there (training, validation and test)
-        cuda = {"cuda_peak_memory_mib": torch.cuda.max_memory_allocated() / 2**20} if module.device.type == "cuda" else {}
-        for callback in trainer.callbacks:
-            if isinstance(callback, MetricsJson):
-                callback.record(trainer, timing=timing, **cuda)
+        try:
+            module = _fit_and_test(cfg, module, datamodule, resume, info, out, active, timing)
+        finally:
+            finish_loggers(active)
     print_summary(module.test_results, module.class_names, out)
     print(f"[equipose] time: data {timing['data_s']:.0f} s, training {timing['fit_s'] / 60:.1f} min, "
           f"test {timing['test_s']:.0f} s")
     return {"val": module.val_results, "test": module.test_results}
+
+
+def _fit_and_test(cfg: DictConfig, module, datamodule, resume, info: dict, out: str, active: list, timing: dict):
+    """Fit (from ``resume`` where given), write ``last.ckpt``, test the best checkpoint and write
+    the record; returns the module."""
+    trainer = instantiate(cfg.trainer, logger=active or False, callbacks=_callbacks(cfg, bool(active), info, out),
+                          plugins=[AtomicCheckpointIO()])
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        # the DataModule restores the sampler's position itself (its state_dict), which
+        # Lightning's check for a resumable DataLoader does not see
+        warnings.filterwarnings("ignore", message="You're resuming from a checkpoint that ended before the epoch ended")
+        trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
+    timing["fit_s"] = time.perf_counter() - start
+    _save_last(trainer, out)
+    best = _best_checkpoint(trainer)
+    if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
+        # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
+        # puts the raw ones back (for resuming); test the average, as eval.py and predict load it
+        module.load_state_dict(torch.load(best, map_location="cpu", weights_only=True)["state_dict"])
+        best = None
+    start = time.perf_counter()
+    trainer.test(module, datamodule, ckpt_path=best or None, weights_only=True)
+    timing["test_s"] = time.perf_counter() - start
+    # on a GPU, the peak memory the run allocated there (training, validation and test)
+    cuda = {"cuda_peak_memory_mib": torch.cuda.max_memory_allocated() / 2**20} if module.device.type == "cuda" else {}
+    for callback in trainer.callbacks:
+        if isinstance(callback, MetricsJson):
+            callback.record(trainer, timing=timing, **cuda)
+    return module

@@ -6,6 +6,7 @@ import torch
 from PIL import Image
 
 from equipose import so3
+from equipose.data import EpochIndex, EpochSubset
 from equipose.data.pascal3d import PASCAL_CLASSES, SYNSETS, Pascal3D, parse_synthetic_name, viewpoint_to_rotation
 
 from .formats import write_pascal3d_image, write_pascal3d_sets
@@ -92,14 +93,35 @@ def test_augmentation_flips_the_rotation_with_the_image(pascal):
     ds = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=True, jitter=0.0)
     plain = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=False)
     seen = set()
-    for _ in range(30):
-        item = ds[3]  # ImageNet val object, viewpoint (120, 20, 10)
+    for epoch in range(30):
+        item = ds[EpochIndex(3, epoch)]  # ImageNet val object, viewpoint (120, 20, 10), its draw of each epoch
         flipped = not torch.allclose(item["rot"], plain[3]["rot"], atol=1e-6)
         if flipped:
             assert torch.allclose(item["rot"].double(), torch.from_numpy(viewpoint_to_rotation(-120, 20, -10)), atol=1e-6)
             assert torch.allclose(item["img"], plain[3]["img"].flip(-1), atol=1e-6)
         seen.add(flipped)
     assert seen == {True, False}
+
+
+def test_the_augmentation_is_a_function_of_the_seed_the_epoch_and_the_item(pascal):
+    import multiprocessing
+
+    from torch.utils.data import DataLoader
+
+    ds = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=True, seed=7)
+    again = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=True, seed=7)
+    other = Pascal3D(str(pascal), "train", classes=["car"], image_size=32, augment=True, seed=8)
+    items = [EpochIndex(i, e) for e in range(4) for i in range(len(ds))]
+    first = [ds[i]["img"] for i in items]
+    assert all(torch.equal(a, again[i]["img"]) for a, i in zip(first, items))  # a second dataset draws the same
+    assert all(torch.equal(a, ds[i]["img"]) for a, i in zip(first, items))  # and a second read
+    assert not all(torch.equal(a, other[i]["img"]) for a, i in zip(first, items))  # another seed draws otherwise
+    assert not all(torch.equal(ds[EpochIndex(0, e)]["img"], first[0]) for e in range(1, 4))  # and another epoch
+    # forked workers draw what this process draws (no generator state shared or inherited)
+    subset = EpochSubset(ds, range(len(ds)))
+    loader = DataLoader(subset, batch_size=2, sampler=[EpochIndex(i, 2) for i in range(len(ds))], num_workers=2,
+                        multiprocessing_context=multiprocessing.get_context("fork"))
+    assert torch.equal(torch.cat([b["img"] for b in loader]), torch.stack([ds[EpochIndex(i, 2)]["img"] for i in range(len(ds))]))
 
 
 def test_synthetic_images_merged_at_ratio(pascal, tmp_path):

@@ -10,9 +10,9 @@ from equipose.platform.outputs import config_differences
 
 
 def test_a_published_jobs_overrides_compose_to_the_configuration_it_recorded():
-    """The tier's SYMSOL IPDF job recorded its resolved configuration when it trained; composing
+    """The former defaults' SYMSOL IPDF job (results/former/) recorded its resolved configuration when it trained; composing
     its recorded overrides (less the launcher's) gives the same configuration, key for key."""
-    path = sorted(glob.glob("results/records/symsol1_methods/*/*/metrics.json"))
+    path = sorted(glob.glob("results/former/records/symsol1_methods/*/*/metrics.json"))
     record = next(json.load(open(p)) for p in path if "method=ipdf" in json.load(open(p))["overrides"])
     composed = compose_config([o for o in record["overrides"] if not o.startswith("hydra")])
     assert config_differences(record["config"], composed) == {}

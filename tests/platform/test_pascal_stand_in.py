@@ -87,3 +87,62 @@ def test_the_papers_pascal_configuration_trains_a_few_steps_on_the_stand_in(data
     metrics = json.load(open(tmp_path / "metrics.json"))
     assert _classes(metrics) == set(PASCAL_CLASSES)
     _check_records(result, metrics, tmp_path)
+
+
+def test_a_pascal_run_repeats_to_the_digit(data_dir, tmp_path):
+    """The same command twice on the stand-in, augmentation on (box jitter and flips drawn from the
+    seed, the epoch and the item): the same test metrics to the last digit, and another seed not."""
+    def run(folder, *extra):
+        cfg = compose_cfg("train", ["dataset=pascal", "model/backbone=resnet18", *TINY, "trainer.max_steps=4", *extra],
+                          tmp_path / folder, data_dir)
+        assert cfg.dataset.datamodule.get("augment", True)  # the DataModule's default: on
+        train(cfg)
+        return json.load(open(tmp_path / folder / "metrics.json"))["test"]
+
+    first, second = run("a"), run("b")
+    assert first == second
+    assert run("c", "seed=1") != first
+
+
+def test_a_modelnet_run_repeats_to_the_digit(tiny_data, tmp_path):
+    from .conftest import TINY as TINY_MODELNET
+
+    def run(folder):
+        cfg = compose_cfg("train", [*[o for o in TINY_MODELNET if "fast_dev_run" not in o], "trainer.max_steps=3",
+                                    "trainer.limit_val_batches=1"], tmp_path / folder, tiny_data)
+        train(cfg)
+        return json.load(open(tmp_path / folder / "metrics.json"))["test"]
+
+    assert run("a") == run("b")
+
+
+def test_a_stand_in_checkpoint_is_evaluated_on_the_stand_in_and_named_so(data_dir, tmp_path, capsys):
+    """eval.py with a bare ckpt_path reads the data the checkpoint was trained on — here the
+    PASCAL3D+ stand-in, not eval.yaml's default ModelNet10-like set, which is neither read nor
+    rendered — and both records name the stand-in (decided from the folder's render.json)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from equipose.platform.evaluation import evaluate
+
+    run = tmp_path / "run"
+    train(compose_cfg("train", ["dataset=pascal", "model/backbone=resnet18", *TINY], run, data_dir))
+    trained = json.load(open(run / "metrics.json"))
+    assert trained["data"]["stand_in"] and trained["data"]["label"] == "pascal (stand-in: pascal3d-synth)"
+    HydraConfig.instance().cfg = None
+    before = sorted(os.listdir(data_dir))
+    (tmp_path / "eval").mkdir()
+    cfg = compose_cfg("eval", [f"ckpt_path={run / 'checkpoints' / 'last.ckpt'}", "readout.level=2",
+                               "dataset.datamodule.num_workers=0", "trainer.limit_test_batches=1"], tmp_path / "eval", data_dir)
+    assert cfg.dataset.name == "modelnet10_synth"  # eval.yaml's default, which the record replaces
+    evaluate(cfg)
+    record = json.load(open(tmp_path / "eval" / "metrics.json"))
+    assert record["config"]["dataset"]["name"] == "pascal" and record["data"]["stand_in"]
+    assert record["data_fingerprint"] == trained["data_fingerprint"]
+    assert sorted(os.listdir(data_dir)) == before  # nothing rendered
+    assert "pascal (stand-in: pascal3d-synth) — a rendered stand-in" in capsys.readouterr().out
+    # an image size that is not the checkpoint's is refused, naming both
+    HydraConfig.instance().cfg = None
+    (tmp_path / "wrong").mkdir()
+    with pytest.raises(ValueError, match=r"image_size=48 does not match the checkpoint's 32"):
+        evaluate(compose_cfg("eval", [f"ckpt_path={run / 'checkpoints' / 'last.ckpt'}", "image_size=48"], tmp_path / "wrong",
+                             data_dir))
