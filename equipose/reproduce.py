@@ -23,8 +23,9 @@ A table runs in one of three regimes, and where it goes says which:
   (``experiment=modelnet10_ablation``, on ModelNet10-SO(3) or the rendered set when the release
   is absent; ``trainer=gpu``).
 
-The evaluation tables (grid type, grid level, readout) train one reference model and evaluate
-its checkpoint under each setting. On the CPU a table's training sweep runs two jobs at a time
+The evaluation tables (grid type, grid level, readout) read Table 1's ours checkpoints (seeds
+0–4; shared from Table 1's runs where ``runs/`` holds them) under each setting, each reading
+recorded under its checkpoint's seed, so that the rule pairs them. On the CPU a table's training sweep runs two jobs at a time
 with one thread each (``hydra/launcher=parallel``, the faster in ``docs/benchmarks.md``). Sweeps
 resume: an interrupted command, run again, skips finished jobs and resumes the unfinished one.
 """
@@ -55,7 +56,7 @@ TARGETS = {"tier": _regime("today").path, "early": _regime("early").path, "gpu":
 ORDER = ("convergence", "seeds", "methods", "convergence_methods", "weight_schedule", "pascal_methods", "parametrization", "loss", "symsol1",
          "symsol1_methods",
          "equivariant", "mapper", "lmax", "fewshot", "fewshot_steps", "weights", "converged_weights", "real_meshes", "real_meshes_weights", "levers",
-         "grid_type", "grid_level", "readout", "spread")
+         "grid_type", "grid_level", "grid_level_hierarchical", "readout", "spread")
 """The order in which ``python -m equipose.reproduce all`` runs the tables: first the
 convergence table, which chooses the tier's schedule and trains the default's first seeds,
 then the 5-trial table (the default's seeds, which every table's default row shares), then
@@ -136,9 +137,14 @@ def commands(table: str, regime: str = "tier", out: str | None = None) -> list[l
                         f"threads={threads}", f"hydra.run.dir={os.path.join(folder, str(i))}"])
         folders = [folder]
     elif t.evaluation:
-        reference = os.path.join("runs", "train", f"{experiment}_reference")
-        out.append(["train.py", f"experiment={experiment}", *device, REUSE, f"hydra.run.dir={reference}"])
-        evals = [f"ckpt_path={os.path.join(reference, 'checkpoints', 'last.ckpt')}", f"sweep={t.sweep}", *extra]
+        # Table 1's ours runs (shared where runs/ has them), one checkpoint per seed, each read
+        # under every setting of the sweep: the readings pair up by seed
+        seeds = (0, 1, 2) if gpu else t.reference_seeds
+        reference = os.path.join("runs", "train", "multirun", f"{experiment}_reference")
+        out.append(["train.py", "-m", f"experiment={experiment}", "method=ours", f"seed={','.join(map(str, seeds))}", *device,
+                    REUSE, f"hydra.sweep.dir={reference}"])
+        ckpts = ",".join(os.path.join(reference, str(i), "checkpoints", "last.ckpt") for i in range(len(seeds)))
+        evals = [f"ckpt_path={ckpts}", f"sweep={t.sweep}", *extra]
         out.append(["eval.py", "-m", *evals])
         folders = [_sweep_folder("eval", None, t.sweep, evals)]
     else:

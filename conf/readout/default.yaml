@@ -3,7 +3,7 @@
 # agreement with the paper's flat argmax: docs/benchmarks.md (make bench). Every key is the
 # schema's default (ReadoutSchema, equipose/platform/schema.py):
 #   method: hierarchical   # flat | hierarchical | refine
-#   level: 5               # SO(3) HEALPix level 0..6 (72·8^level rotations)
+#   level: 5               # SO(3) HEALPix level 0..7 (72·8^level rotations; 7: hierarchical only in practice)
 #   grid: healpix          # flat only: healpix | random | fibonacci
 #   grid_size: null        # random / fibonacci: rotations (default: the HEALPix size of `level`)
 #   grid_seed: 0

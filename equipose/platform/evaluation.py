@@ -117,6 +117,21 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     return block, record
 
 
+def _seed_of_checkpoint(cfg: DictConfig) -> None:
+    """An evaluation's ``seed`` is that of the training run its checkpoint comes from (its record
+    beside ``checkpoints/``), unless the command line sets it: the seed names which trained run a
+    reading is of, so that the readings of one checkpoint pair up across an evaluation sweep's
+    settings (the verdict rule's paired test)."""
+    given = {o.split("=", 1)[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
+    if "seed" in given:
+        return
+    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), METRICS)
+    seed = read_record(record).get("seed") if os.path.isfile(record) else None
+    if isinstance(seed, int):
+        with open_dict(cfg):
+            cfg.seed = seed
+
+
 def _check_checkpoint_path(path: str) -> None:
     if path == "last":
         raise FileNotFoundError("ckpt_path=last names a training run's own folder (train.py resumes it); eval.py needs the "
@@ -175,6 +190,7 @@ def evaluate(cfg: DictConfig) -> dict | None:
     if cfg.image_size is None:
         with open_dict(cfg):
             cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
+    _seed_of_checkpoint(cfg)
     trained = _trained_dataset(cfg)
     if trained is not None:
         block, record = trained

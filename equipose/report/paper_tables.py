@@ -166,6 +166,23 @@ _SPECS = {
                  "4": (0.343, 0.611, 0.742, 0.758, 0.766, 15.8), "5": (0.424, 0.641, 0.746, 0.760, 0.767, 14.7),
                  "6": (0.443, 0.646, 0.746, 0.759, 0.768, 15.0)},
     },
+    "grid_level_hierarchical": {
+        # the coarse-to-fine readout past the paper's levels, on the same checkpoints as grid_level:
+        # level 7 (151 M rotations, 0.47°) costs a few hundred scores an image
+        "run": Table("grid_level_hierarchical", (), (), evaluation=True, early_experiment=None, former_defaults=False),
+        "caption": ("SO(3) HEALPix grid level at inference with the hierarchical readout to level 7 (not a paper table; the "
+                    "paper's rows: its flat grid levels 0–6, full ModelNet10-SO(3), ResNet-50)"),
+        "key": "readout.level",
+        "yardstick": YARDSTICK,
+        "claims": [better("6", "5", "acc3", paper=("6", "5"), note="the paper's finer-threshold finding"),
+                   better("7", "6", "acc3", paper=None, note="not a paper claim: past the paper's finest level"),
+                   better("7", "5", "acc5", paper=None, note="not a paper claim: past the paper's finest level")],
+        "ref_columns": FINE,
+        "rows": {"0": (0.000, 0.002, 0.016, 0.055, 0.415, 45.9), "1": (0.002, 0.014, 0.122, 0.396, 0.765, 27.1),
+                 "2": (0.026, 0.116, 0.615, 0.750, 0.767, 19.7), "3": (0.150, 0.464, 0.734, 0.757, 0.766, 17.1),
+                 "4": (0.343, 0.611, 0.742, 0.758, 0.766, 15.8), "5": (0.424, 0.641, 0.746, 0.760, 0.767, 14.7),
+                 "6": (0.443, 0.646, 0.746, 0.759, 0.768, 15.0)},
+    },
     "readout": {
         "run": Table("readout", CACHE_WIGNER, (), evaluation=True),
         "caption": "Appendix table: argmax against gradient ascent at inference (full ModelNet10-SO(3))",

@@ -63,7 +63,7 @@ CLAIMS_CSV = "claims.csv"  # every claim of every regime, under results/
 FORMER_RULE_CSV = "former_rule_verdicts.csv"  # the verdicts of the former rule (one Welch interval a claim)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
 GLANCE_ORDER = ("methods", "pascal_methods", "parametrization", "loss", "symsol1", "symsol1_methods", "equivariant", "mapper", "lmax",
-                "fewshot", "grid_type", "grid_level", "readout", "fewshot_steps", "levers")
+                "fewshot", "grid_type", "grid_level", "grid_level_hierarchical", "readout", "fewshot_steps", "levers")
 _PLACEHOLDER = re.compile(r"\{([^{}\n]+)\}")
 _NOT_RUN = "not yet run"
 # the tier's folders under results/ (its former defaults and its new ones): a placeholder of a table

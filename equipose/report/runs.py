@@ -15,8 +15,9 @@ class Table:
     overrides added to the sweep's. ``cpu_*``: the CPU tier (``cpu_experiment`` None: not run on
     the tier); ``early_*``: the early-training regime (``early_experiment`` None: not run there;
     ``early_extra`` None: ``cpu_extra``); ``gpu_*``: the paper's recipe. ``evaluation``: the sweep
-    evaluates one reference checkpoint (``eval.py -m``), trained first by ``train.py
-    experiment=<experiment>``. ``former_defaults``: the table is published on the tier's former
+    evaluates the reference checkpoints (``eval.py -m``) — Table 1's ours runs of
+    ``reference_seeds``, trained first (or shared) by ``train.py -m experiment=<experiment>
+    method=ours seed=...``. ``former_defaults``: the table is published on the tier's former
     defaults too (``results/former/``), not only on today's (``results/``)."""
 
     # the sweep's name (conf/sweep/<name>.yaml); None: the experiment's own sweep (its seeds)
@@ -28,6 +29,9 @@ class Table:
     early_extra: tuple | None = None
     gpu_experiment: str | None = "modelnet10_ablation"
     evaluation: bool = False
+    # an evaluation table's checkpoints: Table 1's ours runs of these seeds (CPU regimes; the
+    # paper's recipe: its three), each read under every setting of the sweep (paired by seed)
+    reference_seeds: tuple = (0, 1, 2, 3, 4)
     prepare: tuple = ()  # commands run first (CPU regimes), e.g. rendering a dataset
     # sweeps that add seeds to some rows (complete overrides after experiment= and sweep=), where
     # two rows' gap was within their spread over three seeds; the report pools their folders

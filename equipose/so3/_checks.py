@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import torch
 
-MAX_HEALPIX_LEVEL = 6
+MAX_HEALPIX_LEVEL = 7
 """Highest HEALPix recursion level the SO(3) grids support (18 874 368 rotations)."""
 
 

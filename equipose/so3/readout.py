@@ -82,7 +82,8 @@ def readout(
     method : {"flat", "hierarchical", "refine"}
         See the module docstring.
     level : int
-        Target SO(3) HEALPix level 0..6 (``flat``: the grid when ``grid`` is not given).
+        Target SO(3) HEALPix level 0..7 (``flat``: the grid when ``grid`` is not given; level 7 is
+        151 M rotations, for the hierarchical readout).
     grid : int, (N, 3, 3) tensor or SO3Grid, optional
         ``flat`` only: any grid in place of the HEALPix level.
     grid_wigner : torch.Tensor, optional
@@ -159,7 +160,7 @@ def readout_hierarchical(
     psi : torch.Tensor
         Shape (B, M).
     level : int
-        Target level 0..6; the result is a point of the level-``level`` grid.
+        Target level 0..7; the result is a point of the level-``level`` grid.
     top_k : int
         Cells kept per level, ≥ 4 so that several modes survive.
     start_level : int, optional
@@ -334,7 +335,7 @@ class Readout:
         5); ``hierarchical``: coarse to fine over the nested SO(3) HEALPix hierarchy to
         ``level``; ``refine``: hierarchical, then Newton ascent (see the module docstring).
     level : int
-        SO(3) HEALPix level 0..6. For ``flat`` on a ``random`` or ``fibonacci`` grid without
+        SO(3) HEALPix level 0..7. For ``flat`` on a ``random`` or ``fibonacci`` grid without
         ``grid_size``, the grid has as many rotations as that HEALPix level (72 · 8^level).
     grid : {"healpix", "random", "fibonacci"}
         Grid of the ``flat`` readout; the other methods work on the HEALPix hierarchy only.

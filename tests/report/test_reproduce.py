@@ -189,11 +189,17 @@ def test_tables_share_the_runs_of_their_settings_but_the_spread_trains_each_envi
     for table in ("methods", "weights", "seeds", "grid_level"):
         trains = [c for c in commands(table) if "train.py" in c]
         assert trains and all("reuse_runs=true" in c for c in trains), table
-        # a sweep's jobs also take published records (metrics only); a reference, whose checkpoint is evaluated, not
-        assert all(("reuse_records=true" in c) == ("-m" in c) for c in trains), table
-        # ... those published where the table goes: the tier's new defaults (results/), not
-        # the former defaults' records of results/
-        assert all(("paths.records_dir=results/records" in c) == ("-m" in c) for c in trains), table
+        # a sweep's jobs also take published records (metrics only); a reference, whose checkpoints are evaluated, not
+        reference = [c for c in trains if any(a.startswith("hydra.sweep.dir=") and a.endswith("_reference") for a in c)]
+        assert all(("reuse_records=true" in c) == (c not in reference) for c in trains), table
+        # ... those published where the table goes: today's defaults (results/records), not
+        # the former defaults' records of results/former/
+        assert all(("paths.records_dir=results/records" in c) == (c not in reference) for c in trains), table
+    # an evaluation table reads Table 1's five ours checkpoints, one reading of each a setting
+    train, evaluate = (c for c in commands("grid_level") if "train.py" in c or "eval.py" in c)
+    assert "method=ours" in train and "seed=0,1,2,3,4" in train
+    ckpts = next(a for a in evaluate if a.startswith("ckpt_path=")).removeprefix("ckpt_path=").split(",")
+    assert ckpts == [f"runs/train/multirun/cpu_tier_reference/{i}/checkpoints/last.ckpt" for i in range(5)]
     early = [c for c in commands("methods", "early") if "train.py" in c]
     assert early and all("paths.records_dir=results/early/records" in c for c in early)
     spread = [c for c in commands("spread") if "train.py" in c]

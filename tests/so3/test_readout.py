@@ -105,12 +105,24 @@ def test_readout_float64_and_lmax_variants():
         assert (_deg(got, rot) <= 7.5).all()
 
 
+def test_the_hierarchical_readout_reaches_level_7_within_its_resolution():
+    """Level 7 (151 M rotations, 0.47°: no flat grid matrix holds it) coarse to fine: on exact
+    Wigner vectors the result lies within the level's resolution of the truth, closer than level
+    6 gets."""
+    rot = so3.random_rotations(16, dtype=torch.float64)
+    psi = so3.flat_wigner(rot, 6)
+    got7, _ = so3.readout(psi, 6, "hierarchical", 7)
+    got6, _ = so3.readout(psi, 6, "hierarchical", 6)
+    err7, err6 = _deg(got7, rot), _deg(got6, rot)
+    assert (err7 <= 60.0 / 2**7).all() and err7.mean() < err6.mean()
+
+
 def test_bad_input(truth):
     _, psi = truth
     with pytest.raises(ValueError, match="method"):
         so3.readout(psi, 6, "argmax")
     with pytest.raises(ValueError, match="level"):
-        so3.readout(psi, 6, "hierarchical", 7)
+        so3.readout(psi, 6, "hierarchical", 8)
     with pytest.raises(ValueError, match="start_level"):
         so3.readout(psi, 6, "hierarchical", 2, start_level=3)
     with pytest.raises(ValueError, match="top_k"):
