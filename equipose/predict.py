@@ -5,12 +5,13 @@ file, a folder (its images, sorted) or a glob pattern. Images are fed as in trai
 checkpoint's image size, channels (grayscale models see the image in gray) and normalisation.
 Rotations are **object-to-camera** (the label frame of every dataset,
 :mod:`equipose.data.label_frame`) and equal :meth:`PoseModule.predict_rotations` on the same
-input, read out with the checkpoint's readout (``--level`` / ``--readout`` change it).
+input, read out with the checkpoint's readout (``--level`` / ``--readout`` change it). A thin shell
+over the Python API (:func:`equipose.load`), batched (``--batch-size``) on ``--device``.
 
 Prints a table (matrix, scalar-first quaternion, e3nn Y-X-Y and Z-Y-Z Euler angles in degrees)
 or, with ``--json``, one JSON list with an object per image: ``image`` (the path as given),
 ``rotation`` (3 × 3, nested lists), ``quaternion_wxyz``, ``euler_yxy_deg``, ``euler_zyz_deg``,
-``class``. Saves ``<DIR>/<image stem>_prediction.png`` (:func:`plot_names`: images of one stem in
+``class``. With ``--plots DIR`` (and only then) saves ``<DIR>/<image stem>_prediction.png`` (:func:`plot_names`: images of one stem in
 several folders are named by their path, ``a__img_prediction.png``, so that no figure overwrites
 another): the image beside its SO(3) distribution
 (Mollweide of the first two Euler angles, colour = the third) with the prediction marked.
@@ -27,19 +28,15 @@ import json
 import os
 import sys
 
-import numpy as np
 import torch
-from PIL import Image, UnidentifiedImageError
 
 from equipose import so3
-from equipose.data.images import to_tensor
+from equipose.data.images import MIN_IMAGE_SIDE, load_image
 from equipose.platform.plots import close, plot_prediction
-from equipose.platform.checkpoints import load_module, read_checkpoint
 
 __all__ = ["predict_images", "collect_images", "load_image", "plot_names", "IMAGE_EXTENSIONS", "MIN_IMAGE_SIDE", "main"]
 
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
-MIN_IMAGE_SIDE = 16
 
 
 def collect_images(inputs, skipped: list[str] | None = None) -> list[str]:
@@ -57,7 +54,9 @@ def collect_images(inputs, skipped: list[str] | None = None) -> list[str]:
                 raise FileNotFoundError(f"no file matches the pattern {item!r}.")
             paths.extend(p for p in found if os.path.isfile(p))
         elif os.path.isdir(item):
-            found = sorted(os.path.join(item, f) for f in os.listdir(item) if f.lower().endswith(IMAGE_EXTENSIONS))
+            # its images, less the figures this command wrote there before (<stem>_prediction.png)
+            found = sorted(os.path.join(item, f) for f in os.listdir(item)
+                           if f.lower().endswith(IMAGE_EXTENSIONS) and not f.endswith("_prediction.png"))
             if not found:
                 message = f"folder {item} holds no image (looked for {', '.join(IMAGE_EXTENSIONS)})."
                 if skipped is None:
@@ -71,73 +70,41 @@ def collect_images(inputs, skipped: list[str] | None = None) -> list[str]:
     return paths
 
 
-def load_image(path: str, mode: str = "RGB") -> np.ndarray:
-    """uint8 (H, W) for ``mode="L"`` or (H, W, 3) for ``"RGB"``: 16-bit images scaled to 8 bits,
-    transparency composited on black (the rendered sets' background); a ``ValueError`` naming the
-    file for non-images, truncated files and images under :data:`MIN_IMAGE_SIDE` pixels."""
-    try:
-        with Image.open(path) as im:
-            im.load()
-            if im.mode in ("I;16", "I;16B", "I;16L", "I"):
-                arr = np.asarray(im, dtype=np.float64)
-                peak = 65535.0 if im.mode.startswith("I;16") or arr.max() > 255 else 255.0
-                im = Image.fromarray(np.clip(np.round(arr * 255.0 / peak), 0, 255).astype(np.uint8), "L")
-            if im.mode in ("RGBA", "LA", "PA") or (im.mode == "P" and "transparency" in im.info):
-                rgba = im.convert("RGBA")
-                black = Image.new("RGBA", rgba.size, (0, 0, 0, 255))
-                im = Image.alpha_composite(black, rgba)
-            arr = np.array(im.convert(mode))
-    except (UnidentifiedImageError, OSError, SyntaxError) as err:
-        raise ValueError(f"{path} is not a readable image ({err}).") from err
-    if min(arr.shape[:2]) < MIN_IMAGE_SIDE:
-        raise ValueError(f"{path} is {arr.shape[1]}×{arr.shape[0]} pixels; images need at least "
-                         f"{MIN_IMAGE_SIDE} pixels per side.")
-    return arr
-
-
-def _class_index(module, cls: str | None) -> torch.Tensor:
-    if cls is None:
-        if module.model.num_classes:
-            raise ValueError(f"this model has a class embedding: pass --cls NAME, one of {list(module.class_names)}.")
-        return torch.zeros(1, dtype=torch.long)
-    if cls not in module.class_names:
-        raise ValueError(f"--cls {cls!r} is not a class of this model; choose one of {list(module.class_names)}.")
-    return torch.tensor([module.class_names.index(cls)])
-
-
-def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | None = None, plot_level: int = 3):
-    """Predict every image; one dict per path, in order.
+def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | None = None, plot_level: int = 3,
+                   batch_size: int = 32, device: str = "cpu", distribution: bool = True):
+    """Predict every image in batches (:meth:`equipose.api.Predictor.predict`); one dict per path,
+    in order.
 
     Returns
     -------
     list of dict
         ``{"image": path, "rotation": (3, 3) tensor (object-to-camera), "class": str or None,
-        "input": uint8 image as fed, "probabilities": (N,) or None, "grid": (N, 3, 3) or None}``,
-        or ``{"image": path, "error": message}`` for a file that could not be read.
+        "input": uint8 image as fed, "probabilities": (N,) or None, "grid": (N, 3, 3) or None}``
+        (the distribution on the level-``plot_level`` grid where ``distribution`` and the head has
+        one), or ``{"image": path, "error": message}`` for a file that could not be read.
     """
-    if not os.path.isfile(ckpt):
-        raise FileNotFoundError(f"checkpoint {ckpt} does not exist.")
-    contents = read_checkpoint(ckpt)
-    if readout:  # only the given readout settings change; the others stay the checkpoint's
-        readout = {**so3.Readout(**(contents["hyper_parameters"].get("readout") or {})).config(), **readout}
-    module = load_module(ckpt, contents, **({"readout": readout} if readout else {})).eval()
-    mode = module.data.get("image_mode", "RGB")
-    index = _class_index(module, cls)
-    size, normalize, channels = module.model.image_size, module.data.get("normalize", "none"), module.data.get("channels")
-    out = []
+    from equipose.api import load
+
+    predictor = load(ckpt, device, readout)
+    predictor._class_index(cls, 1)  # a class the model does not know: refused before any image is read
+    mode = predictor.module.data.get("image_mode", "RGB")
+    out, arrays = [], []
     for path in paths:
         try:
-            arr = load_image(path, mode)
+            arrays.append(load_image(path, mode))
+            out.append({"image": path})
         except ValueError as err:
             out.append({"image": path, "error": str(err)})
-            continue
-        x = to_tensor(arr, size, normalize, channels)[None]
-        with torch.no_grad():
-            raw = module(x, index)
-            rot = module.predict_rotations(raw)[0]
-            probs, grid = module.distribution(raw, plot_level) if module.has_distribution else (None, None)
-        out.append({"image": path, "rotation": rot, "class": cls, "input": arr,
-                    "probabilities": None if probs is None else probs[0], "grid": grid})
+    if arrays:
+        with_distribution = distribution and predictor.module.has_distribution
+        result = predictor.predict(arrays, batch_size=batch_size, cls=cls, distribution=with_distribution, level=plot_level)
+        rows = iter(range(len(result)))
+        for r in out:
+            if "error" in r:
+                continue
+            k = next(rows)
+            r.update({"rotation": result.rotations[k], "class": cls, "input": result.inputs[k],
+                      "probabilities": None if result.probabilities is None else result.probabilities[k], "grid": result.grid})
     return out
 
 
@@ -184,8 +151,11 @@ def main(argv=None) -> int:
     p.add_argument("--readout", default=None, choices=so3.READOUT_METHODS, help="readout method (default: the checkpoint's)")
     p.add_argument("--level", type=int, default=None, help="SO(3) HEALPix level of the readout (default: the checkpoint's)")
     p.add_argument("--json", action="store_true", help="print one JSON list instead of the table")
-    p.add_argument("--plots", default=".", help="folder for <image stem>_prediction.png (default: the current folder)")
-    p.add_argument("--no-plots", action="store_true", help="save no figure")
+    p.add_argument("--plots", default=None, help="save <image stem>_prediction.png for each image into this folder "
+                                                  "(default: no figure)")
+    p.add_argument("--no-plots", action="store_true", help="save no figure (the default; kept for scripts that pass it)")
+    p.add_argument("--batch-size", type=int, default=32, help="images per forward pass (default 32)")
+    p.add_argument("--device", default="cpu", help="where to run: cpu, cuda, cuda:1, ... (default cpu)")
     a = p.parse_args(argv)
     readout = {k: v for k, v in (("method", a.readout), ("level", a.level)) if v is not None}
     skipped: list[str] = []
@@ -194,7 +164,9 @@ def main(argv=None) -> int:
         raise FileNotFoundError(" ".join(skipped))
     for message in skipped:
         print(f"[equipose] {message} The other inputs are predicted.", file=sys.stderr)
-    results = predict_images(paths, a.ckpt, a.cls, readout or None)
+    plots = a.plots is not None and not a.no_plots
+    results = predict_images(paths, a.ckpt, a.cls, readout or None, batch_size=a.batch_size, device=a.device,
+                             distribution=plots)
     records, failed = [], len(skipped)
     names = plot_names([r["image"] for r in results])
     plots_error = None  # the first failure to write a figure: reported once, after the rotations
@@ -206,7 +178,7 @@ def main(argv=None) -> int:
                 records.append({"image": r["image"], "error": r["error"]})
             continue
         rec = _record(r)
-        if not a.no_plots and plots_error is None:
+        if plots and plots_error is None:
             png = os.path.join(a.plots, names[r["image"]])
             try:
                 os.makedirs(a.plots, exist_ok=True)

@@ -48,6 +48,26 @@ def _expected(ckpt, path):
         return module.predict_rotations(module(x, torch.zeros(1, dtype=torch.long)))[0].double()
 
 
+def _assert_prediction(ckpt, path, got):
+    """``got`` (3, 3) is the image's predicted rotation: ``PoseModule.predict_rotations`` on it
+    alone, or — where the untrained model's readout has exact ties (its outputs hold structural
+    zeros, and a batch's float noise breaks a tie otherwise) — a rotation of the same score
+    ⟨Ψ̂, D(R)⟩ on the image's own Ψ̂."""
+    from equipose import so3
+    from equipose.data.label_frame import label_to_network
+
+    got = torch.as_tensor(got, dtype=torch.float64)
+    expected = _expected(ckpt, path)
+    if torch.allclose(got, expected, atol=1e-6):
+        return
+    module = load_module(ckpt).eval()
+    with torch.no_grad():
+        x = to_tensor(np.array(Image.open(path).convert("RGB")), 32)[None]
+        psi = module(x, torch.zeros(1, dtype=torch.long))[0].double()
+    score = lambda r: float(psi @ so3.flat_wigner(label_to_network(r[None]), 2)[0])  # noqa: E731
+    assert abs(score(got) - score(expected)) < 1e-5 * max(1.0, abs(score(expected))), (got, expected)
+
+
 def test_an_empty_folder_in_the_list_is_reported_in_one_line_and_the_other_folders_are_predicted(ckpt, tmp_path, capsys):
     empty = tmp_path / "empty"
     empty.mkdir()
@@ -58,7 +78,7 @@ def test_an_empty_folder_in_the_list_is_reported_in_one_line_and_the_other_folde
     records = json.loads(captured.out)
     assert [r["image"] for r in records] == [str(p) for p in good]
     for rec, path in zip(records, good):
-        assert torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+        _assert_prediction(ckpt, path, rec["rotation"])
     (line,) = captured.err.strip().splitlines()
     assert line.startswith(f"[equipose] folder {empty} holds no image") and "other inputs are predicted" in line
 
@@ -89,7 +109,8 @@ def test_json_output_with_unwritable_plots_holds_the_rotations(ckpt, tmp_path, c
     (tmp_path / "f").write_text("")
     assert predict([str(path), "--ckpt", ckpt, "--json", "--plots", str(tmp_path / "f" / "x")]) == 1
     (rec,) = json.loads(capsys.readouterr().out)
-    assert "plot" not in rec and torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+    assert "plot" not in rec
+    _assert_prediction(ckpt, path, rec["rotation"])
 
 
 def test_the_command_line_refuses_in_one_line(ckpt, tmp_path, capsys, monkeypatch):
@@ -115,5 +136,5 @@ def test_images_of_one_name_in_two_folders_get_a_figure_each(ckpt, tmp_path, cap
     assert sorted(os.listdir(plots)) == ["a__img0_prediction.png", "b__img0_prediction.png"]
     assert (plots / "a__img0_prediction.png").read_bytes() != (plots / "b__img0_prediction.png").read_bytes()
     for rec, path in zip(recs, (a, b)):  # each record is its own image's rotation
-        assert torch.allclose(torch.tensor(rec["rotation"], dtype=torch.float64), _expected(ckpt, path), atol=1e-6)
+        _assert_prediction(ckpt, path, rec["rotation"])
     assert plot_names(["x/one.png", "y/two.png"]) == {"x/one.png": "one_prediction.png", "y/two.png": "two_prediction.png"}

@@ -8,6 +8,7 @@ import sys
 
 import torch
 
+from . import api as api_bench
 from . import data as data_bench
 from . import gpu_check
 from . import levers as levers_bench
@@ -19,7 +20,7 @@ from . import sweep as sweep_bench
 from . import train as train_bench
 from .timing import LoadWatch, spread_warnings, warning_lines, watching
 
-SUITES = {"so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
+SUITES = {"api": api_bench, "so3": so3_bench, "model": model_bench, "data": data_bench, "predict": predict_bench, "train": train_bench, "levers": levers_bench,
           "sweep": sweep_bench, "gpu-check": gpu_check, "reductions": reductions_bench}
 
 
