@@ -124,10 +124,41 @@ def _best_checkpoint(trainer: L.Trainer) -> str | None:
     return (monitored.best_model_path or None) if monitored is not None else None
 
 
+def _set_aside_checkpoints(out: str) -> str | None:
+    """A run that starts afresh in a folder holding another run's checkpoints (``skip_if_done=false``
+    or ``resume=false`` over a finished run) moves them to ``checkpoints.replaced-<UTC time>/``, so
+    that no old best checkpoint stays under a name the new run would be read by; returns where."""
+    folder = os.path.join(out, "checkpoints")
+    if not os.path.isdir(folder) or not any(f.endswith(".ckpt") for f in os.listdir(folder)):
+        return None
+    aside = os.path.join(out, f"checkpoints.replaced-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
+    os.replace(folder, aside)
+    print(f"[equipose] this run starts afresh: the checkpoints of the run it replaces are kept in {aside}")
+    return aside
+
+
+def _one_file_for_last_and_best(trainer: L.Trainer, out: str) -> None:
+    """Where the best checkpoint is of the run's last step, ``last.ckpt`` becomes a hard link to it:
+    one file on disk for the two names (a resumed run replaces the link by a new file)."""
+    best, checkpoint = _best_checkpoint(trainer), _last_checkpoint(trainer)
+    if not best or checkpoint is None or trainer.global_rank != 0:
+        return
+    last = os.path.join(out, LAST) if checkpoint.dirpath is None else os.path.join(checkpoint.dirpath, "last.ckpt")
+    if not (os.path.isfile(best) and os.path.isfile(last)) or os.path.samefile(best, last):
+        return
+    steps = [torch.load(p, map_location="cpu", weights_only=True, mmap=True).get("global_step") for p in (best, last)]
+    if steps[0] is None or steps[0] != steps[1]:
+        return
+    tmp = last + ".link"
+    os.link(best, tmp)
+    os.replace(tmp, last)
+
+
 def _save_last(trainer: L.Trainer, out: str) -> None:
     """``checkpoints/last.ckpt`` holds the end of fit: it is written at validation ends, and a run
     stopped by ``max_steps`` between two of them would otherwise leave an earlier step there
-    (rank zero writes; every rank takes part, as Lightning's saving requires)."""
+    (rank zero writes; every rank takes part, as Lightning's saving requires). Without a
+    ``last_checkpoint`` callback (``debug=fdr``) none is written."""
     checkpoint = _last_checkpoint(trainer)
     if checkpoint is None or trainer.interrupted:
         return
@@ -176,6 +207,8 @@ def train(cfg: DictConfig) -> dict | None:
         timing = {"data_s": time.perf_counter() - start}
         resume = decision.checkpoint
         point = None
+        if resume is None:
+            _set_aside_checkpoints(out)
         if resume is not None:
             point = check_resume(resume, module, get_class(cfg.optimizer._target_).__name__)
         write_hydra_files(cfg, out)
@@ -214,6 +247,7 @@ def _fit_and_test(cfg: DictConfig, module, datamodule, resume, info: dict, out: 
         trainer.fit(module, datamodule, ckpt_path=resume, weights_only=True)
     timing["fit_s"] = time.perf_counter() - start
     _save_last(trainer, out)
+    _one_file_for_last_and_best(trainer, out)
     best = _best_checkpoint(trainer)
     if best and any(isinstance(c, WeightAveraging) for c in trainer.callbacks):
         # lever=ema: the checkpoint's weights are the average, but WeightAveraging.on_load_checkpoint
