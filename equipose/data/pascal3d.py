@@ -232,8 +232,16 @@ class Pascal3D(Dataset):
             raise FileNotFoundError(f"missing annotation {ann} for image {image_id!r} listed in the {cls} {source} image set.")
         try:
             record = scipy.io.loadmat(ann, squeeze_me=True, struct_as_record=False)["record"]
-        except (ValueError, KeyError, OSError, NotImplementedError, scipy.io.matlab.MatReadError) as err:
-            raise ValueError(f"{ann} is not a PASCAL3D+ annotation with a `record` struct ({err}).") from err
+        except Exception as err:  # noqa: BLE001 — a truncated file fails anywhere in scipy's reader (IndexError, TypeError, ...)
+            raise ValueError(f"{ann} is not a readable PASCAL3D+ annotation with a `record` struct "
+                             f"({type(err).__name__}: {err}); copy it again from the release.") from err
+        try:
+            self._add_objects(ann, record, cls, source, image_id, skips)
+        except (TypeError, ValueError, AttributeError, IndexError) as err:
+            raise ValueError(f"{ann}: a malformed record ({type(err).__name__}: {err}); its objects need a numeric bbox "
+                             f"[x1 y1 x2 y2] and a viewpoint struct (copy the file again from the release).") from err
+
+    def _add_objects(self, ann, record, cls, source, image_id, skips):
         folder = os.path.join(self.root, "Images", f"{cls}_{source}")
         name = str(_field(record, "filename", f"{image_id}.jpg"))
         for k, obj in enumerate(_objects(record)):

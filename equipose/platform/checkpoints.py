@@ -110,6 +110,14 @@ def load_module(path: str, ckpt: dict | None = None, **overrides) -> PoseModule:
     if unknown:
         raise ValueError(f"load_module: unknown overrides {unknown}; accepted: {sorted(accepted)}.")
     module = PoseModule(**{**{k: hp[k] for k in accepted if k in hp}, **overrides})
+    own = module.state_dict()
+    mismatched = [(k, tuple(v.shape), tuple(own[k].shape)) for k, v in ckpt["state_dict"].items()
+                  if k in own and hasattr(v, "shape") and tuple(v.shape) != tuple(own[k].shape)]
+    if mismatched:
+        key, theirs, ours = mismatched[0]
+        raise ValueError(f"{path}: the weights do not fit the model its hyperparameters describe ({len(mismatched)} "
+                         f"tensor(s) of another shape, first {key}: {theirs} in the file, {ours} in the model); the file "
+                         f"was saved from another configuration or edited — train again, or load the checkpoint it came from.")
     result = module.load_state_dict(ckpt["state_dict"], strict=False)
     if result.missing_keys or result.unexpected_keys:
         raise ValueError(f"{path}: the weights do not match the model its hyperparameters describe (missing keys "

@@ -238,6 +238,11 @@ def check_values(cfg) -> None:
     """
     import dataclasses
 
+    top = {f.name for f in dataclasses.fields(TrainSchema if cfg.get("task") == "train" else EvalSchema)}
+    unused = sorted(set(cfg.keys()) - top - {"hydra"})
+    if unused:
+        raise ValueError(f"unknown top-level key(s) {unused} (added with '+'?): nothing reads them; remove them, or "
+                         f"set a key the configuration has (python train.py --cfg job lists them).")
     for group, schema in (("dataset", DatasetSchema), ("loss", LossSchema), ("readout", ReadoutSchema), ("model", ModelSchema)):
         node = cfg.get(group)
         if node is None:
@@ -256,6 +261,14 @@ def check_values(cfg) -> None:
     lmax = OmegaConf.select(cfg, "model.lmax")
     if lmax is not None and lmax < 1:
         raise ValueError(f"`lmax` must be ≥ 1, got {lmax}: at L = 0 every rotation scores the same.")
+    beta = OmegaConf.select(cfg, "model.so3_kernel_max_beta")
+    if beta is not None and not (isinstance(beta, int | float) and not isinstance(beta, bool) and 0 < beta <= math.pi):
+        raise ValueError(f"`model.so3_kernel_max_beta` must be an angle in (0, π] radians (the SO(3) kernel's support; the "
+                         f"paper: π/8), got {beta!r}.")
+    epochs = OmegaConf.select(cfg, "trainer.max_epochs")
+    if cfg.get("task") == "train" and isinstance(epochs, int) and not isinstance(epochs, bool) and 0 <= epochs < 1:
+        raise ValueError(f"`trainer.max_epochs={epochs}` trains nothing, and the run would be recorded as finished: give at "
+                         f"least 1 (or trainer.max_steps), or evaluate a checkpoint with eval.py.")
     for group in ("optimizer", "scheduler"):
         node = cfg.get(group) or {}
         for key, value in node.items():

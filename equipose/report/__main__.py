@@ -85,6 +85,13 @@ def _run(a, p) -> int:
     # --csv PATH: the CSV there and the markdown beside it (PATH with .md), nothing in the sweep folder
     csv_path = a.csv or os.path.join(a.folders[0], "report.csv")
     target = os.path.splitext(csv_path)[0] + ".md" if a.csv else os.path.join(a.folders[0], "report.md")
+    stem = os.path.splitext(csv_path)[0]
+    published = [p for p in (stem + ".seeds.csv", os.path.join(os.path.dirname(stem) or ".", "records", os.path.basename(stem)))
+                 if os.path.exists(p)]
+    if a.csv and published:  # a published table: its per-seed CSV, figure and records would no longer agree with it
+        raise ReportError(f"--csv {a.csv} is a published table ({published[0]} is beside it); nothing was written. Publish it "
+                          f"with --out {os.path.dirname(stem) or '.'} --table {os.path.basename(stem)} (--replace to replace its "
+                          f"records), or pass --csv a path of its own.")
     try:
         with open(target, "w") as f:
             f.write(text + "\n")

@@ -153,8 +153,19 @@ def test_bad_input(pascal, tmp_path):
         Pascal3D(str(pascal), classes=["bus"])
     with pytest.raises(FileNotFoundError, match="does not exist"):
         Pascal3D(str(tmp_path / "none"))
-    (pascal / "Annotations" / "car_imagenet" / "n0002.mat").write_bytes(b"garbage")
+    mat = pascal / "Annotations" / "car_imagenet" / "n0002.mat"
+    good = mat.read_bytes()
+    for cut in (64, 127, len(good) // 2):  # a truncated file: one line naming it, whatever scipy's reader raises
+        mat.write_bytes(good[:cut])
+        with pytest.raises(ValueError, match=r"n0002.mat is not a readable PASCAL3D\+ annotation") as err:
+            Pascal3D(str(pascal), classes=["car"])
+        assert "\n" not in str(err.value)
+    mat.write_bytes(b"garbage")
     with pytest.raises(ValueError, match="n0002.mat"):
+        Pascal3D(str(pascal), classes=["car"])
+    mat.write_bytes(good)
+    write_pascal3d_image(pascal, "car", "imagenet", "n0002", (120, 90), [{**_obj(), "bbox": "abc"}])  # a bbox that is text
+    with pytest.raises(ValueError, match=r"n0002.mat: a malformed record .*numeric bbox"):
         Pascal3D(str(pascal), classes=["car"])
     with pytest.raises(ValueError, match="_a<az>"):
         parse_synthetic_name("car.png")

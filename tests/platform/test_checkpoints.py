@@ -59,3 +59,20 @@ def test_checkpoints_and_records_are_written_with_a_plain_files_mode(tmp_path):
         os.umask(umask)
     assert oct((tmp_path / "a.ckpt").stat().st_mode & 0o777) == oct(0o644)
     assert oct((tmp_path / "metrics.json").stat().st_mode & 0o777) == oct(0o644)
+
+
+def test_weights_of_another_shape_are_one_line_naming_the_file_and_the_tensor(tmp_path):
+    from equipose.platform.checkpoints import load_module
+    from equipose.platform.module import PoseModule
+
+    model = dict(backbone="resnet18", image_size=32, channels=16, lmax=2, pretrained=False)
+    module = PoseModule(model=model, loss={"name": "mse"}, class_names=("object",), readout={"level": 1})
+    state = module.state_dict()
+    key = next(k for k, v in state.items() if v.dim() >= 2)
+    state[key] = torch.zeros(*[s + 1 for s in state[key].shape])  # one tensor of another size
+    path = tmp_path / "sized.ckpt"
+    torch.save({"state_dict": state, "hyper_parameters": dict(module.hparams)}, path)
+    with pytest.raises(ValueError) as err:
+        load_module(str(path))
+    message = str(err.value)
+    assert "\n" not in message and str(path) in message and key in message and "another shape" in message

@@ -448,3 +448,21 @@ def test_experiments_pin_nothing_their_dataset_choice_gives():
         repeated = {k: v for k, v in pinned.items() if k in given and given[k] == v}
         assert not repeated, f"{path} repeats {repeated} of dataset/{choice}"
     assert checked >= 6
+
+
+@pytest.mark.parametrize("override, message", [
+    ("+foo=bar", r"unknown top-level key\(s\) \['foo'\] \(added with '\+'\?\): nothing reads them"),
+    ("model.so3_kernel_max_beta=-1", r"`model.so3_kernel_max_beta` must be an angle in \(0, π\]"),
+    ("model.so3_kernel_max_beta=4", r"`model.so3_kernel_max_beta` must be an angle in \(0, π\]"),
+    ("trainer.max_epochs=0", r"`trainer.max_epochs=0` trains nothing"),
+])
+def test_values_nothing_reads_or_that_train_nothing_are_refused_in_one_line(override, message, tmp_path):
+    from equipose.platform.schema import check_values
+
+    from .conftest import compose_cfg
+
+    cfg = compose_cfg("train", [override], tmp_path, tmp_path)
+    with pytest.raises(ValueError, match=message) as err:
+        check_values(cfg)
+    assert "\n" not in str(err.value)
+    check_values(compose_cfg("train", ["model.so3_kernel_max_beta=0.5", "trainer.max_epochs=1"], tmp_path, tmp_path))

@@ -197,3 +197,15 @@ def test_csv_path_writes_the_csv_and_its_markdown_there_and_nothing_into_the_swe
     printed = capsys.readouterr().out
     assert (tmp_path / "elsewhere" / "methods.md").read_text() == printed  # the table it printed
     assert target.read_text().splitlines()[0].startswith("setting,")
+
+
+def test_csv_onto_a_published_table_is_refused_as_out_is(tmp_path, capsys):
+    folder = sweep(tmp_path / "s", [("ours", 0, metrics(20.0)), ("ours", 1, metrics(22.0))])
+    out = tmp_path / "results"
+    assert report([str(folder), "--table", "methods", "--out", str(out)]) == 0
+    capsys.readouterr()
+    published = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    other = sweep(tmp_path / "t", [("ours", 0, metrics(40.0)), ("ours", 1, metrics(42.0))])
+    assert report([str(other), "--table", "methods", "--csv", str(out / "methods.csv")]) == 2
+    _one_line(capsys, "is a published table", "methods.seeds.csv", "--out")
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == published  # nothing replaced
