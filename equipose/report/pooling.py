@@ -151,6 +151,20 @@ def _describe(env) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted(flatten_config(env).items()))
 
 
+def data_labels(jobs: list[dict]) -> list[str]:
+    """The data the finished jobs name in their record (``metrics.json["data"]["label"]``, e.g.
+    ``pascal (stand-in: pascal3d-synth)``), each ``<label> (<n> jobs)``, where any is a stand-in;
+    empty otherwise (records of a release, and records from before the field)."""
+    counts: dict = defaultdict(int)
+    stand_in = False
+    for j in jobs:
+        data = j.get("data") if j["status"] == "done" else None
+        if isinstance(data, dict) and data.get("label"):
+            counts[data["label"]] += 1
+            stand_in = stand_in or bool(data.get("stand_in"))
+    return [f"{label} ({n} job{'s' if n != 1 else ''})" for label, n in counts.items()] if stand_in else []
+
+
 def environments(jobs: list[dict]) -> list[str]:
     """The distinct environments of the finished jobs, each ``<description> (<n> jobs)``; jobs
     without ``metrics.json["environment"]`` are counted as "not recorded"."""

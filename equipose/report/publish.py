@@ -25,7 +25,7 @@ from .errors import ReportError
 from .figures import bar_chart, fewshot_curve
 from .formatting import shown_path
 from .paper_tables import PAPER_TABLES, reference_rows, table_columns
-from .pooling import check_labels, check_pooling, environments
+from .pooling import check_labels, check_pooling, data_labels, environments
 from .records import copies_own_record, folder_names, record_folders, table_records_dir, write_records
 from .rendering import format_markdown, write_csv, write_seeds_csv
 from .rows import Row, aggregate, job_setting, nan_notes, override_value, present_columns
@@ -172,6 +172,7 @@ def publish(folders: str | list[str], table: str, out_dir: str, *, wandb: bool =
              *(f"- command: `{command}`" for command in commands),
              f"- git commit of the jobs: {', '.join(commits) or 'n/a'}",
              f"- jobs: {sum(r.done for r in rows)} finished of {sum(r.jobs for r in rows)}, seeds {seeds}",
+             *(f"- data: {label}, a rendered stand-in, not the release" for label in data_labels(jobs)),
              *(f"- environment: {env}" for env in environments(jobs)),
              *(f"- restarted: {note}" for note in restart_notes(jobs)),
              *(f"- shared: {note}" for note in shared_notes(jobs, table)),

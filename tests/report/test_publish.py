@@ -168,3 +168,19 @@ def test_a_copy_of_the_tables_own_record_is_not_counted_as_shared_time(tmp_path)
            "copies)" in md
     assert [line for line in md.splitlines() if line.startswith("- shared:")] == [
         "- shared: job 0 (method=ours seed=0) is the run of ../results/records/seeds/cpu_early-seeds/0 (the same settings)"]
+
+
+def test_a_table_of_a_stand_in_says_so_in_its_header(tmp_path):
+    from equipose.report.publish import publish
+
+    from .sweeps import metrics, sweep
+
+    label = "pascal (stand-in: pascal3d-synth)"
+    stand_in = sweep(tmp_path / "s", [(m, s, metrics(20.0 + s)) for m in ("ours", "i2s") for s in range(2)],
+                     data={"dataset": "pascal", "stand_in": True, "label": label, "rendered": "pascal3d-synth"})
+    paths = publish([str(stand_in)], "pascal_methods", str(tmp_path / "out"), records=False)
+    assert f"- data: {label} (4 jobs), a rendered stand-in, not the release" in open(paths["md"]).read().splitlines()
+    release = sweep(tmp_path / "r", [(m, s, metrics(20.0 + s)) for m in ("ours", "i2s") for s in range(2)],
+                    data={"dataset": "pascal", "stand_in": False, "label": "pascal", "rendered": None})
+    paths = publish([str(release)], "pascal_methods", str(tmp_path / "out2"), records=False)
+    assert not any(line.startswith("- data:") for line in open(paths["md"]).read().splitlines())
