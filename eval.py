@@ -17,4 +17,7 @@ def main(cfg: DictConfig):
 
 
 if __name__ == "__main__":
+    from equipose.platform.cli import refuse_multirun_cfg
+
+    refuse_multirun_cfg()
     main()

@@ -11,7 +11,7 @@ from hydra.errors import InstantiationException
 from .module import NonFiniteLossError
 from .outputs import RunLockedError
 
-__all__ = ["one_message_errors", "USER_ERRORS"]
+__all__ = ["one_message_errors", "USER_ERRORS", "refuse_multirun_cfg"]
 
 USER_ERRORS = (FileNotFoundError, FileExistsError, PermissionError, ValueError, RunLockedError, InstantiationException,
                NonFiniteLossError)
@@ -36,3 +36,16 @@ def one_message_errors(fn):
             sys.exit(1)
 
     return wrapped
+
+
+def refuse_multirun_cfg(argv=None) -> None:
+    """``-m`` with ``--cfg``: Hydra prints one job's configuration, not a sweep's, and refuses the
+    two together with a traceback; this says so in one line with the fix (exit status 2)."""
+    args = sys.argv[1:] if argv is None else argv
+    multirun = any(a in ("-m", "--multirun") for a in args)
+    cfg = any(a in ("-c", "--cfg") or a.startswith("--cfg=") for a in args)
+    if multirun and cfg:
+        print("[equipose] error: --cfg prints one job's configuration, not a sweep's: drop -m and give one value per swept "
+              "key (python train.py --cfg job experiment=... seed=0).", file=sys.stderr)
+        sys.exit(2)
+
