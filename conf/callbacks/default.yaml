@@ -4,7 +4,8 @@ checkpoint:
   filename: "epoch{epoch:03d}"
   monitor: val/median_deg
   mode: min
-  save_top_k: 1           # the best on validation only (epochNNN.ckpt); where it is the last step, last.ckpt is a hard link to it
+  # save_top_k: Lightning's default 1, the best on validation only (epochNNN.ckpt); where it is the
+  # last step, last.ckpt is a hard link to it (one file). Not set here: the key is part of a run's settings
   save_last: false        # last.ckpt is last_checkpoint's: Lightning >= 2.6 writes save_last only beside a new best
   auto_insert_metric_name: false
   save_on_train_epoch_end: false   # after each validation, where its score is: not at the end of an epoch a restart reopens

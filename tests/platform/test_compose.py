@@ -25,3 +25,20 @@ def test_overrides_that_do_not_compose_raise_hydras_error():
 
     with pytest.raises(HydraException, match="nope"):
         compose_config(["method=nope"])
+
+
+def test_every_sweep_of_todays_tables_composes_to_the_configuration_its_jobs_recorded():
+    """Each published sweep of results/records (today's defaults): a job's recorded overrides (less
+    Hydra's and the machine's paths) compose to its recorded configuration, key for key — a default
+    changed since (a key added to conf/, a schema default) would make every published run
+    another setting, which reuse_runs no longer shares."""
+    checked = 0
+    for folder in sorted(glob.glob("results/records/*/*/")):
+        records = [json.load(open(p)) for p in sorted(glob.glob(folder + "*/metrics.json"))]
+        record = next((r for r in records if "shared_from" not in r), None)
+        if record is None:
+            continue
+        overrides = [o for o in record["overrides"] if not o.startswith(("hydra", "paths."))]
+        assert config_differences(record["config"], compose_config(overrides)) == {}, folder
+        checked += 1
+    assert checked >= 20
