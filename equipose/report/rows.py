@@ -94,11 +94,15 @@ def environment_label(job: dict, fields: tuple) -> str:
 
 def job_setting(job: dict, per_seed: bool = False, environment: tuple = ()) -> tuple:
     """A job's row key: its overrides less the seed and those that say how it ran
-    (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted. ``per_seed``: the seed kept (one
+    (:data:`~equipose.platform.outputs.HOW_A_JOB_RUNS`), sorted; an evaluation's ``ckpt_path``
+    too, which names the trained run its seed is (an evaluation sweep over several checkpoints
+    reads each setting once per seed). ``per_seed``: the seed kept (one
     row per seed, the 5-trial table); ``environment``: fields of the job's recorded environment
     added as an ``environment=<label>`` entry (:func:`environment_label`; one row per
     environment, the cross-environment table)."""
     ignored = HOW_A_JOB_RUNS if per_seed else (*HOW_A_JOB_RUNS, "seed=")
+    if job.get("task") == "eval" and not per_seed:  # an evaluation's checkpoint is its seed's run (eval records its seed)
+        ignored = (*ignored, "ckpt_path=")
     overrides = [o for o in job.get("overrides", []) if not o.startswith(ignored)]
     if per_seed and not any(o.startswith("seed=") for o in overrides):
         overrides.append(f"seed={job.get('seed', 0)}")

@@ -19,7 +19,8 @@ from .claims import Claim, Outcome, Stat, decide_family, evaluate, paper_gap, ta
 from .errors import ReportError
 from .paper_tables import PAPER_TABLES, reference_rows, table_claims, table_columns
 
-__all__ = ["PublishedTable", "Decided", "read_table", "decide", "decide_folder", "declared_rows", "sweep_rows"]
+__all__ = ["PublishedTable", "Decided", "read_table", "decide", "decide_folder", "declared_rows", "sweep_rows", "declared_seeds",
+           "is_paired"]
 
 
 def _float(text: str) -> float:
@@ -201,9 +202,18 @@ def decide(table: str, folder: str) -> list[Decided]:
             runs = _runs(published, claim, header, table)
         out.append(Decided(table, claim, header, outcome, gap, against, runs if published is not None else None))
     if published is not None:  # the table's family: Holm over its decided claims, α split over its looks
-        alpha, _ = table_alpha([stat.n for cols in published.ours.values() for stat in cols.values()])
+        alpha, _ = table_alpha([stat.n for cols in published.ours.values() for stat in cols.values()], declared_seeds(table))
         decide_family([d.outcome for d in out if d.outcome is not None], alpha)
     return out
+
+
+def declared_seeds(table: str) -> int:
+    """The seeds a row of ``table`` is declared with before it runs: an evaluation table's, its
+    reference checkpoints' (Table 1's five); every other CPU table's, three."""
+    from .claims import DECLARED_SEEDS
+
+    run = PAPER_TABLES[table].get("run")
+    return len(run.reference_seeds) if run is not None and run.evaluation else DECLARED_SEEDS
 
 
 def is_paired(table: str) -> bool:
