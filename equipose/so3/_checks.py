@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import torch
 
-MAX_HEALPIX_LEVEL = 7
+MAX_HEALPIX_LEVEL = 7  # the finest level a coarse-to-fine search reaches (151 M rotations, 0.47°)
+MAX_GRID_LEVEL = 6  # the finest level whose every rotation is materialised (18.9 M rotations: 680 MB as matrices)
 """Highest HEALPix recursion level the SO(3) grids support (18 874 368 rotations)."""
 
 

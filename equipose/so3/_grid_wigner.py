@@ -18,7 +18,7 @@ from typing import Union
 
 import torch
 
-from ._checks import check_level, check_positive_int, check_rotations
+from ._checks import MAX_GRID_LEVEL, check_level, check_positive_int, check_rotations
 from .grids import SO3Grid, _ring_s2_angles
 from .rotations import angles_to_matrix
 from .wigner import _flat_wigner_from_angles, flat_wigner, wigner_dim
@@ -55,7 +55,7 @@ class GridWigner:
             self.rotations = grid
             self.size = grid.shape[0]
         else:
-            self.level = check_level(grid, "grid")
+            self.level = check_level(grid, "grid", high=MAX_GRID_LEVEL)
             self.size = 72 * 8**self.level
         self.grid_wigner = grid_wigner
         if grid_wigner is not None:
@@ -95,20 +95,3 @@ class GridWigner:
             yield start, w
 
 
-def running_argmax(scored_chunks) -> tuple[torch.Tensor, torch.Tensor]:
-    """Max and argmax over a stream of ``(start, scores)`` chunks, scores of shape (B, c).
-
-    Returns
-    -------
-    value : (B,) and index : (B,) long, the index counted from the start of the stream.
-    """
-    best = best_idx = None
-    for start, scores in scored_chunks:
-        value, idx = scores.max(dim=1)
-        if best is None:
-            best, best_idx = value, idx + start
-            continue
-        better = value > best
-        best = torch.where(better, value, best)
-        best_idx = torch.where(better, idx + start, best_idx)
-    return best, best_idx

@@ -41,7 +41,8 @@ import healpy as hp
 import numpy as np
 import torch
 
-from ._checks import MAX_HEALPIX_LEVEL, check_level, check_positive_int, check_rotations
+from ._checks import MAX_GRID_LEVEL, MAX_HEALPIX_LEVEL, check_level, check_positive_int, check_rotations
+from ._streams import running_argmax
 from .rotations import _matrix_to_angles, angles_to_matrix, quaternion_to_matrix, random_rotations
 
 __all__ = [
@@ -207,7 +208,7 @@ def so3_healpix_angles(
         Each of shape (N,), N = 72 · 8^level; flat index ``i = j · npix + pixel`` with
         pixel in RING order and ``γ = 2π j / (6 · 2^level)``.
     """
-    level = check_level(level)
+    level = check_level(level, high=MAX_GRID_LEVEL)
     phi, theta = _ring_s2_angles(level)
     n_gamma, npix = 6 * 2**level, phi.shape[0]
     gamma = torch.arange(n_gamma, dtype=torch.float64) * (2 * math.pi / n_gamma)
@@ -486,7 +487,6 @@ def nearest_grid_index(rotations: torch.Tensor, grid, *, chunk_size: int = 65536
     if grid.dim() != 3:
         raise ValueError(f"`grid` must be rotations of shape (N, 3, 3), got {tuple(grid.shape)}.")
     chunk_size = check_positive_int(chunk_size, "chunk_size")
-    from ._grid_wigner import running_argmax  # the streamed argmax of the readouts (that module builds on this one)
 
     flat = rotations.reshape(-1, 9)
     g = grid.to(device=flat.device, dtype=flat.dtype).reshape(-1, 9)

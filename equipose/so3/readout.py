@@ -33,8 +33,9 @@ import math
 
 import torch
 
-from ._checks import check_level, check_lmax, check_positive_int, check_rotations, check_tensor
-from ._grid_wigner import GridSpec, GridWigner, running_argmax
+from ._checks import MAX_GRID_LEVEL, check_level, check_lmax, check_positive_int, check_rotations, check_tensor
+from ._grid_wigner import GridSpec, GridWigner
+from ._streams import running_argmax
 from .grids import _nested_s2_angles, so3_healpix_children, so3_healpix_nested_angles
 from .product_grid import _fourier_modes, _score_coefficients, _score_on_product_modes, score_at_angles
 from .rotations import _angles_to_matrix
@@ -373,6 +374,10 @@ class Readout:
         if grid not in GRID_KINDS:
             raise ValueError(f"`readout.grid` must be one of {GRID_KINDS}, got {grid!r}.")
         self.level = check_level(level, "readout.level")
+        if method == "flat" and self.level > MAX_GRID_LEVEL:
+            raise ValueError(f"readout.level={self.level} with readout.method=flat scores all {72 * 8**self.level:,} rotations "
+                             f"of the grid for every image; the flat readout stops at level {MAX_GRID_LEVEL}, use "
+                             f"readout.method=hierarchical past it.")
         if method != "flat" and grid != "healpix":
             raise ValueError(f"readout.method={method!r} walks the SO(3) HEALPix hierarchy; readout.grid={grid!r} "
                              f"needs readout.method=flat.")

@@ -123,6 +123,8 @@ def test_bad_input(truth):
         so3.readout(psi, 6, "argmax")
     with pytest.raises(ValueError, match="level"):
         so3.readout(psi, 6, "hierarchical", 8)
+    with pytest.raises(ValueError, match=r"the flat readout stops at level 6, use readout.method=hierarchical"):
+        so3.Readout(method="flat", level=7)
     with pytest.raises(ValueError, match="start_level"):
         so3.readout(psi, 6, "hierarchical", 2, start_level=3)
     with pytest.raises(ValueError, match="top_k"):
