@@ -138,3 +138,19 @@ def test_images_of_one_name_in_two_folders_get_a_figure_each(ckpt, tmp_path, cap
     for rec, path in zip(recs, (a, b)):  # each record is its own image's rotation
         _assert_prediction(ckpt, path, rec["rotation"])
     assert plot_names(["x/one.png", "y/two.png"]) == {"x/one.png": "one_prediction.png", "y/two.png": "two_prediction.png"}
+
+
+def test_an_image_too_large_to_decode_is_one_line_and_the_others_are_predicted(ckpt, tmp_path, capsys, monkeypatch):
+    """PIL refuses a file far larger than its pixel limit (a decompression bomb): that file is one
+    line naming it, and the image beside it is still predicted."""
+    good = _images(tmp_path / "good", 1)[0]
+    huge = tmp_path / "huge.png"
+    Image.fromarray(np.zeros((64, 64, 3), np.uint8)).save(huge)
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)  # 64² = 4 096 > 2 × 1 000: PIL's DecompressionBombError
+    assert predict([str(huge), str(good), "--ckpt", ckpt, "--json"]) == 1
+    captured = capsys.readouterr()
+    assert "huge.png is too large to be read as an image" in captured.err
+    records = json.loads(captured.out)
+    assert records[0]["image"] == str(huge) and "error" in records[0]
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 89_478_485)
+    _assert_prediction(ckpt, good, records[1]["rotation"])
