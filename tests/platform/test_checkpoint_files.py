@@ -22,7 +22,8 @@ def test_debug_fdr_writes_no_checkpoint_and_what_its_file_says(tiny_data, tmp_pa
     written = set(os.listdir(tmp_path)) - {".hydra", "train.log", ".lock"}  # Hydra's files and the folder's lock
     assert written <= {"metrics.json", "predictions.csv", "degree_fit.png", "error_histograms.png"}, written
     assert "metrics.json" in written and not (tmp_path / "checkpoints").exists()
-    comment = open(os.path.join(os.path.dirname(__file__), "..", "..", "conf", "debug", "fdr.yaml")).read()
+    lines = open(os.path.join(os.path.dirname(__file__), "..", "..", "conf", "debug", "fdr.yaml")).read().splitlines()
+    comment = " ".join(line.lstrip("# ") for line in lines if line.startswith("#"))
     assert "no checkpoint" in comment and "no distribution plots" in comment
 
 

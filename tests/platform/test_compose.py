@@ -36,7 +36,7 @@ def test_every_sweep_of_todays_tables_composes_to_the_configuration_its_jobs_rec
     for folder in sorted(glob.glob("results/records/*/*/")):
         records = [json.load(open(p)) for p in sorted(glob.glob(folder + "*/metrics.json"))]
         record = next((r for r in records if "shared_from" not in r), None)
-        if record is None:
+        if record is None or record["config"].get("task") != "train":  # an evaluation's config is its checkpoint's too
             continue
         overrides = [o for o in record["overrides"] if not o.startswith(("hydra", "paths."))]
         assert config_differences(record["config"], compose_config(overrides)) == {}, folder
