@@ -36,7 +36,7 @@ import torch
 from torch.utils.data import Dataset
 
 from equipose import so3
-from equipose.so3._checks import check_rotations
+from equipose.so3 import check_rotations
 
 from ._lmdb import LmdbReader, close_lmdb_environments
 from .images import decode_image, to_tensor

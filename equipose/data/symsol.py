@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from equipose.so3._checks import check_rotations
+from equipose.so3 import check_rotations
 
 from .images import decode_image, to_tensor
 from .label_frame import check_label_frame, to_object_to_camera

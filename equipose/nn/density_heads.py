@@ -28,7 +28,7 @@ import torch
 from torch import nn
 
 from equipose import so3
-from equipose.so3._checks import check_level
+from equipose.so3 import check_level
 
 from .heads import RotationHead
 

@@ -30,7 +30,7 @@ import torch
 from torch import nn
 
 from equipose import so3
-from equipose.so3._checks import check_lmax
+from equipose.so3 import check_lmax
 
 from .activations import SO3GridActivation, SO3NormActivation
 from .backbones import Backbone

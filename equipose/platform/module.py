@@ -29,7 +29,7 @@ import torch
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from equipose import so3
-from equipose.so3._checks import check_level
+from equipose.so3 import check_level
 from equipose.data.label_frame import label_to_network, network_to_label
 from equipose.nn import build_predictor, predictor_defaults
 from equipose.nn.density_heads import DENSITY_HEADS

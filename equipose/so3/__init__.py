@@ -12,6 +12,7 @@ CPU and CUDA. Conventions are e3nn's throughout:
 - the SO(3) HEALPix grid of level r has ``72 · 8^r`` rotations (image2sphere / IPDF).
 """
 
+from ._checks import MAX_GRID_LEVEL, MAX_HEALPIX_LEVEL, check_level, check_lmax, check_rotations
 from .distributions import grid_logits, grid_logsumexp, grid_probabilities, log_likelihood
 from .grids import (
     GRID_KINDS,
@@ -82,6 +83,8 @@ from .wigner import (
 )
 
 __all__ = [
+    # argument checks (one message naming the argument), and the HEALPix levels they allow
+    "check_level", "check_lmax", "check_rotations", "MAX_HEALPIX_LEVEL", "MAX_GRID_LEVEL",
     # rotations
     "angles_to_matrix", "matrix_to_angles", "euler_zyz_to_matrix", "matrix_to_euler_zyz",
     "quaternion_to_matrix", "matrix_to_quaternion", "axis_angle_to_matrix", "matrix_to_axis_angle",
