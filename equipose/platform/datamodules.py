@@ -38,6 +38,15 @@ def render_or_check(root: str, rendered: bool, render, settings: dict, kwargs: d
     from equipose.render.jobs import MANIFEST, manifest_differences, read_manifest
 
     if not rendered:
+        parent = os.path.dirname(os.path.abspath(root))
+        try:  # the folder the set is rendered into: writable, or one line saying so
+            os.makedirs(parent, exist_ok=True)
+            if not os.access(parent, os.W_OK):
+                raise PermissionError(13, "Permission denied", parent)
+        except OSError as err:
+            raise PermissionError(f"the data set is rendered into {root} on first use, but {parent} cannot be written "
+                                  f"({err.strerror or err}): set paths.data_dir (or dataset.datamodule.root) to a writable "
+                                  f"folder, or render it there once with write access.") from None
         render(root, **kwargs)
         return
     found = read_manifest(root)

@@ -89,3 +89,29 @@ def test_a_data_dir_that_is_a_file_or_a_dangling_link_names_paths_data_dir(kind,
     (tmp_path / "afile").write_text("x")
     with pytest.raises(ValueError, match=r"lies under .*afile, which is a file, not a folder; set paths.data_dir"):
         check_data_root(str(tmp_path / "afile" / "set"))
+
+
+def test_a_data_folder_that_cannot_be_written_where_a_set_is_to_be_rendered_is_one_line(tmp_path, monkeypatch):
+    """A rendered set missing under a paths.data_dir that cannot be written: one PermissionError
+    naming the folder and paths.data_dir, before any rendering (not a bare Errno 13 from inside
+    the renderer). Simulated: as root a mode bit does not stop a write."""
+    import errno
+
+    import pytest
+
+    from equipose.platform.datamodules import render_or_check
+
+    target = tmp_path / "ro" / "data" / "modelnet10_synth_32"
+    real = os.makedirs
+
+    def refuse(path, *a, **kw):
+        if str(path).startswith(str(tmp_path / "ro")):
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return real(path, *a, **kw)
+
+    monkeypatch.setattr(os, "makedirs", refuse)
+    called = []
+    with pytest.raises(PermissionError) as err:
+        render_or_check(str(target), False, lambda root, **kw: called.append(root), {}, {})
+    message = str(err.value)
+    assert "\n" not in message and str(target) in message and "paths.data_dir" in message and not called
