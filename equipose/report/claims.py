@@ -404,7 +404,7 @@ def evaluate(claim: Claim, stats: dict, yardstick: Stat | None = None, header: s
     if ahead:  # refuted by the strongest of them, Bonferroni over the k pairs
         against = min(ahead, key=lambda b: pairs[b][2])
         p, direction = min(1.0, k * pairs[against][2]), "does not hold"
-        exact = min(1.0, k * tests[against][1])
+        exact = tests[against][1] if math.isnan(tests[against][1]) else min(1.0, k * tests[against][1])
     else:  # intersection-union: holds only as strongly as its weakest pair
         against = max(pairs, key=lambda b: pairs[b][2])
         p, direction, exact = pairs[against][2], "holds", tests[against][1]
