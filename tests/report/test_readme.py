@@ -411,7 +411,7 @@ def test_the_front_pages_reading_of_table_1_is_its_verdicts_and_csvs():
         seeds.setdefault(row["setting"], []).append(float(row["asymmetric median"]))
     assert max(seeds["i2s"]) < min(seeds["ours"])  # "image2sphere is ahead in every seed"
     assert f"(\"ours > image2sphere at Acc@3\" **{verdict('methods', 'ours > i2s, Acc@3')}**)" in readme
-    assert verdict("methods", "ours > i2s, Acc@3") == "does not hold"  # "sharper at no threshold" rests on it
+    assert verdict("methods", "ours > i2s, Acc@3") == "does not hold"  # "not the sharper at the finest threshold" rests on it
     assert "ahead of matrix Fisher and rotation Laplace" in readme
     assert verdict("methods", "ours < fisher, asymmetric median") == verdict("methods", "ours < laplace, asymmetric median") == "holds"
     rows = _csv("results/methods.csv")
