@@ -137,13 +137,21 @@ class Predictor:
         normalize, channels = self.module.data.get("normalize", "none"), self.module.data.get("channels")
         return torch.stack([to_tensor(a, self.image_size, normalize, channels) for a in arrays]), arrays
 
-    def _class_index(self, cls: str | None, n: int) -> torch.Tensor:
+    def class_index(self, cls: str | None, n: int = 1, option: str = "cls=") -> torch.Tensor:
+        """(n,) class indices of ``cls`` for the model's class embedding (zeros without one).
+
+        Raises
+        ------
+        ValueError
+            A model with a class embedding given no class, or a class it does not know; the
+            message names the argument as ``option`` spells it (``cls=``, the CLI's ``--cls ``).
+        """
         if cls is None:
             if self.module.model.num_classes:
-                raise ValueError(f"this model has a class embedding: pass cls=NAME, one of {list(self.class_names)}.")
+                raise ValueError(f"this model has a class embedding: pass {option}NAME, one of {list(self.class_names)}.")
             return torch.zeros(n, dtype=torch.long)
         if cls not in self.class_names:
-            raise ValueError(f"cls={cls!r} is not a class of this model; choose one of {list(self.class_names)}.")
+            raise ValueError(f"{option}{cls!r} is not a class of this model; choose one of {list(self.class_names)}.")
         return torch.full((n,), self.class_names.index(cls), dtype=torch.long)
 
     def predict(self, images, batch_size: int = 32, device=None, cls: str | None = None, distribution: bool = False,
@@ -192,7 +200,7 @@ class Predictor:
         for start in range(0, len(images), batch_size):
             x, arrays = self.preprocess(images[start:start + batch_size])
             inputs.extend(arrays)
-            index = self._class_index(cls, x.shape[0]).to(self.device)
+            index = self.class_index(cls, x.shape[0]).to(self.device)
             with torch.no_grad():
                 raw = self.module(x.to(self.device), index)
                 rots.append(self.module.predict_rotations(raw).cpu())

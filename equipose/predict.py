@@ -86,10 +86,7 @@ def predict_images(paths, ckpt: str, cls: str | None = None, readout: dict | Non
     from equipose.api import load
 
     predictor = load(ckpt, device, readout)
-    if cls is None and predictor.module.model.num_classes:
-        raise ValueError(f"this model has a class embedding: pass --cls NAME, one of {list(predictor.class_names)}.")
-    if cls is not None and cls not in predictor.class_names:  # refused before any image is read
-        raise ValueError(f"--cls {cls!r} is not a class of this model; choose one of {list(predictor.class_names)}.")
+    predictor.class_index(cls, option="--cls ")  # a class the model does not know: refused before any image is read
     mode = predictor.module.data.get("image_mode", "RGB")
     out, arrays = [], []
     for path in paths:

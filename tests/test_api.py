@@ -14,21 +14,11 @@ import torch
 from PIL import Image
 
 import equipose
-from equipose.platform.module import PoseModule
 from equipose.predict import main as predict_cli
 
-from .test_predict import TINY_MODEL, _assert_prediction, _images
+from .test_predict import _assert_prediction, _images, ckpt  # noqa: F401 — ckpt: the tiny checkpoint fixture
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
-
-
-@pytest.fixture(scope="module")
-def ckpt(tmp_path_factory):
-    torch.manual_seed(0)
-    module = PoseModule(model=TINY_MODEL, loss={"name": "mse"}, class_names=("object",), readout={"level": 1})
-    path = tmp_path_factory.mktemp("ckpt") / "tiny.ckpt"
-    torch.save({"state_dict": module.state_dict(), "hyper_parameters": dict(module.hparams)}, path)
-    return str(path)
 
 
 def test_three_lines_predict_a_batch_and_it_is_the_clis_rotation(ckpt, tmp_path, capsys):

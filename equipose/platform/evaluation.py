@@ -58,7 +58,14 @@ def _rendered_record(cfg: DictConfig) -> dict | None:
     return None if record is None else {k: v for k, v in record.items() if k != "test_symmetries"}
 
 
-def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
+def _training_record(cfg: DictConfig) -> tuple[str, dict]:
+    """(path, contents) of the training run's ``metrics.json`` beside the checkpoint's
+    ``checkpoints/`` folder (``{}`` where there is none)."""
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), METRICS)
+    return path, read_record(path)
+
+
+def _trained_dataset(cfg: DictConfig, training: tuple[str, dict] | None = None) -> tuple[DictConfig, str] | None:
     """The dataset block of the training run the checkpoint comes from (its ``metrics.json``
     beside ``checkpoints/``), with this command line's ``dataset.*`` overrides on top — or None
     where there is no such record, or the command chose another dataset (``dataset=``).
@@ -75,8 +82,8 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     ValueError
         The record's dataset block does not fit this version's dataset settings (a record of
         older code): naming the record and the way to choose the data outright."""
-    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), METRICS)
-    config = read_record(record).get("config")
+    record, contents = training or _training_record(cfg)
+    config = contents.get("config")
     config = config if isinstance(config, dict) else {}
     trained = config.get("dataset") if config.get("task") == "train" else None
     if not isinstance(trained, dict):
@@ -117,16 +124,15 @@ def _trained_dataset(cfg: DictConfig) -> tuple[DictConfig, str] | None:
     return block, record
 
 
-def _seed_of_checkpoint(cfg: DictConfig) -> None:
-    """An evaluation's ``seed`` is that of the training run its checkpoint comes from (its record
-    beside ``checkpoints/``), unless the command line sets it: the seed names which trained run a
+def _seed_of_checkpoint(cfg: DictConfig, record: dict) -> None:
+    """An evaluation's ``seed`` is that of the training run its checkpoint comes from (``record``,
+    its metrics.json), unless the command line sets it: the seed names which trained run a
     reading is of, so that the readings of one checkpoint pair up across an evaluation sweep's
     settings (the verdict rule's paired test)."""
     given = {o.split("=", 1)[0].lstrip("+~") for o in HydraConfig.get().overrides.task}
     if "seed" in given:
         return
-    record = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(cfg.ckpt_path))), METRICS)
-    seed = read_record(record).get("seed") if os.path.isfile(record) else None
+    seed = record.get("seed")
     if isinstance(seed, int):
         with open_dict(cfg):
             cfg.seed = seed
@@ -190,8 +196,9 @@ def evaluate(cfg: DictConfig) -> dict | None:
     if cfg.image_size is None:
         with open_dict(cfg):
             cfg.image_size = image_size  # every ${image_size} (dataset folder, render settings) follows
-    _seed_of_checkpoint(cfg)
-    trained = _trained_dataset(cfg)
+    training = _training_record(cfg)  # read once: the seed and the data it was trained on
+    _seed_of_checkpoint(cfg, training[1])
+    trained = _trained_dataset(cfg, training)
     if trained is not None:
         block, record = trained
         with open_dict(cfg):
@@ -233,8 +240,7 @@ def evaluate(cfg: DictConfig) -> dict | None:
     with RunFolder(out).lock():
         _check_folder(out, settings)  # again under the lock: another job may have written there since
         write_hydra_files(cfg, out)
-        active = loggers(cfg, "eval", {**settings.config, "data_fingerprint": info["data_fingerprint"],
-                                       "stand_in": kind["stand_in"], "data": kind["label"], "ckpt_path": info["ckpt_path"]}, kind)
+        active = loggers(cfg, "eval", info)
         try:
             trainer = instantiate(cfg.trainer, logger=active or False, callbacks=output_callbacks(info, out))
             trainer.test(module, datamodule)

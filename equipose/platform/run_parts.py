@@ -72,11 +72,14 @@ def run_tags(cfg: DictConfig, kind: dict | None = None) -> list[str]:
     return [*tags, "stand-in"] if kind and kind.get("stand_in") else tags
 
 
-def loggers(cfg: DictConfig, job_type: str = "train", config: dict | None = None, kind: dict | None = None) -> list:
-    """The configured Lightning loggers (``logger=none``: none). A wandb logger's run is given
-    ``job_type``, the sweep as its ``group``, :func:`run_tags`, the data's label in its name, and
-    ``config`` (the job's whole resolved configuration with its data fingerprint and stand-in
-    flag) as the run's config."""
+def loggers(cfg: DictConfig, job_type: str = "train", info: dict | None = None) -> list:
+    """The configured Lightning loggers (``logger=none``: none). With ``info`` (the job's record:
+    its ``config``, ``data_fingerprint``, ``data`` (:func:`data_kind`) and, for an evaluation,
+    ``ckpt_path``), a wandb logger's run is given ``job_type``, the sweep as its ``group``,
+    :func:`run_tags`, the data's label in its name, and as its config the job's whole resolved
+    configuration with the experiment, the data fingerprint, the stand-in flag and the data's
+    label."""
+    kind = (info or {}).get("data")
     out = []
     for c in (cfg.get("logger") or {}).values():
         if c is None:
@@ -85,8 +88,10 @@ def loggers(cfg: DictConfig, job_type: str = "train", config: dict | None = None
             extra = {"job_type": job_type, "group": sweep_group(cfg), "tags": run_tags(cfg, kind)}
             if kind and kind.get("stand_in"):
                 extra["name"] = f"{c.get('name')}-stand-in"
-            if config is not None:
-                extra["config"] = {**config, "experiment": experiment_name(cfg)}  # wandb.init's
+            if info is not None:
+                extra["config"] = {**info["config"], "data_fingerprint": info["data_fingerprint"], "stand_in": kind["stand_in"],
+                                   "data": kind["label"], **({"ckpt_path": info["ckpt_path"]} if "ckpt_path" in info else {}),
+                                   "experiment": experiment_name(cfg)}  # wandb.init's
             # built by its class, not instantiate(): the config's nodes hold _target_s of their own
             params = {k: v for k, v in OmegaConf.to_container(c, resolve=True).items() if not k.startswith("_")}
             out.append(get_class(c._target_)(**{**params, **extra}))
@@ -102,9 +107,6 @@ def finish_loggers(active: list) -> None:
         experiment = getattr(logger, "_experiment", None)
         if experiment is not None and hasattr(experiment, "finish"):
             experiment.finish()
-        finalize = getattr(logger, "finalize", None)
-        if finalize is not None and experiment is None:
-            finalize("success")
 
 
 def output_callbacks(info: dict, out: str) -> list:

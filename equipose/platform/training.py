@@ -19,7 +19,7 @@ from .callbacks import MetricsJson
 from .folders import check_data_dir, check_data_root
 from .checkpoints import LAST, AtomicCheckpointIO, check_resume
 from .guard import guard_job
-from .ledger import METRICS, RunFolder, decide_training
+from .ledger import RunFolder, decide_training
 from .outputs import write_hydra_files
 from .provenance import data_fingerprint, environment, run_info
 from .resume import ExactResume
@@ -220,8 +220,7 @@ def train(cfg: DictConfig) -> dict | None:
                 "environment": environment(), "data_fingerprint": data_fingerprint(*data_roots(datamodule)), "data": kind}
         if kind["stand_in"]:
             print(f"[equipose] data: {kind['label']} — a rendered stand-in, not the release")
-        active = loggers(cfg, "train", {**settings.config, "data_fingerprint": info["data_fingerprint"],
-                                         "stand_in": kind["stand_in"], "data": kind["label"]}, kind)
+        active = loggers(cfg, "train", info)
         if point is not None:  # every restart of this run: where it resumed, with which code
             info["resumed"] = [*decision.resumed, {**point, "git_commit": info.get("git_commit")}]
         try:

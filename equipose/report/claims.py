@@ -185,14 +185,10 @@ def welch_half_width(a: tuple, b: tuple, confidence: float = CONFIDENCE) -> floa
         ``t_{(1+confidence)/2, ν} · √(v_a + v_b)`` with the Welch–Satterthwaite
         ``ν = (v_a + v_b)² / (v_a²/ν_a + v_b²/ν_b)``; 0 when both variances are 0.
     """
-    from scipy.stats import t
+    from .inference import welch_from_moments
 
-    (va, da), (vb, db) = a, b
-    total = va + vb
-    if total <= 0:
-        return 0.0
-    dof = total**2 / sum(v * v / d for v, d in ((va, da), (vb, db)) if v > 0)
-    return float(t.ppf(0.5 + confidence / 2, dof)) * math.sqrt(total)
+    test = welch_from_moments(0.0, a, b, confidence)
+    return (test.high - test.low) / 2
 
 
 

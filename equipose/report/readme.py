@@ -58,7 +58,6 @@ REGIMES = tuple((r.name, r.folder) for r in _REGIME_TABLE if r.name != "gpu")
 """The CPU regimes, (name, folder under results/), from :data:`equipose.report.regimes.REGIMES`:
 today's defaults (the root), the tier's former defaults (``former``) and early training (``early``)."""
 _LABELS = {r.name: r.label for r in _REGIME_TABLE}
-_IN = {r.name: r.label for r in _REGIME_TABLE}
 CLAIMS_CSV = "claims.csv"  # every claim of every regime, under results/
 FORMER_RULE_CSV = "former_rule_verdicts.csv"  # the verdicts of the former rule (one Welch interval a claim)
 # the at-a-glance table's order: the claims' weight (the paper's main results first), then the rest
@@ -69,7 +68,6 @@ _NOT_RUN = "not yet run"
 # the tier's folders under results/ (its former defaults and its new ones): a placeholder of a table
 # not published there yet reads _NOT_RUN
 _TIER_FOLDERS = frozenset(folder for name, folder in REGIMES if name != "early")
-_NOT_IN_REGIME = "not run in this regime"
 
 
 def runs_in(table: str, regime: str) -> bool:
